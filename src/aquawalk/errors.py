@@ -8,7 +8,53 @@ any :class:`AquawalkError` into a one-line message on stderr and exit code 2.
 
 from __future__ import annotations
 
+import reprlib
 from typing import Any
+
+#: Longest echo of a bad value in a message, in characters.
+MAX_VALUE_TEXT = 80
+
+
+class _ValueRepr(reprlib.Repr):
+    """``repr`` for messages: plain numbers (no ``np.float64(...)``), short, bounded in depth."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.maxlevel = 3
+        self.maxlist = self.maxtuple = self.maxdict = self.maxset = 8
+        self.maxstring = 60
+        self.maxlong = 40
+        self.maxother = 60
+
+    def repr1(self, x: Any, level: int) -> str:
+        if type(x).__module__ == "numpy":
+            if getattr(x, "ndim", None) == 0 and hasattr(x, "item"):
+                x = x.item()  # a NumPy scalar: the Python number it holds
+            elif hasattr(x, "ravel"):
+                x = x.ravel()[: self.maxlist + 1].tolist()  # an array: its first entries
+        return super().repr1(x, level)
+
+    def repr_int(self, x: int, level: int) -> str:
+        if abs(x) < 10**self.maxlong:
+            return repr(x)
+        sign = "a negative" if x < 0 else "an"
+        if x.bit_length() < 12_000:  # str() refuses integers of more than 4300 digits
+            return f"{sign} integer of {len(str(abs(x)))} digits"
+        return f"{sign} integer of about {int(x.bit_length() * 0.30103) + 1} digits"
+
+
+_VALUE_REPR = _ValueRepr()
+
+
+def show_value(value: Any) -> str:
+    """The value as a message shows it: plain numbers, at most :data:`MAX_VALUE_TEXT` characters."""
+    try:
+        text = _VALUE_REPR.repr(value)
+    except Exception:  # a value whose repr fails must not hide the message
+        text = f"<{type(value).__name__}>"
+    if len(text) > MAX_VALUE_TEXT:
+        text = text[: MAX_VALUE_TEXT - 3] + "..."
+    return text
 
 
 class AquawalkError(Exception):
@@ -25,7 +71,7 @@ class ParameterError(AquawalkError, ValueError):
         self.name = name
         self.value = value
         self.valid = valid
-        super().__init__(f"{name} = {value!r}: {valid}")
+        super().__init__(f"{name} = {show_value(value)}: {valid}")
 
 
 class DataError(AquawalkError, ValueError):

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 from ..errors import ParameterError
-from .base import Section, spec
+from .base import Section, section, spec
 
 #: the twin's physics step, s: the controller period must be a whole number of them
 PHYSICS_STEP_S = 0.001
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class ControlParams(Section):
     """The walking controller on the twin, and the paper's hardware gains for reference.
 
@@ -72,7 +70,7 @@ class ControlParams(Section):
             )
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class OutcomeParams(Section):
     """When a run has failed (``fell``) and when a push is recovered (documented thresholds)."""
 

@@ -10,13 +10,11 @@ parallel (one entry per pulse) and may be empty. World axes: x forward, y left, 
 
 from __future__ import annotations
 
-import dataclasses
-
 from ..errors import ParameterError
-from .base import Section, spec
+from .base import Section, section, spec
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class CurrentParams(Section):
     """Uniform current: constant part plus plate-push pulses (see the module docstring)."""
 

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import dataclasses
-
-from .base import Section, spec
+from .base import Section, section, spec
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class FluidParams(Section):
     """The water the robot walks in."""
 
@@ -19,7 +17,7 @@ class FluidParams(Section):
     )
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class BodyParams(Section):
     """The trunk (hip) of the robot as the Underwater Inverted Pendulum sees it (Table 2).
 

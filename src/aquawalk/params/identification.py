@@ -14,13 +14,11 @@ the arithmetic, and where the paper's numbers disagree, is in ``docs/identificat
 
 from __future__ import annotations
 
-import dataclasses
-
 from ..errors import ParameterError
-from .base import Section, spec
+from .base import Section, section, spec
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class HipGeometryParams(Section):
     """The hip (trunk) as a box for the geometric C_m estimate; mass and m' are ``[body]``'s."""
 
@@ -45,7 +43,7 @@ class HipGeometryParams(Section):
                 raise ParameterError(f"{self.SECTION}.{name}", getattr(self, name), "must be > 0")
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class RigParams(Section):
     """The free-decay rig of Fig 14: scale model plus a weight on a vertical spring, in water."""
 
@@ -82,7 +80,7 @@ class RigParams(Section):
     timestep: float = spec(1e-3, unit="s", doc="MuJoCo time step", low=1e-5, high=0.01)
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class TowingParams(Section):
     """A towing sweep of the hip in the simulator (the role of Fig 18's CFD series).
 
@@ -103,12 +101,12 @@ class TowingParams(Section):
     )
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class IdentificationParams(Section):
     """Bodies for Table 1, the free-decay rig and the towing sweep."""
 
     SECTION = "identification"
 
-    hip: HipGeometryParams = spec(HipGeometryParams(), doc="the hip's volume and box")  # noqa: RUF009
-    rig: RigParams = spec(RigParams(), doc="the free-decay rig of Fig 14")  # noqa: RUF009
-    towing: TowingParams = spec(TowingParams(), doc="the towing sweep")  # noqa: RUF009
+    hip: HipGeometryParams = spec(HipGeometryParams(), doc="the hip's volume and box")
+    rig: RigParams = spec(RigParams(), doc="the free-decay rig of Fig 14")
+    towing: TowingParams = spec(TowingParams(), doc="the towing sweep")

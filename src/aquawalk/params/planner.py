@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 from ..errors import ParameterError
-from .base import Section, spec
+from .base import Section, section, spec
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class MpcParams(Section):
     """Model predictive control of the linearized Uzmp (Eq 9-12), jerk input.
 
@@ -47,7 +45,7 @@ class MpcParams(Section):
             raise ParameterError("mpc.q_uzmp", self.q_uzmp, "must be > 0 when mpc.terminal_weight is 0")
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class PreviewParams(Section):
     """Kajita et al. (2003) preview control, with the underwater output matrix (Eq 12)."""
 
@@ -62,7 +60,7 @@ class PreviewParams(Section):
     r: float = spec(1e-6, doc="weight on the jerk increment", low=0.0, low_open=True)
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class GaitParams(Section):
     """The footstep plan of a planar biped walking along +x (feet side by side at the start).
 
@@ -89,7 +87,7 @@ class GaitParams(Section):
     )
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class ReactionParams(Section):
     """The reaction step (Eq 13-14) from the fluid velocity measured at the trunk."""
 

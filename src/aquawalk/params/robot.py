@@ -17,13 +17,11 @@ The derivation of every default is in ``docs/simulation.md``.
 
 from __future__ import annotations
 
-import dataclasses
-
 from ..errors import ParameterError
-from .base import Section, spec
+from .base import Section, section, spec
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class BoomParams(Section):
     """The axis holding the robot (Table 1 "axes": 0.5 kg + 0.079 kg).
 
@@ -45,7 +43,7 @@ class BoomParams(Section):
     drag_coefficient: float = spec(1.2, doc="cross-flow drag coefficient of the boom", low=0.0)
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class LegParams(Section):
     """One leg: a cylinder barrel hinged at the hip (angle Q) and a rod + foot sliding in it (L).
 
@@ -102,7 +100,7 @@ class LegParams(Section):
             )
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class ActuatorParams(Section):
     """The four hydraulic cylinders and their servo-valves (Fig 9-10), linearized valve model.
 
@@ -154,7 +152,7 @@ class ActuatorParams(Section):
             )
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class SensorParams(Section):
     """Sensor noise (standard deviations, white, per sample) and the fluid-velocity sensor (Fig 11).
 
@@ -191,7 +189,7 @@ class SensorParams(Section):
     )
 
 
-@dataclasses.dataclass(frozen=True)
+@section
 class RobotParams(Section):
     """The robot apart from the trunk's Uzmp constants (which are ``[body]``)."""
 
@@ -208,7 +206,7 @@ class RobotParams(Section):
         1.0, doc="trunk added mass along z over body.added_mass (along x)", low=0.0
     )
     trunk_damping_z_ratio: float = spec(1.0, doc="trunk damping along z over the x damping", low=0.0)
-    boom: BoomParams = spec(BoomParams(), doc="the boom (axes)")  # noqa: RUF009
-    leg: LegParams = spec(LegParams(), doc="each leg")  # noqa: RUF009
-    actuator: ActuatorParams = spec(ActuatorParams(), doc="hydraulic actuators")  # noqa: RUF009
-    sensor: SensorParams = spec(SensorParams(), doc="sensors")  # noqa: RUF009
+    boom: BoomParams = spec(BoomParams(), doc="the boom (axes)")
+    leg: LegParams = spec(LegParams(), doc="each leg")
+    actuator: ActuatorParams = spec(ActuatorParams(), doc="hydraulic actuators")
+    sensor: SensorParams = spec(SensorParams(), doc="sensors")

@@ -15,10 +15,13 @@ Every key is optional; the defaults are those of :data:`DEFAULTS`::
     seeds = 1                             # repetitions with different sensor-noise seeds
     duration_after_s = 8.0                # simulated time after the push ends, s
 
-Each axis is a non-empty list of distinct values; ``seeds`` is an integer >= 1 and
-``duration_after_s`` a number >= 0. Anything else (an unknown key, an empty axis, a value of
-the wrong type or out of range) is rejected with a :class:`~aquawalk.errors.ParameterError`
-naming ``sweep.KEY``; an unreadable file or invalid TOML with a :class:`~aquawalk.errors.DataError`.
+Each axis is a non-empty list of distinct values within the range of its field in
+:class:`SweepTable` (validated by pydantic, as the parameter files are); ``seeds`` is an integer
+in [1, 1000] and ``duration_after_s`` a number in [0, 600]. A controller may believe in no added
+mass or no damping (scale 0), never in no buoyancy. Anything else (an unknown key, an empty
+axis, a value of the wrong type or out of range) is rejected with a
+:class:`~aquawalk.errors.ParameterError` naming ``sweep.KEY``; an unreadable file or invalid
+TOML with a :class:`~aquawalk.errors.DataError`.
 """
 
 from __future__ import annotations
@@ -26,52 +29,107 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from ..errors import ParameterError
 from ..params import Params, load_params, read_toml
+from ..params.base import Section, section, spec
 
-#: Float axes of the grid with their valid ranges ``(low, low_open)``; ``None``: any finite value.
-FLOAT_AXES: dict[str, tuple[float, bool] | None] = {
-    "peak_velocity_mps": None,
-    "duration_s": (0.0, True),
-    "added_mass_scale": (0.0, True),
-    "damping_scale": (0.0, True),
-    "buoyancy_scale": (0.0, True),
-}
-
-#: Default value of every key of ``[sweep]`` (the example grid of the sweep specification).
-DEFAULTS: dict[str, Any] = {
-    "scenario": "recover",
-    "params": None,
-    "peak_velocity_mps": [-0.05, -0.1, -0.15, -0.2, -0.3],
-    "duration_s": [0.5, 1.0, 2.0],
-    "added_mass_scale": [1.0],
-    "damping_scale": [1.0],
-    "buoyancy_scale": [1.0],
-    "reaction": [True],
-    "seeds": 1,
-    "duration_after_s": 8.0,
-}
-
-KNOWN_KEYS: tuple[str, ...] = tuple(DEFAULTS)
-
-#: Largest magnitude of each float axis: beyond these no case is meaningful (a push of 5 m/s is
-#: 15 times the slip limit of Eq 24), and runs of hours would be allocated by mistake.
-AXIS_MAGNITUDE_LIMIT: dict[str, float] = {
-    "peak_velocity_mps": 5.0,
-    "duration_s": 600.0,
-    "added_mass_scale": 10.0,
-    "damping_scale": 10.0,
-    "buoyancy_scale": 10.0,
-}
 MAX_SEEDS = 1000
 MAX_DURATION_AFTER_S = 600.0
 #: Largest grid a sweep file may describe.
 MAX_CASES = 100_000
+
+#: The axes of the grid, in the order of the case table's columns.
+AXES: tuple[str, ...] = (
+    "peak_velocity_mps",
+    "duration_s",
+    "added_mass_scale",
+    "damping_scale",
+    "buoyancy_scale",
+    "reaction",
+)
+
+
+@section
+class SweepTable(Section):
+    """The ``[sweep]`` table as written in a sweep file (see the module docstring).
+
+    The bounds are those beyond which no case is meaningful: a push of 5 m/s is 15 times the slip
+    limit of Eq 24, and runs of hours would be allocated by mistake.
+    """
+
+    SECTION = "sweep"
+
+    scenario: str = spec(
+        "recover",
+        doc="what each case runs: 'recover' (closed loop), 'pendulum' (reduced model) or a registered name",
+    )
+    params: str | None = spec(None, doc="parameter file, relative to the sweep file (none: the defaults)")
+    peak_velocity_mps: tuple[float, ...] = spec(
+        (-0.05, -0.1, -0.15, -0.2, -0.3),
+        unit="m/s",
+        doc="peak fluid velocity of the push",
+        low=-5.0,
+        high=5.0,
+    )
+    duration_s: tuple[float, ...] = spec(
+        (0.5, 1.0, 2.0), unit="s", doc="duration of the push", low=0.0, low_open=True, high=600.0
+    )
+    added_mass_scale: tuple[float, ...] = spec(
+        (1.0,), doc="controller's believed m' / true m' (0: it believes in no added mass)", low=0.0, high=10.0
+    )
+    damping_scale: tuple[float, ...] = spec(
+        (1.0,), doc="controller's believed X_u, X_u|u| / true ones (0: no damping)", low=0.0, high=10.0
+    )
+    buoyancy_scale: tuple[float, ...] = spec(
+        (1.0,), doc="controller's believed lambda / true lambda", low=0.0, low_open=True, high=10.0
+    )
+    reaction: tuple[bool, ...] = spec((True,), doc="reaction step (Eq 14) on or off")
+    seeds: int = spec(1, doc="repetitions with different sensor-noise seeds", low=1, high=MAX_SEEDS)
+    duration_after_s: float = spec(
+        8.0, unit="s", doc="simulated time after the push ends", low=0.0, high=MAX_DURATION_AFTER_S
+    )
+
+    def check(self) -> None:
+        from .scenarios import scenario_names  # the registry imports this module
+
+        if self.scenario not in scenario_names():
+            raise ParameterError(
+                "sweep.scenario", self.scenario, "must be one of " + ", ".join(map(repr, scenario_names()))
+            )
+        if self.params == "":
+            raise ParameterError("sweep.params", self.params, "must be the path of a TOML parameter file")
+        n_cases = self.seeds
+        for name in AXES:
+            values = getattr(self, name)
+            if not values:
+                raise ParameterError(
+                    f"sweep.{name}", [], "must be a non-empty list (an empty axis has no case)"
+                )
+            if len(set(values)) != len(values):
+                raise ParameterError(f"sweep.{name}", list(values), "values must be distinct")
+            n_cases *= len(values)
+        if n_cases > MAX_CASES:
+            raise ParameterError("sweep", n_cases, f"the grid has {n_cases} cases; at most {MAX_CASES}")
+
+
+@section
+class SweepFile(Section):
+    """A sweep file: one ``[sweep]`` table."""
+
+    sweep: SweepTable = dataclasses.field(default_factory=SweepTable)
+
+
+#: Default value of every key of ``[sweep]`` (the example grid of the sweep specification).
+DEFAULTS: dict[str, Any] = {
+    f.name: list(f.default) if isinstance(f.default, tuple) else f.default
+    for f in dataclasses.fields(SweepTable)
+}
+
+KNOWN_KEYS: tuple[str, ...] = tuple(DEFAULTS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,7 +152,7 @@ class SweepConfig:
     def n_cases(self) -> int:
         """Number of cases of the grid (product of the axis lengths times ``seeds``)."""
         n = self.seeds
-        for name in (*FLOAT_AXES, "reaction"):
+        for name in AXES:
             n *= len(getattr(self, name))
         return n
 
@@ -107,7 +165,7 @@ class SweepConfig:
     def to_dict(self) -> dict[str, Any]:
         """The sweep as plain JSON types (axes, scenario, parameter digest and values)."""
         out: dict[str, Any] = {"scenario": self.scenario}
-        for name in (*FLOAT_AXES, "reaction"):
+        for name in AXES:
             out[name] = list(getattr(self, name))
         out["seeds"] = self.seeds
         out["duration_after_s"] = self.duration_after_s
@@ -115,46 +173,6 @@ class SweepConfig:
         out["params_digest"] = self.params_digest
         out["params"] = self.params.to_dict()
         return out
-
-
-def _float_axis(key: str, value: Any) -> tuple[float, ...]:
-    rng = FLOAT_AXES[key]
-    valid = "must be a non-empty list of distinct numbers" + (
-        "" if rng is None else f" {'>' if rng[1] else '>='} {rng[0]:g}"
-    )
-    if not isinstance(value, list):
-        raise ParameterError(f"sweep.{key}", value, valid)
-    if not value:
-        raise ParameterError(f"sweep.{key}", value, "must be a non-empty list (an empty axis has no case)")
-    out: list[float] = []
-    for i, item in enumerate(value):
-        if isinstance(item, bool) or not isinstance(item, (int, float)):
-            raise ParameterError(f"sweep.{key}[{i}]", item, "must be a number")
-        x = float(item)
-        if not math.isfinite(x):
-            raise ParameterError(f"sweep.{key}[{i}]", item, "must be finite")
-        if rng is not None and (x < rng[0] or (rng[1] and x == rng[0])):
-            raise ParameterError(f"sweep.{key}[{i}]", item, valid)
-        limit = AXIS_MAGNITUDE_LIMIT[key]
-        if abs(x) > limit:
-            raise ParameterError(f"sweep.{key}[{i}]", item, f"must be at most {limit:g} in magnitude")
-        out.append(x)
-    if len(set(out)) != len(out):
-        raise ParameterError(f"sweep.{key}", value, "values must be distinct")
-    return tuple(out)
-
-
-def _bool_axis(key: str, value: Any) -> tuple[bool, ...]:
-    if not isinstance(value, list):
-        raise ParameterError(f"sweep.{key}", value, "must be a non-empty list of true/false")
-    if not value:
-        raise ParameterError(f"sweep.{key}", value, "must be a non-empty list (an empty axis has no case)")
-    for i, item in enumerate(value):
-        if not isinstance(item, bool):
-            raise ParameterError(f"sweep.{key}[{i}]", item, "must be true or false")
-    if len(set(value)) != len(value):
-        raise ParameterError(f"sweep.{key}", value, "values must be distinct")
-    return tuple(value)
 
 
 def config_from_mapping(data: Mapping[str, Any], base_dir: str | Path | None = None) -> SweepConfig:
@@ -165,68 +183,30 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: str | Path | None = N
     for key in data:
         if key != "sweep":
             raise ParameterError(key, data[key], "unknown table (a sweep file has one table, [sweep])")
-    table = data.get("sweep", {})
-    if not isinstance(table, Mapping):
-        raise ParameterError("sweep", table, "must be a table")
-    for key, value in table.items():
-        if key not in DEFAULTS:
-            raise ParameterError(f"sweep.{key}", value, f"unknown key (known keys: {', '.join(KNOWN_KEYS)})")
-    merged = {**DEFAULTS, **table}
+    table = SweepFile.from_mapping(data).sweep
 
-    from .scenarios import scenario_names  # the registry imports this module
-
-    scenario = merged["scenario"]
-    if not isinstance(scenario, str) or scenario not in scenario_names():
-        raise ParameterError(
-            "sweep.scenario", scenario, "must be one of " + ", ".join(map(repr, scenario_names()))
-        )
-
-    seeds = merged["seeds"]
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= MAX_SEEDS:
-        raise ParameterError("sweep.seeds", seeds, f"must be an integer in [1, {MAX_SEEDS}]")
-
-    after = merged["duration_after_s"]
-    if (
-        isinstance(after, bool)
-        or not isinstance(after, (int, float))
-        or not math.isfinite(after)
-        or not 0 <= after <= MAX_DURATION_AFTER_S
-    ):
-        raise ParameterError(
-            "sweep.duration_after_s", after, f"must be a number in [0, {MAX_DURATION_AFTER_S:g}] (s)"
-        )
-
-    params_path = merged["params"]
     params = Params()
     resolved: str | None = None
-    if params_path is not None:
-        if not isinstance(params_path, str) or not params_path:
-            raise ParameterError("sweep.params", params_path, "must be the path of a TOML parameter file")
-        path = Path(params_path)
+    if table.params is not None:
+        path = Path(table.params)
         if not path.is_absolute() and base_dir is not None:
             path = Path(base_dir) / path
         resolved = str(path)
         params = load_params(path)
 
-    axes: dict[str, Any] = {key: _float_axis(key, merged[key]) for key in FLOAT_AXES}
     lam = params.body.buoyancy_factor
-    for i, scale in enumerate(axes["buoyancy_scale"]):
+    for i, scale in enumerate(table.buoyancy_scale):
         if lam * scale > 1.0:  # a believed 1 - rho/rho_body above 1 is impossible
             raise ParameterError(
                 f"sweep.buoyancy_scale[{i}]",
                 scale,
                 f"must be <= {1.0 / lam:.4g}: the believed buoyancy factor (true {lam:g}) cannot exceed 1",
             )
-    n_cases = seeds
-    for key in (*FLOAT_AXES, "reaction"):
-        n_cases *= len(axes[key]) if key in axes else len(merged["reaction"])
-    if n_cases > MAX_CASES:
-        raise ParameterError("sweep", n_cases, f"the grid has {n_cases} cases; at most {MAX_CASES}")
+    axes = {name: getattr(table, name) for name in AXES}
     return SweepConfig(
-        scenario=scenario,
-        reaction=_bool_axis("reaction", merged["reaction"]),
-        seeds=seeds,
-        duration_after_s=float(after),
+        scenario=table.scenario,
+        seeds=table.seeds,
+        duration_after_s=table.duration_after_s,
         params=params,
         params_path=resolved,
         **axes,
@@ -240,4 +220,4 @@ def load_sweep_config(path: str | Path) -> SweepConfig:
 
 def axis_values(config: SweepConfig) -> dict[str, Sequence[Any]]:
     """The axes of the grid in their fixed order (the order of the case table's columns)."""
-    return {name: getattr(config, name) for name in (*FLOAT_AXES, "reaction")}
+    return {name: getattr(config, name) for name in AXES}
