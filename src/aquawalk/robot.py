@@ -24,12 +24,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import ParameterError
+
+# the actuator and joint order (valve commands, encoders, logs) is defined with the seam
+from .interface.command import ACTUATOR_NAMES as ACTUATOR_NAMES
 from .params import Params
 
 FloatArray = NDArray[np.float64]
-
-#: Actuator and joint order used everywhere (valve commands, encoders, logs).
-ACTUATOR_NAMES: tuple[str, str, str, str] = ("Q1", "Q2", "L1", "L2")
 
 
 def foot_position(angle_rad: float, length_m: float) -> tuple[float, float]:

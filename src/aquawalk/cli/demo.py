@@ -8,31 +8,20 @@ step, so an interrupted demo keeps what it had finished.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..analysis import PAPER_VALUES, analyze, plot_analysis
-from ..params import Params
 from ..planning.pipeline import plan_reaction, plan_walk
 from ..planning.plot import plot_plan
 from ..report import Report
 from ..sim.current import CurrentField, paper_pushes
 from .common import add_params_argument, ensure_out_dir, params_from_args, write_json
+from .demo_context import DemoContext
 from .demo_experiments import ablation_step, recover_step, walk_step
-
-
-@dataclasses.dataclass
-class DemoContext:
-    out_dir: Path
-    params: Params
-    report: Report
-    summary: dict[str, Any]
-    video: bool = True
 
 
 def analysis_step(ctx: DemoContext) -> None:

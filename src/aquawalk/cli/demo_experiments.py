@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from ..experiments.ablation import run_ablation
 from ..experiments.plots import plot_actuators, plot_com_feet, plot_fluid_velocity, plot_uzmp_aux
 from ..experiments.recover import run_recover, with_default_pushes
 from ..experiments.video import VideoError, render_video
 from ..experiments.walk import run_walk
-
-if TYPE_CHECKING:
-    from .demo import DemoContext
+from .demo_context import DemoContext
 
 #: The paper's own numbers, for the tables (Sections 3.1-3.2, Figs 24-25).
 PAPER_WALK_SPEED_MPS = 0.02

@@ -16,9 +16,9 @@ Every period (``[control] period_s``) the controller
    distributing the ground force inside the friction cone (Eq 16-18);
 6. closes the PI + dynamic-compensation loop of each actuator (Fig 6).
 
-It reads only :class:`~aquawalk.sim.simulator.Readings` — the prototype's sensors — so the same
-object could drive the real robot's loop. Its model of the robot comes from the parameters it
-is given (the *believed* parameters), never from the plant.
+It reads only :class:`~aquawalk.interface.Readings` — the prototype's sensors — so the same
+object can be driven by the twin, by the network bridge or by a real robot's loop. Its model
+of the robot comes from the parameters it is given (the *believed* parameters), never from the plant.
 """
 
 from __future__ import annotations
@@ -30,13 +30,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ..interface import Readings
 from ..params import Params
 from ..planning.factory import make_planner, method_dt
 from ..planning.gait import Gait
 from ..planning.planner import planner_pendulum
 from ..planning.reaction import ReactionDetector, reaction_steps
 from ..robot import actuator_constants, standing_leg_length
-from ..sim.simulator import Readings
 from .inverse_dynamics import InverseDynamics
 from .legs import LegKinematics
 from .pi import PiCompensator

@@ -8,6 +8,16 @@ import numpy as np
 
 from ..robot import ACTUATOR_NAMES
 from .runner import RunLog, RunResult
+from .smoothing import smoothed
+
+__all__ = [
+    "joint_rms_error",
+    "run_summary",
+    "smoothed",
+    "touchdowns",
+    "uzmp_inside_support_fraction",
+    "uzmp_rms_error",
+]
 
 
 def joint_rms_error(log: RunLog) -> dict[str, float]:
@@ -40,16 +50,6 @@ def touchdowns(log: RunLog) -> int:
         # from the second period on: the first readings after a reset carry no contact force yet
         n += int(np.count_nonzero(s[2:] & ~s[1:-1]))
     return n
-
-
-def smoothed(values: np.ndarray, window: int) -> np.ndarray:
-    """Centred moving average over ``window`` samples (edges use the samples available)."""
-    if window <= 1:
-        return values.copy()
-    k = np.ones(window) / window
-    num = np.convolve(values, k, mode="same")
-    den = np.convolve(np.ones_like(values), k, mode="same")
-    return np.asarray(num / den)
 
 
 def run_summary(run: RunResult) -> dict[str, object]:

@@ -1,6 +1,6 @@
 """Closed-loop runs: the controller on the MuJoCo twin, with outcome detection and a log.
 
-The controller sees only the simulator's :class:`~aquawalk.sim.simulator.Readings`; this
+The controller sees only the simulator's :class:`~aquawalk.interface.Readings`; this
 module, which judges the run, reads the plant's state directly (it is the experimenter's view).
 
 What failing means on this robot (the boom holds the trunk's pitch, so it cannot tip over):
@@ -30,10 +30,12 @@ from numpy.typing import NDArray
 
 from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingController
 from ..errors import ParameterError, SimulationError, WorkspaceError
+from ..interface import Readings
 from ..params import Params
 from ..planning.gait import Gait
 from ..robot import ACTUATOR_NAMES, actuator_constants
-from ..sim.simulator import Readings, Simulator
+from ..sim.simulator import Simulator
+from .smoothing import smoothed
 
 FloatArray = NDArray[np.float64]
 
@@ -251,8 +253,6 @@ UZMP_ACCEL_WINDOW_S = 0.05
 
 
 def _smooth_uzmp(data: FloatArray, uzmp: _TrunkUzmp, period_s: float) -> None:
-    from .metrics import smoothed
-
     if data.shape[0] < 3:
         return
     i = TRUTH_COLUMNS.index

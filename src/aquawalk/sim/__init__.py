@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from ..interface import Readings
 from .current import CurrentField
+from .log import LOG_COLUMNS, SimLog
 from .model import JOINT_NAMES, compile_model, robot_xml, scene_xml, write_model
-from .simulator import LOG_COLUMNS, STATE_KEYS, Readings, SimLog, Simulator, Truth
+from .simulator import STATE_KEYS, Simulator
+from .truth import Truth
 
 __all__ = [
     "JOINT_NAMES",

@@ -1,30 +1,31 @@
 """The simulator: the MuJoCo twin stepped with valve commands, returning sensor readings.
 
-A controller sees only :class:`Readings` (what the prototype's sensors give, with noise); the
-:meth:`Simulator.truth` and :attr:`Simulator.log` are for logging and evaluation. Order of the
-four actuators everywhere: ``Q1, Q2, L1, L2`` (:data:`aquawalk.robot.ACTUATOR_NAMES`).
+A controller sees only :class:`~aquawalk.interface.Readings` (what the prototype's sensors give,
+with noise); the :meth:`Simulator.truth` and :attr:`Simulator.log` are for logging and
+evaluation. Order of the four actuators everywhere: ``Q1, Q2, L1, L2``
+(:data:`aquawalk.interface.ACTUATOR_NAMES`).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from collections.abc import Callable, Mapping
-from pathlib import Path
-from typing import Any, Self
+from collections.abc import Mapping
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, SimulationError
+from ..interface import Readings
 from ..params import Params
-from ..robot import ACTUATOR_NAMES, actuator_constants, check_robot, mass_properties, standing_leg_length
+from ..robot import actuator_constants, check_robot, mass_properties, standing_leg_length
 from ._buffers import bool_view, float_view
 from .current import CurrentField
 from .hydrodynamics import FluidForces
+from .log import LOG_COLUMNS, SimLog
 from .model import JOINT_NAMES, compile_model
 from .sensors import FluidVelocitySensor, NoiseBank
+from .truth import Truth
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -35,248 +36,6 @@ STATE_KEYS: tuple[str, ...] = JOINT_NAMES + tuple(f"{n}d" for n in JOINT_NAMES)
 #: Trunk excursion (m) and speed (m/s) beyond which the run is declared diverged.
 DIVERGENCE_POSITION_M = 100.0
 DIVERGENCE_SPEED_MPS = 50.0
-
-#: Columns of :class:`SimLog`, in order.
-LOG_COLUMNS: tuple[str, ...] = (
-    "t",
-    "x",
-    "z",
-    "xd",
-    "zd",
-    *ACTUATOR_NAMES,
-    *(f"{n}d" for n in ACTUATOR_NAMES),
-    *(f"force_{n}" for n in ACTUATOR_NAMES),
-    "touch_1_heel",
-    "touch_1_toe",
-    "touch_2_heel",
-    "touch_2_toe",
-    *(f"valve_{n}" for n in ACTUATOR_NAMES),
-    *(f"spool_{n}" for n in ACTUATOR_NAMES),
-    "current_x",
-    "current_y",
-    "current_z",
-    "sensed_fluid_x",
-    "sensed_fluid_y",
-    "sensed_fluid_z",
-    "trunk_fluid_force_x",
-    "trunk_fluid_force_z",
-)
-
-
-class Readings:
-    """What the controller may see (the prototype's sensors, Fig 9), SI units.
-
-    - ``t``: time, s.
-    - ``imu_accel`` (3,): trunk accelerometer, specific force ``a - g`` in world axes (x, y, z),
-      m/s^2; at rest ``(0, 0, +g)``.
-    - ``imu_velocity`` (2,): trunk velocity estimate (x, z), m/s.
-    - ``joint_position`` (4,): encoders ``Q1, Q2`` (rad, leg IMUs) and ``L1, L2`` (m, flex sensors).
-    - ``leg_angle`` (2,), ``leg_length`` (2,): views of ``joint_position[0:2]`` and ``[2:4]``.
-    - ``joint_velocity`` (4,): ``Q1d, Q2d`` (rad/s), ``L1d, L2d`` (m/s).
-    - ``contacts`` (2, 2) bool: ``[foot 1|2, heel|toe]`` switches.
-    - ``fluid_velocity`` (3,): fluid velocity relative to the trunk from the Fig 11 sensor, m/s.
-
-    The simulator's in-place readings (``copy_readings=False``) are filled lazily: a step only
-    marks them stale, and the first read of any field fills all of them from that step's sensor
-    values and noise (the values an immediate fill would give). An array taken from a field is
-    therefore refreshed when a field is next read, not at the step itself.
-    """
-
-    __slots__ = (
-        "_contacts",
-        "_fluid_velocity",
-        "_imu_accel",
-        "_imu_velocity",
-        "_joint_position",
-        "_joint_velocity",
-        "_refresh",
-        "_t",
-    )
-
-    def __init__(
-        self,
-        t: float,
-        imu_accel: FloatArray,
-        imu_velocity: FloatArray,
-        joint_position: FloatArray,
-        joint_velocity: FloatArray,
-        contacts: BoolArray,
-        fluid_velocity: FloatArray,
-    ) -> None:
-        self._t = t
-        self._imu_accel = imu_accel
-        self._imu_velocity = imu_velocity
-        self._joint_position = joint_position
-        self._joint_velocity = joint_velocity
-        self._contacts = contacts
-        self._fluid_velocity = fluid_velocity
-        #: called (once) before the next read when the values are stale; None when up to date
-        self._refresh: Callable[[], None] | None = None
-
-    @property
-    def t(self) -> float:
-        if self._refresh is not None:
-            self._refresh()
-        return self._t
-
-    @property
-    def imu_accel(self) -> FloatArray:
-        if self._refresh is not None:
-            self._refresh()
-        return self._imu_accel
-
-    @property
-    def imu_velocity(self) -> FloatArray:
-        if self._refresh is not None:
-            self._refresh()
-        return self._imu_velocity
-
-    @property
-    def joint_position(self) -> FloatArray:
-        if self._refresh is not None:
-            self._refresh()
-        return self._joint_position
-
-    @property
-    def joint_velocity(self) -> FloatArray:
-        if self._refresh is not None:
-            self._refresh()
-        return self._joint_velocity
-
-    @property
-    def contacts(self) -> BoolArray:
-        if self._refresh is not None:
-            self._refresh()
-        return self._contacts
-
-    @property
-    def fluid_velocity(self) -> FloatArray:
-        if self._refresh is not None:
-            self._refresh()
-        return self._fluid_velocity
-
-    @property
-    def leg_angle(self) -> FloatArray:
-        return self.joint_position[0:2]
-
-    @property
-    def leg_length(self) -> FloatArray:
-        return self.joint_position[2:4]
-
-    @classmethod
-    def empty(cls) -> Self:
-        return cls(
-            t=0.0,
-            imu_accel=np.zeros(3),
-            imu_velocity=np.zeros(2),
-            joint_position=np.zeros(4),
-            joint_velocity=np.zeros(4),
-            contacts=np.zeros((2, 2), dtype=bool),
-            fluid_velocity=np.zeros(3),
-        )
-
-    def copy(self) -> Self:
-        """A detached copy (filled first if stale)."""
-        if self._refresh is not None:
-            self._refresh()
-        return type(self)(
-            t=self._t,
-            imu_accel=self._imu_accel.copy(),
-            imu_velocity=self._imu_velocity.copy(),
-            joint_position=self._joint_position.copy(),
-            joint_velocity=self._joint_velocity.copy(),
-            contacts=self._contacts.copy(),
-            fluid_velocity=self._fluid_velocity.copy(),
-        )
-
-    def __repr__(self) -> str:
-        return (
-            f"Readings(t={self.t!r}, imu_accel={self.imu_accel!r}, imu_velocity={self.imu_velocity!r}, "
-            f"joint_position={self.joint_position!r}, joint_velocity={self.joint_velocity!r}, "
-            f"contacts={self.contacts!r}, fluid_velocity={self.fluid_velocity!r})"
-        )
-
-
-@dataclasses.dataclass(frozen=True)
-class Truth:
-    """Ground truth for logging and evaluation (never for the controller), SI units, world frame.
-
-    ``trunk_*`` (2,) are (x, z) of the trunk's centre of mass; ``joint_*`` (4,) are
-    ``Q1, Q2, L1, L2``; ``foot_position`` (2, 2) is the sole (ankle point) ``[foot, (x, z)]``;
-    ``contact_force`` (2, 2) the floor's force on each foot ``[foot, (fx, fz)]``, N;
-    ``current_*`` (3,) the fluid velocity/acceleration; ``actuator_force`` (4,) the cylinder
-    forces, N; ``valve_spool`` (4,) the spool states in [-1, 1]; ``trunk_fluid_force`` (2,) the
-    hydrodynamic force on the trunk alone, N; ``sensor_deflection`` (3,) the Fig 11 sphere, m.
-    """
-
-    t: float
-    trunk_position: FloatArray
-    trunk_velocity: FloatArray
-    trunk_acceleration: FloatArray
-    joint_position: FloatArray
-    joint_velocity: FloatArray
-    foot_position: FloatArray
-    contact_force: FloatArray
-    current_velocity: FloatArray
-    current_acceleration: FloatArray
-    actuator_force: FloatArray
-    valve_spool: FloatArray
-    trunk_fluid_force: FloatArray
-    sensor_deflection: FloatArray
-    mechanical_energy_j: float
-
-
-class SimLog:
-    """Named columns (:data:`LOG_COLUMNS`), preallocated, grown in chunks only if it fills up."""
-
-    def __init__(self, capacity: int, columns: tuple[str, ...] = LOG_COLUMNS) -> None:
-        self.columns = columns
-        self.index = {name: i for i, name in enumerate(columns)}
-        self._data: FloatArray = np.full((max(int(capacity), 1), len(columns)), np.nan)
-        self.n = 0
-
-    def clear(self) -> None:
-        self.n = 0
-
-    def next_row(self) -> FloatArray:
-        if self.n >= self._data.shape[0]:
-            grown = np.full((2 * self._data.shape[0], self._data.shape[1]), np.nan)
-            grown[: self.n] = self._data[: self.n]
-            self._data = grown
-        row: FloatArray = self._data[self.n]
-        self.n += 1
-        return row
-
-    @property
-    def data(self) -> FloatArray:
-        """The filled rows, shape (n, n_columns) (a view)."""
-        return self._data[: self.n]
-
-    def __getitem__(self, name: str) -> FloatArray:
-        try:
-            return self._data[: self.n, self.index[name]]
-        except KeyError:
-            raise KeyError(f"no log column {name!r} (columns: {', '.join(self.columns)})") from None
-
-    def __len__(self) -> int:
-        return self.n
-
-    def to_frame(self) -> Any:
-        import pandas as pd
-
-        return pd.DataFrame(self.data.copy(), columns=list(self.columns))
-
-    def to_csv(self, path: str | Path) -> Path:
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        self.to_frame().to_csv(p, index=False)
-        return p
-
-    def to_parquet(self, path: str | Path) -> Path:
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        self.to_frame().to_parquet(p, index=False)
-        return p
 
 
 def _check_substeps(substeps: object) -> None:
@@ -354,12 +113,15 @@ class Simulator:
         self._readings = Readings.empty()
         r = self._readings
         # memoryviews of the readings' own arrays: element writes of plain floats, no temporaries
-        self._mv_accel = float_view(r._imu_accel)
-        self._mv_velocity = float_view(r._imu_velocity)
-        self._mv_position = float_view(r._joint_position)
-        self._mv_joint_velocity = float_view(r._joint_velocity)
-        self._mv_contacts = bool_view(r._contacts)
-        self._mv_fluid = float_view(r._fluid_velocity)
+        lay = r.layout
+        self._r_values = vals = r.storage()
+        self._r_t = lay["t"].index
+        self._mv_accel = float_view(vals[lay["imu_accel"].index])
+        self._mv_velocity = float_view(vals[lay["imu_velocity"].index])
+        self._mv_position = float_view(vals[lay["joint_position"].index])
+        self._mv_joint_velocity = float_view(vals[lay["joint_velocity"].index])
+        self._mv_contacts = bool_view(vals[lay["contacts"].index])
+        self._mv_fluid = float_view(vals[lay["fluid_velocity"].index])
         self._fill = self._fill_readings  # bound once
         self._noise_k = 0
         assert (
@@ -543,7 +305,7 @@ class Simulator:
                 1.0 / math.sqrt(substeps),
             )
         r = self._readings
-        r._refresh = self._fill
+        r.mark_stale(self._fill)
         every = self.log_every
         if every and before // every != self._step_count // every:
             self._log_row()
@@ -568,9 +330,8 @@ class Simulator:
 
     def _fill_readings(self) -> None:
         """Fill :attr:`_readings` from the last step's sensor data, velocities and noise row."""
-        r = self._readings
-        r._refresh = None
-        r._t = self.data.time
+        self._readings.mark_stale(None)
+        self._r_values[self._r_t] = self.data.time
         sd = self._sd.tolist()
         nz = self.noise.block_array[self._noise_k].tolist()
         qv = self._qvel.tolist()
@@ -684,3 +445,15 @@ class Simulator:
             sensor_deflection=self.sensor.s,
             mechanical_energy_j=self.mechanical_energy(),
         )
+
+
+__all__ = [
+    "DIVERGENCE_POSITION_M",
+    "DIVERGENCE_SPEED_MPS",
+    "LOG_COLUMNS",
+    "STATE_KEYS",
+    "Readings",
+    "SimLog",
+    "Simulator",
+    "Truth",
+]

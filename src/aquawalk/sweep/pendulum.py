@@ -66,7 +66,7 @@ from ..errors import ParameterError, SimulationError
 from ..files import write_columns_csv
 from ..hydro import UnderwaterPendulum
 from ..params import Params
-from .cases import Case
+from .case import Case
 
 FloatArray = NDArray[np.float64]
 

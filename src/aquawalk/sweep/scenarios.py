@@ -30,7 +30,7 @@ from typing import Any
 
 from ..errors import AquawalkError
 from ..params import Params
-from .cases import Case
+from .case import Case
 from .pendulum import run_pendulum_case
 
 ScenarioFn = Callable[[Case, Params], dict[str, Any]]

@@ -1,0 +1,157 @@
+"""What the controller may see: :class:`Readings`, whose class body is the readings' layout table.
+
+To add a sensor, add one row (a field) to the class body below, and fill it where readings are
+made (the twin's sensor code in :mod:`aquawalk.sim.simulator`, or your robot's loop). Its
+name, shape, unit and valid range then reach :data:`READINGS_LAYOUT`, the network protocol
+(:mod:`aquawalk.bridge`) and ``docs/protocol.md`` (a test checks the document against this table).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, ClassVar, Self
+
+import numpy as np
+
+from .command import ACTUATOR_NAMES
+from .layout import BoolArray, Field, FloatArray, Layout, flags, scalar, vector
+
+#: upper bound of a reading's time (s): 11.6 days, beyond any run (the runs' limit is 24 h)
+MAX_TIME_S = 1.0e6
+
+
+class Readings:
+    """What the controller may see (the prototype's sensors, Fig 9), SI units.
+
+    - ``t``: time, s.
+    - ``imu_accel`` (3,): trunk accelerometer, specific force ``a - g`` in world axes (x, y, z),
+      m/s^2; at rest ``(0, 0, +g)``.
+    - ``imu_velocity`` (2,): trunk velocity estimate (x, z), m/s.
+    - ``joint_position`` (4,): encoders ``Q1, Q2`` (rad, leg IMUs) and ``L1, L2`` (m, flex sensors).
+    - ``leg_angle`` (2,), ``leg_length`` (2,): views of ``joint_position[0:2]`` and ``[2:4]``.
+    - ``joint_velocity`` (4,): ``Q1d, Q2d`` (rad/s), ``L1d, L2d`` (m/s).
+    - ``contacts`` (2, 2) bool: ``[foot 1|2, heel|toe]`` switches.
+    - ``fluid_velocity`` (3,): fluid velocity relative to the trunk from the Fig 11 sensor, m/s.
+
+    Construct with every field by keyword (or positionally in table order). A producer that
+    fills readings in place (the simulator) sets :attr:`stale` to a callable: the first read of
+    any field then calls it once (lazy fill), so an array taken from a field is refreshed when
+    a field is next read, not when the producer marks it stale.
+    """
+
+    __slots__ = ("_refresh", "_values")
+
+    # ---- the layout table: one row per field (name, shape, type, unit, valid range, meaning)
+    t = scalar("s", 0.0, MAX_TIME_S, "time of the readings (since the reset)")
+    imu_accel = vector(
+        3,
+        "m/s^2",
+        -200.0,
+        200.0,
+        "trunk accelerometer: specific force a - g, world axes; (0, 0, +g) at rest",
+        elements=("imu_accel_x", "imu_accel_y", "imu_accel_z"),
+    )
+    imu_velocity = vector(
+        2, "m/s", -50.0, 50.0, "trunk velocity estimate (x, z)", elements=("imu_velocity_x", "imu_velocity_z")
+    )
+    joint_position = vector(
+        4,
+        ("rad", "rad", "m", "m"),
+        (-math.pi, -math.pi, 0.0, 0.0),
+        (math.pi, math.pi, 10.0, 10.0),
+        "encoders: leg angles Q1, Q2 from the downward vertical; leg lengths L1, L2 hip to sole",
+        elements=ACTUATOR_NAMES,
+    )
+    joint_velocity = vector(
+        4,
+        ("rad/s", "rad/s", "m/s", "m/s"),
+        (-100.0, -100.0, -50.0, -50.0),
+        (100.0, 100.0, 50.0, 50.0),
+        "joint rates Q1d, Q2d, L1d, L2d",
+        elements=tuple(f"{n}d" for n in ACTUATOR_NAMES),
+    )
+    contacts = flags(
+        (2, 2),
+        "contact switches [foot 1|2, heel|toe]",
+        elements=("foot1_heel", "foot1_toe", "foot2_heel", "foot2_toe"),
+    )
+    fluid_velocity = vector(
+        3,
+        "m/s",
+        -50.0,
+        50.0,
+        "fluid velocity relative to the trunk (Fig 11 sensor), world axes",
+        elements=("fluid_velocity_x", "fluid_velocity_y", "fluid_velocity_z"),
+    )
+    # ---- end of the table
+
+    #: the table above, in order (filled in below the class)
+    layout: ClassVar[Layout]
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        fields = self.layout.fields
+        if len(args) > len(fields):
+            raise TypeError(f"Readings takes at most {len(fields)} positional fields")
+        values: list[Any] = list(args)
+        for f in fields[len(args) :]:
+            try:
+                values.append(kwargs.pop(f.name))
+            except KeyError:
+                raise TypeError(f"Readings: missing field {f.name!r}") from None
+        if kwargs:
+            raise TypeError(f"Readings: unknown field(s) {', '.join(map(repr, kwargs))}")
+        self._values = values
+        #: called (once) before the next read when the values are stale; None when up to date
+        self._refresh: Callable[[], None] | None = None
+
+    @property
+    def leg_angle(self) -> FloatArray:
+        return self.joint_position[0:2]
+
+    @property
+    def leg_length(self) -> FloatArray:
+        return self.joint_position[2:4]
+
+    # ---- for producers that fill readings in place
+    def storage(self) -> list[Any]:
+        """The value list itself, in table order (no refresh): a producer writes into it (floats
+        by item, arrays in place) and then marks the readings stale with :meth:`mark_stale`."""
+        return self._values
+
+    def mark_stale(self, refresh: Callable[[], None] | None) -> None:
+        """Make the next read of any field call ``refresh`` first (None: the values are current)."""
+        self._refresh = refresh
+
+    # ---- construction and copies
+    @classmethod
+    def empty(cls) -> Self:
+        """All zeros (and no contact)."""
+        return cls(*(f.empty() for f in cls.layout.fields))
+
+    def copy(self) -> Self:
+        """A detached copy (filled first if stale)."""
+        if self._refresh is not None:
+            self._refresh()
+        return type(self)(*(v.copy() if isinstance(v, np.ndarray) else v for v in self._values))
+
+    def as_dict(self) -> dict[str, Any]:
+        """Field name -> value (the arrays themselves, not copies)."""
+        if self._refresh is not None:
+            self._refresh()
+        return dict(zip(self.layout.names, self._values, strict=True))
+
+    def __repr__(self) -> str:
+        body = ", ".join(f"{k}={v!r}" for k, v in self.as_dict().items())
+        return f"{type(self).__name__}({body})"
+
+
+def _table(cls: type) -> Layout:
+    return Layout("readings", [v for v in vars(cls).values() if isinstance(v, Field)])
+
+
+#: the readings' layout table (the fields of :class:`Readings`, in order)
+READINGS_LAYOUT: Layout = _table(Readings)
+Readings.layout = READINGS_LAYOUT
+
+__all__ = ["MAX_TIME_S", "READINGS_LAYOUT", "BoolArray", "FloatArray", "Readings"]

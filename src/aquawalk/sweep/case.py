@@ -1,0 +1,60 @@
+"""One case of a sweep: its inputs and its stable ``case_id``.
+
+``case_id`` is the first 16 hex digits of the SHA-256 of the case's inputs written as
+canonical JSON (sorted keys, floats by ``repr``), so the same inputs give the same id on every
+run and every machine. The inputs include the scenario name and a digest of the full parameter
+set: changing the robot's constants changes every id.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from typing import Any
+
+#: Input columns of a case, in table order (``case_id`` comes first in the stored rows).
+INPUT_COLUMNS: tuple[str, ...] = (
+    "scenario",
+    "peak_velocity_mps",
+    "duration_s",
+    "added_mass_scale",
+    "damping_scale",
+    "buoyancy_scale",
+    "reaction",
+    "seed",
+    "duration_after_s",
+    "params_digest",
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    """One push on one believed model: the inputs a scenario function receives.
+
+    ``peak_velocity_mps`` is the signed peak fluid velocity along x (negative: water along -x),
+    ``duration_s`` the length of the push, the three ``*_scale`` the controller's believed
+    parameter over the true one, ``reaction`` whether the reaction step (Eq 14) is on,
+    ``seed`` the sensor-noise seed and ``duration_after_s`` the time simulated after the push.
+    """
+
+    scenario: str
+    peak_velocity_mps: float
+    duration_s: float
+    added_mass_scale: float
+    damping_scale: float
+    buoyancy_scale: float
+    reaction: bool
+    seed: int
+    duration_after_s: float
+    params_digest: str
+
+    def inputs(self) -> dict[str, Any]:
+        """The inputs as a plain dict in :data:`INPUT_COLUMNS` order."""
+        return {name: getattr(self, name) for name in INPUT_COLUMNS}
+
+    @property
+    def case_id(self) -> str:
+        """Stable id: a hash of :meth:`inputs` (the same across runs and machines)."""
+        text = json.dumps(self.inputs(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
