@@ -35,7 +35,7 @@ def test_plan_default_gait(method: str, tmp_path: Path, capsys: pytest.CaptureFi
     assert set(summary) == KEYS
     assert summary["method"] == method
     frame = pd.read_csv(tmp_path / "plan.csv")
-    for c in ("t,x,xd,xdd,uzmp,uzmp_ref,foot_left_x,foot_left_z,foot_right_x,foot_right_z").split(","):
+    for c in ("t,x,xd,xdd,uzmp,uzmp_ref,foot_1_x,foot_1_z,foot_2_x,foot_2_z").split(","):
         assert c in frame.columns
     assert len(frame) == summary["n_samples"]
     assert summary["max_abs_uzmp_error_m"] < 0.02

@@ -56,7 +56,7 @@ def test_negative_push_moves_reference_and_com_back_and_steps_back() -> None:
         assert d.uzmp_aux_ref_m < 0
         assert plan.uzmp[-1] == pytest.approx(d.uzmp_aux_ref_m, abs=2e-3)  # the MPC tracks the new reference
         assert plan.x[-1] < -0.1  # the CoM moved back
-        feet = (plan.extra["foot_left_x"][-1], plan.extra["foot_right_x"][-1])
+        feet = (plan.extra["foot_1_x"][-1], plan.extra["foot_2_x"][-1])
         assert min(feet) < -0.1  # a foot stepped back
         lo, hi = plan.extra["support_lower"][-1], plan.extra["support_upper"][-1]
         assert lo <= plan.uzmp_ref[-1] <= hi
@@ -66,4 +66,4 @@ def test_positive_push_steps_forward() -> None:
     t = np.arange(0.0, 8.0, 0.01)
     plan, _ = plan_reaction(Params(), t, 0.15 * np.exp(-(((t - 0.3) / 0.5) ** 2)))
     assert plan.x[-1] > 0.1
-    assert max(plan.extra["foot_left_x"][-1], plan.extra["foot_right_x"][-1]) > 0.1
+    assert max(plan.extra["foot_1_x"][-1], plan.extra["foot_2_x"][-1]) > 0.1

@@ -36,7 +36,7 @@ def touchdowns(log: RunLog) -> int:
     """Number of swings ended by a touch-down (the controller's stance flag rising)."""
     n = 0
     for i in (1, 2):
-        s = log[f"foot{i}_stance"] > 0.5
+        s = log[f"foot_{i}_stance"] > 0.5
         # from the second period on: the first readings after a reset carry no contact force yet
         n += int(np.count_nonzero(s[2:] & ~s[1:-1]))
     return n

@@ -129,7 +129,7 @@ def _step_back(
     for t_lift, foot, _from, _to in steps:
         if not t0 <= t_lift < t1:
             continue
-        x = log[f"foot{foot + 1}_x"]
+        x = log[f"foot_{foot + 1}_x"]
         k0 = int(np.searchsorted(t, t_lift))
         k1 = min(int(np.searchsorted(t, t_lift + swing_s + 0.2)), t.size - 1)
         if k0 < t.size:

@@ -55,14 +55,14 @@ TRUTH_COLUMNS: tuple[str, ...] = (
     "Q2",
     "L1",
     "L2",
-    "foot1_x",
-    "foot1_z",
-    "foot2_x",
-    "foot2_z",
-    "touch1_heel",
-    "touch1_toe",
-    "touch2_heel",
-    "touch2_toe",
+    "foot_1_x",
+    "foot_1_z",
+    "foot_2_x",
+    "foot_2_z",
+    "touch_1_heel",
+    "touch_1_toe",
+    "touch_2_heel",
+    "touch_2_toe",
     "force_Q1",
     "force_Q2",
     "force_L1",
@@ -164,7 +164,7 @@ def run_closed_loop(
     uip = rec.uzmp
     col = rec.col
     force_cols = slice(col["force_Q1"], col["force_L2"] + 1)
-    foot_x_cols = (col["foot1_x"], col["foot2_x"])
+    foot_x_cols = (col["foot_1_x"], col["foot_2_x"])
     fell, reason, message = False, None, None
     t0 = time.perf_counter()
     steps = 0
@@ -320,11 +320,11 @@ class _TruthRecorder:
         for k, (iq, il) in enumerate(self.leg_joints):
             s, co = math.sin(qp[iq]), math.cos(qp[iq])
             ankle_x = qp[0] + qp[il] * s
-            row[c[f"foot{k + 1}_x"]] = ankle_x
-            row[c[f"foot{k + 1}_z"]] = qp[1] + self.hip_z - qp[il] * co
+            row[c[f"foot_{k + 1}_x"]] = ankle_x
+            row[c[f"foot_{k + 1}_z"]] = qp[1] + self.hip_z - qp[il] * co
             heel_x, toe_x = ankle_x - self.heel * co, ankle_x + self.toe * co
             nh, nt = float(sd[self.touch[k][0]]), float(sd[self.touch[k][1]])
-            row[c[f"touch{k + 1}_heel"]], row[c[f"touch{k + 1}_toe"]] = nh, nt
+            row[c[f"touch_{k + 1}_heel"]], row[c[f"touch_{k + 1}_toe"]] = nh, nt
             num += nh * heel_x + nt * toe_x
             den += nh + nt
             if nh + nt > self.threshold:
@@ -343,4 +343,4 @@ class _TruthRecorder:
 
     def foot_load(self, row: FloatArray, k: int) -> float:
         """Normal force (N) on foot ``k`` (0 or 1) recorded in ``row``."""
-        return float(row[self.col[f"touch{k + 1}_heel"]] + row[self.col[f"touch{k + 1}_toe"]])
+        return float(row[self.col[f"touch_{k + 1}_heel"]] + row[self.col[f"touch_{k + 1}_toe"]])

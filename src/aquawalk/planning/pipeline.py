@@ -15,10 +15,10 @@ from .reaction import ReactionResult, detect, reaction_steps
 def _gait_extra(gait: Gait, t: FloatArray) -> tuple[dict[str, FloatArray], FloatArray, FloatArray]:
     g = gait.sample(t)
     extra = {
-        "foot_left_x": g.foot_left_x,
-        "foot_left_z": g.foot_left_z,
-        "foot_right_x": g.foot_right_x,
-        "foot_right_z": g.foot_right_z,
+        "foot_1_x": g.foot_left_x,
+        "foot_1_z": g.foot_left_z,
+        "foot_2_x": g.foot_right_x,
+        "foot_2_z": g.foot_right_z,
         "support_lower": g.support_lower,
         "support_upper": g.support_upper,
     }

@@ -19,10 +19,10 @@ from .planner import FloatArray, Planner
 #: columns always written by :meth:`Plan.to_csv`, in order
 BASE_COLUMNS = ("t", "x", "xd", "xdd", "jerk", "uzmp", "uzmp_ref")
 GAIT_COLUMNS = (
-    "foot_left_x",
-    "foot_left_z",
-    "foot_right_x",
-    "foot_right_z",
+    "foot_1_x",
+    "foot_1_z",
+    "foot_2_x",
+    "foot_2_z",
     "support_lower",
     "support_upper",
 )

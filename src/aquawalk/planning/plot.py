@@ -14,7 +14,7 @@ def plot_plan(plan: Plan, path: str | Path, title: str = "") -> Path:
     import matplotlib.pyplot as plt
 
     ex = plan.extra
-    has_feet = "foot_left_x" in ex
+    has_feet = "foot_1_x" in ex
     has_fluid = "v_fluid" in ex
     n = 1 + (2 if has_feet else 0) + (2 if has_fluid else 0)
     fig, axes = plt.subplots(n, 1, figsize=(10, 2.4 * n + 0.6), sharex=True, squeeze=False)
@@ -31,14 +31,14 @@ def plot_plan(plan: Plan, path: str | Path, title: str = "") -> Path:
     ax[i].set_title(title or f"plan ({plan.method}, dt = {plan.dt_s} s)")
     if has_feet:
         i += 1
-        ax[i].plot(t, ex["foot_left_x"], label="left foot x")
-        ax[i].plot(t, ex["foot_right_x"], label="right foot x", ls="--")
+        ax[i].plot(t, ex["foot_1_x"], label="foot 1 x")
+        ax[i].plot(t, ex["foot_2_x"], label="foot 2 x", ls="--")
         ax[i].plot(t, plan.x, color="C3", lw=1, alpha=0.6, label="CoM x")
         ax[i].set_ylabel("x (m)")
         ax[i].legend(fontsize=8)
         i += 1
-        ax[i].plot(t, ex["foot_left_z"], label="left foot z")
-        ax[i].plot(t, ex["foot_right_z"], label="right foot z", ls="--")
+        ax[i].plot(t, ex["foot_1_z"], label="foot 1 z")
+        ax[i].plot(t, ex["foot_2_z"], label="foot 2 z", ls="--")
         ax[i].set_ylabel("z (m)")
         ax[i].legend(fontsize=8)
     if has_fluid:
