@@ -48,7 +48,7 @@ def test_feet_within_the_leg_reach() -> None:
     params = Params()
     plan = plan_walk(params, "mpc")
     z = params.body.com_height
-    for side in ("left", "right"):
+    for side in ("1", "2"):
         dx = plan.extra[f"foot_{side}_x"] - plan.x
         dz = z - plan.extra[f"foot_{side}_z"]
         assert np.max(np.hypot(dx, dz)) < 0.85
