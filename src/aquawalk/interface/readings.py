@@ -74,7 +74,7 @@ class Readings:
     contacts = flags(
         (2, 2),
         "contact switches [foot 1|2, heel|toe]",
-        elements=("foot1_heel", "foot1_toe", "foot2_heel", "foot2_toe"),
+        elements=("contact_1_heel", "contact_1_toe", "contact_2_heel", "contact_2_toe"),
     )
     fluid_velocity = vector(
         3,
