@@ -16,9 +16,9 @@ Every period (``[control] period_s``) the controller
    distributing the ground force inside the friction cone (Eq 16-18);
 6. closes the PI + dynamic-compensation loop of each actuator (Fig 6).
 
-It reads only :class:`~aquawalk.sim.simulator.Readings` — the prototype's sensors — so the same
-object could drive the real robot's loop. Its model of the robot comes from the parameters it
-is given (the *believed* parameters), never from the plant.
+It reads only :class:`~aquawalk.interface.Readings` — the prototype's sensors — so the same
+object can be driven by the twin, by the network bridge or by a real robot's loop. Its model
+of the robot comes from the parameters it is given (the *believed* parameters), never from the plant.
 """
 
 from __future__ import annotations
@@ -30,13 +30,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ..interface import Readings
 from ..params import Params
 from ..planning.factory import make_planner, method_dt
 from ..planning.gait import Gait
 from ..planning.planner import planner_pendulum
 from ..planning.reaction import ReactionDetector, reaction_steps
 from ..robot import actuator_constants, standing_leg_length
-from ..sim.simulator import Readings
 from .inverse_dynamics import InverseDynamics
 from .legs import LegKinematics
 from .pi import PiCompensator
@@ -58,16 +58,16 @@ REFERENCE_COLUMNS: tuple[str, ...] = (
     "Q2_ref",
     "L1_ref",
     "L2_ref",
-    "foot1_ref_x",
-    "foot1_ref_z",
-    "foot2_ref_x",
-    "foot2_ref_z",
+    "foot_1_ref_x",
+    "foot_1_ref_z",
+    "foot_2_ref_x",
+    "foot_2_ref_z",
     "force_id_Q1",
     "force_id_Q2",
     "force_id_L1",
     "force_id_L2",
-    "foot1_stance",
-    "foot2_stance",
+    "foot_1_stance",
+    "foot_2_stance",
     "wrench_error_x",
     "wrench_error_z",
     "fluid_world_est_x",
