@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import tomllib
 from pathlib import Path
 
 import jsonschema
@@ -71,11 +72,16 @@ def test_defaults_check_round_trip_through_the_cli(
 
 def test_a_changed_parameter_set_round_trips() -> None:
     p = Params().with_overrides(
-        body={"mass": 3.25}, current={"pulse_start": [1.0], "pulse_rise": [0.1], "pulse_duration": [1.0],
-                                      "pulse_peak_x": [-0.1], "pulse_peak_y": [0.0], "pulse_peak_z": [0.0]}
+        body={"mass": 3.25},
+        current={
+            "pulse_start": [1.0],
+            "pulse_rise": [0.1],
+            "pulse_duration": [1.0],
+            "pulse_peak_x": [-0.1],
+            "pulse_peak_y": [0.0],
+            "pulse_peak_z": [0.0],
+        },
     )
-    import tomllib
-
     assert Params.from_mapping(tomllib.loads(p.to_toml())) == p
 
 
