@@ -91,7 +91,7 @@ def test_control_horizon_at_most_prediction_horizon() -> None:
 def test_buoyancy_factor_message() -> None:
     with pytest.raises(ParameterError) as err:
         Params().with_overrides(body={"buoyancy_factor": -0.2})
-    assert str(err.value) == "body.buoyancy_factor = -0.2: must be in (0, 1]"
+    assert str(err.value) == "body.buoyancy_factor = -0.2: must be in [0.01, 1]"
     assert isinstance(err.value, ValueError)
 
 
@@ -126,8 +126,8 @@ def test_every_field_rejects_bad_values_by_name(name: str, section: Section, fie
 
 @settings(max_examples=60, deadline=None)
 @given(
-    lam=st.floats(min_value=1e-3, max_value=1.0),
-    m=st.floats(min_value=1e-3, max_value=1e3),
+    lam=st.floats(min_value=0.01, max_value=1.0),
+    m=st.floats(min_value=0.01, max_value=1e3),
     added=st.floats(min_value=0.0, max_value=1e3),
 )
 def test_valid_body_values_are_accepted_and_kept(lam: float, m: float, added: float) -> None:
@@ -136,10 +136,23 @@ def test_valid_body_values_are_accepted_and_kept(lam: float, m: float, added: fl
 
 
 @settings(max_examples=60, deadline=None)
-@given(lam=st.one_of(st.floats(max_value=0.0), st.floats(min_value=1.0, exclude_min=True)))
+@given(lam=st.one_of(st.floats(max_value=0.01, exclude_max=True), st.floats(min_value=1.0, exclude_min=True)))
 def test_buoyancy_out_of_range_is_rejected(lam: float) -> None:
     with pytest.raises(ParameterError, match=r"^body\.buoyancy_factor"):
         Params().with_overrides(body={"buoyancy_factor": lam})
+
+
+@pytest.mark.parametrize(("name", "section", "field"), ALL_FIELDS, ids=[n for n, _, _ in ALL_FIELDS])
+def test_every_number_has_a_lower_and_an_upper_bound(name: str, section: Section, field) -> None:  # type: ignore[no-untyped-def]
+    """Every number a user can give is bounded on both sides, and its default lies inside."""
+    sp = field_spec(field)
+    default = getattr(section, field.name)
+    if isinstance(default, bool | str):
+        return
+    assert sp.low is not None and sp.high is not None, f"{name}: declare both low= and high="
+    assert sp.low < sp.high, name
+    values = default if isinstance(default, tuple) else (default,)
+    assert all(sp.contains(float(v)) for v in values), name
 
 
 def test_params_are_frozen() -> None:

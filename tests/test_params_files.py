@@ -34,7 +34,11 @@ def test_schema_is_valid_and_accepts_the_defaults(capsys: pytest.CaptureFixture[
     validator.validate(Params().to_dict())
     validator.validate({"body": {"mass": 3}})  # a partial file: every key optional
     body = schema["$defs"]["BodyParams"]["properties"]["mass"]
-    assert body["unit"] == "kg" and body["exclusiveMinimum"] == 0.0 and "trunk mass" in body["description"]
+    assert (
+        body["unit"] == "kg"
+        and (body["minimum"], body["maximum"]) == (0.01, 1e4)
+        and "trunk mass" in body["description"]
+    )
 
 
 @pytest.mark.parametrize(
@@ -85,11 +89,35 @@ def test_a_changed_parameter_set_round_trips() -> None:
     assert Params.from_mapping(tomllib.loads(p.to_toml())) == p
 
 
+def test_bad_value_gives_one_line_with_field_value_and_range(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    f = tmp_path / "p.toml"
+    f.write_text("[body]\nmass = 1e-300\n")
+    assert main(["params", "--check", str(f)]) == 2
+    assert _one_error_line(capsys) == "aquawalk params: error: body.mass = 1e-300: must be in [0.01, 10000]"
+    f.write_text("[current]\nvelocity = [1e300, 0, 0]\n")
+    assert main(["analyze", "--params", str(f)]) == 2
+    assert _one_error_line(capsys) == (
+        "aquawalk analyze: error: current.velocity[0] = 1e+300: must be in [-5, 5]"
+    )
+    f.write_text(
+        "[current]\npulse_start = [0.0]\npulse_rise = [0.1]\npulse_duration = [1.0]\n"
+        "pulse_peak_x = [1e200]\npulse_peak_y = [0.0]\npulse_peak_z = [0.0]\n"
+    )
+    assert main(["walk", "--params", str(f), "--out", str(tmp_path / "o")]) == 2
+    assert "current.pulse_peak_x[0] = 1e+200: must be in [-5, 5]" in _one_error_line(capsys)
+    f.write_text("[robot.sensor]\ncontact_threshold = 1e30\n")
+    assert main(["params", "--check", str(f)]) == 2
+    assert "robot.sensor.contact_threshold = 1e+30: must be in [0, 1000]" in _one_error_line(capsys)
+
+
 @pytest.mark.parametrize(
     ("text", "name"),
     [
         ("[body]\nmass = " + "9" * 400 + "\n", "body.mass"),
         ("[mpc]\nprediction_horizon = " + "9" * 400 + "\n", "mpc.prediction_horizon"),
+        ("[current]\nvelocity = [1e300, 0, 0]\n", "current.velocity[0]"),
         ("[body]\nmass = 1e400\n", "body.mass"),  # TOML's float overflows to inf
         ("[current]\npulse_start = [" + ", ".join(["1.0"] * 5000) + "]\n", "current.pulse_start"),
         ("[body]\nmass = '" + "x" * 100_000 + "'\n", "body.mass"),

@@ -32,10 +32,16 @@ class ControlParams(Section):
     mpc_every_period: bool = spec(
         True, doc="solve the MPC every controller period (true) or every mpc.dt (false)"
     )
-    kp_hip: float = spec(12.0, unit="1/rad", doc="proportional gain of the hip (Q) loops", low=0.0)
-    ki_hip: float = spec(20.0, unit="1/(rad s)", doc="integral gain of the hip loops", low=0.0)
-    kp_leg: float = spec(80.0, unit="1/m", doc="proportional gain of the leg-length (L) loops", low=0.0)
-    ki_leg: float = spec(150.0, unit="1/(m s)", doc="integral gain of the leg-length loops", low=0.0)
+    kp_hip: float = spec(
+        12.0, unit="1/rad", doc="proportional gain of the hip (Q) loops", low=0.0, high=1.0e4
+    )
+    ki_hip: float = spec(20.0, unit="1/(rad s)", doc="integral gain of the hip loops", low=0.0, high=1.0e5)
+    kp_leg: float = spec(
+        80.0, unit="1/m", doc="proportional gain of the leg-length (L) loops", low=0.0, high=1.0e5
+    )
+    ki_leg: float = spec(
+        150.0, unit="1/(m s)", doc="integral gain of the leg-length loops", low=0.0, high=1.0e6
+    )
     compensation_gain: float = spec(
         1.0,
         doc="dynamic compensation: multiple of F_id / (P_s A) added to the valve command",
@@ -50,15 +56,28 @@ class ControlParams(Section):
         doc="weight of the centre-of-pressure row in the force QP (force rows: 1); small, so that the "
         "forces the trunk needs come first and the CoP only splits the load",
         low=0.0,
+        high=1000.0,
     )
     paper_pi_hip: tuple[float, ...] = spec(
-        (0.04, 300.0), doc="Table 2 PI of Q1, Q2 on the prototype (not used on the twin)", length=2
+        (0.04, 300.0),
+        doc="Table 2 PI of Q1, Q2 on the prototype (not used on the twin)",
+        length=2,
+        low=0.0,
+        high=1.0e4,
     )
     paper_pi_leg: tuple[float, ...] = spec(
-        (0.05, 150.0), doc="Table 2 PI of L1, L2 on the prototype (not used on the twin)", length=2
+        (0.05, 150.0),
+        doc="Table 2 PI of L1, L2 on the prototype (not used on the twin)",
+        length=2,
+        low=0.0,
+        high=1.0e4,
     )
-    paper_kp_hip: float = spec(-0.15, doc="Table 2 dynamic-compensation kp of Q1, Q2 (prototype)")
-    paper_kp_leg: float = spec(-0.1, doc="Table 2 dynamic-compensation kp of L1, L2 (prototype)")
+    paper_kp_hip: float = spec(
+        -0.15, doc="Table 2 dynamic-compensation kp of Q1, Q2 (prototype)", low=-10.0, high=10.0
+    )
+    paper_kp_leg: float = spec(
+        -0.1, doc="Table 2 dynamic-compensation kp of L1, L2 (prototype)", low=-10.0, high=10.0
+    )
 
     def check(self) -> None:
         steps = self.period_s / PHYSICS_STEP_S
@@ -77,22 +96,22 @@ class OutcomeParams(Section):
     SECTION = "outcome"
 
     sink_m: float = spec(
-        0.1, unit="m", doc="fell: trunk more than this below body.com_height", low=0.0, low_open=True
+        0.1, unit="m", doc="fell: trunk more than this below body.com_height", low=0.001, high=10.0
     )
-    slip_m: float = spec(
-        0.02, unit="m", doc="fell: a stance foot slid more than this", low=0.0, low_open=True
-    )
+    slip_m: float = spec(0.02, unit="m", doc="fell: a stance foot slid more than this", low=1.0e-4, high=10.0)
     saturation_s: float = spec(
         0.5,
         unit="s",
         doc="fell: an actuator at its force limit this long without a break",
-        low=0.0,
-        low_open=True,
+        low=0.001,
+        high=600.0,
     )
     recovered_speed_mps: float = spec(
-        0.01, unit="m/s", doc="recovered: CoM speed under this", low=0.0, low_open=True
+        0.01, unit="m/s", doc="recovered: CoM speed under this", low=1.0e-4, high=10.0
     )
     recovered_uzmp_error_m: float = spec(
-        0.02, unit="m", doc="recovered: |Uzmp - reference| under this", low=0.0, low_open=True
+        0.02, unit="m", doc="recovered: |Uzmp - reference| under this", low=1.0e-4, high=10.0
     )
-    recovered_hold_s: float = spec(0.5, unit="s", doc="recovered: both conditions held this long", low=0.0)
+    recovered_hold_s: float = spec(
+        0.5, unit="s", doc="recovered: both conditions held this long", low=0.0, high=600.0
+    )

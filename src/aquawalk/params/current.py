@@ -21,14 +21,24 @@ class CurrentParams(Section):
     SECTION = "current"
 
     velocity: tuple[float, ...] = spec(
-        (0.0, 0.0, 0.0), unit="m/s", doc="constant current velocity (x, y, z)", length=3
+        (0.0, 0.0, 0.0), unit="m/s", doc="constant current velocity (x, y, z)", length=3, low=-5.0, high=5.0
     )
-    pulse_start: tuple[float, ...] = spec((), unit="s", doc="start time of each pulse", low=0.0)
-    pulse_rise: tuple[float, ...] = spec((), unit="s", doc="rise (and fall) time of each pulse", low=0.0)
-    pulse_duration: tuple[float, ...] = spec((), unit="s", doc="total duration of each pulse", low=0.0)
-    pulse_peak_x: tuple[float, ...] = spec((), unit="m/s", doc="peak velocity of each pulse along x")
-    pulse_peak_y: tuple[float, ...] = spec((), unit="m/s", doc="peak velocity of each pulse along y")
-    pulse_peak_z: tuple[float, ...] = spec((), unit="m/s", doc="peak velocity of each pulse along z")
+    pulse_start: tuple[float, ...] = spec((), unit="s", doc="start time of each pulse", low=0.0, high=8.64e4)
+    pulse_rise: tuple[float, ...] = spec(
+        (), unit="s", doc="rise (and fall) time of each pulse", low=0.0, high=3600.0
+    )
+    pulse_duration: tuple[float, ...] = spec(
+        (), unit="s", doc="total duration of each pulse", low=0.0, high=8.64e4
+    )
+    pulse_peak_x: tuple[float, ...] = spec(
+        (), unit="m/s", doc="peak velocity of each pulse along x", low=-5.0, high=5.0
+    )
+    pulse_peak_y: tuple[float, ...] = spec(
+        (), unit="m/s", doc="peak velocity of each pulse along y", low=-5.0, high=5.0
+    )
+    pulse_peak_z: tuple[float, ...] = spec(
+        (), unit="m/s", doc="peak velocity of each pulse along z", low=-5.0, high=5.0
+    )
 
     @property
     def n_pulses(self) -> int:

@@ -11,10 +11,14 @@ class FluidParams(Section):
 
     SECTION = "fluid"
 
-    density: float = spec(1000.0, unit="kg/m^3", doc="fluid density rho", low=0.0, low_open=True, high=1e5)
-    gravity: float = spec(
-        9.8, unit="m/s^2", doc="gravitational acceleration g", low=0.0, low_open=True, high=100.0
+    density: float = spec(
+        1000.0,
+        unit="kg/m^3",
+        doc="fluid density rho (a liquid: the twin is under water)",
+        low=100.0,
+        high=2.0e4,
     )
+    gravity: float = spec(9.8, unit="m/s^2", doc="gravitational acceleration g", low=0.1, high=100.0)
 
 
 @section
@@ -28,18 +32,16 @@ class BodyParams(Section):
 
     SECTION = "body"
 
-    mass: float = spec(4.0, unit="kg", doc="trunk mass m", low=0.0, low_open=True, high=1e4)
-    added_mass: float = spec(4.2, unit="kg", doc="added (hydrodynamic) mass m' along x", low=0.0, high=1e4)
-    com_height: float = spec(0.7, unit="m", doc="centre-of-mass height z", low=0.0, low_open=True, high=100.0)
+    mass: float = spec(4.0, unit="kg", doc="trunk mass m", low=0.01, high=1.0e4)
+    added_mass: float = spec(4.2, unit="kg", doc="added (hydrodynamic) mass m' along x", low=0.0, high=1.0e4)
+    com_height: float = spec(0.7, unit="m", doc="centre-of-mass height z", low=0.05, high=10.0)
     buoyancy_factor: float = spec(
-        0.7, doc="lambda = 1 - rho/rho_body; net weight is m g lambda", low=0.0, high=1.0, low_open=True
+        0.7, doc="lambda = 1 - rho/rho_body; net weight is m g lambda", low=0.01, high=1.0
     )
     linear_damping: float = spec(
-        18.6, unit="N s/m", doc="linear damping X_u (a magnitude)", low=0.0, high=1e6
+        18.6, unit="N s/m", doc="linear damping X_u (a magnitude)", low=0.0, high=1.0e5
     )
     quadratic_damping: float = spec(
-        134.4, unit="N s^2/m^2", doc="quadratic damping X_u|u| (a magnitude)", low=0.0, high=1e6
+        134.4, unit="N s^2/m^2", doc="quadratic damping X_u|u| (a magnitude)", low=0.0, high=1.0e5
     )
-    friction: float = spec(
-        0.8, doc="static friction coefficient mu of the ground", low=0.0, low_open=True, high=10.0
-    )
+    friction: float = spec(0.8, doc="static friction coefficient mu of the ground", low=0.01, high=10.0)

@@ -14,7 +14,6 @@ the arithmetic, and where the paper's numbers disagree, is in ``docs/identificat
 
 from __future__ import annotations
 
-from ..errors import ParameterError
 from .base import Section, section, spec
 
 
@@ -28,19 +27,20 @@ class HipGeometryParams(Section):
         4.2 / (1.89 * 1000.0),
         unit="m^3",
         doc="displaced volume V of the hip; default 4.2/(1.89*1000): the paper's m' and C_m (Eq 19)",
-        low=0.0,
-        low_open=True,
+        low=1.0e-6,
+        high=10.0,
     )
     box_length_x: float = spec(
-        0.065, unit="m", doc="box side along the walking direction x (the direction of motion)", low=0.0
+        0.065,
+        unit="m",
+        doc="box side along the walking direction x (the direction of motion)",
+        low=0.001,
+        high=10.0,
     )
-    box_width_y: float = spec(0.222, unit="m", doc="box side along y (the robot's width, 22.2 cm)", low=0.0)
-    box_height_z: float = spec(0.16, unit="m", doc="box side along z (vertical)", low=0.0)
-
-    def check(self) -> None:
-        for name in ("box_length_x", "box_width_y", "box_height_z"):
-            if getattr(self, name) <= 0.0:
-                raise ParameterError(f"{self.SECTION}.{name}", getattr(self, name), "must be > 0")
+    box_width_y: float = spec(
+        0.222, unit="m", doc="box side along y (the robot's width, 22.2 cm)", low=0.001, high=10.0
+    )
+    box_height_z: float = spec(0.16, unit="m", doc="box side along z (vertical)", low=0.001, high=10.0)
 
 
 @section
@@ -49,15 +49,15 @@ class RigParams(Section):
 
     SECTION = "identification.rig"
 
-    spring_stiffness: float = spec(120.0, unit="N/m", doc="spring stiffness K", low=0.0, low_open=True)
+    spring_stiffness: float = spec(120.0, unit="N/m", doc="spring stiffness K", low=0.01, high=1.0e6)
     mass: float = spec(
-        4.2, unit="kg", doc="m of Eq 23: scale model (3.7 kg) plus the 0.5 kg weight", low=0.0, low_open=True
+        4.2, unit="kg", doc="m of Eq 23: scale model (3.7 kg) plus the 0.5 kg weight", low=0.01, high=1.0e4
     )
     volume: float = spec(
-        1.111e-3, unit="m^3", doc="displaced volume V of the model and weight", low=0.0, low_open=True
+        1.111e-3, unit="m^3", doc="displaced volume V of the model and weight", low=1.0e-6, high=10.0
     )
     added_mass_coefficient: float = spec(
-        1.89, doc="true C_m of the model (Fig 16's mean); m' = C_m rho V (Eq 19)", low=0.0
+        1.89, doc="true C_m of the model (Fig 16's mean); m' = C_m rho V (Eq 19)", low=0.0, high=10.0
     )
     damping_ratio: float = spec(
         0.0339,
@@ -70,13 +70,14 @@ class RigParams(Section):
         unit="N s^2/m^2",
         doc="extra quadratic damping on the model (0: a pure exponential decay)",
         low=0.0,
+        high=1.0e5,
     )
     initial_displacement: float = spec(
-        0.03, unit="m", doc="mean release displacement from equilibrium", low=0.0, low_open=True, high=0.5
+        0.03, unit="m", doc="mean release displacement from equilibrium", low=1.0e-4, high=0.5
     )
     duration: float = spec(15.0, unit="s", doc="recorded length of one trial", low=1.0, high=600.0)
     sample_rate: float = spec(100.0, unit="Hz", doc="linear-encoder sample rate", low=5.0, high=10000.0)
-    noise_std: float = spec(2e-4, unit="m", doc="encoder noise standard deviation", low=0.0)
+    noise_std: float = spec(2e-4, unit="m", doc="encoder noise standard deviation", low=0.0, high=0.1)
     timestep: float = spec(1e-3, unit="s", doc="MuJoCo time step", low=1e-5, high=0.01)
 
 
@@ -90,14 +91,14 @@ class TowingParams(Section):
     SECTION = "identification.towing"
 
     max_speed: float = spec(
-        0.5, unit="m/s", doc="largest towing speed (both signs are run)", low=0.0, low_open=True
+        0.5, unit="m/s", doc="largest towing speed (both signs are run)", low=0.01, high=5.0
     )
     speeds: int = spec(10, doc="number of towing speeds per sign", low=2, high=200)
     settle_time: float = spec(1.0, unit="s", doc="time before the force is averaged", low=0.0, high=60.0)
     average_time: float = spec(1.0, unit="s", doc="averaging window of the force", low=0.01, high=60.0)
-    force_noise_std: float = spec(0.5, unit="N", doc="force-sensor noise per sample", low=0.0)
+    force_noise_std: float = spec(0.5, unit="N", doc="force-sensor noise per sample", low=0.0, high=100.0)
     servo_gain: float = spec(
-        2000.0, unit="N s/m", doc="gain of the velocity servo that tows the body", low=0.0, low_open=True
+        2000.0, unit="N s/m", doc="gain of the velocity servo that tows the body", low=1.0, high=1.0e6
     )
 
 

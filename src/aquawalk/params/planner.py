@@ -21,17 +21,24 @@ class MpcParams(Section):
     prediction_horizon: int = spec(90, doc="Np, samples predicted", low=2, high=2000)
     control_horizon: int = spec(20, doc="Nc, free input samples (held after); <= Np", low=1, high=2000)
     linearization_speed: float = spec(
-        0.02, unit="m/s", doc="|xdot|_0, the speed the quadratic damping is linearized about (Eq 9)", low=0.0
+        0.02,
+        unit="m/s",
+        doc="|xdot|_0, the speed the quadratic damping is linearized about (Eq 9)",
+        low=0.0,
+        high=5.0,
     )
-    q_uzmp: float = spec(1.0, unit="1/m^2", doc="weight on the Uzmp error at each predicted sample", low=0.0)
+    q_uzmp: float = spec(
+        1.0, unit="1/m^2", doc="weight on the Uzmp error at each predicted sample", low=0.0, high=1.0e6
+    )
     r_jerk: float = spec(
-        1e-5, unit="s^6/m^2", doc="weight on the jerk at each sample of the horizon", low=0.0, low_open=True
+        1e-5, unit="s^6/m^2", doc="weight on the jerk at each sample of the horizon", low=1.0e-12, high=1000.0
     )
     terminal_weight: float = spec(
         100.0,
         unit="1/m^2",
         doc="weight on the divergent component x + xdot/|s_stable| minus the reference at the horizon end",
         low=0.0,
+        high=1.0e8,
     )
 
     def check(self) -> None:
@@ -53,11 +60,11 @@ class PreviewParams(Section):
 
     dt: float = spec(0.01, unit="s", doc="preview-control sample time", low=0.001, high=0.2)
     preview_steps: int = spec(160, doc="samples of future reference used", low=1, high=5000)
-    q_error: float = spec(1.0, doc="weight on the integral of the Uzmp error", low=0.0, low_open=True)
+    q_error: float = spec(1.0, doc="weight on the integral of the Uzmp error", low=1.0e-9, high=1.0e9)
     q_state: tuple[float, ...] = spec(
-        (0.0, 0.0, 0.0), doc="weights on the state increments [x, xdot, xddot]", low=0.0, length=3
+        (0.0, 0.0, 0.0), doc="weights on the state increments [x, xdot, xddot]", length=3, low=0.0, high=1.0e9
     )
-    r: float = spec(1e-6, doc="weight on the jerk increment", low=0.0, low_open=True)
+    r: float = spec(1e-6, doc="weight on the jerk increment", low=1.0e-15, high=1.0e6)
 
 
 @section
@@ -81,7 +88,7 @@ class GaitParams(Section):
     )
     n_steps: int = spec(8, doc="number of swings (the last one closes the feet)", low=1, high=1000)
     swing_height: float = spec(0.04, unit="m", doc="peak height of the swing foot", low=0.0, high=0.3)
-    foot_length: float = spec(0.1, unit="m", doc="sole length, heel to toe", low=0.0, low_open=True, high=0.5)
+    foot_length: float = spec(0.1, unit="m", doc="sole length, heel to toe", low=0.01, high=0.5)
     settle_s: float = spec(
         1.5, unit="s", doc="standing time before the first and after the last step", low=0.0, high=60.0
     )
@@ -94,19 +101,23 @@ class ReactionParams(Section):
     SECTION = "reaction"
 
     threshold_mps: float = spec(
-        0.05, unit="m/s", doc="|v| above this starts a disturbance", low=0.0, low_open=True
+        0.05, unit="m/s", doc="|v| above this starts a disturbance", low=0.001, high=5.0
     )
     window_s: float = spec(
         0.5,
         unit="s",
         doc="the signed extreme of v over this first part of a disturbance is used",
-        low=0.0,
-        low_open=True,
+        low=0.01,
+        high=10.0,
     )
     rearm_s: float = spec(
-        0.5, unit="s", doc="|v| must stay under the threshold this long before a new disturbance", low=0.0
+        0.5,
+        unit="s",
+        doc="|v| must stay under the threshold this long before a new disturbance",
+        low=0.0,
+        high=60.0,
     )
     swing_s: float = spec(1.0, unit="s", doc="duration of the reaction step's swing", low=0.05, high=10.0)
     max_step_m: float = spec(
-        0.3, unit="m", doc="longest reaction step from the stance foot", low=0.0, low_open=True, high=1.0
+        0.3, unit="m", doc="longest reaction step from the stance foot", low=0.01, high=1.0
     )

@@ -35,12 +35,14 @@ class BoomParams(Section):
 
     SECTION = "robot.boom"
 
-    mass: float = spec(0.5, unit="kg", doc="boom mass (Table 1)", low=0.0)
-    added_mass: float = spec(0.079, unit="kg", doc="boom added mass (Table 1, C_m = 1 cylinder)", low=0.0)
-    buoyancy_factor: float = spec(0.7, doc="lambda of the boom", low=0.0, high=1.0, low_open=True)
-    diameter: float = spec(0.02, unit="m", doc="boom diameter (drag)", low=0.0)
-    wetted_length: float = spec(0.2515, unit="m", doc="boom length in the water (drag)", low=0.0)
-    drag_coefficient: float = spec(1.2, doc="cross-flow drag coefficient of the boom", low=0.0)
+    mass: float = spec(0.5, unit="kg", doc="boom mass (Table 1)", low=0.0, high=1000.0)
+    added_mass: float = spec(
+        0.079, unit="kg", doc="boom added mass (Table 1, C_m = 1 cylinder)", low=0.0, high=1000.0
+    )
+    buoyancy_factor: float = spec(0.7, doc="lambda of the boom", low=0.01, high=1.0)
+    diameter: float = spec(0.02, unit="m", doc="boom diameter (drag)", low=0.0, high=1.0)
+    wetted_length: float = spec(0.2515, unit="m", doc="boom length in the water (drag)", low=0.0, high=20.0)
+    drag_coefficient: float = spec(1.2, doc="cross-flow drag coefficient of the boom", low=0.0, high=10.0)
 
 
 @section
@@ -55,29 +57,33 @@ class LegParams(Section):
 
     SECTION = "robot.leg"
 
-    mass: float = spec(0.7, unit="kg", doc="mass of one leg (Table 1)", low=0.0, low_open=True)
-    added_mass: float = spec(0.186, unit="kg", doc="added mass of one leg (Table 1)", low=0.0)
-    buoyancy_factor: float = spec(0.7, doc="lambda of a leg", low=0.0, high=1.0, low_open=True)
+    mass: float = spec(0.7, unit="kg", doc="mass of one leg (Table 1)", low=0.01, high=1000.0)
+    added_mass: float = spec(0.186, unit="kg", doc="added mass of one leg (Table 1)", low=0.0, high=1000.0)
+    buoyancy_factor: float = spec(0.7, doc="lambda of a leg", low=0.01, high=1.0)
     upper_mass_fraction: float = spec(
         0.5, doc="share of mass and added mass in the barrel (rotates with Q only)", low=0.0, high=1.0
     )
     upper_length: float = spec(
-        0.35, unit="m", doc="barrel length, from the hip axis down", low=0.0, low_open=True
+        0.35, unit="m", doc="barrel length, from the hip axis down", low=0.01, high=10.0
     )
     lower_length: float = spec(
-        0.55, unit="m", doc="rod length, from the sole up (rod + foot body)", low=0.0, low_open=True
+        0.55, unit="m", doc="rod length, from the sole up (rod + foot body)", low=0.01, high=10.0
     )
-    diameter: float = spec(0.0184, unit="m", doc="leg diameter (drag)", low=0.0)
-    drag_coefficient: float = spec(1.2, doc="cross-flow drag coefficient of a leg", low=0.0)
-    min_length: float = spec(0.55, unit="m", doc="shortest hip-to-sole distance L", low=0.0, low_open=True)
-    max_length: float = spec(0.85, unit="m", doc="longest hip-to-sole distance L", low=0.0, low_open=True)
+    diameter: float = spec(0.0184, unit="m", doc="leg diameter (drag)", low=0.0, high=1.0)
+    drag_coefficient: float = spec(1.2, doc="cross-flow drag coefficient of a leg", low=0.0, high=10.0)
+    min_length: float = spec(0.55, unit="m", doc="shortest hip-to-sole distance L", low=0.01, high=10.0)
+    max_length: float = spec(0.85, unit="m", doc="longest hip-to-sole distance L", low=0.01, high=10.0)
     max_angle: float = spec(
-        0.7, unit="rad", doc="hip angle range is [-max_angle, max_angle]", low=0.0, high=1.5
+        0.7, unit="rad", doc="hip angle range is [-max_angle, max_angle]", low=0.05, high=1.5
     )
-    heel: float = spec(0.03, unit="m", doc="heel contact behind the ankle (along -x at Q = 0)", low=0.0)
-    toe: float = spec(0.07, unit="m", doc="toe contact ahead of the ankle (along +x at Q = 0)", low=0.0)
+    heel: float = spec(
+        0.03, unit="m", doc="heel contact behind the ankle (along -x at Q = 0)", low=0.0, high=1.0
+    )
+    toe: float = spec(
+        0.07, unit="m", doc="toe contact ahead of the ankle (along +x at Q = 0)", low=0.0, high=1.0
+    )
     contact_radius: float = spec(
-        0.01, unit="m", doc="radius of the heel and toe contact spheres", low=0.0, low_open=True
+        0.01, unit="m", doc="radius of the heel and toe contact spheres", low=0.001, high=0.1
     )
 
     def check(self) -> None:
@@ -114,33 +120,31 @@ class ActuatorParams(Section):
 
     SECTION = "robot.actuator"
 
-    supply_pressure: float = spec(
-        2.0e6, unit="Pa", doc="supply pressure P_s (20 bar)", low=0.0, low_open=True
-    )
+    supply_pressure: float = spec(2.0e6, unit="Pa", doc="supply pressure P_s (20 bar)", low=1.0e4, high=1.0e8)
     leg_piston_area: float = spec(
-        1.131e-4, unit="m^2", doc="leg cylinder piston area (12 mm bore)", low=0.0, low_open=True
+        1.131e-4, unit="m^2", doc="leg cylinder piston area (12 mm bore)", low=1.0e-7, high=1.0
     )
     leg_max_speed: float = spec(
-        0.3, unit="m/s", doc="no-load leg cylinder speed K_q/A", low=0.0, low_open=True
+        0.3, unit="m/s", doc="no-load leg cylinder speed K_q/A", low=1.0e-4, high=10.0
     )
     hip_piston_area: float = spec(
-        2.011e-4, unit="m^2", doc="hip cylinder piston area (16 mm bore)", low=0.0, low_open=True
+        2.011e-4, unit="m^2", doc="hip cylinder piston area (16 mm bore)", low=1.0e-7, high=1.0
     )
     hip_max_speed: float = spec(
-        0.08, unit="m/s", doc="no-load hip cylinder rod speed K_q/A", low=0.0, low_open=True
+        0.08, unit="m/s", doc="no-load hip cylinder rod speed K_q/A", low=1.0e-4, high=10.0
     )
     hip_lever_arm: float = spec(
-        0.04, unit="m", doc="radius r of the hip slider pin; arm r cos(Q)", low=0.0, low_open=True
+        0.04, unit="m", doc="radius r of the hip slider pin; arm r cos(Q)", low=0.001, high=1.0
     )
     hip_rod_length: float = spec(
         1.0,
         unit="m",
         doc="connecting length of the hip slider-crank (long: Fig 10's yoke)",
-        low=0.0,
-        low_open=True,
+        low=0.01,
+        high=100.0,
     )
     valve_time_constant: float = spec(
-        0.01, unit="s", doc="servo-valve spool time constant (first order)", low=0.0, low_open=True
+        0.01, unit="s", doc="servo-valve spool time constant (first order)", low=0.001, high=1.0
     )
 
     def check(self) -> None:
@@ -163,29 +167,42 @@ class SensorParams(Section):
 
     SECTION = "robot.sensor"
 
-    imu_accel_noise: float = spec(0.02, unit="m/s^2", doc="trunk accelerometer noise", low=0.0)
-    imu_velocity_noise: float = spec(0.002, unit="m/s", doc="trunk velocity estimate noise", low=0.0)
-    leg_angle_noise: float = spec(0.002, unit="rad", doc="leg IMU angle noise", low=0.0)
-    leg_length_noise: float = spec(0.0005, unit="m", doc="leg length (flex sensor) noise", low=0.0)
-    joint_velocity_noise: float = spec(0.005, unit="rad/s or m/s", doc="encoder velocity noise", low=0.0)
-    contact_threshold: float = spec(0.5, unit="N", doc="contact switch closes above this force", low=0.0)
-    sphere_diameter: float = spec(0.1, unit="m", doc="fluid sensor sphere diameter", low=0.0, low_open=True)
-    sphere_drag_coefficient: float = spec(0.47, doc="sphere drag coefficient C_d", low=0.0, low_open=True)
-    sphere_added_mass_coefficient: float = spec(0.5, doc="sphere added-mass coefficient C_m", low=0.0)
-    spring_stiffness: float = spec(
-        5.0, unit="N/m", doc="sensor spring stiffness per axis", low=0.0, low_open=True
+    imu_accel_noise: float = spec(0.02, unit="m/s^2", doc="trunk accelerometer noise", low=0.0, high=100.0)
+    imu_velocity_noise: float = spec(
+        0.002, unit="m/s", doc="trunk velocity estimate noise", low=0.0, high=10.0
     )
-    spring_damping: float = spec(0.5, unit="N s/m", doc="sensor mechanism damping per axis", low=0.0)
-    deflection_noise: float = spec(1.0e-5, unit="m", doc="sensor deflection reading noise", low=0.0)
-    sphere_accel_noise: float = spec(0.0005, unit="m/s^2", doc="sensor sphere IMU noise", low=0.0)
+    leg_angle_noise: float = spec(0.002, unit="rad", doc="leg IMU angle noise", low=0.0, high=1.0)
+    leg_length_noise: float = spec(0.0005, unit="m", doc="leg length (flex sensor) noise", low=0.0, high=0.1)
+    joint_velocity_noise: float = spec(
+        0.005, unit="rad/s or m/s", doc="encoder velocity noise", low=0.0, high=10.0
+    )
+    contact_threshold: float = spec(
+        0.5, unit="N", doc="contact switch closes above this force", low=0.0, high=1000.0
+    )
+    sphere_diameter: float = spec(0.1, unit="m", doc="fluid sensor sphere diameter", low=0.005, high=1.0)
+    sphere_drag_coefficient: float = spec(0.47, doc="sphere drag coefficient C_d", low=0.01, high=10.0)
+    sphere_added_mass_coefficient: float = spec(
+        0.5, doc="sphere added-mass coefficient C_m", low=0.0, high=10.0
+    )
+    spring_stiffness: float = spec(
+        5.0, unit="N/m", doc="sensor spring stiffness per axis", low=0.01, high=1.0e4
+    )
+    spring_damping: float = spec(
+        0.5, unit="N s/m", doc="sensor mechanism damping per axis", low=0.0, high=100.0
+    )
+    deflection_noise: float = spec(
+        1.0e-5, unit="m", doc="sensor deflection reading noise", low=0.0, high=0.01
+    )
+    sphere_accel_noise: float = spec(0.0005, unit="m/s^2", doc="sensor sphere IMU noise", low=0.0, high=10.0)
     morison_blend_time: float = spec(
         8.0,
         unit="s",
         doc="read-back: Morison observer blended to the drag inversion over this time (0: drag only)",
         low=0.0,
+        high=600.0,
     )
     fluid_filter_time: float = spec(
-        0.1, unit="s", doc="low-pass time constant of the drag-force estimate", low=0.0, low_open=True
+        0.1, unit="s", doc="low-pass time constant of the drag-force estimate", low=0.001, high=10.0
     )
 
 
@@ -195,17 +212,19 @@ class RobotParams(Section):
 
     SECTION = "robot"
 
-    height: float = spec(0.9, unit="m", doc="overall standing height (trunk top)", low=0.0, low_open=True)
-    width: float = spec(0.222, unit="m", doc="trunk width along y", low=0.0, low_open=True)
-    trunk_length: float = spec(
-        0.2, unit="m", doc="trunk length along x (geometry only)", low=0.0, low_open=True
+    height: float = spec(0.9, unit="m", doc="overall standing height (trunk top)", low=0.05, high=20.0)
+    width: float = spec(0.222, unit="m", doc="trunk width along y", low=0.01, high=10.0)
+    trunk_length: float = spec(0.2, unit="m", doc="trunk length along x (geometry only)", low=0.01, high=10.0)
+    hip_spacing: float = spec(0.12, unit="m", doc="distance between the legs along y", low=0.005, high=10.0)
+    hip_offset_z: float = spec(
+        0.0, unit="m", doc="hip axis height above the trunk centre of mass", low=-10.0, high=10.0
     )
-    hip_spacing: float = spec(0.12, unit="m", doc="distance between the legs along y", low=0.0, low_open=True)
-    hip_offset_z: float = spec(0.0, unit="m", doc="hip axis height above the trunk centre of mass")
     trunk_added_mass_z_ratio: float = spec(
-        1.0, doc="trunk added mass along z over body.added_mass (along x)", low=0.0
+        1.0, doc="trunk added mass along z over body.added_mass (along x)", low=0.0, high=100.0
     )
-    trunk_damping_z_ratio: float = spec(1.0, doc="trunk damping along z over the x damping", low=0.0)
+    trunk_damping_z_ratio: float = spec(
+        1.0, doc="trunk damping along z over the x damping", low=0.0, high=100.0
+    )
     boom: BoomParams = spec(BoomParams(), doc="the boom (axes)")
     leg: LegParams = spec(LegParams(), doc="each leg")
     actuator: ActuatorParams = spec(ActuatorParams(), doc="hydraulic actuators")

@@ -115,7 +115,9 @@ def nesting_depth(text: str) -> tuple[int, int]:
 # -- writing ----------------------------------------------------------------------------------------
 def _comment(f: dataclasses.Field[Any]) -> str:
     s = field_spec(f)
-    return f"{s.unit}; {s.doc}" if s.unit else s.doc
+    text = f"{s.unit}; {s.doc}" if s.unit else s.doc
+    bounded = s.choices is not None or s.low is not None or s.high is not None
+    return f"{text}; {s.range_text().removeprefix('must be ')}" if bounded else text
 
 
 def section_table(section: Section) -> Table:
