@@ -27,7 +27,8 @@ from .errors import ParameterError
 
 # the actuator and joint order (valve commands, encoders, logs) is defined with the seam
 from .interface.command import ACTUATOR_NAMES as ACTUATOR_NAMES
-from .params import Params
+from .params import Params, changed_fields
+from .params.control import PHYSICS_STEP_S
 
 FloatArray = NDArray[np.float64]
 
@@ -200,3 +201,62 @@ def check_robot(params: Params) -> None:
         )
     if leg.heel + leg.toe <= 0.0:
         raise ParameterError("robot.leg.toe", leg.toe, "robot.leg.heel + robot.leg.toe must be > 0")
+    half_weight = 0.5 * net_weight_n(params)
+    if r.sensor.contact_threshold >= half_weight:
+        raise ParameterError(
+            "robot.sensor.contact_threshold",
+            r.sensor.contact_threshold,
+            f"must be < {half_weight:.4g} N, half the robot's net weight: a foot carrying half of it "
+            "must close its contact switch",
+        )
+    check_fluid_sensor(params, PHYSICS_STEP_S)
+
+
+#: Flow relative to the fluid-velocity sensor's sphere beyond the given current, m/s (the robot's
+#: own motion and the sphere's swing), for the sensor's stability check.
+SENSOR_SPEED_MARGIN_MPS = 1.0
+
+
+def check_fluid_sensor(params: Params, dt: float) -> None:
+    """The fluid-velocity sensor's sphere must integrate stably at the simulator's step ``dt`` (s).
+
+    Semi-implicit Euler on ``M s'' = -k s - c_eff s'`` is stable for ``a = c_eff dt / M < 2`` and
+    ``k dt^2 / M + 2 a < 4`` (``c_eff``: the spring damping plus the drag's linearization
+    ``rho C_d A |w|`` at the largest flow); the Morison observer's explicit step needs
+    ``dt (rho C_d A |w| / M + 1 / morison_blend_time) < 2``. Half of each limit is required.
+    """
+    s, cur = params.robot.sensor, params.current
+    rho = params.fluid.density
+    r = 0.5 * s.sphere_diameter
+    mass = rho * 4.0 / 3.0 * math.pi * r**3 * (1.0 + s.sphere_added_mass_coefficient)
+    peaks = [
+        math.hypot(x, y, z)
+        for x, y, z in zip(cur.pulse_peak_x, cur.pulse_peak_y, cur.pulse_peak_z, strict=True)
+    ]
+    speed = math.hypot(*cur.velocity) + max(peaks, default=0.0) + SENSOR_SPEED_MARGIN_MPS
+    drag = rho * s.sphere_drag_coefficient * math.pi * r * r * speed  # d(1/2 rho C_d A |w| w)/dw
+    a = (s.spring_damping + drag) * dt / mass
+    b = s.spring_stiffness * dt * dt / mass
+    observer = dt * (drag / mass + (1.0 / s.morison_blend_time if s.morison_blend_time > 0 else 0.0))
+    if a < 1.0 and b + 2.0 * a < 2.0 and observer < 1.0:
+        return
+    names = (
+        "robot.sensor.sphere_diameter",
+        "robot.sensor.spring_damping",
+        "robot.sensor.spring_stiffness",
+        "robot.sensor.sphere_added_mass_coefficient",
+        "robot.sensor.sphere_drag_coefficient",
+        "robot.sensor.morison_blend_time",
+        "fluid.density",
+        "current.velocity",
+    )
+    name = (changed_fields(params, names) or [names[0]])[0]
+    raise ParameterError(
+        name,
+        params.value(name),
+        f"the fluid-velocity sensor (sphere of {mass:.3g} kg with its added mass, on "
+        f"robot.sensor.spring_stiffness and spring_damping) is unstable at the {dt:g} s physics step "
+        f"(damping x step / mass = {a:.3g}, must be < 1; stiffness x step^2 / mass = {b:.3g}; "
+        f"observer rate x step = {observer:.3g}, must be < 1): a larger or denser sphere, or a "
+        "softer, less damped spring",
+    )

@@ -12,7 +12,7 @@ below (``dataclasses.field(default_factory=...)``) or of another section (``spec
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Self
 
@@ -44,6 +44,7 @@ __all__ = [
     "Section",
     "SensorParams",
     "Spec",
+    "changed_fields",
     "defaults_toml",
     "json_schema",
     "load_params",
@@ -73,9 +74,22 @@ class Params(Section):
         """A copy with some keys changed, e.g. ``p.with_overrides(body={"mass": 3.0})``."""
         return self.from_mapping(sections, self)
 
+    def value(self, name: str) -> Any:
+        """The value of the dotted key ``name`` (``"robot.leg.mass"``)."""
+        out: Any = self
+        for part in name.split("."):
+            out = getattr(out, part)
+        return out
+
     def to_toml(self) -> str:
         """The full parameter set as commented TOML, readable back by :func:`load_params`."""
         return to_toml(self, "aquawalk parameters (SI units). Defaults: the paper's Table 2.")
+
+
+def changed_fields(params: Params, names: Sequence[str]) -> list[str]:
+    """Those of the dotted keys ``names`` whose value in ``params`` differs from the default."""
+    defaults = Params()
+    return [name for name in names if params.value(name) != defaults.value(name)]
 
 
 def load_params(path: str | Path | None = None) -> Params:

@@ -1,0 +1,44 @@
+"""One definition of a valid parameter set: what ``walk``, ``recover``, ``plan`` and ``model`` build.
+
+:func:`check_params` builds what those commands build from a parameter set before they simulate,
+so that ``aquawalk params --check`` refuses exactly what they refuse, with the same one-line
+message naming the key to change:
+
+- the robot's geometry and leg reach, the contact switches and the fluid-velocity sensor
+  (:func:`aquawalk.robot.check_robot`, run by the model builder and the simulator);
+- every planner (``plan --method``) and every planner model (``recover --planner-model``), each
+  MPC checked for closed-loop stability (an MPC unstable for a changed ``[body]`` names the body key);
+- the walk's gait and the walking controller (its period against the planner's sample time);
+- the MuJoCo model, compiled.
+
+Building them takes a fraction of a second; nothing is simulated.
+"""
+
+from __future__ import annotations
+
+from .errors import ParameterError
+from .params import Params
+
+
+def check_params(params: Params) -> None:
+    """Raise the :class:`~aquawalk.errors.ParameterError` that a command would raise for ``params``."""
+    from .control.controller import WalkingController
+    from .experiments.walk import walking_gait
+    from .planning.factory import METHODS, make_planner
+    from .planning.planner import PLANNER_MODELS
+    from .robot import check_robot
+    from .sim.model import compile_model
+
+    check_robot(params)
+    for method in METHODS:
+        make_planner(params, method)
+    for model in PLANNER_MODELS:
+        make_planner(params, "mpc", model)
+    WalkingController(params, walking_gait(params, 54.0))
+    try:
+        compile_model(params)
+    except ValueError as err:  # MuJoCo's compiler: a model it cannot build from these numbers
+        if isinstance(err, ParameterError):
+            raise
+        first = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise ParameterError("robot", first, "MuJoCo cannot compile the twin from these values") from err
