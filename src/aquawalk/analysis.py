@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .hydro import UnderwaterPendulum
 from .params import Params
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: Numbers the paper reports for comparison (section and figure given with each).
 PAPER_VALUES: dict[str, tuple[float, str]] = {
@@ -71,24 +73,24 @@ def analyze(params: Params, fluid_velocity_mps: float | None = None) -> Analysis
     )
 
 
-def plot_analysis(params: Params, path: str | Path) -> Path:
+def plot_analysis(params: Params) -> Figure:
     """Figure: Eq 14 over fluid velocity (with Fig 25's values) and Eq 24's slip limit."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .figures import legend_outside, new_figure
 
     uip = UnderwaterPendulum.from_params(params)
     v = np.linspace(-0.35, 0.35, 301)
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig = new_figure(12, 4.4)
+    ax1, ax2 = fig.subplots(1, 2)
     ax1.plot(v, uip.uzmp_aux(v), label="Eq 14 (this model)")
     ax1.plot([-0.15, -0.2], [-0.05, -0.1], "o", color="C3", label="paper, Fig 25")
-    ax1.plot([-0.15, -0.2], uip.uzmp_aux(np.array([-0.15, -0.2])), "s", color="C0", mfc="none")
+    ax1.plot(
+        [-0.15, -0.2], uip.uzmp_aux(np.array([-0.15, -0.2])), "s", color="C0", mfc="none", label="Eq 14 there"
+    )
     ax1.set_xlabel("fluid velocity v (m/s)")
     ax1.set_ylabel("Uzmp_aux (m)")
     ax1.set_title("Auxiliary Uzmp for a push of water")
     ax1.grid(True, alpha=0.3)
-    ax1.legend()
+    ax1.legend(fontsize=8, loc="upper left")
     s = np.linspace(0.0, 0.5, 201)
     ax2.plot(s, uip.damping(s), label="damping X_u v + X_u|u| v^2")
     ax2.axhline(uip.friction * uip.net_weight_n, color="C1", ls="--", label="friction mu m g lambda")
@@ -100,9 +102,5 @@ def plot_analysis(params: Params, path: str | Path) -> Path:
     ax2.set_ylabel("force (N)")
     ax2.set_title("Slip limit (Eq 24)")
     ax2.grid(True, alpha=0.3)
-    ax2.legend(fontsize=8)
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    legend_outside(ax2)
+    return fig

@@ -18,12 +18,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 
-def _write_atomic(path: str | Path, write: Callable[[IO[str]], object]) -> Path:
+def _write_atomic(path: str | Path, write: Callable[[IO[Any]], object], binary: bool = False) -> Path:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=p.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        with os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", encoding="utf-8") as fh:
             write(fh)
         os.replace(tmp, p)
     except BaseException:
@@ -35,6 +35,17 @@ def _write_atomic(path: str | Path, write: Callable[[IO[str]], object]) -> Path:
 def write_text_atomic(path: str | Path, text: str) -> Path:
     """Write ``text`` to ``path`` (UTF-8) through a temporary file: never a partial file."""
     return _write_atomic(path, lambda fh: fh.write(text))
+
+
+def write_figure(fig: Any, path: str | Path, *, dpi: float | None = None, **savefig: Any) -> Path:
+    """Save the matplotlib ``fig`` to ``path`` atomically, in the format of ``path``'s suffix
+    (``.png``, ``.svg``, ``.pdf``). The figure is not closed: it belongs to the caller."""
+    target = Path(path)
+    fmt = target.suffix.lstrip(".").lower() or "png"
+    kwargs: dict[str, Any] = dict(savefig)
+    if dpi is not None:
+        kwargs["dpi"] = dpi
+    return _write_atomic(target, lambda fh: fig.savefig(fh, format=fmt, **kwargs), binary=True)
 
 
 def jsonable(obj: Any) -> Any:

@@ -19,6 +19,17 @@ def add_params_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_figure_format_argument(parser: argparse.ArgumentParser) -> None:
+    from ..figures import FIGURE_FORMATS
+
+    parser.add_argument(
+        "--figure-format",
+        choices=FIGURE_FORMATS,
+        default="png",
+        help="file format of the figures (default: %(default)s)",
+    )
+
+
 def params_from_args(args: argparse.Namespace) -> Params:
     return load_params(getattr(args, "params", None))
 
@@ -47,6 +58,7 @@ def seed_argument(text: str) -> int:
 
 
 __all__ = [
+    "add_figure_format_argument",
     "add_params_argument",
     "dumps",
     "ensure_out_dir",

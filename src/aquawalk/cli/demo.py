@@ -22,8 +22,15 @@ from ..planning.pipeline import plan_reaction, plan_walk
 from ..planning.plot import plot_plan
 from ..report import Report
 from ..sim.current import CurrentField, paper_pushes
-from .common import add_params_argument, ensure_out_dir, params_from_args, write_json
+from .common import (
+    add_figure_format_argument,
+    add_params_argument,
+    ensure_out_dir,
+    params_from_args,
+    write_json,
+)
 from .demo_experiments import ablation_step, recover_step, walk_step
+from .progress import progress_bar
 
 
 @dataclasses.dataclass
@@ -38,9 +45,8 @@ class DemoContext:
 def analysis_step(ctx: DemoContext) -> None:
     a = analyze(ctx.params, -0.15)
     a2 = analyze(ctx.params, -0.2)
-    fig = plot_analysis(ctx.params, ctx.out_dir / "analysis.png")
     s = ctx.report.section("Analysis of the underwater pendulum")
-    s.paragraphs.append(
+    s.paragraph(
         "Closed-form numbers from the model (Eq 3, 9, 14, 24) with the parameters in use. "
         "Where the paper reports a number, it stands beside ours; the differences are arithmetic, "
         "explained in docs/physics.md."
@@ -83,14 +89,36 @@ def analysis_step(ctx: DemoContext) -> None:
             ],
         ],
     )
-    s.figures.append((ctx.report.rel(fig), "Eq 14 against Fig 25's values; Eq 24's slip limit."))
+    s.outcome(
+        f"Eq 14 with Table 2's constants gives Uzmp_aux = {a.uzmp_aux_m:.3f} m at -0.15 m/s, about three "
+        "times Fig 25's -0.05 m: the paper's figure and its equation disagree, and the equation is what "
+        f"runs here. The slip limit of Eq 24, {a.slip_velocity_limit_mps:.3f} m/s, rounds to the paper's "
+        "0.3 m/s."
+    )
+    s.figure(
+        plot_analysis(ctx.params),
+        "analysis",
+        "Left: the auxiliary Uzmp of Eq 14 over the fluid velocity, with the paper's two values of Fig 25 "
+        "(red dots) and Eq 14 at the same velocities (open squares). Right: the damping force on the "
+        "walking robot against its speed, and the friction it can hold (Eq 24).",
+        look_for="the red dots (the paper) lie well above the curve: Fig 25's offsets are a third to a "
+        "half of Eq 14's; the slip limit is where the damping crosses the friction line.",
+    )
+    ctx.report.add_summary(
+        "slip limit (Eq 24)",
+        a.slip_velocity_limit_mps,
+        PAPER_VALUES["slip_velocity_limit_mps"][0],
+        "m/s",
+        "the paper rounds",
+        section=s,
+    )
     ctx.summary["analysis"] = a.to_json_dict() | {"uzmp_aux_m_at_-0.2": a2.uzmp_aux_m}
 
 
 def planning_step(ctx: DemoContext) -> None:
     """A planned walk (Fig 20) with each method, and a planned reaction to two pushes (Fig 24-26)."""
     s = ctx.report.section("Walking pattern and reaction step (planner)")
-    s.paragraphs.append(
+    s.paragraph(
         "The default gait of [gait] planned by the MPC (Np 90, Nc 20, dt and weights from [mpc], "
         "see docs/planner.md), the constrained MPC and Kajita's preview control; then the reaction "
         "of a standing robot to two pushes of water shaped after Fig 24 (-0.15 m/s peak at t = 0 s, "
@@ -114,10 +142,15 @@ def planning_step(ctx: DemoContext) -> None:
             ]
         )
         if method == "mpc":
-            fig = plot_plan(
-                plan, ctx.out_dir / "plan_walk.png", "Planned walk (MPC): CoM, Uzmp, feet (Fig 20)"
+            s.figure(
+                plot_plan(plan, "Planned walk (MPC): CoM, Uzmp, feet (content of Fig 20)"),
+                "plan_walk",
+                "The walk as the MPC plans it, before any simulation: top, the CoM and the planned Uzmp "
+                "over the support region of the planned feet; middle and bottom, the feet along x and their "
+                "height.",
+                look_for="the planned Uzmp stays inside the grey support band and follows the dashed "
+                "reference from foot to foot; the CoM moves smoothly ahead of each step.",
             )
-            s.figures.append((ctx.report.rel(fig), "Planned walk with the MPC (content of Fig 20)."))
     s.add_table(
         "Planned walk",
         [
@@ -135,9 +168,13 @@ def planning_step(ctx: DemoContext) -> None:
     t = np.arange(0.0, 12.0 + 1e-9, 0.01)
     v = np.array([field.at(float(tk))[0] for tk in t])
     plan, reaction = plan_reaction(ctx.params, t, v, "mpc")
-    fig = plot_plan(plan, ctx.out_dir / "plan_reaction.png", "Planned reaction (MPC): Fig 24-26")
-    s.figures.append(
-        (ctx.report.rel(fig), "Reaction to two pushes: fluid velocity, Uzmp_aux, CoM, step back.")
+    s.figure(
+        plot_plan(plan, "Planned reaction (MPC): content of Figs 24-26"),
+        "plan_reaction",
+        "The planner alone, given the two pushes: the CoM and Uzmp over the support (top), the feet "
+        "(middle), the fluid velocity at the trunk and the Uzmp_aux of Eq 14 with the reference held.",
+        look_for="at each push the reference jumps by Uzmp_aux, leaves the feet, and a foot steps back so "
+        "that the support band covers it again.",
     )
     s.add_table(
         "Disturbances (Eq 14 beside Fig 25)",
@@ -168,12 +205,10 @@ def identification_step(ctx: DemoContext) -> None:
     out = ctx.out_dir / "identification"
     rt = run_rig(out, trials=10, seed=0, params=ctx.params)
     records = [read_decay_csv(f) for f in rt.trial_files]
-    fig_am = plot_added_mass(rt.added_mass, records, out / "added_mass.png")
-    fig_d = plot_damping(rt.damping, read_force_velocity_csv(rt.towing_file), out / "damping.png")
     summary = rt.to_json_dict()
     table = added_mass_table(ctx.params)
     s = ctx.report.section("Hydrodynamic identification")
-    s.paragraphs.append(
+    s.paragraph(
         "The free-decay rig of Fig 14 (scale model and weight on a 120 N/m spring, in water) and a towing "
         "sweep of the hip are simulated in MuJoCo with known added mass and damping, with sensor noise; the "
         "trials are written as CSV files and identified back by the same code as `aquawalk identify "
@@ -219,13 +254,28 @@ def identification_step(ctx: DemoContext) -> None:
         ]
         + [["sum", None, None, table.total_kg, None, None]],
     )
-    s.figures.append(
-        (
-            ctx.report.rel(fig_am),
-            "A simulated free-decay trial with its fit (Fig 15); C_m per trial (Fig 16).",
-        )
+    s.outcome(
+        f"The files give back the added mass within {100 * abs(summary['added_mass_relative_error']):.2g} % "
+        "and the damping coefficients that made them: the identification code recovers a known truth from "
+        "noisy records, as the paper's procedure would on the real rig."
     )
-    s.figures.append((ctx.report.rel(fig_d), "Towing force against speed with the fitted damping (Fig 18)."))
+    s.figure(
+        plot_added_mass(rt.added_mass, records),
+        "identification/added_mass",
+        "Left: one simulated free-decay trial (displacement about equilibrium) with the fit of Eq 20 and its "
+        "envelope (content of Fig 15). Right: the added-mass coefficient C_m of each trial with the mean, "
+        "one standard deviation and the paper's mean 1.89 (Fig 16).",
+        look_for="the fit lies on the samples; the trials scatter around their mean within a few per cent.",
+    )
+    s.figure(
+        plot_damping(rt.damping, read_force_velocity_csv(rt.towing_file)),
+        "identification/damping",
+        "Towing force against flow speed with the fitted linear and quadratic damping and the paper's "
+        "Table 2 curve (content of Fig 18); below, the residuals.",
+        look_for="the fit and the paper's curve coincide; the residuals show no trend with speed.",
+    )
+    s.link(rt.trial_files[0], "a free-decay trial (t, y)")
+    s.link(rt.towing_file, "the towing sweep (v, force)")
     ctx.summary["identification"] = summary | {"table1_total_kg": table.total_kg}
 
 
@@ -238,9 +288,8 @@ def simulation_step(ctx: DemoContext) -> None:
     chk = run_checks(ctx.params)
     log = push_response(ctx.params)
     log.to_csv(ctx.out_dir / "push_response.csv")
-    fig = plot_push_response(log, ctx.out_dir / "push_response.png")
     s = ctx.report.section("The MuJoCo twin")
-    s.paragraphs.append(
+    s.paragraph(
         "The planar biped on its boom, generated from the parameters (model/robot.xml, model/scene.xml): "
         "added mass in the inertia, buoyancy by gravcomp, damping on the velocity relative to the current, "
         "hydraulic cylinders at 20 bar, the prototype's sensors. Physics checks of aquawalk sim-check:"
@@ -256,15 +305,21 @@ def simulation_step(ctx: DemoContext) -> None:
             ["MuJoCo warnings", len(chk.warnings), 0, ""],
         ],
     )
-    s.figures.append(
+    s.figure(
+        plot_push_response(log),
+        "push_response",
         (
-            ctx.report.rel(fig),
             "The robot with its valves frozen at the holding command (no feedback) under the two pushes "
             "of Section 3.2: it is carried off as an inverted pendulum. The fluid sensor reads the flow "
             "relative to the trunk; its Morison observer keeps the flow's inertia force on the sphere "
-            "from being read as drag (about 10 % high at the peaks, docs/simulation.md).",
-        )
+            "from being read as drag (about 10 % high at the peaks, docs/simulation.md)."
+        ),
+        look_for="the sensed velocity (orange) follows the true relative one (green), reading a little high "
+        "at the peaks; without control the trunk is carried downstream by centimetres.",
     )
+    s.link(robot, "the robot (MJCF)")
+    s.link(scene, "the scene: robot, floor, water, camera (open it in MuJoCo's viewer)")
+    s.link(ctx.out_dir / "push_response.csv", "the log of this figure")
     ctx.summary["sim_check"] = chk.to_json_dict()
     ctx.summary["model_files"] = [str(robot.relative_to(ctx.out_dir)), str(scene.relative_to(ctx.out_dir))]
 
@@ -285,22 +340,43 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("demo", help="run the main jobs with the defaults and write an HTML report")
     add_params_argument(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (index.html, summary.json)")
-    p.add_argument("--no-video", action="store_true", help="skip rendering videos")
+    p.add_argument("--no-video", action="store_true", help="skip rendering videos (default: render them)")
+    add_figure_format_argument(p)
     p.set_defaults(func=run)
 
 
+REPORT_INTRO = (
+    "What the toolkit computes and simulates with the parameters below, after Cely et al., Dynamic "
+    "Walking of a Legged Robot in Underwater Environments (Sensors 19, 3588, 2019): the underwater "
+    "pendulum's closed-form numbers, the planner, the identification of added mass and damping, and the "
+    "MuJoCo twin walking and recovering from pushes of water in closed loop. Every number on this page "
+    "was measured in this run; the paper's own numbers stand beside them."
+)
+
+
 def run(args: argparse.Namespace) -> int:
+    from ..provenance import provenance
+
     out = ensure_out_dir(args.out)
     params = params_from_args(args)
-    report = Report(out, "aquawalk: dynamic walking under water")
-    ctx = DemoContext(out, params, report, {}, video=not args.no_video)
+    report = Report(
+        out, "aquawalk: dynamic walking under water", figure_format=args.figure_format, intro=REPORT_INTRO
+    )
+    prov = provenance(params, getattr(args, "params", None), seed=0)
+    report.provenance.update(prov)
+    report.add_file(out / "summary.json", "every number of this page, as JSON")
+    ctx = DemoContext(out, params, report, {"provenance": prov}, video=not args.no_video)
     timings: dict[str, float] = {}
-    for name, step in DEMO_STEPS:
-        t0 = time.perf_counter()
-        step(ctx)
-        timings[name] = time.perf_counter() - t0
-        ctx.summary["wall_time_s"] = timings
-        report.write()
-        write_json(out / "summary.json", ctx.summary)
-    print(f"report: {out / 'index.html'}")
+    with progress_bar(len(DEMO_STEPS), "demo", unit="stage") as bar:
+        for name, step in DEMO_STEPS:
+            bar.set_postfix_str(name)
+            t0 = time.perf_counter()
+            step(ctx)
+            timings[name] = time.perf_counter() - t0
+            bar.update(1)
+            ctx.summary["wall_time_s"] = timings
+            report.stage_times = dict(timings)
+            report.write()
+            write_json(out / "summary.json", ctx.summary)
+    print(f"report: {out / 'index.html'} ({sum(timings.values()):.0f} s)")
     return 0

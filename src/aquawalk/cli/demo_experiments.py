@@ -4,13 +4,17 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from ..experiments.ablation import run_ablation
-from ..experiments.plots import plot_actuators, plot_com_feet, plot_fluid_velocity, plot_uzmp_aux
+from ..experiments.plots import recover_figures, walk_figures
 from ..experiments.recover import run_recover, with_default_pushes
 from ..experiments.video import VideoError, render_video
 from ..experiments.walk import run_walk
+from .progress import simulated_time_bar
 
 if TYPE_CHECKING:
+    from ..experiments.runner import RunLog
     from .demo import DemoContext
 
 #: The paper's own numbers, for the tables (Sections 3.1-3.2, Figs 24-25).
@@ -23,12 +27,13 @@ PAPER_UZMP_AUX_M = (-0.05, -0.1)
 def walk_step(ctx: DemoContext) -> None:
     out = ctx.out_dir / "walk"
     out.mkdir(parents=True, exist_ok=True)
-    res = run_walk(ctx.params, duration_s=54.0)
+    with simulated_time_bar(54.0, "demo: walk") as progress:
+        res = run_walk(ctx.params, duration_s=54.0, progress=progress)
     log = res.run.log
     log.to_csv(out / "log.csv")
     m = res.to_json_dict()
     s = ctx.report.section("Experiment 1: walking 54 s (Section 3.1)")
-    s.paragraphs.append(
+    s.paragraph(
         "The controller (MPC on the Uzmp reference of the footstep plan, inverse kinematics, inverse "
         "dynamics with the measured fluid velocity, contact-force QP, PI + dynamic compensation) walks the "
         "MuJoCo twin; it reads only the simulated sensors. Numbers below are measured on this run."
@@ -52,27 +57,83 @@ def walk_step(ctx: DemoContext) -> None:
             ["real-time factor", m["real_time_factor"], None, "x"],
         ],
     )
-    for path, caption in (
-        (plot_com_feet(log, out / "fig20.png", "Walking: CoM, Uzmp and feet (Fig 20)"), "Content of Fig 20."),
+    fell = m["fell"]
+    s.outcome(
         (
-            plot_actuators(log, out / "fig21.png", "Walking: actuator positions (Fig 21)"),
-            "Content of Fig 21.",
+            f"The twin fell ({m['fall_reason']}) after {m['duration_s']:.1f} s. "
+            if fell
+            else "The twin did not fall. "
+        )
+        + f"It took {m['steps_taken']} steps and covered {m['distance_m']:.2f} m in "
+        f"{m['duration_s']:.0f} s, {m['mean_speed_mps']:.3f} m/s over the whole run with its standing "
+        "phases (the paper: about 0.02 m/s). The measured Uzmp was inside the feet's support "
+        f"{100 * m['uzmp_inside_support_fraction']:.0f} % of the time, "
+        f"{1000 * m['uzmp_rms_error_m']:.0f} mm RMS from its reference; the stance feet slid at most "
+        f"{1000 * m['max_foot_slip_m']:.1f} mm."
+    )
+    figs = walk_figures(log)
+    captions = {
+        "fig20_com_uzmp_feet": (
+            "Top: the measured CoM, the MPC's CoM plan, the Uzmp reference, the measured Uzmp (Eq 8 of "
+            "the trunk's motion) and the ankles along x, over the support region of the feet on the floor "
+            "(grey). Bottom: ankle heights with their references (content of Fig 20).",
+            "the CoM follows its plan closely; the measured Uzmp scatters around the dotted reference and "
+            "mostly stays inside the grey band; each foot lifts about 5 cm and lands where planned.",
         ),
-        (plot_fluid_velocity(log, out / "fig22.png", "Walking: sensed fluid velocity (Fig 22)"), "Fig 22."),
-    ):
-        s.figures.append((ctx.report.rel(path), caption))
+        "fig21_actuators": (
+            "Reference and measured position of the four hydraulic actuators: hip angles Q1, Q2 and leg "
+            "lengths L1, L2 (content of Fig 21).",
+            "the measured curves lie on the references; the leg lengths shorten at each swing.",
+        ),
+        "fig22_fluid_velocity": (
+            "The flow sensed by the Fig 11 sensor, relative to the trunk, along x and z, beside the true "
+            "relative flow (content of Fig 22; the y channel is left out: the planar twin has no flow across "
+            "its plane, so the sensor reads only noise there).",
+            "in still water the sensed x velocity mirrors the robot's own walking speed (about -0.02 m/s "
+            "while stepping); z shows the trunk's bob at each step.",
+        ),
+    }
+    for name, fig in figs.items():
+        caption, look = captions[name]
+        s.figure(fig, f"walk/{name}", caption, look_for=look)
+    s.link(out / "log.csv", "the run's log, one row per 4 ms (columns in docs/logs.md)")
+    ctx.report.add_summary(
+        "walk of 54 s: fell",
+        fell,
+        False,
+        "",
+        f"{m['steps_taken']} steps, {m['distance_m']:.2f} m",
+        section=s,
+    )
+    ctx.report.add_summary(
+        "walk of 54 s: mean speed",
+        m["mean_speed_mps"],
+        PAPER_WALK_SPEED_MPS,
+        "m/s",
+        "standing included",
+        section=s,
+    )
+    ctx.report.add_summary(
+        "walk: Uzmp RMS error",
+        m["uzmp_rms_error_m"],
+        None,
+        "m",
+        "planner believing the full model",
+        section=s,
+    )
     ctx.summary["walk"] = m
 
 
 def recover_step(ctx: DemoContext) -> None:
     out = ctx.out_dir / "recover"
     out.mkdir(parents=True, exist_ok=True)
-    res = run_recover(ctx.params)
+    with simulated_time_bar(12.0, "demo: recover") as progress:
+        res = run_recover(ctx.params, progress=progress)
     log = res.run.log
     log.to_csv(out / "log.csv")
     m = res.to_json_dict()
     s = ctx.report.section("Experiment 2: recovery from two pushes of water (Section 3.2)")
-    s.paragraphs.append(
+    s.paragraph(
         "Two pushes along -x shaped after Fig 24 (the paper gives the peaks and the times; the rise of "
         "0.3 s and the length of 1.5 s are ours). The reaction takes the extreme of the sensed fluid "
         "velocity over the first 0.5 s of each push, adds Eq 14's Uzmp_aux to the reference and steps back "
@@ -110,38 +171,103 @@ def recover_step(ctx: DemoContext) -> None:
         ],
         rows,
     )
-    s.paragraphs.append(
+    s.paragraph(
         "Eq 14 with Table 2's constants gives -0.148 m at -0.15 m/s, not Fig 25's -0.05 m: the equation is "
         "implemented, the difference is reported (docs/physics.md)."
     )
-    for path, caption in (
-        (plot_fluid_velocity(log, out / "fig24.png", "Pushes: sensed fluid velocity (Fig 24)"), "Fig 24."),
-        (plot_uzmp_aux(log, ctx.params, "full", out / "fig25.png"), "Content of Fig 25."),
-        (
-            plot_com_feet(log, out / "fig26.png", "Reaction: CoM, Uzmp and feet (Fig 26)"),
-            "Content of Fig 26.",
+    dist = m["disturbances"]
+    steps = ", ".join(
+        f"push {k + 1}: a step of {d['step_back_m']:+.2f} m, "
+        + ("never recovered" if d["recovered_at_s"] is None else f"recovered at {d['recovered_at_s']:.1f} s")
+        for k, d in enumerate(dist)
+    )
+    s.outcome(
+        ("The twin fell (" + str(m["fall_reason"]) + "). " if m["fell"] else "The twin did not fall. ")
+        + (f"{steps}. " if steps else "No push was detected. ")
+        + "During each push the measured Uzmp leaves the feet's support (it reaches "
+        f"{_min_uzmp(log):.2f} m in Fig 26) without the robot falling: on the boom mount of the paper's "
+        "experiments the trunk's pitch is held by the boom, so a Uzmp outside the feet cannot tip the robot "
+        "over; it only loads the heels or the toes and lets the feet slide. The step back moves the support "
+        "under the shifted Uzmp, which is what keeps the feet from sliding."
+    )
+    true_params = with_default_pushes(ctx.params)
+    push_starts = true_params.current.pulse_start
+    figs = recover_figures(log, ctx.params, "full", push_starts)
+    captions = {
+        "fig24_fluid_velocity": (
+            "The two pushes of water as the Fig 11 sensor reads them, relative to the trunk, beside the true "
+            "relative flow and the current itself (content of Fig 24).",
+            "two dips along x, to about -0.15 and -0.2 m/s; the sensed peaks read about 10 % high.",
         ),
-        (
-            plot_actuators(log, out / "fig27.png", "Reaction: actuator positions (Fig 27)"),
-            "Content of Fig 27.",
+        "fig25_uzmp_aux": (
+            "The auxiliary Uzmp of Eq 14 evaluated on the sensed flow, the offset the reaction adds to "
+            "the Uzmp reference (the extreme over the first 0.5 s of each push), and the paper's values of "
+            "Fig 25 (red dashes, -0.05 m and -0.1 m) drawn from each push's start.",
+            "the held offset is about three times the paper's -0.05 m for the first push: Eq 14 with the "
+            "paper's Table 2 gives that, Fig 25 does not.",
         ),
-    ):
-        s.figures.append((ctx.report.rel(path), caption))
+        "fig26_com_reaction": (
+            "The CoM, its plan, the Uzmp reference, the measured Uzmp and the ankles along x over the "
+            "support region of the feet on the floor (grey); bottom, ankle heights (content of Fig 26).",
+            "at each push the reference jumps back, one foot steps back and the grey band widens under it; "
+            "the measured Uzmp leaves the band during the push while the robot stays up (boom mount).",
+        ),
+        "fig27_actuators": (
+            "Reference and measured position of the four actuators during the reaction (content of Fig 27).",
+            "a swing of one leg (shorter L, then a new hip angle) at each step back.",
+        ),
+    }
+    for name, fig in figs.items():
+        caption, look = captions[name]
+        s.figure(fig, f"recover/{name}", caption, look_for=look)
+    s.link(out / "log.csv", "the run's log, one row per 4 ms (columns in docs/logs.md)")
+    for k, d in enumerate(dist[:2]):
+        ctx.report.add_summary(
+            f"push {k + 1} ({PAPER_PEAKS_MPS[k]:g} m/s): Uzmp_aux reference",
+            d["uzmp_aux_ref_m"],
+            PAPER_UZMP_AUX_M[k],
+            "m",
+            "Eq 14 (docs/physics.md)",
+            section=s,
+        )
+        ctx.report.add_summary(
+            f"push {k + 1}: step back", d["step_back_m"], None, "m", "the paper steps back", section=s
+        )
+        ctx.report.add_summary(
+            f"push {k + 1}: recovered at",
+            d["recovered_at_s"],
+            PAPER_RECOVERY_S[k],
+            "s",
+            "run clock",
+            section=s,
+        )
+    ctx.report.add_summary("recovery: fell", m["fell"], False, "", "", section=s)
     if ctx.video:
         try:
-            video = render_video(with_default_pushes(ctx.params), log, out / "recover.mp4")
-            s.videos.append((ctx.report.rel(video), "The recovery, rendered offscreen by MuJoCo."))
-            m["video"] = str(video)
+            video = render_video(true_params, log, out / "recover.mp4")
+            s.video(
+                video,
+                "The recovery, rendered offscreen by MuJoCo from the log: a fixed camera, the time, the flow "
+                "velocity and the step in the corner.",
+            )
+            m["video"] = ctx.report.rel(video)
         except VideoError as err:
-            s.paragraphs.append(f"No video: {err}")
+            s.paragraph(f"No video: {err}")
             m["video"] = None
     ctx.summary["recover"] = m
 
 
+def _min_uzmp(log: RunLog) -> float:
+    u = log["uzmp_true"]
+    u = u[np.isfinite(u)]
+    return float(u.min()) if u.size else float("nan")
+
+
 def ablation_step(ctx: DemoContext) -> None:
-    rows = run_ablation(ctx.params, walk_duration_s=20.0, recover_duration_s=12.0)
+    with simulated_time_bar(3 * 20.0 + 5 * 12.0, "demo: ablation") as progress:
+        rows = run_ablation(ctx.params, walk_duration_s=20.0, recover_duration_s=12.0, progress=progress)
     s = ctx.report.section("Ablation: which model must the planner believe?")
-    s.paragraphs.append(
+    s.paragraph(
         "The plant is always the full twin. The planner believes the Uzmp (full), Kojio et al.'s ZMP with "
         "quadratic damping only (damping-only: no added mass, no buoyancy) or the terrestrial ZMP; recovery "
         "also without the reaction step. Uzmp errors are the true Uzmp (Eq 8 of the measured trunk motion "
@@ -175,6 +301,23 @@ def ablation_step(ctx: DemoContext) -> None:
             for r in rows
         ],
     )
+    walks = {r.planner_model: r for r in rows if r.experiment == "walk"}
+    if walks:
+        rms = " / ".join(f"{1000 * walks[k].uzmp_rms_error_m:.0f}" for k in walks)
+        s.outcome(
+            f"Walking Uzmp RMS error with the planner believing {' / '.join(walks)}: {rms} mm. "
+            + "Falls: "
+            + (", ".join(f"{r.experiment} with {r.planner_model}" for r in rows if r.fell) or "none")
+            + "."
+        )
+        ctx.report.add_summary(
+            f"walking Uzmp RMS error, planner believing {' / '.join(walks)}",
+            rms,
+            None,
+            "mm",
+            "20 s walks",
+            section=s,
+        )
     ctx.summary["ablation"] = [r.to_json_dict() for r in rows]
 
 

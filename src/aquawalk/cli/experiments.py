@@ -10,10 +10,21 @@ from typing import Any
 
 from ..errors import ParameterError
 from ..params import Params
-from .common import add_params_argument, dumps, ensure_out_dir, params_from_args, seed_argument, write_json
+from .common import (
+    add_figure_format_argument,
+    add_params_argument,
+    dumps,
+    ensure_out_dir,
+    params_from_args,
+    seed_argument,
+    write_json,
+)
+from .progress import simulated_time_bar
 
 PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
 PLANNER_MODELS = ("full", "damping-only", "terrestrial")
+#: formats of the run log (``--log-format``)
+LOG_FORMATS = ("csv", "parquet")
 
 
 #: longest simulated run the experiment commands accept, s (a log row every 4 ms)
@@ -29,51 +40,80 @@ def _positive(name: str, value: float) -> float:
 def _common(p: argparse.ArgumentParser) -> None:
     add_params_argument(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (log, figures, summary.json)")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     p.add_argument(
-        "--video", action="store_true", help="also write an MP4 rendered offscreen (needs EGL/OSMesa)"
+        "--video",
+        action="store_true",
+        help="also write video.mp4 rendered offscreen (needs EGL or OSMesa; default: no video)",
     )
-    p.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default 0)")
-    p.add_argument("--method", choices=PLANNER_METHODS, default="mpc", help="pattern generator (default mpc)")
+    p.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default: 0)")
+    p.add_argument(
+        "--method", choices=PLANNER_METHODS, default="mpc", help="pattern generator (default: %(default)s)"
+    )
+    p.add_argument(
+        "--log-format",
+        choices=LOG_FORMATS,
+        default="csv",
+        help="format of the run log: log.csv or log.parquet (default: %(default)s)",
+    )
+    add_figure_format_argument(p)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     w = sub.add_parser("walk", help="experiment 1: walk the twin (default 54 s at about 0.02 m/s)")
     _common(w)
-    w.add_argument("--duration", type=float, default=54.0, help="simulated time, s (default 54)")
+    w.add_argument("--duration", type=float, default=54.0, help="simulated time, s (default: %(default)g)")
     w.add_argument("--steps", type=int, help="number of swings (default: as many as fit in --duration)")
     w.set_defaults(func=run_walk_cmd)
     r = sub.add_parser("recover", help="experiment 2: balance recovery from pushes of water")
     _common(r)
-    r.add_argument("--no-reaction", action="store_true", help="switch the reaction step (Eq 13-14) off")
-    r.add_argument("--planner-model", choices=PLANNER_MODELS, default="full", help="the planner's model")
-    r.add_argument("--duration", type=float, default=12.0, help="simulated time, s (default 12)")
+    r.add_argument(
+        "--no-reaction", action="store_true", help="switch the reaction step (Eq 13-14) off (default: on)"
+    )
+    r.add_argument(
+        "--planner-model",
+        choices=PLANNER_MODELS,
+        default="full",
+        help="the model the planner believes (default: %(default)s)",
+    )
+    r.add_argument("--duration", type=float, default=12.0, help="simulated time, s (default: %(default)g)")
     r.add_argument(
         "--fluid-feedforward",
         action="store_true",
-        help="beyond the paper: feed the sensed flow's Uzmp shift forward into the planner's reference",
+        help="beyond the paper: feed the sensed flow's Uzmp shift forward into the planner's reference "
+        "(default: off)",
     )
     r.set_defaults(func=run_recover_cmd)
     a = sub.add_parser("ablation", help="walk and recover with each planner model; reaction on and off")
     add_params_argument(a)
-    a.add_argument("--out", required=True, metavar="DIR")
-    a.add_argument("--json", action="store_true")
-    a.add_argument("--walk-duration", type=float, default=20.0, help="s (default 20)")
-    a.add_argument("--recover-duration", type=float, default=12.0, help="s (default 12)")
-    a.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default 0)")
+    a.add_argument("--out", required=True, metavar="DIR", help="output folder (summary.json)")
+    a.add_argument("--json", action="store_true", help="print the table as one JSON object on stdout")
+    a.add_argument(
+        "--walk-duration",
+        type=float,
+        default=20.0,
+        help="simulated time of each walk, s (default: %(default)g)",
+    )
+    a.add_argument(
+        "--recover-duration",
+        type=float,
+        default=12.0,
+        help="simulated time of each recovery, s (default: %(default)g)",
+    )
+    a.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default: 0)")
     a.set_defaults(func=run_ablation_cmd)
 
 
-def _emit(args: argparse.Namespace, out: Path, summary: dict[str, Any]) -> int:
-    """Write and print the summary; exit code 130 when the run was interrupted (its log is kept)."""
+def _emit(args: argparse.Namespace, out: Path, summary: dict[str, Any], lines: list[str]) -> int:
+    """Write the summary, print it (``lines`` for a person, or ``--json``); exit code 130 when the
+    run was interrupted (its log is kept)."""
     write_json(out / "summary.json", summary)
     if args.json:
         print(dumps(summary))
     else:
-        for key, value in summary.items():
-            if not isinstance(value, (list, dict)):
-                print(f"{key:32s} {value}")
-        print(f"results in {out}")
+        for line in lines:
+            print(line)
+        print(f"results in {out} (summary.json, {', '.join(Path(f).name for f in summary.get('logs', []))})")
     if summary.get("interrupted"):
         print(f"aquawalk {args.command}: interrupted; what was simulated is in {out}", file=sys.stderr)
         return 130
@@ -89,51 +129,106 @@ def _video(args: argparse.Namespace, params: Params, log: Any, out: Path, summar
     summary["video"] = str(render_video(params, log, out / "video.mp4", speed=speed))
 
 
+def write_log(log: Any, out: Path, fmt: str, params: Params, meta: dict[str, Any]) -> list[str]:
+    """Write the run log as ``out/log.<fmt>``; returns the paths written."""
+    if fmt == "csv":
+        return [str(log.to_csv(out / "log.csv"))]
+    if fmt == "parquet":
+        return [str(log.to_parquet(out / "log.parquet"))]
+    raise ParameterError("--log-format", fmt, f"must be one of {', '.join(LOG_FORMATS)}")
+
+
+def _mm(x: float) -> str:
+    return f"{1000 * x:.1f} mm"
+
+
+def _fell_line(command: str, summary: dict[str, Any]) -> str:
+    wall = summary.get("wall_time_s")
+    speed = f", {summary['real_time_factor']:.0f}x real time" if summary.get("real_time_factor") else ""
+    state = (
+        f"FELL ({summary['fall_reason']}: {summary.get('fall_message') or 'see summary.json'})"
+        if summary["fell"]
+        else "did not fall"
+    )
+    wall_text = f"{wall:.1f} s wall{speed}" if isinstance(wall, float) else speed.lstrip(", ")
+    return f"{command}: {state} in {summary['duration_s']:.1f} s simulated ({wall_text})"
+
+
+def walk_lines(summary: dict[str, Any]) -> list[str]:
+    """A short account of a walk for a person, with units."""
+    joints = ", ".join(
+        f"{k} {v:.4f} rad" if k.startswith("Q") else f"{k} {_mm(v)}"
+        for k, v in summary["joint_rms_error"].items()
+    )
+    return [
+        _fell_line("walk", summary),
+        f"  {summary['steps_taken']} steps, {summary['distance_m']:.3f} m, "
+        f"mean speed {summary['mean_speed_mps']:.4f} m/s (the paper: about 0.02 m/s)",
+        f"  Uzmp inside the support {100 * summary['uzmp_inside_support_fraction']:.0f} % of the time, "
+        f"RMS error {_mm(summary['uzmp_rms_error_m'])}; "
+        f"largest stance-foot slip {_mm(summary['max_foot_slip_m'])}",
+        f"  joint RMS error: {joints}",
+    ]
+
+
+def recover_lines(summary: dict[str, Any]) -> list[str]:
+    """A short account of a recovery for a person, with units."""
+    lines = [
+        _fell_line("recover", summary),
+        f"  planner model {summary['planner_model']}, reaction {'on' if summary['reaction'] else 'off'}; "
+        f"largest stance-foot slip {_mm(summary['max_foot_slip_m'])}, "
+        f"largest Uzmp error {_mm(summary['max_uzmp_error_m'])}",
+    ]
+    for k, d in enumerate(summary["disturbances"]):
+        rec = "not recovered" if d["recovered_at_s"] is None else f"recovered at {d['recovered_at_s']:.2f} s"
+        lines.append(
+            f"  push {k + 1} detected at {d['t_start_s']:.2f} s: "
+            f"peak {d['peak_fluid_velocity_mps']:+.3f} m/s, Uzmp_aux {d['uzmp_aux_ref_m']:+.3f} m, "
+            f"step {d['step_back_m']:+.3f} m, {rec}"
+        )
+    if not summary["disturbances"]:
+        lines.append("  no push detected")
+    return lines
+
+
 def run_walk_cmd(args: argparse.Namespace) -> int:
     from ..control.controller import ControllerConfig
-    from ..experiments.plots import plot_actuators, plot_com_feet, plot_fluid_velocity
+    from ..experiments.plots import walk_figures
     from ..experiments.walk import run_walk
+    from ..figures import save_figures
+    from ..provenance import provenance
 
     params = params_from_args(args)
     duration = _positive("--duration", args.duration)
     if args.steps is not None and args.steps < 1:
         raise ParameterError("--steps", args.steps, "must be >= 1")
     out = ensure_out_dir(args.out)
-    res = run_walk(
-        params,
-        duration_s=duration,
-        n_steps=args.steps,
-        config=ControllerConfig(method=args.method),
-        seed=args.seed,
-    )
+    with simulated_time_bar(duration, "walk") as progress:
+        res = run_walk(
+            params,
+            duration_s=duration,
+            n_steps=args.steps,
+            config=ControllerConfig(method=args.method),
+            seed=args.seed,
+            progress=progress,
+        )
     log = res.run.log
-    log.to_csv(out / "log.csv")
     summary = res.to_json_dict()
-    summary["figures"] = [
-        str(
-            plot_com_feet(
-                log, out / "fig20_com_uzmp_feet.png", "Walking: CoM, Uzmp and feet (content of Fig 20)"
-            )
-        ),
-        str(
-            plot_actuators(
-                log, out / "fig21_actuators.png", "Walking: actuator positions (content of Fig 21)"
-            )
-        ),
-        str(
-            plot_fluid_velocity(
-                log, out / "fig22_fluid_velocity.png", "Walking: sensed fluid velocity (Fig 22)"
-            )
-        ),
-    ]
+    summary["wall_time_s"] = res.run.wall_time_s
+    prov = provenance(params, args.params, args.seed)
+    summary["logs"] = write_log(log, out, args.log_format, params, prov)
+    summary["figures"] = [str(p) for p in save_figures(walk_figures(log), out, args.figure_format).values()]
+    summary["provenance"] = prov
     _video(args, params, log, out, summary)
-    return _emit(args, out, summary)
+    return _emit(args, out, summary, walk_lines(summary))
 
 
 def run_recover_cmd(args: argparse.Namespace) -> int:
     from ..control.controller import ControllerConfig
-    from ..experiments.plots import plot_actuators, plot_com_feet, plot_fluid_velocity, plot_uzmp_aux
+    from ..experiments.plots import recover_figures
     from ..experiments.recover import run_recover, with_default_pushes
+    from ..figures import save_figures
+    from ..provenance import provenance
 
     params = params_from_args(args)
     duration = _positive("--duration", args.duration)
@@ -144,30 +239,19 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
         reaction=not args.no_reaction,
         fluid_feedforward=args.fluid_feedforward,
     )
-    res = run_recover(params, duration_s=duration, config=cfg, seed=args.seed)
+    with simulated_time_bar(duration, "recover") as progress:
+        res = run_recover(params, duration_s=duration, config=cfg, seed=args.seed, progress=progress)
     log = res.run.log
-    log.to_csv(out / "log.csv")
     summary = res.to_json_dict()
-    summary["figures"] = [
-        str(
-            plot_fluid_velocity(
-                log, out / "fig24_fluid_velocity.png", "Pushes of water: sensed velocity (Fig 24)"
-            )
-        ),
-        str(plot_uzmp_aux(log, params, args.planner_model, out / "fig25_uzmp_aux.png")),
-        str(
-            plot_com_feet(
-                log, out / "fig26_com_reaction.png", "Reaction: CoM, Uzmp and feet (content of Fig 26)"
-            )
-        ),
-        str(
-            plot_actuators(
-                log, out / "fig27_actuators.png", "Reaction: actuator positions (content of Fig 27)"
-            )
-        ),
-    ]
-    _video(args, with_default_pushes(params), log, out, summary)
-    return _emit(args, out, summary)
+    summary["wall_time_s"] = res.run.wall_time_s
+    true_params = with_default_pushes(params)
+    prov = provenance(params, args.params, args.seed)
+    summary["logs"] = write_log(log, out, args.log_format, true_params, prov)
+    figs = recover_figures(log, params, args.planner_model, true_params.current.pulse_start)
+    summary["figures"] = [str(p) for p in save_figures(figs, out, args.figure_format).values()]
+    summary["provenance"] = prov
+    _video(args, true_params, log, out, summary)
+    return _emit(args, out, summary, recover_lines(summary))
 
 
 def run_ablation_cmd(args: argparse.Namespace) -> int:
@@ -175,12 +259,13 @@ def run_ablation_cmd(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     out = ensure_out_dir(args.out)
-    rows = run_ablation(
-        params,
-        walk_duration_s=_positive("--walk-duration", args.walk_duration),
-        recover_duration_s=_positive("--recover-duration", args.recover_duration),
-        seed=args.seed,
-    )
+    walk_s = _positive("--walk-duration", args.walk_duration)
+    recover_s = _positive("--recover-duration", args.recover_duration)
+    total = len(PLANNER_MODELS) * walk_s + (len(PLANNER_MODELS) + 2) * recover_s
+    with simulated_time_bar(total, "ablation") as progress:
+        rows = run_ablation(
+            params, walk_duration_s=walk_s, recover_duration_s=recover_s, seed=args.seed, progress=progress
+        )
     summary = {"rows": [r.to_json_dict() for r in rows]}
     write_json(out / "summary.json", summary)
     if args.json:

@@ -17,7 +17,16 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ParameterError
-from .common import add_params_argument, dumps, ensure_out_dir, params_from_args, seed_argument, write_json
+from ..figures import save_figure
+from .common import (
+    add_figure_format_argument,
+    add_params_argument,
+    dumps,
+    ensure_out_dir,
+    params_from_args,
+    seed_argument,
+    write_json,
+)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -36,12 +45,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     am.add_argument("--density", type=float, default=1000.0, metavar="RHO", help="water density (kg/m^3)")
     am.add_argument("--json", action="store_true", help="print one JSON object")
     am.add_argument("--out", metavar="DIR", help="write added_mass.png and added_mass_trials.csv here")
+    add_figure_format_argument(am)
     am.set_defaults(func=run_added_mass)
 
     dm = isub.add_parser("damping", help="X_u and X_u|u| from force-velocity data (Fig 18)")
     dm.add_argument("file", metavar="FILE.csv", help="columns v,force (m/s, N), force along the flow")
     dm.add_argument("--json", action="store_true", help="print one JSON object")
     dm.add_argument("--out", metavar="DIR", help="write damping.png and damping_fit.csv here")
+    add_figure_format_argument(dm)
     dm.set_defaults(func=run_damping)
 
     tb = isub.add_parser("added-mass-table", help="Table 1: mass and added mass per body, with C_m checks")
@@ -55,6 +66,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     rg.add_argument("--trials", type=int, default=10, metavar="N", help="number of free-decay trials")
     rg.add_argument("--seed", type=seed_argument, default=0, metavar="S", help="random seed, >= 0")
     rg.add_argument("--json", action="store_true", help="print the round-trip summary as JSON")
+    add_figure_format_argument(rg)
     rg.set_defaults(func=run_rig_command)
 
 
@@ -74,7 +86,7 @@ def run_added_mass(args: argparse.Namespace) -> int:
     result = identify_added_mass(records, args.spring_stiffness, args.mass, args.volume, args.density)
     if args.out:
         out = ensure_out_dir(args.out)
-        plot_added_mass(result, records, out / "added_mass.png")
+        save_figure(plot_added_mass(result, records), out / "added_mass", args.figure_format)
         result.to_csv(out / "added_mass_trials.csv")
     if args.json:
         print(dumps(result.to_json_dict()))
@@ -106,7 +118,7 @@ def run_damping(args: argparse.Namespace) -> int:
     fit = fit_damping(record)
     if args.out:
         out = ensure_out_dir(args.out)
-        plot_damping(fit, record, out / "damping.png")
+        save_figure(plot_damping(fit, record), out / "damping", args.figure_format)
         fit.to_csv(out / "damping_fit.csv")
     if args.json:
         print(dumps(fit.to_json_dict()))
@@ -148,8 +160,9 @@ def run_rig_command(args: argparse.Namespace) -> int:
     out = ensure_out_dir(args.out)
     rt = run_rig(out, args.trials, args.seed, params)
     records = [read_decay_csv(f) for f in rt.trial_files]
-    plot_added_mass(rt.added_mass, records, out / "added_mass.png")
-    plot_damping(rt.damping, read_force_velocity_csv(rt.towing_file), out / "damping.png")
+    fmt = args.figure_format
+    save_figure(plot_added_mass(rt.added_mass, records), out / "added_mass", fmt)
+    save_figure(plot_damping(rt.damping, read_force_velocity_csv(rt.towing_file)), out / "damping", fmt)
     rt.added_mass.to_csv(out / "added_mass_trials.csv")
     rt.damping.to_csv(out / "damping_fit.csv")
     summary: dict[str, Any] = rt.to_json_dict()

@@ -9,7 +9,7 @@ from ..planning.factory import METHODS, method_dt
 from ..planning.pipeline import plan_reaction, plan_reference, plan_walk
 from ..planning.plot import plot_plan
 from ..planning.series import read_series
-from .common import add_params_argument, dumps, ensure_out_dir, params_from_args
+from .common import add_figure_format_argument, add_params_argument, dumps, ensure_out_dir, params_from_args
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -24,6 +24,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (plan.csv, plan.png)")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
+    add_figure_format_argument(p)
     p.set_defaults(func=run)
 
 
@@ -43,14 +44,14 @@ def run(args: argparse.Namespace) -> int:
     else:
         plan = plan_walk(params, args.method)
     plan.to_csv(out / "plan.csv")
-    plot_plan(plan, out / "plan.png")
+    from ..figures import save_figure
+
+    figure = save_figure(plot_plan(plan), out / "plan", args.figure_format)
     summary: dict[str, Any] = dict(plan.summary())
     if disturbances is not None:
         summary["disturbances"] = disturbances
     if args.json:
         print(dumps(summary))
     else:
-        print(
-            f"plan: {out / 'plan.csv'} ({plan.n_samples} samples, {args.method}); figure: {out / 'plan.png'}"
-        )
+        print(f"plan: {out / 'plan.csv'} ({plan.n_samples} samples, {args.method}); figure: {figure}")
     return 0

@@ -12,6 +12,7 @@ reported; nothing is assumed.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from typing import Any
 
 from ..control.controller import ControllerConfig
@@ -69,21 +70,43 @@ def _row(
     )
 
 
+#: number of closed-loop runs of :func:`run_ablation`: a walk per model, then five recoveries
+ABLATION_RUNS = len(PLANNER_MODELS) + len(PLANNER_MODELS) + 2
+
+
 def run_ablation(
-    params: Params, *, walk_duration_s: float = 20.0, recover_duration_s: float = 12.0, seed: int = 0
+    params: Params,
+    *,
+    walk_duration_s: float = 20.0,
+    recover_duration_s: float = 12.0,
+    seed: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> list[AblationRow]:
-    """Walk with each planner model; recover with each, without the reaction, and with feed-forward."""
+    """Walk with each planner model; recover with each, without the reaction, and with feed-forward.
+
+    ``progress``, if given, is called with the simulated time (s) summed over the runs so far."""
     rows: list[AblationRow] = []
+    done = 0.0
+
+    def tick(base: float) -> Callable[[float], None] | None:
+        return None if progress is None else (lambda t: progress(base + t))
+
     for model in PLANNER_MODELS:
         w = run_walk(
-            params, duration_s=walk_duration_s, config=ControllerConfig(planner_model=model), seed=seed
+            params,
+            duration_s=walk_duration_s,
+            config=ControllerConfig(planner_model=model),
+            seed=seed,
+            progress=tick(done),
         )
+        done += walk_duration_s
         x = w.run.log["x"]
         rows.append(_row("walk", model, True, w.run, distance_m=float(x[-1] - x[0])))
     cases = [(m, True, False) for m in PLANNER_MODELS] + [("full", False, False), ("full", True, True)]
     for model, reaction, feedforward in cases:
         cfg = ControllerConfig(planner_model=model, reaction=reaction, fluid_feedforward=feedforward)
-        r = run_recover(params, duration_s=recover_duration_s, config=cfg, seed=seed)
+        r = run_recover(params, duration_s=recover_duration_s, config=cfg, seed=seed, progress=tick(done))
+        done += recover_duration_s
         name = "recover + fluid feed-forward" if feedforward else "recover"
         rows.append(_row(name, model, reaction, r.run, tuple(d.recovered_at_s for d in r.disturbances)))
     return rows

@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -144,15 +145,18 @@ def run_recover(
     duration_s: float = DEFAULT_RECOVER_DURATION_S,
     config: ControllerConfig | None = None,
     seed: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> RecoverResult:
-    """Stand in the current of ``params`` (the paper's pushes by default) for ``duration_s`` s."""
+    """Stand in the current of ``params`` (the paper's pushes by default) for ``duration_s`` s.
+
+    ``progress`` is called with the simulated time, s (see :func:`~.runner.run_closed_loop`)."""
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise ParameterError("duration_s", duration_s, "must be > 0 s")
     cfg = config if config is not None else ControllerConfig()
     true = with_default_pushes(params)
     belief = believed if believed is not None else true
     gait = Gait.standing(belief.gait, duration_s, x=gait_start_x(belief))
-    run = run_closed_loop(true, belief, gait, duration_s, cfg, seed=seed)
+    run = run_closed_loop(true, belief, gait, duration_s, cfg, seed=seed, progress=progress)
     ctrl = run.controller
     if cfg.reaction:
         dist: tuple[Disturbance, ...] = tuple(ctrl.detector.disturbances)

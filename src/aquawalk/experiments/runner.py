@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -140,8 +141,11 @@ def run_closed_loop(
     config: ControllerConfig | None = None,
     *,
     seed: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> RunResult:
-    """Run the controller (built on ``believed_params``) on the twin (``true_params``)."""
+    """Run the controller (built on ``believed_params``) on the twin (``true_params``).
+
+    ``progress``, if given, is called with the simulated time (s) about every simulated second."""
     if not (math.isfinite(duration_s) and 0.0 < duration_s <= MAX_RUN_S):
         raise ParameterError("duration_s", duration_s, f"must be in (0, {MAX_RUN_S:g}] s")
     sim = Simulator(true_params, seed=seed, n_steps=1, log_every=0, copy_readings=False)
@@ -166,6 +170,7 @@ def run_closed_loop(
     force_cols = slice(col["force_Q1"], col["force_L2"] + 1)
     foot_x_cols = (col["foot_1_x"], col["foot_2_x"])
     fell, reason, message = False, None, None
+    progress_every = max(1, round(1.0 / (decim * sim.dt)))
     t0 = time.perf_counter()
     steps = 0
     n_rows = 0
@@ -205,6 +210,8 @@ def run_closed_loop(
                 message = f"actuator {ACTUATOR_NAMES[j]} at its force limit for {out.saturation_s} s"
             if fell or tick == n_ticks - 1:
                 break
+            if progress is not None and tick % progress_every == 0:
+                progress(float(t))
             try:
                 # one controller period: the hydrodynamic forces and the fluid sensor are held over it
                 # (multi-rate stepping, docs/simulation.md); contacts and actuators run every 1 ms

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from typing import Any
 
 from ..control.controller import ControllerConfig
@@ -77,11 +78,14 @@ def run_walk(
     n_steps: int | None = None,
     config: ControllerConfig | None = None,
     seed: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> WalkResult:
-    """Walk the twin for ``duration_s`` (s) with the controller built on ``believed`` (default: the truth)."""
+    """Walk the twin for ``duration_s`` (s) with the controller built on ``believed`` (default: the truth).
+
+    ``progress`` is called with the simulated time, s (see :func:`~.runner.run_closed_loop`)."""
     cfg = config if config is not None else ControllerConfig()
     gait = walking_gait(params, duration_s, n_steps)
-    run = run_closed_loop(params, believed or params, gait, duration_s, cfg, seed=seed)
+    run = run_closed_loop(params, believed or params, gait, duration_s, cfg, seed=seed, progress=progress)
     return WalkResult(run=run, gait=gait, config=cfg)
 
 

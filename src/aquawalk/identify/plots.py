@@ -6,7 +6,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
+from ..figures import legend_outside, new_figure
 from .damping_fit import DampingFit
 from .free_decay import AddedMassResult
 from .io import DecayRecord, ForceVelocityRecord
@@ -18,19 +20,13 @@ PAPER_QUADRATIC_DAMPING = 134.4
 PAPER_ADDED_MASS_COEFFICIENT = 1.89
 
 
-def plot_added_mass(
-    result: AddedMassResult, records: Sequence[DecayRecord], path: str | Path, trial: int = 0
-) -> Path:
+def plot_added_mass(result: AddedMassResult, records: Sequence[DecayRecord], trial: int = 0) -> Figure:
     """Left: one trial's record with its fit and envelope (Fig 15). Right: C_m (or m') per trial (Fig 16)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     rec = records[trial]
     tr = result.trials[trial]
     fit = tr.fit
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.4), gridspec_kw={"width_ratios": [1.6, 1.0]})
+    fig = new_figure(13, 4.6)
+    ax1, ax2 = fig.subplots(1, 2, width_ratios=(1.6, 1.0))
     t = rec.t_s - rec.t_s[0]
     ax1.plot(t, 1e3 * (rec.y_m - fit.offset_m), ".", ms=2.5, color="0.45", label="measured y - c")
     tf = np.linspace(rec.t_s[0], rec.t_s[-1], 4000)
@@ -49,7 +45,7 @@ def plot_added_mass(
         fontsize=10,
     )
     ax1.grid(True, alpha=0.3)
-    ax1.legend(fontsize=8, loc="upper right")
+    legend_outside(ax1, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncols=3)
     n = np.arange(1, len(result.trials) + 1)
     coeffs = result.added_mass_coefficients
     if coeffs is not None:
@@ -74,27 +70,16 @@ def plot_added_mass(
     ax2.set_xticks(n)
     ax2.set_title(f"{len(result.trials)} trial(s)", fontsize=10)
     ax2.grid(True, alpha=0.3)
-    ax2.legend(fontsize=8)
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    legend_outside(ax2, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncols=2)
+    return fig
 
 
-def plot_damping(fit: DampingFit, record: ForceVelocityRecord, path: str | Path) -> Path:
+def plot_damping(fit: DampingFit, record: ForceVelocityRecord) -> Figure:
     """Force against flow speed with the fitted X_u v + X_u|u| |v| v and the paper's curve (Fig 18)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     v = record.velocity_mps
     f = record.force_n
-    fig, (ax1, ax2) = plt.subplots(
-        2, 1, figsize=(7.5, 6.2), sharex=True, gridspec_kw={"height_ratios": [3.0, 1.0]}
-    )
+    fig = new_figure(10, 6.2)
+    ax1, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(3.0, 1.0))
     lim = float(np.max(np.abs(v)))
     vv = np.linspace(-lim, lim, 401) if np.any(v < 0) else np.linspace(0.0, lim, 401)
     ax1.plot(v, f, "o", ms=4, color="0.3", label="data")
@@ -109,15 +94,10 @@ def plot_damping(fit: DampingFit, record: ForceVelocityRecord, path: str | Path)
     ax1.set_ylabel("force along the flow (N)")
     ax1.set_title(f"Damping from force-velocity data (R^2 = {fit.r_squared:.5f})", fontsize=10)
     ax1.grid(True, alpha=0.3)
-    ax1.legend(fontsize=8)
+    legend_outside(ax1)
     ax2.plot(v, f - fit.predict(v), "o", ms=3.5, color="C0")
     ax2.axhline(0.0, color="0.5", lw=0.8)
     ax2.set_xlabel("flow speed v (m/s)")
     ax2.set_ylabel("residual (N)")
     ax2.grid(True, alpha=0.3)
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return fig

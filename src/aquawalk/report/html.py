@@ -1,92 +1,347 @@
-"""A small HTML report: sections of text, tables (ours beside the paper's) and figures."""
+"""The HTML report page: a summary table, a table of contents, sections, provenance and files.
+
+The page reads from top to bottom: the title, a summary table (the twin's numbers beside the
+paper's, each row linking to its section), the table of contents, one section per part of the
+work (text, the outcome in words, tables, figures with captions that say what is plotted and what
+to look for, videos, links to the files), then the provenance (version, commit, date,
+parameters, seed, wall time per stage) and the list of every file written.
+
+Adding a section is one call, ``report.section(title)``, which returns a :class:`Section`
+to fill::
+
+    s = report.section("Boom against free mount", intro="Why the mount matters ...")
+    s.outcome("On the free mount the robot tips over when ...")
+    s.add_table("Outcomes", ["mount", "fell"], rows)
+    s.figure(fig, "boom_vs_free", "CoM and CoP of both mounts.", look_for="where the CoP ...")
+    s.link("boom_vs_free/summary.json", "the numbers of this section")
+
+``figure`` takes a :class:`matplotlib.figure.Figure` (saved in the report's figure format) or
+the path of a file already written. The page is self-contained HTML with relative links; it is
+rewritten atomically by :meth:`Report.write`, so a report written after every stage always holds
+what was finished.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import html
 import os
-from collections.abc import Sequence
+import re
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..files import write_text_atomic
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 _CSS = """
-body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em; color: #222; }
-h1 { border-bottom: 2px solid #2a6f97; } h2 { color: #2a6f97; margin-top: 2em; }
-table { border-collapse: collapse; margin: 1em 0; } td, th { border: 1px solid #ccc; padding: 4px 10px; }
-th { background: #eef4f8; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
-img, video { max-width: 100%; border: 1px solid #ddd; margin: 0.5em 0; }
+*, *::before, *::after { box-sizing: border-box; }
+body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; line-height: 1.5; color: #222;
+       max-width: 1200px; margin: 0 auto; padding: 1em 1.5em 3em; }
+h1 { border-bottom: 2px solid #2a6f97; font-size: 1.8em; }
+h2 { color: #2a6f97; margin-top: 2.2em; border-bottom: 1px solid #dde; }
+h2 a.anchor { color: #bbb; text-decoration: none; font-size: 0.8em; margin-left: 0.3em; }
+p, li { max-width: 75ch; }
+.table-wrap { max-width: 100%; overflow-x: auto; margin: 1em 0; }
+table { border-collapse: collapse; font-size: 0.92em; }
+caption { caption-side: top; text-align: left; font-weight: 600; padding: 0.3em 0; }
+td, th { border: 1px solid #ccc; padding: 4px 8px; vertical-align: top; overflow-wrap: break-word; }
+th { background: #eef4f8; text-align: left; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+figure { margin: 1.5em 0; }
+img, video { display: block; max-width: 100%; height: auto; border: 1px solid #ddd; }
+figcaption { color: #444; font-size: 0.95em; max-width: 90ch; margin-top: 0.4em; }
+figcaption .look { display: block; margin-top: 0.2em; }
+.outcome { background: #f3f8ec; border-left: 4px solid #5a9a2a; padding: 0.6em 1em; margin: 1em 0;
+           max-width: 90ch; }
+.outcome::before { content: "Outcome: "; font-weight: 600; }
+nav.toc ol { columns: 2 22em; }
 .note { color: #555; font-size: 0.95em; }
+ul.files { columns: 2 26em; font-size: 0.95em; }
+code { overflow-wrap: anywhere; }
 """
+
+FigureEntry = tuple[str, str] | tuple[str, str, str]
+
+
+def slug(text: str) -> str:
+    """An HTML id made of the words of ``text``."""
+    s = re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
+    return s or "section"
 
 
 @dataclasses.dataclass
 class Section:
-    """One part of the report."""
+    """One part of the report; fill it with :meth:`paragraph`, :meth:`outcome`, :meth:`add_table`,
+    :meth:`figure`, :meth:`video` and :meth:`link` (the lists may also be appended to directly)."""
 
     title: str
+    anchor: str = ""
     paragraphs: list[str] = dataclasses.field(default_factory=list)
+    outcomes: list[str] = dataclasses.field(default_factory=list)
     tables: list[tuple[str, Sequence[str], Sequence[Sequence[Any]]]] = dataclasses.field(default_factory=list)
-    figures: list[tuple[str, str]] = dataclasses.field(default_factory=list)  # (relative path, caption)
+    #: (relative path, caption) or (relative path, caption, what to look for)
+    figures: list[FigureEntry] = dataclasses.field(default_factory=list)
     videos: list[tuple[str, str]] = dataclasses.field(default_factory=list)
+    links: list[tuple[str, str]] = dataclasses.field(default_factory=list)
+    report: Report | None = dataclasses.field(default=None, repr=False, compare=False)
+
+    def paragraph(self, text: str) -> None:
+        self.paragraphs.append(text)
+
+    def outcome(self, text: str) -> None:
+        """What the experiment showed, in words (drawn as a box next to its tables and figures)."""
+        self.outcomes.append(text)
 
     def add_table(self, caption: str, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
         self.tables.append((caption, list(header), [list(r) for r in rows]))
 
+    def figure(self, fig: Figure | str | Path, name: str | Path, caption: str, look_for: str = "") -> str:
+        """Add a figure: a matplotlib figure saved as ``name`` (relative to the report's folder, no
+        suffix) in the report's format, or an existing file ``fig``; returns its relative path."""
+        rep = self._report()
+        if isinstance(fig, (str, Path)):
+            rel = rep.rel(fig)
+        else:
+            rel = rep.save_figure(fig, name)
+        self.figures.append((rel, caption, look_for) if look_for else (rel, caption))
+        return rel
+
+    def video(self, path: str | Path, caption: str) -> str:
+        rel = self._report().rel(path)
+        self.videos.append((rel, caption))
+        return rel
+
+    def link(self, path: str | Path, description: str) -> str:
+        """Link a file written for this section (also listed under the report's files)."""
+        rel = self._report().rel(path)
+        self.links.append((rel, description))
+        return rel
+
+    def _report(self) -> Report:
+        if self.report is None:
+            raise RuntimeError("a Section made by Report.section() is needed to add files")
+        return self.report
+
+
+@dataclasses.dataclass(frozen=True)
+class SummaryRow:
+    quantity: str
+    ours: Any
+    paper: Any
+    unit: str
+    note: str
+    anchor: str
+
 
 class Report:
-    """Collects sections and writes ``index.html`` next to the figures it links."""
+    """Collects sections and writes ``index.html`` next to the files it links."""
 
-    def __init__(self, out_dir: str | Path, title: str) -> None:
+    def __init__(
+        self, out_dir: str | Path, title: str, *, figure_format: str = "png", intro: str = ""
+    ) -> None:
         self.out_dir = Path(out_dir)
         self.title = title
+        self.intro = intro
+        self.figure_format = figure_format
         self.sections: list[Section] = []
+        self.summary: list[SummaryRow] = []
+        #: provenance facts shown at the end (name: value)
+        self.provenance: dict[str, Any] = {}
+        #: wall time of each stage, s
+        self.stage_times: dict[str, float] = {}
+        #: files written, listed at the end: (relative path, description)
+        self.files: list[tuple[str, str]] = []
 
-    def section(self, title: str) -> Section:
-        s = Section(title)
+    def section(self, title: str, *, intro: str = "", anchor: str = "") -> Section:
+        """A new section at the end of the page (``intro``: its first paragraph)."""
+        taken = {s.anchor for s in self.sections}
+        a = anchor or slug(title)
+        base, k = a, 2
+        while a in taken:
+            a, k = f"{base}-{k}", k + 1
+        s = Section(title, anchor=a, report=self)
+        if intro:
+            s.paragraph(intro)
         self.sections.append(s)
         return s
 
-    def rel(self, path: str | Path) -> str:
-        return os.path.relpath(Path(path), self.out_dir)
+    def add_summary(
+        self,
+        quantity: str,
+        ours: Any,
+        paper: Any = None,
+        unit: str = "",
+        note: str = "",
+        section: Section | None = None,
+    ) -> None:
+        """A row of the summary table at the top: the twin's value beside the paper's."""
+        self.summary.append(SummaryRow(quantity, ours, paper, unit, note, section.anchor if section else ""))
 
-    def write(self) -> Path:
+    def add_file(self, path: str | Path, description: str) -> str:
+        rel = self.rel(path)
+        if rel not in {f for f, _ in self.files}:
+            self.files.append((rel, description))
+        return rel
+
+    def rel(self, path: str | Path) -> str:
+        return Path(os.path.relpath(Path(path), self.out_dir)).as_posix()
+
+    def save_figure(self, fig: Figure, name: str | Path) -> str:
+        """Save ``fig`` as ``out_dir/name`` in the report's format; returns the path shown on the page.
+
+        A PDF cannot be shown in a page: then a PNG is written beside it for the page and the PDF is
+        listed among the files."""
+        from ..figures import save_figure
+
+        path = save_figure(fig, self.out_dir / name, self.figure_format)
+        if self.figure_format == "pdf":
+            self.add_file(path, "figure (PDF)")
+            path = save_figure(fig, self.out_dir / name, "png")
+        return self.rel(path)
+
+    # ---- rendering -------------------------------------------------------------------------------
+
+    def render(self) -> str:
+        e = html.escape
         parts = [
-            "<!doctype html><html><head><meta charset='utf-8'>",
-            f"<title>{html.escape(self.title)}</title><style>{_CSS}</style></head><body>",
-            f"<h1>{html.escape(self.title)}</h1>",
+            "<!doctype html>",
+            "<html lang='en'><head><meta charset='utf-8'>",
+            "<meta name='viewport' content='width=device-width, initial-scale=1'>",
+            f"<title>{e(self.title)}</title><style>{_CSS}</style></head><body>",
+            f"<h1>{e(self.title)}</h1>",
         ]
+        if self.intro:
+            parts.append(f"<p>{e(self.intro)}</p>")
+        if self.summary:
+            parts.append("<h2 id='summary'>Summary: the twin beside the paper</h2>")
+            parts.append(_table("", ["", "twin (this run)", "paper", "unit", "note"], self._summary_rows()))
+        parts.append("<nav class='toc'><h2 id='contents'>Contents</h2><ol>")
+        entries = [(s.anchor, s.title) for s in self.sections] + [
+            ("provenance", "Provenance"),
+            ("files", "Files"),
+        ]
+        parts.extend(f"<li><a href='#{e(a)}'>{e(t)}</a></li>" for a, t in entries)
+        parts.append("</ol></nav>")
+        n_fig = 0
         for s in self.sections:
-            parts.append(f"<h2>{html.escape(s.title)}</h2>")
-            parts.extend(f"<p>{html.escape(p)}</p>" for p in s.paragraphs)
+            parts.append(f"<section id='{e(s.anchor)}'>")
+            parts.append(f"<h2>{e(s.title)}<a class='anchor' href='#{e(s.anchor)}'>#</a></h2>")
+            parts.extend(f"<p>{e(p)}</p>" for p in s.paragraphs)
+            parts.extend(f"<div class='outcome'>{e(o)}</div>" for o in s.outcomes)
             for caption, header, rows in s.tables:
-                parts.append(f"<table><caption>{html.escape(caption)}</caption><tr>")
-                parts.extend(f"<th>{html.escape(str(h))}</th>" for h in header)
-                parts.append("</tr>")
-                for row in rows:
-                    cells = "".join(_cell(v) for v in row)
-                    parts.append(f"<tr>{cells}</tr>")
-                parts.append("</table>")
-            for path, caption in s.figures:
+                parts.append(_table(caption, header, rows))
+            for entry in s.figures:
+                n_fig += 1
+                path, caption = entry[0], entry[1]
+                look = entry[2] if len(entry) > 2 else ""
+                look_html = f"<span class='look'><b>What to look for:</b> {e(look)}</span>" if look else ""
                 parts.append(
-                    f"<figure><img src='{html.escape(path)}' alt='{html.escape(caption)}'>"
-                    f"<figcaption class='note'>{html.escape(caption)}</figcaption></figure>"
+                    f"<figure id='figure-{n_fig}'><a href='{e(path)}'>"
+                    f"<img src='{e(path)}' alt='{e(caption)}' loading='lazy'></a>"
+                    f"<figcaption><b>Figure {n_fig}.</b> {e(caption)}{look_html}</figcaption></figure>"
                 )
             for path, caption in s.videos:
                 parts.append(
-                    f"<figure><video controls src='{html.escape(path)}'></video>"
-                    f"<figcaption class='note'>{html.escape(caption)}</figcaption></figure>"
+                    f"<figure><video controls preload='metadata' src='{e(path)}'></video>"
+                    f"<figcaption>{e(caption)} (<a href='{e(path)}'>{e(path)}</a>)</figcaption></figure>"
                 )
-        parts.append("</body></html>")
-        return write_text_atomic(self.out_dir / "index.html", "\n".join(parts))
+            if s.links:
+                parts.append("<p class='note'>Files of this section:</p><ul>")
+                parts.extend(f"<li><a href='{e(p)}'>{e(p)}</a>: {e(d)}</li>" for p, d in s.links)
+                parts.append("</ul>")
+            parts.append("</section>")
+        parts.append("<section id='provenance'><h2>Provenance</h2>")
+        prov = [[k.replace("_", " "), _plain(v)] for k, v in self.provenance.items()]
+        parts.append(_table("", ["", ""], prov))
+        if self.stage_times:
+            rows = [[k, v] for k, v in self.stage_times.items()]
+            rows.append(["total", sum(self.stage_times.values())])
+            parts.append(
+                _table("Wall time per stage (s; on a shared machine)", ["stage", "wall time (s)"], rows)
+            )
+        parts.append("</section>")
+        parts.append("<section id='files'><h2>Files</h2><ul class='files'>")
+        files = list(self.files)
+        seen = {f for f, _ in files}
+        for s in self.sections:
+            for entry in s.figures:
+                if entry[0] not in seen:
+                    files.append((entry[0], f"figure: {s.title}"))
+                    seen.add(entry[0])
+            for p, _ in s.videos:
+                if p not in seen:
+                    files.append((p, f"video: {s.title}"))
+                    seen.add(p)
+            for p, d in s.links:
+                if p not in seen:
+                    files.append((p, d))
+                    seen.add(p)
+        parts.extend(f"<li><a href='{e(p)}'>{e(p)}</a>: {e(d)}</li>" for p, d in files)
+        parts.append("</ul></section></body></html>")
+        return "\n".join(parts)
+
+    def _summary_rows(self) -> list[list[Any]]:
+        rows: list[list[Any]] = []
+        for r in self.summary:
+            rows.append(
+                [_Link(r.quantity, r.anchor) if r.anchor else r.quantity, r.ours, r.paper, r.unit, r.note]
+            )
+        return rows
+
+    def write(self) -> Path:
+        return write_text_atomic(self.out_dir / "index.html", self.render())
+
+
+@dataclasses.dataclass(frozen=True)
+class _Link:
+    text: str
+    anchor: str
+
+
+def _plain(v: Any) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, Mapping):
+        return ", ".join(f"{k} {_plain(x)}" for k, x in v.items())
+    return str(v)
+
+
+def _table(caption: str, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    e = html.escape
+    parts = ["<div class='table-wrap'><table>"]
+    if caption:
+        parts.append(f"<caption>{e(caption)}</caption>")
+    if any(str(h) for h in header):
+        parts.append("<thead><tr>" + "".join(f"<th>{e(str(h))}</th>" for h in header) + "</tr></thead>")
+    parts.append("<tbody>")
+    parts.extend("<tr>" + "".join(_cell(v) for v in row) + "</tr>" for row in rows)
+    parts.append("</tbody></table></div>")
+    return "".join(parts)
+
+
+def format_value(v: Any) -> str:
+    """A number as a reader wants it: 4 significant digits, no ``53.99999999996485``, ``—`` for none."""
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if v != v:  # NaN
+            return "—"
+        if v == 0.0:
+            return "0"
+        return f"{v:.4g}".replace("-", "−")
+    if isinstance(v, int):
+        return str(v).replace("-", "−")
+    return str(v)
 
 
 def _cell(v: Any) -> str:
-    if isinstance(v, bool) or v is None:
-        return f"<td>{html.escape(str(v).lower() if v is not None else '—')}</td>"
-    if isinstance(v, float):
-        return f"<td class='num'>{v:.4g}</td>"
-    if isinstance(v, int):
-        return f"<td class='num'>{v}</td>"
-    return f"<td>{html.escape(str(v))}</td>"
+    e = html.escape
+    if isinstance(v, _Link):
+        return f"<td><a href='#{e(v.anchor)}'>{e(v.text)}</a></td>"
+    cls = " class='num'" if isinstance(v, (int, float)) and not isinstance(v, bool) else ""
+    return f"<td{cls}>{e(format_value(v))}</td>"

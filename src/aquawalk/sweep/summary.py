@@ -15,16 +15,13 @@ Definitions (every count over the cases of the grid):
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
+from ..figures import new_figure, save_figure
 from ..files import write_json
 from .cases import Case
 from .config import SweepConfig
@@ -112,14 +109,15 @@ def _success_grid(
     return frac, text
 
 
-def plot_robustness(rows: pd.DataFrame, config: SweepConfig, path: str | Path) -> Path:
+def plot_robustness(rows: pd.DataFrame, config: SweepConfig) -> Figure:
     """Success fraction over push size x duration, and x each model-error axis that was swept."""
     axes_to_plot = ["duration_s"] + [a for a in MODEL_AXES if len(getattr(config, a)) > 1]
     pushes = sorted(config.peak_velocity_mps, key=abs)
     n = len(axes_to_plot)
-    fig, axs = plt.subplots(
-        n, 1, figsize=(max(6.5, 1.5 + 0.9 * len(pushes)), 0.8 + 2.8 * n), squeeze=False, layout="constrained"
-    )
+    import matplotlib
+
+    fig = new_figure(max(6.5, 1.5 + 0.9 * len(pushes)), 0.8 + 2.8 * n)
+    axs = fig.subplots(n, 1, squeeze=False)
     cmap = matplotlib.colormaps["RdYlGn"].with_extremes(bad="0.85")
     image = None
     for ax, axis in zip(axs[:, 0], axes_to_plot, strict=True):
@@ -145,10 +143,7 @@ def plot_robustness(rows: pd.DataFrame, config: SweepConfig, path: str | Path) -
         f"({config.seeds} seed(s); each panel pools the axes it does not show)",
         fontsize=10,
     )
-    p = Path(path)
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return p
+    return fig
 
 
 def write_summary(store: RowStore, config: SweepConfig, cases: Sequence[Case]) -> dict[str, Any]:
@@ -156,5 +151,5 @@ def write_summary(store: RowStore, config: SweepConfig, cases: Sequence[Case]) -
     rows = store.read_rows()
     summary = summarize(rows, config, cases)
     write_json(store.out_dir / "summary.json", summary)
-    plot_robustness(rows, config, store.out_dir / "robustness.png")
+    save_figure(plot_robustness(rows, config), store.out_dir / "robustness.png")
     return summary
