@@ -8,16 +8,13 @@ step, so an interrupted demo keeps what it had finished.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..analysis import PAPER_VALUES, analyze, plot_analysis
-from ..params import Params
 from ..planning.pipeline import plan_reaction, plan_walk
 from ..planning.plot import plot_plan
 from ..report import Report
@@ -29,17 +26,9 @@ from .common import (
     params_from_args,
     write_json,
 )
+from .demo_context import DemoContext
 from .demo_experiments import ablation_step, recover_step, walk_step
 from .progress import progress_bar
-
-
-@dataclasses.dataclass
-class DemoContext:
-    out_dir: Path
-    params: Params
-    report: Report
-    summary: dict[str, Any]
-    video: bool = True
 
 
 def analysis_step(ctx: DemoContext) -> None:

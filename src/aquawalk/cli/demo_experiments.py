@@ -11,11 +11,11 @@ from ..experiments.plots import recover_figures, walk_figures
 from ..experiments.recover import run_recover, with_default_pushes
 from ..experiments.video import VideoError, render_video
 from ..experiments.walk import run_walk
+from .demo_context import DemoContext
 from .progress import simulated_time_bar
 
 if TYPE_CHECKING:
     from ..experiments.runner import RunLog
-    from .demo import DemoContext
 
 #: The paper's own numbers, for the tables (Sections 3.1-3.2, Figs 24-25).
 PAPER_WALK_SPEED_MPS = 0.02
