@@ -9,7 +9,7 @@ from typing import Any
 import pandas as pd
 import pytest
 
-from aquawalk.errors import SimulationError
+from aquawalk.errors import ParameterError, SimulationError
 from aquawalk.params import Params
 from aquawalk.sweep import (
     COLUMNS,
@@ -19,6 +19,7 @@ from aquawalk.sweep import (
     RowStore,
     build_cases,
     config_from_mapping,
+    execute_case,
     register_scenario,
     run_pendulum_case,
     run_sweep,
@@ -79,19 +80,21 @@ def test_a_case_that_raises_becomes_an_error_row(tmp_path: Path) -> None:
     assert run.summary["cases_failed"] == 4 and run.summary["cases_done"] == 12
 
 
-def test_a_documented_pendulum_error_is_an_error_row_and_the_sweep_goes_on(tmp_path: Path) -> None:
+def test_a_setting_that_must_fail_is_refused_before_any_case_and_is_an_error_row_inside_one(
+    tmp_path: Path,
+) -> None:
     cfg = config_from_mapping({"sweep": {**SMALL, "seeds": 1, "duration_s": [1.0], "reaction": [True]}})
-    # the sweep file's check refuses a believed lambda above 1; the scenario refuses it too, and
-    # that is the error this test needs, so the axis is set past the file's check
+    # the sweep file's check refuses a believed lambda above 1; set the axis past it: the
+    # scenario's own check of the sweep refuses it before the first case
     cfg = dataclasses.replace(cfg, buoyancy_scale=(1.0, 1.5))
-    run = run_sweep(cfg, tmp_path / "out", LocalPoolEngine(1))
-    rows = RowStore(tmp_path / "out").read_rows()
-    assert len(rows) == 6
-    bad = rows[rows["buoyancy_scale"] == 1.5]
-    assert bad["error"].str.startswith("ParameterError: sweep.buoyancy_scale = 1.5").all()
-    assert rows[rows["buoyancy_scale"] == 1.0]["error"].isna().all()
-    assert run.summary["cases_failed"] == 3
-    assert (tmp_path / "out" / "robustness.png").stat().st_size > 0
+    with pytest.raises(ParameterError, match=r"sweep.buoyancy_scale = 1.5: gives a believed buoyancy"):
+        run_sweep(cfg, tmp_path / "out", LocalPoolEngine(1))
+    assert not (tmp_path / "out").exists()
+    # a case of that setting run on its own is an error row, not an exception
+    case = next(c for c in build_cases(cfg) if c.buoyancy_scale == 1.5)
+    row = execute_case(run_pendulum_case, cfg.params, case)
+    assert row["error"].startswith("ParameterError: sweep.buoyancy_scale = 1.5")
+    assert row["fell"] is None and row["wall_time_s"] > 0
 
 
 def _row(

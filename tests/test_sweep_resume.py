@@ -1,4 +1,8 @@
-"""Kill a real sweep process with a real signal, resume it, and find every case exactly once."""
+"""Kill a real sweep process with a real signal, resume it, and find every case exactly once.
+
+The cases run in chunks (15 here: 120 cases on two workers) and each chunk's rows are one file:
+the signal comes once two batches are stored, while the workers are in the middle of others.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import pyarrow.parquet as pq
 import pytest
 
 from aquawalk.sweep import RowStore, build_cases, load_sweep_config
@@ -68,6 +73,11 @@ def _wait_gone(pids: list[int], timeout_s: float = 10.0) -> list[int]:
     return alive
 
 
+def _n_rows(out: Path) -> int:
+    """Rows stored in the row files of ``out``."""
+    return sum(pq.read_metadata(f).num_rows for f in (out / "rows").glob("*.parquet"))
+
+
 def _state(pid: int) -> str:
     try:
         return Path(f"/proc/{pid}/status").read_text().split("State:")[1].splitlines()[0].lower()
@@ -85,7 +95,7 @@ def _start_and_signal(config: Path, out: Path, sig: signal.Signals) -> tuple[int
     rows = out / "rows"
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and proc.poll() is None:
-        if rows.exists() and len(list(rows.glob("*.parquet"))) >= 5:
+        if rows.exists() and len(list(rows.glob("*.parquet"))) >= 2:
             break
         time.sleep(0.02)
     assert proc.poll() is None, "the sweep ended before it could be signalled"
@@ -94,7 +104,7 @@ def _start_and_signal(config: Path, out: Path, sig: signal.Signals) -> tuple[int
     proc.send_signal(sig)
     code = proc.wait(timeout=60)
     outlived = _wait_gone(workers)
-    return code, len(list(rows.glob("*.parquet"))), log.read_text(), outlived
+    return code, _n_rows(out), log.read_text(), outlived
 
 
 def _assert_every_case_once(config: Path, out: Path) -> None:
@@ -116,7 +126,7 @@ def test_killed_sweep_resumes_with_every_case_once(tmp_path: Path, sig: signal.S
     total = len(build_cases(load_sweep_config(config)))
 
     code, n_rows, err, outlived = _start_and_signal(config, out, sig)
-    assert 5 <= n_rows < total
+    assert 2 <= n_rows < total
     assert outlived == [], "worker processes outlived the sweep"
     if sig == signal.SIGKILL:
         assert code == -signal.SIGKILL
@@ -130,7 +140,7 @@ def test_killed_sweep_resumes_with_every_case_once(tmp_path: Path, sig: signal.S
     again = subprocess.run(_cli("--config", str(config), "--out", str(out), "--workers", "2"),
                            capture_output=True, text=True)  # fmt: skip
     assert again.returncode == 2 and "is not empty: pass --resume" in again.stderr
-    assert len(list((out / "rows").glob("*.parquet"))) == n_rows
+    assert _n_rows(out) == n_rows
 
     resumed = subprocess.run(_cli("--config", str(config), "--out", str(out), "--workers", "2", "--resume"),
                              capture_output=True, text=True, timeout=120)  # fmt: skip

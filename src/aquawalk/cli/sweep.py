@@ -4,7 +4,11 @@ Runs every case of the grid in ``--config`` on a local process pool (``--workers
 cores) or on a Dask scheduler (``--scheduler ADDRESS``), storing one Parquet row per case under
 ``--out DIR/rows/`` as it finishes. SIGINT (Ctrl-C) or SIGTERM stops cleanly: cases not started
 are cancelled, running ones finish and are stored (a second signal abandons them). ``--resume``
-finishes a stopped or killed sweep; without it a non-empty DIR is refused.
+finishes a stopped or killed sweep; without it a non-empty DIR is refused, and a DIR that holds
+anything but a sweep always is. One sweep at a time per DIR: a second one (or a second resume)
+is refused while the first runs (``DIR/sweep.lock``). A row file a resume cannot read is moved to
+``DIR/rows-unreadable/`` (one line on stderr says so) and its cases run again.
+``--workers`` is 1 to 64 (never more processes than there are cases to run).
 Exit codes: 0 done; 2 bad input; 1 some cases were lost by the engine; 128 + signal when stopped.
 """
 
@@ -20,7 +24,9 @@ from typing import Never
 
 from tqdm import tqdm
 
+from ..errors import ParameterError
 from ..sweep import DaskEngine, Engine, LocalPoolEngine, StopRequest, load_sweep_config, run_sweep
+from ..sweep.engines import MAX_WORKERS
 from .common import dumps
 
 
@@ -31,7 +37,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--out", required=True, metavar="DIR", help="output folder (rows/, summary.json, robustness.png)"
     )
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores)")
+    where.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help=f"local worker processes, 1 to {MAX_WORKERS} (default: all cores)",
+    )
     where.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask scheduler, e.g. tcp://host:8786")
     p.add_argument(
         "--resume", action="store_true", help="finish the sweep stored in DIR, skipping finished cases"
@@ -57,8 +68,16 @@ def _stop_on_signals(stop: StopRequest) -> Iterator[list[int]]:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise ParameterError(
+            "--scheduler", args.scheduler, "must be a Dask scheduler address, e.g. tcp://host:8786"
+        )
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise ParameterError("--workers", args.workers, f"must be an integer in [1, {MAX_WORKERS}]")
     config = load_sweep_config(args.config)
-    engine: Engine = DaskEngine(args.scheduler) if args.scheduler else LocalPoolEngine(args.workers)
+    engine: Engine = (
+        DaskEngine(args.scheduler) if args.scheduler is not None else LocalPoolEngine(args.workers)
+    )
     stop = StopRequest()
     bar: tqdm[Never] | None = None
 
@@ -77,6 +96,9 @@ def run(args: argparse.Namespace) -> int:
         message = f"aquawalk sweep: {signal.Signals(received[0]).name}: {what}" if received else what
         tqdm.write(message, file=sys.stderr)
 
+    def on_notice(line: str) -> None:
+        tqdm.write(f"aquawalk sweep: {line}", file=sys.stderr)
+
     try:
         with _stop_on_signals(stop) as received:
             result = run_sweep(
@@ -88,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
                 progress=progress,
                 on_start=on_start,
                 on_stop=on_stop,
+                on_notice=on_notice,
             )
     finally:
         if bar is not None:

@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from ..control.controller import ControllerConfig
-from ..errors import ParameterError
+from ..control.controller import ControllerConfig, WalkingController
+from ..errors import AquawalkError, ParameterError
 from ..params import Params
 from ..planning.gait import Gait
 from ..planning.planner import planner_pendulum
@@ -223,6 +223,29 @@ def believed_params(
             },
         },
     )
+
+
+def check_recover_sweep(config: Any) -> None:
+    """Raise now, naming the setting, what every case of some model setting of a sweep would raise.
+
+    Builds what :func:`run_recover_case` builds before its first step: the twin on the sweep's
+    parameters and, for every added-mass, damping and buoyancy scale swept, the believed
+    parameters and the controller on them (its planner, inverse-dynamics model and legs).
+    """
+    from ..sim.simulator import Simulator
+
+    params: Params = config.params
+    Simulator(params, n_steps=1, log_every=0)
+    for ms in config.added_mass_scale:
+        for ds in config.damping_scale:
+            for bs in config.buoyancy_scale:
+                try:
+                    belief = believed_params(params, ms, ds, bs)
+                    gait = Gait.standing(belief.gait, 1.0, x=gait_start_x(belief))
+                    WalkingController(belief, gait, ControllerConfig())
+                except AquawalkError as err:
+                    setting = f"added_mass_scale = {ms:g}, damping_scale = {ds:g}, buoyancy_scale = {bs:g}"
+                    raise AquawalkError(f"sweep ({setting}): every case would fail: {err}") from err
 
 
 def run_recover_case(case: Any, params: Params) -> dict[str, Any]:

@@ -32,6 +32,8 @@ Damping and the Morison inertia of a time-varying current are applied as forces 
 
 from __future__ import annotations
 
+import copy
+import functools
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -291,9 +293,20 @@ def compile_model(params: Params, *, locked: Mapping[str, float] | None = None) 
     """The scene (robot on the floor) compiled in memory; a pure function of ``params``.
 
     ``locked``: see :func:`robot_xml` (for checks; leave it out for the robot itself).
+    The compiled model of each distinct MJCF is kept (:data:`COMPILED_CACHE_SIZE` of them per
+    process) and a copy returned, so that the cases of a sweep that share a robot compile it once
+    per worker; callers may change their copy (time step, flags).
     """
-    assets = {"robot.xml": robot_xml(params, locked=locked).encode()}
-    return mujoco.MjModel.from_xml_string(scene_xml(params), assets)
+    return copy.copy(_compile_xml(scene_xml(params), robot_xml(params, locked=locked)))
+
+
+#: how many distinct compiled models :func:`compile_model` keeps per process
+COMPILED_CACHE_SIZE = 16
+
+
+@functools.lru_cache(maxsize=COMPILED_CACHE_SIZE)
+def _compile_xml(scene: str, robot: str) -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_string(scene, {"robot.xml": robot.encode()})
 
 
 def joint_qpos_index(model: mujoco.MjModel, name: str) -> int:

@@ -9,6 +9,7 @@ set: changing the robot's constants changes every id.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import itertools
 import json
@@ -56,9 +57,9 @@ class Case:
         """The inputs as a plain dict in :data:`INPUT_COLUMNS` order."""
         return {name: getattr(self, name) for name in INPUT_COLUMNS}
 
-    @property
+    @functools.cached_property
     def case_id(self) -> str:
-        """Stable id: a hash of :meth:`inputs` (the same across runs and machines)."""
+        """Stable id: a hash of :meth:`inputs` (the same across runs and machines; computed once)."""
         text = json.dumps(self.inputs(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -1,16 +1,18 @@
 """Engines that run the cases of a sweep: a local process pool or a Dask distributed cluster.
 
-Both run the same picklable function ``fn(case) -> row`` on every case and report each case
-when it ends through ``on_done(case, row, exception)`` (called from a background thread):
-``row`` on success, or the exception of the *infrastructure* (a cancelled case, a worker that
-died) — a scenario's own exceptions never get here, they are error rows made inside ``fn``.
+Both run the same picklable function ``fn(chunk) -> rows`` on every chunk (a tuple of cases a
+worker runs in one go, see :func:`aquawalk.sweep.runner.make_chunks`) and report each chunk when it
+ends through ``on_done(chunk, rows, exception)`` (called from a background thread): ``rows`` on
+success, or the exception of the *infrastructure* (a cancelled chunk, a worker that died) — a
+scenario's own exceptions never get here, they are error rows made inside ``fn``.
 
 * :class:`LocalPoolEngine`: :class:`concurrent.futures.ProcessPoolExecutor` with ``workers``
-  processes started by ``forkserver`` (``spawn`` where that is missing), which ignore SIGINT so that
-  Ctrl-C reaches only the main process, which decides how to stop, and exit by themselves when
-  the main process is killed.
-* :class:`DaskEngine`: ``distributed.Client(address)`` on an existing scheduler; each case is a
-  task keyed by its ``case_id``. The workers must be able to import aquawalk.
+  processes (1 to :data:`MAX_WORKERS`; never more than there are chunks to run) started by
+  ``forkserver`` (``spawn`` where that is missing), which ignore SIGINT so that Ctrl-C reaches
+  only the main process, which decides how to stop, and exit by themselves when the main process
+  is killed.
+* :class:`DaskEngine`: ``distributed.Client(address)`` on an existing scheduler; each chunk is a
+  task keyed by the ``case_id`` of its first case. The workers must be able to import aquawalk.
 """
 
 from __future__ import annotations
@@ -29,8 +31,13 @@ from typing import Any
 from ..errors import AquawalkError, ParameterError
 from .cases import Case
 
-CaseFn = Callable[[Case], dict[str, Any]]
-DoneCallback = Callable[[Case, dict[str, Any] | None, BaseException | None], None]
+Chunk = tuple[Case, ...]
+Rows = list[dict[str, Any]]
+ChunkFn = Callable[[Chunk], Rows]
+DoneCallback = Callable[[Chunk, Rows | None, BaseException | None], None]
+
+#: most local worker processes a sweep may ask for (``--workers``)
+MAX_WORKERS = 64
 
 
 def default_workers() -> int:
@@ -47,12 +54,12 @@ class Engine(abc.ABC):
     name: str = ""
 
     @abc.abstractmethod
-    def start(self, fn: CaseFn, cases: Sequence[Case], on_done: DoneCallback) -> None:
-        """Submit every case; ``on_done`` is called once per case."""
+    def start(self, fn: ChunkFn, chunks: Sequence[Chunk], on_done: DoneCallback) -> None:
+        """Submit every chunk; ``on_done`` is called once per chunk."""
 
     @abc.abstractmethod
     def cancel(self) -> None:
-        """Cancel the cases that have not started (running ones may still finish)."""
+        """Cancel the chunks that have not started (running ones may still finish)."""
 
     @abc.abstractmethod
     def abort(self) -> None:
@@ -104,30 +111,35 @@ def _start_method() -> str:
 
 
 class LocalPoolEngine(Engine):
-    """A local pool of ``workers`` processes (default: all cores)."""
+    """A local pool of ``workers`` processes (default: all cores, at most :data:`MAX_WORKERS`)."""
 
     name = "local"
 
     def __init__(self, workers: int | None = None) -> None:
-        n = default_workers() if workers is None else workers
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise ParameterError("--workers", workers, "must be an integer >= 1")
+        n = min(default_workers(), MAX_WORKERS) if workers is None else workers
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_WORKERS:
+            raise ParameterError("--workers", workers, f"must be an integer in [1, {MAX_WORKERS}]")
         self._workers = n
         self._pool: cf.ProcessPoolExecutor | None = None
-        self._futures: list[cf.Future[dict[str, Any]]] = []
+        self._futures: list[cf.Future[Rows]] = []
 
     @property
     def workers(self) -> int:
         return self._workers
 
-    def start(self, fn: CaseFn, cases: Sequence[Case], on_done: DoneCallback) -> None:
+    def start(self, fn: ChunkFn, chunks: Sequence[Chunk], on_done: DoneCallback) -> None:
+        if not chunks:
+            return
         ctx = multiprocessing.get_context(_start_method())
         self._pool = cf.ProcessPoolExecutor(
-            max_workers=self._workers, mp_context=ctx, initializer=_init_worker, initargs=(os.getpid(),)
+            max_workers=min(self._workers, len(chunks)),
+            mp_context=ctx,
+            initializer=_init_worker,
+            initargs=(os.getpid(),),
         )
-        for case in cases:
-            fut = self._pool.submit(fn, case)
-            fut.add_done_callback(partial(_report_local, case, on_done))
+        for chunk in chunks:
+            fut = self._pool.submit(fn, chunk)
+            fut.add_done_callback(partial(_report_local, chunk, on_done))
             self._futures.append(fut)
 
     def cancel(self) -> None:
@@ -152,12 +164,12 @@ class LocalPoolEngine(Engine):
             self._pool = None
 
 
-def _report_local(case: Case, on_done: DoneCallback, fut: cf.Future[dict[str, Any]]) -> None:
+def _report_local(chunk: Chunk, on_done: DoneCallback, fut: cf.Future[Rows]) -> None:
     if fut.cancelled():
-        on_done(case, None, cf.CancelledError())
+        on_done(chunk, None, cf.CancelledError())
         return
     exc = fut.exception()
-    on_done(case, None if exc is not None else fut.result(), exc)
+    on_done(chunk, None if exc is not None else fut.result(), exc)
 
 
 class DaskEngine(Engine):
@@ -181,13 +193,13 @@ class DaskEngine(Engine):
     def workers(self) -> int:
         return len(self._client.scheduler_info().get("workers", {}))
 
-    def start(self, fn: CaseFn, cases: Sequence[Case], on_done: DoneCallback) -> None:
-        if not cases:
+    def start(self, fn: ChunkFn, chunks: Sequence[Chunk], on_done: DoneCallback) -> None:
+        if not chunks:
             return
-        keys = [f"aquawalk-case-{c.case_id}" for c in cases]
-        self._futures = list(self._client.map(fn, cases, key=keys, pure=False))
-        for case, fut in zip(cases, self._futures, strict=True):
-            fut.add_done_callback(partial(_report_dask, case, on_done))
+        keys = [f"aquawalk-chunk-{c[0].case_id}-{len(c)}" for c in chunks]
+        self._futures = list(self._client.map(fn, chunks, key=keys, pure=False))
+        for chunk, fut in zip(chunks, self._futures, strict=True):
+            fut.add_done_callback(partial(_report_dask, chunk, on_done))
 
     def cancel(self) -> None:
         pending = [f for f in self._futures if not f.done()]
@@ -204,18 +216,20 @@ class DaskEngine(Engine):
             self._client = None
 
 
-def _report_dask(case: Case, on_done: DoneCallback, fut: Any) -> None:
+def _report_dask(chunk: Chunk, on_done: DoneCallback, fut: Any) -> None:
     status = fut.status
     if status == "finished":
         try:
-            on_done(case, fut.result(), None)
+            rows = fut.result()
         except Exception as err:  # the result could not be fetched (connection lost)
-            on_done(case, None, err)
+            on_done(chunk, None, err)
+            return
+        on_done(chunk, rows, None)
     elif status == "cancelled":
-        on_done(case, None, cf.CancelledError())
+        on_done(chunk, None, cf.CancelledError())
     else:
         try:
             exc = fut.exception()
         except Exception as err:  # pragma: no cover - defensive
             exc = err
-        on_done(case, None, exc if exc is not None else RuntimeError(f"task ended with status {status}"))
+        on_done(chunk, None, exc if exc is not None else RuntimeError(f"task ended with status {status}"))

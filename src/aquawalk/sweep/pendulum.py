@@ -257,3 +257,18 @@ def run_pendulum_case(case: Case, params: Params) -> dict[str, Any]:
         "max_slip_m": 0.0,
         "wall_time_s": time.perf_counter() - start,
     }
+
+
+def check_pendulum_sweep(config: Any) -> None:
+    """Raise now what every case of some model setting of the sweep ``config`` would raise.
+
+    The true pendulum and each believed one (every added-mass, damping and buoyancy scale swept)
+    are built as :func:`simulate_push` builds them.
+    """
+    true = UnderwaterPendulum.from_params(config.params)
+    template = Case("pendulum", 0.0, 1.0, 1.0, 1.0, 1.0, False, 0, 0.0, "")
+    for ms in config.added_mass_scale:
+        for ds in config.damping_scale:
+            for bs in config.buoyancy_scale:
+                case = dataclasses.replace(template, added_mass_scale=ms, damping_scale=ds, buoyancy_scale=bs)
+                believed_model(true, case)

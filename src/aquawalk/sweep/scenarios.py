@@ -21,19 +21,29 @@ The contract of a scenario function ``fn(case: Case, params: Params) -> dict``:
 ``"pendulum"`` is the reduced model of :mod:`aquawalk.sweep.pendulum`; ``"recover"`` calls
 ``aquawalk.experiments.recover.run_recover_case(case, params)``, the closed loop on the MuJoCo twin,
 imported when a case runs.
+
+A scenario may come with a rough cost (``seconds_per_case``: the runner sends cheap cases to the
+workers in chunks of about :data:`~aquawalk.sweep.runner.CHUNK_TARGET_S` of work) and a ``check``
+``(config) -> None`` that raises :class:`~aquawalk.errors.AquawalkError` when the sweep's
+parameters must fail every case of some setting (run before the first case starts).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import AquawalkError
 from ..params import Params
 from .cases import Case
-from .pendulum import run_pendulum_case
+from .pendulum import check_pendulum_sweep, run_pendulum_case
+
+if TYPE_CHECKING:
+    from .config import SweepConfig
 
 ScenarioFn = Callable[[Case, Params], dict[str, Any]]
+CheckFn = Callable[["SweepConfig"], None]
 
 #: Outcome columns every scenario returns, in table order.
 OUTCOME_COLUMNS: tuple[str, ...] = (
@@ -57,20 +67,43 @@ def run_recover(case: Case, params: Params) -> dict[str, Any]:
     return run_recover_case(case, params)
 
 
+def check_recover(config: SweepConfig) -> None:
+    """The ``recover`` scenario's checks of a sweep (see
+    :func:`aquawalk.experiments.recover.check_recover_sweep`)."""
+    from ..experiments.recover import check_recover_sweep
+
+    check_recover_sweep(config)
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """A registered scenario: its function, rough cost per case (s) and optional sweep check."""
+
+    fn: ScenarioFn
+    seconds_per_case: float = 1.0
+    check: CheckFn | None = None
+
+
 def preflight(name: str) -> None:
     """Raise :class:`~aquawalk.errors.AquawalkError` now if scenario ``name`` is unknown."""
     get_scenario(name)
 
 
-_REGISTRY: dict[str, ScenarioFn] = {
-    "recover": run_recover,
-    "pendulum": run_pendulum_case,
+_REGISTRY: dict[str, Scenario] = {
+    "recover": Scenario(run_recover, seconds_per_case=1.0, check=check_recover),
+    "pendulum": Scenario(run_pendulum_case, seconds_per_case=0.005, check=check_pendulum_sweep),
 }
 
 
-def register_scenario(name: str, fn: ScenarioFn) -> None:
-    """Add (or replace) a scenario under ``name``; ``fn`` must be a module-level function."""
-    _REGISTRY[name] = fn
+def register_scenario(
+    name: str, fn: ScenarioFn, *, seconds_per_case: float = 1.0, check: CheckFn | None = None
+) -> None:
+    """Add (or replace) a scenario under ``name``; ``fn`` must be a module-level function.
+
+    ``seconds_per_case``: a rough cost of one case (sets how many cases a worker gets at once);
+    ``check``: raises for a sweep whose parameters must fail (see the module docstring).
+    """
+    _REGISTRY[name] = Scenario(fn, seconds_per_case=float(seconds_per_case), check=check)
 
 
 def scenario_names() -> tuple[str, ...]:
@@ -79,6 +112,11 @@ def scenario_names() -> tuple[str, ...]:
 
 def get_scenario(name: str) -> ScenarioFn:
     """The scenario function registered under ``name``."""
+    return scenario_info(name).fn
+
+
+def scenario_info(name: str) -> Scenario:
+    """Everything registered under ``name``."""
     try:
         return _REGISTRY[name]
     except KeyError:

@@ -152,8 +152,11 @@ def plot_robustness(rows: pd.DataFrame, config: SweepConfig, path: str | Path) -
 
 
 def write_summary(store: RowStore, config: SweepConfig, cases: Sequence[Case]) -> dict[str, Any]:
-    """Write ``summary.json`` and ``robustness.png`` into the store's folder; return the summary."""
-    rows = store.read_rows()
+    """Write ``summary.json`` and ``robustness.png`` into the store's folder; return the summary.
+
+    The rows are the store's in memory (:meth:`RowStore.rows`): nothing is read back from disk.
+    """
+    rows = store.rows()
     summary = summarize(rows, config, cases)
     write_json(store.out_dir / "summary.json", summary)
     plot_robustness(rows, config, store.out_dir / "robustness.png")
