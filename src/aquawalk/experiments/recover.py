@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -129,7 +130,7 @@ def _step_back(
     for t_lift, foot, _from, _to in steps:
         if not t0 <= t_lift < t1:
             continue
-        x = log[f"foot{foot + 1}_x"]
+        x = log[f"foot_{foot + 1}_x"]
         k0 = int(np.searchsorted(t, t_lift))
         k1 = min(int(np.searchsorted(t, t_lift + swing_s + 0.2)), t.size - 1)
         if k0 < t.size:
@@ -144,15 +145,18 @@ def run_recover(
     duration_s: float = DEFAULT_RECOVER_DURATION_S,
     config: ControllerConfig | None = None,
     seed: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> RecoverResult:
-    """Stand in the current of ``params`` (the paper's pushes by default) for ``duration_s`` s."""
+    """Stand in the current of ``params`` (the paper's pushes by default) for ``duration_s`` s.
+
+    ``progress`` is called with the simulated time, s (see :func:`~.runner.run_closed_loop`)."""
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise ParameterError("duration_s", duration_s, "must be > 0 s")
     cfg = config if config is not None else ControllerConfig()
     true = with_default_pushes(params)
     belief = believed if believed is not None else true
     gait = Gait.standing(belief.gait, duration_s, x=gait_start_x(belief))
-    run = run_closed_loop(true, belief, gait, duration_s, cfg, seed=seed)
+    run = run_closed_loop(true, belief, gait, duration_s, cfg, seed=seed, progress=progress)
     ctrl = run.controller
     if cfg.reaction:
         dist: tuple[Disturbance, ...] = tuple(ctrl.detector.disturbances)

@@ -32,18 +32,16 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ..errors import AquawalkError
 from ..params import Params
-from .cases import Case
+from .case import Case
 from .pendulum import check_pendulum_sweep, run_pendulum_case
 
-if TYPE_CHECKING:
-    from .config import SweepConfig
-
 ScenarioFn = Callable[[Case, Params], dict[str, Any]]
-CheckFn = Callable[["SweepConfig"], None]
+#: ``check(config)`` with a :class:`~aquawalk.sweep.config.SweepConfig`
+CheckFn = Callable[[Any], None]
 
 #: Outcome columns every scenario returns, in table order.
 OUTCOME_COLUMNS: tuple[str, ...] = (
@@ -67,7 +65,7 @@ def run_recover(case: Case, params: Params) -> dict[str, Any]:
     return run_recover_case(case, params)
 
 
-def check_recover(config: SweepConfig) -> None:
+def check_recover(config: Any) -> None:
     """The ``recover`` scenario's checks of a sweep (see
     :func:`aquawalk.experiments.recover.check_recover_sweep`)."""
     from ..experiments.recover import check_recover_sweep
