@@ -21,12 +21,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from ..control.controller import ControllerConfig
-from ..errors import ParameterError
+from ..control.controller import ControllerConfig, WalkingController
+from ..errors import AquawalkError, ParameterError
 from ..params import Params
 from ..planning.gait import Gait
 from ..planning.planner import planner_pendulum
@@ -144,15 +145,18 @@ def run_recover(
     duration_s: float = DEFAULT_RECOVER_DURATION_S,
     config: ControllerConfig | None = None,
     seed: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> RecoverResult:
-    """Stand in the current of ``params`` (the paper's pushes by default) for ``duration_s`` s."""
+    """Stand in the current of ``params`` (the paper's pushes by default) for ``duration_s`` s.
+
+    ``progress`` is called with the simulated time, s (see :func:`~.runner.run_closed_loop`)."""
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise ParameterError("duration_s", duration_s, "must be > 0 s")
     cfg = config if config is not None else ControllerConfig()
     true = with_default_pushes(params)
     belief = believed if believed is not None else true
     gait = Gait.standing(belief.gait, duration_s, x=gait_start_x(belief))
-    run = run_closed_loop(true, belief, gait, duration_s, cfg, seed=seed)
+    run = run_closed_loop(true, belief, gait, duration_s, cfg, seed=seed, progress=progress)
     ctrl = run.controller
     if cfg.reaction:
         dist: tuple[Disturbance, ...] = tuple(ctrl.detector.disturbances)
@@ -223,6 +227,29 @@ def believed_params(
             },
         },
     )
+
+
+def check_recover_sweep(config: Any) -> None:
+    """Raise now, naming the setting, what every case of some model setting of a sweep would raise.
+
+    Builds what :func:`run_recover_case` builds before its first step: the twin on the sweep's
+    parameters and, for every added-mass, damping and buoyancy scale swept, the believed
+    parameters and the controller on them (its planner, inverse-dynamics model and legs).
+    """
+    from ..sim.simulator import Simulator
+
+    params: Params = config.params
+    Simulator(params, n_steps=1, log_every=0)
+    for ms in config.added_mass_scale:
+        for ds in config.damping_scale:
+            for bs in config.buoyancy_scale:
+                try:
+                    belief = believed_params(params, ms, ds, bs)
+                    gait = Gait.standing(belief.gait, 1.0, x=gait_start_x(belief))
+                    WalkingController(belief, gait, ControllerConfig())
+                except AquawalkError as err:
+                    setting = f"added_mass_scale = {ms:g}, damping_scale = {ds:g}, buoyancy_scale = {bs:g}"
+                    raise AquawalkError(f"sweep ({setting}): every case would fail: {err}") from err
 
 
 def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
