@@ -91,7 +91,7 @@ def test_control_horizon_at_most_prediction_horizon() -> None:
 def test_buoyancy_factor_message() -> None:
     with pytest.raises(ParameterError) as err:
         Params().with_overrides(body={"buoyancy_factor": -0.2})
-    assert str(err.value) == "body.buoyancy_factor = -0.2: must be in [0.01, 1]"
+    assert str(err.value) == "body.buoyancy_factor = -0.2: must be in [1e-06, 1]"
     assert isinstance(err.value, ValueError)
 
 
@@ -126,7 +126,7 @@ def test_every_field_rejects_bad_values_by_name(name: str, section: Section, fie
 
 @settings(max_examples=60, deadline=None)
 @given(
-    lam=st.floats(min_value=0.01, max_value=1.0),
+    lam=st.floats(min_value=1e-6, max_value=1.0),
     m=st.floats(min_value=0.01, max_value=1e3),
     added=st.floats(min_value=0.0, max_value=1e3),
 )
@@ -136,7 +136,7 @@ def test_valid_body_values_are_accepted_and_kept(lam: float, m: float, added: fl
 
 
 @settings(max_examples=60, deadline=None)
-@given(lam=st.one_of(st.floats(max_value=0.01, exclude_max=True), st.floats(min_value=1.0, exclude_min=True)))
+@given(lam=st.one_of(st.floats(max_value=1e-6, exclude_max=True), st.floats(min_value=1.0, exclude_min=True)))
 def test_buoyancy_out_of_range_is_rejected(lam: float) -> None:
     with pytest.raises(ParameterError, match=r"^body\.buoyancy_factor"):
         Params().with_overrides(body={"buoyancy_factor": lam})

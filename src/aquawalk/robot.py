@@ -201,15 +201,21 @@ def check_robot(params: Params) -> None:
         )
     if leg.heel + leg.toe <= 0.0:
         raise ParameterError("robot.leg.toe", leg.toe, "robot.leg.heel + robot.leg.toe must be > 0")
+    check_fluid_sensor(params, PHYSICS_STEP_S)
+
+
+def check_walking(params: Params) -> None:
+    """What a walk needs beyond :func:`check_robot`: a foot carrying half the robot's net weight
+    closes its contact switch (the runner's stance detection, slip and outcome checks use it)."""
     half_weight = 0.5 * net_weight_n(params)
-    if r.sensor.contact_threshold >= half_weight:
+    threshold = params.robot.sensor.contact_threshold
+    if threshold >= half_weight:
         raise ParameterError(
             "robot.sensor.contact_threshold",
-            r.sensor.contact_threshold,
+            threshold,
             f"must be < {half_weight:.4g} N, half the robot's net weight: a foot carrying half of it "
             "must close its contact switch",
         )
-    check_fluid_sensor(params, PHYSICS_STEP_S)
 
 
 #: Flow relative to the fluid-velocity sensor's sphere beyond the given current, m/s (the robot's

@@ -4,8 +4,9 @@
 so that ``aquawalk params --check`` refuses exactly what they refuse, with the same one-line
 message naming the key to change:
 
-- the robot's geometry and leg reach, the contact switches and the fluid-velocity sensor
-  (:func:`aquawalk.robot.check_robot`, run by the model builder and the simulator);
+- the robot's geometry and leg reach and the fluid-velocity sensor's stability
+  (:func:`aquawalk.robot.check_robot`, run by the model builder and the simulator), and the
+  contact switches (:func:`aquawalk.robot.check_walking`, run by every closed-loop run);
 - every planner (``plan --method``) and every planner model (``recover --planner-model``), each
   MPC checked for closed-loop stability (an MPC unstable for a changed ``[body]`` names the body key);
 - the walk's gait and the walking controller (its period against the planner's sample time);
@@ -26,10 +27,11 @@ def check_params(params: Params) -> None:
     from .experiments.walk import walking_gait
     from .planning.factory import METHODS, make_planner
     from .planning.planner import PLANNER_MODELS
-    from .robot import check_robot
+    from .robot import check_robot, check_walking
     from .sim.model import compile_model
 
     check_robot(params)
+    check_walking(params)
     for method in METHODS:
         make_planner(params, method)
     for model in PLANNER_MODELS:

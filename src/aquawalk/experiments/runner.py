@@ -34,7 +34,7 @@ from ..errors import ParameterError, SimulationError, WorkspaceError
 from ..interface import Readings
 from ..params import Params
 from ..planning.gait import Gait
-from ..robot import ACTUATOR_NAMES, actuator_constants
+from ..robot import ACTUATOR_NAMES, actuator_constants, check_walking
 from ..sim.simulator import Simulator
 from .smoothing import smoothed
 
@@ -151,6 +151,7 @@ def run_closed_loop(
     if not (math.isfinite(duration_s) and 0.0 < duration_s <= MAX_RUN_S):
         raise ParameterError("duration_s", duration_s, f"must be in (0, {MAX_RUN_S:g}] s")
     sim = Simulator(true_params, seed=seed, n_steps=1, log_every=0, copy_readings=False)
+    check_walking(true_params)
     ctrl = WalkingController(believed_params, gait, config)
     decim = max(1, round(ctrl.period / sim.dt))
     n_ticks = math.floor(duration_s / (decim * sim.dt) + 1e-9) + 1

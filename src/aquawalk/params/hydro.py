@@ -36,7 +36,10 @@ class BodyParams(Section):
     added_mass: float = spec(4.2, unit="kg", doc="added (hydrodynamic) mass m' along x", low=0.0, high=1.0e4)
     com_height: float = spec(0.7, unit="m", doc="centre-of-mass height z", low=0.05, high=10.0)
     buoyancy_factor: float = spec(
-        0.7, doc="lambda = 1 - rho/rho_body; net weight is m g lambda", low=0.01, high=1.0
+        0.7,
+        doc="lambda = 1 - rho/rho_body; net weight is m g lambda (about 0: neutrally buoyant)",
+        low=1e-6,
+        high=1.0,
     )
     linear_damping: float = spec(
         18.6, unit="N s/m", doc="linear damping X_u (a magnitude)", low=0.0, high=1.0e5

@@ -39,7 +39,7 @@ class BoomParams(Section):
     added_mass: float = spec(
         0.079, unit="kg", doc="boom added mass (Table 1, C_m = 1 cylinder)", low=0.0, high=1000.0
     )
-    buoyancy_factor: float = spec(0.7, doc="lambda of the boom", low=0.01, high=1.0)
+    buoyancy_factor: float = spec(0.7, doc="lambda of the boom", low=1e-6, high=1.0)
     diameter: float = spec(0.02, unit="m", doc="boom diameter (drag)", low=0.0, high=1.0)
     wetted_length: float = spec(0.2515, unit="m", doc="boom length in the water (drag)", low=0.0, high=20.0)
     drag_coefficient: float = spec(1.2, doc="cross-flow drag coefficient of the boom", low=0.0, high=10.0)
@@ -59,7 +59,7 @@ class LegParams(Section):
 
     mass: float = spec(0.7, unit="kg", doc="mass of one leg (Table 1)", low=0.01, high=1000.0)
     added_mass: float = spec(0.186, unit="kg", doc="added mass of one leg (Table 1)", low=0.0, high=1000.0)
-    buoyancy_factor: float = spec(0.7, doc="lambda of a leg", low=0.01, high=1.0)
+    buoyancy_factor: float = spec(0.7, doc="lambda of a leg", low=1e-6, high=1.0)
     upper_mass_fraction: float = spec(
         0.5, doc="share of mass and added mass in the barrel (rotates with Q only)", low=0.0, high=1.0
     )
