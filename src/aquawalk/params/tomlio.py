@@ -13,13 +13,13 @@ import os
 import stat
 import tomllib
 from pathlib import Path
-from typing import Any
-
-import tomlkit
-from tomlkit.items import Table
+from typing import TYPE_CHECKING, Any
 
 from ..errors import DataError
 from .base import Section, field_spec, is_section_type
+
+if TYPE_CHECKING:
+    from tomlkit.items import Table
 
 #: Largest parameter or sweep file read, bytes (the full default parameter file is about 15 KB).
 MAX_TOML_BYTES = 1 << 20
@@ -122,6 +122,8 @@ def _comment(f: dataclasses.Field[Any]) -> str:
 
 def section_table(section: Section) -> Table:
     """``section`` as a tomlkit table: one commented key per field, nested sections as sub-tables."""
+    import tomlkit  # only for writing: not imported by every command
+
     table = tomlkit.table()
     nested: list[tuple[str, Section]] = []
     for f in dataclasses.fields(section):  # type: ignore[arg-type]
@@ -140,6 +142,8 @@ def section_table(section: Section) -> Table:
 
 def to_toml(root: Section, header: str) -> str:
     """A document of ``root``'s sections (its fields must all be sections) under a ``header`` comment."""
+    import tomlkit
+
     doc = tomlkit.document()
     for text in header.splitlines():
         doc.add(tomlkit.comment(text))
