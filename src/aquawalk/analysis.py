@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .files import write_figure
 from .hydro import UnderwaterPendulum
 from .params import Params
 
@@ -103,6 +104,6 @@ def plot_analysis(params: Params, path: str | Path) -> Path:
     ax2.legend(fontsize=8)
     fig.tight_layout()
     out = Path(path)
-    fig.savefig(out, dpi=110)
+    write_figure(fig, out, dpi=110)
     plt.close(fig)
     return out

@@ -8,7 +8,10 @@ any :class:`AquawalkError` into a one-line message on stderr and exit code 2.
 
 from __future__ import annotations
 
-from typing import Any
+# nothing at run time: the command line imports this module before its signal handlers are in
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from typing import Any
 
 
 class AquawalkError(Exception):

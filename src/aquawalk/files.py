@@ -1,40 +1,180 @@
-"""Writing results: atomic files, JSON without NaN, named columns to CSV.
+"""Writing results: the one atomic writer of every output file.
 
-Every file is written to a temporary name in the same folder and renamed, so that an interrupted
-write never leaves a partial file where a complete one is expected.
+Every output (CSV, Parquet, JSON, HTML, figures, videos, MJCF) is written to a temporary file in
+the target's own folder and renamed over the target when it is complete, so an interrupted
+write never leaves a partial file where a complete one is expected. The rules, in one place:
+
+- the temporary name is unique (``.NAME.tmp-HOST-PID-RANDOM.SUFFIX``: several processes may write
+  into one folder) and is removed when the write fails or is interrupted; temporaries left by a
+  process that was killed (``kill -9``) are removed by the next write into that folder, once the
+  process that made them is gone;
+- the file's mode is what the user's umask gives (0644 under the usual umask 022), as for any
+  file a program creates, not the 0600 of :func:`tempfile.mkstemp`;
+- an error names the file that was asked for, never the temporary one.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import math
 import os
-import tempfile
-from collections.abc import Callable, Sequence
+import re
+import secrets
+import socket
+import zlib
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+#: marks a temporary file of this module: ``.NAME.tmp-HOST-PID-RANDOM[.SUFFIX]``
+_TMP_RE = re.compile(r"^\..+\.tmp-(?P<host>[0-9a-f]{8})-(?P<pid>\d+)-[0-9a-f]{8}(\.[^.]*)?$")
 
-def _write_atomic(path: str | Path, write: Callable[[IO[str]], object]) -> Path:
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=p.parent)
+#: folders already cleaned of stale temporaries by this process
+_cleaned: set[Path] = set()
+
+
+def _host_tag() -> str:
+    return f"{zlib.crc32(socket.gethostname().encode()):08x}"
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            write(fh)
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # alive, someone else's
+        return True
+    return True
+
+
+def remove_stale_temporaries(folder: str | Path) -> list[Path]:
+    """Remove the temporaries left in ``folder`` by writers of this host that no longer run.
+
+    Returns the files removed. Temporaries of a running process, or of another host (a shared
+    folder), are left alone.
+    """
+    d = Path(folder)
+    host = _host_tag()
+    removed: list[Path] = []
+    try:
+        entries = list(os.scandir(d))
+    except OSError:
+        return removed
+    for entry in entries:
+        m = _TMP_RE.match(entry.name)
+        if m is None or m["host"] != host or _pid_alive(int(m["pid"])):
+            continue
+        with contextlib.suppress(OSError):
+            os.unlink(entry.path)
+            removed.append(Path(entry.path))
+    return removed
+
+
+def _temporary_name(target: Path) -> Path:
+    tag = f"tmp-{_host_tag()}-{os.getpid()}-{secrets.token_hex(4)}"
+    return target.with_name(f".{target.name}.{tag}{target.suffix}")
+
+
+def _rename_error(err: OSError, target: Path, tmp: Path) -> OSError:
+    """``err`` with the target's name in place of the temporary's."""
+    text = (err.strerror or str(err)).replace(str(tmp), str(target))
+    new = OSError(err.errno if err.errno is not None else errno.EIO, text, str(target))
+    return new
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path`` for a writer that needs a file name; on success it
+    becomes ``path``, on any error (or interruption) it is removed.
+
+    The temporary exists (empty, with the umask's mode) when yielded, and ends in ``path``'s
+    suffix, so that libraries that pick a format from the name (ffmpeg) pick the right one.
+    """
+    target = Path(path)
+    if target.name in ("", ".", ".."):
+        raise OSError(errno.EISDIR, "not a file name", str(target))
+    folder = target.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise OSError(err.errno, f"cannot create the folder {folder} ({err.strerror})", str(target)) from err
+    if folder.resolve() not in _cleaned:
+        remove_stale_temporaries(folder)
+        _cleaned.add(folder.resolve())
+    tmp = _temporary_name(target)
+    try:
+        # 0o666 filtered by the umask, as open(path, "w") would give: not mkstemp's 0600
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        os.close(fd)
+    except OSError as err:
+        raise _rename_error(err, target, tmp) from err
+    try:
+        yield tmp
+        os.replace(tmp, target)
+    except OSError as err:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        if err.filename in (str(tmp), tmp) or str(tmp) in str(err):
+            raise _rename_error(err, target, tmp) from err
         raise
-    return p
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def write_with(path: str | Path, write: Callable[[IO[Any]], object], *, binary: bool = False) -> Path:
+    """Write ``path`` atomically by calling ``write`` on an open file (text UTF-8, or ``binary``)."""
+    target = Path(path)
+    with atomic_path(target) as tmp:
+        try:
+            if binary:
+                with open(tmp, "wb") as fb:
+                    write(fb)
+            else:
+                with open(tmp, "w", encoding="utf-8", newline="") as ft:
+                    write(ft)
+        except OSError as err:
+            raise _rename_error(err, target, tmp) from err
+    return target
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
     """Write ``text`` to ``path`` (UTF-8) through a temporary file: never a partial file."""
-    return _write_atomic(path, lambda fh: fh.write(text))
+    return write_with(path, lambda fh: fh.write(text))
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary file: never a partial file."""
+    return write_with(path, lambda fh: fh.write(data), binary=True)
+
+
+def write_figure(fig: Any, path: str | Path, *, dpi: float | None = None, **savefig: Any) -> Path:
+    """Save the matplotlib ``fig`` to ``path`` atomically, in the format of ``path``'s suffix
+    (``.png``, ``.svg``, ``.pdf``). The figure is not closed: it belongs to the caller."""
+    target = Path(path)
+    fmt = target.suffix.lstrip(".").lower() or "png"
+    kwargs: dict[str, Any] = dict(savefig)
+    if dpi is not None:
+        kwargs["dpi"] = dpi
+    return write_with(target, lambda fh: fig.savefig(fh, format=fmt, **kwargs), binary=True)
+
+
+def write_frame_csv(path: str | Path, frame: Any, *, float_format: str | None = None) -> Path:
+    """Write the pandas ``frame`` as CSV (no index) to ``path`` atomically."""
+    return write_with(path, lambda fh: frame.to_csv(fh, index=False, float_format=float_format))
+
+
+def write_frame_parquet(path: str | Path, frame: Any) -> Path:
+    """Write the pandas ``frame`` as Parquet (no index) to ``path`` atomically."""
+    return write_with(path, lambda fh: frame.to_parquet(fh, index=False), binary=True)
 
 
 def jsonable(obj: Any) -> Any:
@@ -71,6 +211,6 @@ def write_columns_csv(path: str | Path, names: Sequence[str], columns: Sequence[
     The one writer behind every ``to_csv`` of a result of named arrays.
     """
     data = np.column_stack([np.asarray(c, dtype=float) for c in columns])
-    return _write_atomic(
+    return write_with(
         path, lambda fh: np.savetxt(fh, data, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
     )

@@ -25,6 +25,8 @@ def params_from_args(args: argparse.Namespace) -> Params:
 
 def ensure_out_dir(path: str | Path) -> Path:
     """Create the output folder ``path`` (and its parents); a clear error if that is impossible."""
+    if not str(path).strip():
+        raise DataError(repr(str(path)), "--out must name a folder (use --out . for this one)")
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise DataError(str(p), "--out must be a folder, and this is a file")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -22,8 +23,10 @@ from ..planning.pipeline import plan_reaction, plan_walk
 from ..planning.plot import plot_plan
 from ..report import Report
 from ..sim.current import CurrentField, paper_pushes
-from .common import add_params_argument, ensure_out_dir, params_from_args, write_json
+from . import signals
+from .common import add_params_argument, ensure_out_dir, params_from_args
 from .demo_experiments import ablation_step, recover_step, walk_step
+from .outputs import write_summary
 
 
 @dataclasses.dataclass
@@ -295,12 +298,25 @@ def run(args: argparse.Namespace) -> int:
     report = Report(out, "aquawalk: dynamic walking under water")
     ctx = DemoContext(out, params, report, {}, video=not args.no_video)
     timings: dict[str, float] = {}
-    for name, step in DEMO_STEPS:
-        t0 = time.perf_counter()
-        step(ctx)
-        timings[name] = time.perf_counter() - t0
-        ctx.summary["wall_time_s"] = timings
-        report.write()
-        write_json(out / "summary.json", ctx.summary)
+    try:
+        for name, step in DEMO_STEPS:
+            t0 = time.perf_counter()
+            step(ctx)
+            timings[name] = time.perf_counter() - t0
+            ctx.summary["wall_time_s"] = timings
+            if signals.received() is not None:  # a run inside the step was stopped: stop here
+                ctx.summary["interrupted"] = True
+            write_summary(out / "summary.json", ctx.summary)
+            with signals.deferred():
+                report.write()
+            if ctx.summary.get("interrupted"):
+                name = signals.signal_name(signals.received() or 2)
+                print(f"aquawalk demo: interrupted ({name}); what was finished is in {out}", file=sys.stderr)
+                return signals.exit_code()
+    except KeyboardInterrupt:
+        signals.hold()
+        ctx.summary["interrupted"] = True
+        write_summary(out / "summary.json", ctx.summary)
+        raise
     print(f"report: {out / 'index.html'}")
     return 0

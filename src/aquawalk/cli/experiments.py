@@ -5,12 +5,15 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from ..errors import ParameterError
 from ..params import Params
-from .common import add_params_argument, dumps, ensure_out_dir, params_from_args, seed_argument, write_json
+from . import signals
+from .common import add_params_argument, dumps, ensure_out_dir, params_from_args, seed_argument
+from .outputs import interrupted_before_run, keep_summary, write_summary
 
 PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
 PLANNER_MODELS = ("full", "damping-only", "terrestrial")
@@ -65,8 +68,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _emit(args: argparse.Namespace, out: Path, summary: dict[str, Any]) -> int:
-    """Write and print the summary; exit code 130 when the run was interrupted (its log is kept)."""
-    write_json(out / "summary.json", summary)
+    """Print the summary (already written); exit 128 + the signal when the run was interrupted."""
     if args.json:
         print(dumps(summary))
     else:
@@ -75,8 +77,12 @@ def _emit(args: argparse.Namespace, out: Path, summary: dict[str, Any]) -> int:
                 print(f"{key:32s} {value}")
         print(f"results in {out}")
     if summary.get("interrupted"):
-        print(f"aquawalk {args.command}: interrupted; what was simulated is in {out}", file=sys.stderr)
-        return 130
+        name = signals.signal_name(signals.received() or 2)
+        print(
+            f"aquawalk {args.command}: interrupted ({name}); what was simulated is in {out}",
+            file=sys.stderr,
+        )
+        return signals.exit_code()
     return 0
 
 
@@ -89,6 +95,30 @@ def _video(args: argparse.Namespace, params: Params, log: Any, out: Path, summar
     summary["video"] = str(render_video(params, log, out / "video.mp4", speed=speed))
 
 
+def _write_outputs(
+    args: argparse.Namespace,
+    params: Params,
+    res: Any,
+    out: Path,
+    figures: Sequence[Callable[[], Path]],
+) -> int:
+    """``summary.json`` first, then the log, the figures and the video (cli/outputs.py)."""
+    log = res.run.log
+    summary = res.to_json_dict()
+    summary["figures"] = []
+    with keep_summary(out / "summary.json", summary):
+        with signals.deferred():
+            log.to_csv(out / "log.csv")
+        signals.rearm()  # a signal from now on stops the figures; the summary is kept
+        for draw in figures:
+            if summary.get("interrupted") and log.data.shape[0] < 2:
+                break  # stopped before there was anything to draw
+            summary["figures"].append(str(draw()))
+        if not summary.get("interrupted"):
+            _video(args, params, log, out, summary)
+    return _emit(args, out, summary)
+
+
 def run_walk_cmd(args: argparse.Namespace) -> int:
     from ..control.controller import ControllerConfig
     from ..experiments.plots import plot_actuators, plot_com_feet, plot_fluid_velocity
@@ -99,35 +129,32 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
     if args.steps is not None and args.steps < 1:
         raise ParameterError("--steps", args.steps, "must be >= 1")
     out = ensure_out_dir(args.out)
-    res = run_walk(
-        params,
-        duration_s=duration,
-        n_steps=args.steps,
-        config=ControllerConfig(method=args.method),
-        seed=args.seed,
-    )
+    with interrupted_before_run(out / "summary.json"):
+        res = run_walk(
+            params,
+            duration_s=duration,
+            n_steps=args.steps,
+            config=ControllerConfig(method=args.method),
+            seed=args.seed,
+        )
     log = res.run.log
-    log.to_csv(out / "log.csv")
-    summary = res.to_json_dict()
-    summary["figures"] = [
-        str(
-            plot_com_feet(
+    return _write_outputs(
+        args,
+        params,
+        res,
+        out,
+        [
+            lambda: plot_com_feet(
                 log, out / "fig20_com_uzmp_feet.png", "Walking: CoM, Uzmp and feet (content of Fig 20)"
-            )
-        ),
-        str(
-            plot_actuators(
+            ),
+            lambda: plot_actuators(
                 log, out / "fig21_actuators.png", "Walking: actuator positions (content of Fig 21)"
-            )
-        ),
-        str(
-            plot_fluid_velocity(
+            ),
+            lambda: plot_fluid_velocity(
                 log, out / "fig22_fluid_velocity.png", "Walking: sensed fluid velocity (Fig 22)"
-            )
-        ),
-    ]
-    _video(args, params, log, out, summary)
-    return _emit(args, out, summary)
+            ),
+        ],
+    )
 
 
 def run_recover_cmd(args: argparse.Namespace) -> int:
@@ -144,30 +171,27 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
         reaction=not args.no_reaction,
         fluid_feedforward=args.fluid_feedforward,
     )
-    res = run_recover(params, duration_s=duration, config=cfg, seed=args.seed)
+    with interrupted_before_run(out / "summary.json"):
+        res = run_recover(params, duration_s=duration, config=cfg, seed=args.seed)
     log = res.run.log
-    log.to_csv(out / "log.csv")
-    summary = res.to_json_dict()
-    summary["figures"] = [
-        str(
-            plot_fluid_velocity(
+    return _write_outputs(
+        args,
+        with_default_pushes(params),
+        res,
+        out,
+        [
+            lambda: plot_fluid_velocity(
                 log, out / "fig24_fluid_velocity.png", "Pushes of water: sensed velocity (Fig 24)"
-            )
-        ),
-        str(plot_uzmp_aux(log, params, args.planner_model, out / "fig25_uzmp_aux.png")),
-        str(
-            plot_com_feet(
+            ),
+            lambda: plot_uzmp_aux(log, params, args.planner_model, out / "fig25_uzmp_aux.png"),
+            lambda: plot_com_feet(
                 log, out / "fig26_com_reaction.png", "Reaction: CoM, Uzmp and feet (content of Fig 26)"
-            )
-        ),
-        str(
-            plot_actuators(
+            ),
+            lambda: plot_actuators(
                 log, out / "fig27_actuators.png", "Reaction: actuator positions (content of Fig 27)"
-            )
-        ),
-    ]
-    _video(args, with_default_pushes(params), log, out, summary)
-    return _emit(args, out, summary)
+            ),
+        ],
+    )
 
 
 def run_ablation_cmd(args: argparse.Namespace) -> int:
@@ -181,8 +205,9 @@ def run_ablation_cmd(args: argparse.Namespace) -> int:
         recover_duration_s=_positive("--recover-duration", args.recover_duration),
         seed=args.seed,
     )
-    summary = {"rows": [r.to_json_dict() for r in rows]}
-    write_json(out / "summary.json", summary)
+    interrupted = any(r.interrupted for r in rows)
+    summary: dict[str, Any] = {"rows": [r.to_json_dict() for r in rows], "interrupted": interrupted}
+    write_summary(out / "summary.json", summary)
     if args.json:
         print(dumps(summary))
     else:
@@ -196,4 +221,8 @@ def run_ablation_cmd(args: argparse.Namespace) -> int:
                 f"{r.experiment:10s} {r.planner_model:13s} {r.reaction!s:8s} {r.fell!s:5s} "
                 f"{r.uzmp_rms_error_m:12.4f} {r.max_foot_slip_m:9.4f}  {rec}"
             )
+    if interrupted:
+        name = signals.signal_name(signals.received() or 2)
+        print(f"aquawalk ablation: interrupted ({name}); the rows so far are in {out}", file=sys.stderr)
+        return signals.exit_code()
     return 0

@@ -1,18 +1,24 @@
 """Entry point of the ``aquawalk`` command.
 
 Exit codes: 0 success; 2 bad input or bad parameters (one line on stderr naming the field
-and its valid range, no traceback); 1 an unexpected internal error.
+and its valid range, no traceback); 1 an unexpected internal error; 128 + the signal's number
+(130 SIGINT, 143 SIGTERM, 129 SIGHUP) when interrupted, after writing what was computed; 0 when
+the reader of stdout went away (``| head``), quietly.
+
+This module imports only :mod:`sys` and :mod:`.signals` (the standard library's ``signal``): the
+signal handlers are installed by the first instruction of :func:`main`, before the command
+modules (argparse, NumPy, MuJoCo, matplotlib) are imported.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import os
 import sys
-from collections.abc import Sequence
 
-from ..errors import AquawalkError
+from . import signals
+
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 #: Modules under ``aquawalk.cli`` that each provide ``register(subparsers)``.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -28,47 +34,35 @@ COMMAND_MODULES: tuple[str, ...] = (
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="aquawalk",
-        description="Dynamic walking of legged robots under water (underwater ZMP, MPC, MuJoCo twin).",
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in COMMAND_MODULES:
-        importlib.import_module(f"{__package__}.{name}").register(sub)
-    return parser
+def _err(line: str) -> None:
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    restore = signals.install()  # first: a signal during the imports below is handled too
     try:
-        parser = build_parser()
-    except Exception as err:
-        # MuJoCo loads the OpenGL back-end named by MUJOCO_GL when it is imported; a back-end that
-        # cannot load breaks every command, so say so instead of a traceback from inside it
-        backend = os.environ.get("MUJOCO_GL")
-        if backend is None:
-            raise
-        print(
-            f"aquawalk: error: MUJOCO_GL = {backend!r}: MuJoCo cannot load this OpenGL back-end "
-            f"({type(err).__name__}: {err}); unset MUJOCO_GL, or install the back-end "
-            "(egl: libegl1, osmesa: libosmesa6)",
-            file=sys.stderr,
-        )
-        return 2
-    args = parser.parse_args(argv)
-    try:
-        code: int = args.func(args)
-    except AquawalkError as err:
-        print(f"aquawalk {args.command}: error: {err}", file=sys.stderr)
-        return 2
-    except OSError as err:  # a path given on the command line that cannot be read or written
-        where = f"{err.filename}: " if err.filename else ""
-        print(f"aquawalk {args.command}: error: {where}{err.strerror or err}", file=sys.stderr)
-        return 2
+        from .app import run
+
+        return run(argv)
+    except signals.Interrupted as err:
+        signals.hold()
+        _err(f"aquawalk: interrupted ({err.name})")
+        return err.exit_code
     except KeyboardInterrupt:
-        print(f"aquawalk {args.command}: interrupted", file=sys.stderr)
+        signals.hold()
+        _err("aquawalk: interrupted")
         return 130
-    return code
+    except BrokenPipeError:
+        signals.hold()
+        from .app import stdout_gone
+
+        stdout_gone()
+        return 0
+    finally:
+        restore()
 
 
 if __name__ == "__main__":

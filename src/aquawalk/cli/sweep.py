@@ -21,6 +21,7 @@ from typing import Never
 from tqdm import tqdm
 
 from ..sweep import DaskEngine, Engine, LocalPoolEngine, StopRequest, load_sweep_config, run_sweep
+from . import signals
 from .common import dumps
 
 
@@ -48,7 +49,7 @@ def _stop_on_signals(stop: StopRequest) -> Iterator[list[int]]:
         received.append(signum)
         stop.request()
 
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    old = {s: signal.signal(s, handler) for s in signals.HANDLED}
     try:
         yield received
     finally:

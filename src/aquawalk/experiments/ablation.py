@@ -38,6 +38,8 @@ class AblationRow:
     max_foot_slip_m: float
     recovery_times_s: tuple[float | None, ...]
     distance_m: float | None
+    #: the run was stopped by a signal (the ablation stops after it)
+    interrupted: bool = False
 
     def to_json_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -66,24 +68,33 @@ def _row(
         max_foot_slip_m=run.max_foot_slip_m,
         recovery_times_s=recovery_times_s,
         distance_m=distance_m,
+        interrupted=run.interrupted,
     )
 
 
 def run_ablation(
     params: Params, *, walk_duration_s: float = 20.0, recover_duration_s: float = 12.0, seed: int = 0
 ) -> list[AblationRow]:
-    """Walk with each planner model; recover with each, without the reaction, and with feed-forward."""
+    """Walk with each planner model; recover with each, without the reaction, and with feed-forward.
+
+    A run stopped by Ctrl-C (or another signal) ends the ablation: the rows so far are returned,
+    the last one with ``interrupted`` set.
+    """
     rows: list[AblationRow] = []
     for model in PLANNER_MODELS:
         w = run_walk(
             params, duration_s=walk_duration_s, config=ControllerConfig(planner_model=model), seed=seed
         )
         x = w.run.log["x"]
-        rows.append(_row("walk", model, True, w.run, distance_m=float(x[-1] - x[0])))
+        rows.append(_row("walk", model, True, w.run, distance_m=float(x[-1] - x[0]) if x.size else None))
+        if w.run.interrupted:
+            return rows
     cases = [(m, True, False) for m in PLANNER_MODELS] + [("full", False, False), ("full", True, True)]
     for model, reaction, feedforward in cases:
         cfg = ControllerConfig(planner_model=model, reaction=reaction, fluid_feedforward=feedforward)
         r = run_recover(params, duration_s=recover_duration_s, config=cfg, seed=seed)
         name = "recover + fluid feed-forward" if feedforward else "recover"
         rows.append(_row(name, model, reaction, r.run, tuple(d.recovered_at_s for d in r.disturbances)))
+        if r.run.interrupted:
+            break
     return rows

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from ..files import write_figure
 from ..hydro import UnderwaterPendulum
 from ..params import Params
 from ..robot import ACTUATOR_NAMES
@@ -24,7 +25,7 @@ def _plt() -> Any:
 
 def _save(fig: Any, path: Path) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    write_figure(fig, path, dpi=100)
     _plt().close(fig)
     return path
 

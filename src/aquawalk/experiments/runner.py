@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingController
 from ..errors import ParameterError, SimulationError, WorkspaceError
+from ..files import write_frame_csv, write_frame_parquet
 from ..params import Params
 from ..planning.gait import Gait
 from ..robot import ACTUATOR_NAMES, actuator_constants
@@ -97,18 +98,10 @@ class RunLog:
         return pd.DataFrame(self.data, columns=list(self.columns))
 
     def to_csv(self, path: str | Path) -> Path:
-        p = Path(path)
-        tmp = p.with_suffix(p.suffix + ".tmp")
-        self.to_frame().to_csv(tmp, index=False, float_format="%.7g")
-        tmp.replace(p)
-        return p
+        return write_frame_csv(path, self.to_frame(), float_format="%.7g")
 
     def to_parquet(self, path: str | Path) -> Path:
-        p = Path(path)
-        tmp = p.with_suffix(p.suffix + ".tmp")
-        self.to_frame().to_parquet(tmp, index=False)
-        tmp.replace(p)
-        return p
+        return write_frame_parquet(path, self.to_frame())
 
 
 @dataclasses.dataclass(frozen=True)

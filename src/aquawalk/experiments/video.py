@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import AquawalkError
+from ..files import atomic_path
 from ..params import Params, load_params
 from .runner import LOG_COLUMNS, RunLog
 
@@ -72,23 +73,19 @@ def _render(params: Params, q: np.ndarray[Any, Any], path: Path, fps: int, speed
     cam.distance, cam.elevation, cam.azimuth = 1.9, -8.0, 90.0
     t = q[:, 0]
     frames = np.arange(t[0], t[-1], speed / fps)
-    tmp = path.with_suffix(".tmp.mp4")
     try:
-        writer: Any = imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8)
-        with writer:
-            for tf in frames:
-                k = min(int(np.searchsorted(t, tf)), t.size - 1)
-                data.qpos[:] = q[k, 1:]
-                mujoco.mj_forward(model, data)
-                cam.lookat[:] = (data.qpos[0], 0.0, 0.45)
-                renderer.update_scene(data, camera=cam)
-                writer.append_data(renderer.render())
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+        with atomic_path(path) as tmp:
+            writer: Any = imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8)
+            with writer:
+                for tf in frames:
+                    k = min(int(np.searchsorted(t, tf)), t.size - 1)
+                    data.qpos[:] = q[k, 1:]
+                    mujoco.mj_forward(model, data)
+                    cam.lookat[:] = (data.qpos[0], 0.0, 0.45)
+                    renderer.update_scene(data, camera=cam)
+                    writer.append_data(renderer.render())
     finally:
         renderer.close()
-    tmp.replace(path)
     return path
 
 

@@ -26,6 +26,7 @@ from scipy.optimize import nnls
 from scipy.stats import t as student_t
 
 from ..errors import DataError, ParameterError
+from ..files import write_text_atomic
 from .io import ForceVelocityRecord
 
 FloatArray = NDArray[np.float64]
@@ -72,7 +73,7 @@ class DampingFit:
             f"quadratic_damping,N s^2/m^2,{self.quadratic_damping:.9g},{self.quadratic_damping_stderr:.9g},"
             f"{self.quadratic_damping_ci[0]:.9g},{self.quadratic_damping_ci[1]:.9g}",
         ]
-        p.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        write_text_atomic(p, "\n".join(lines) + "\n")
         return p
 
 

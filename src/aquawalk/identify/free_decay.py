@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 
 from ..errors import DataError, ParameterError
+from ..files import write_text_atomic
 from .io import DecayRecord
 
 FloatArray = NDArray[np.float64]
@@ -398,7 +399,7 @@ class AddedMassResult:
             tail = [f.amplitude_m, f.phase_rad, f.offset_m, f.r_squared, f.residual_std_m, f.cycles]
             row = [_csv_text(tr.file), *(f"{v:.9g}" for v in values), cm, *(f"{v:.9g}" for v in tail)]
             lines.append(",".join(row))
-        p.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        write_text_atomic(p, "\n".join(lines) + "\n")
         return p
 
 

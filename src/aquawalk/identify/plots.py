@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..files import write_figure
 from .damping_fit import DampingFit
 from .free_decay import AddedMassResult
 from .io import DecayRecord, ForceVelocityRecord
@@ -78,7 +79,7 @@ def plot_added_mass(
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    write_figure(fig, out, dpi=110)
     plt.close(fig)
     return out
 
@@ -118,6 +119,6 @@ def plot_damping(fit: DampingFit, record: ForceVelocityRecord, path: str | Path)
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    write_figure(fig, out, dpi=110)
     plt.close(fig)
     return out

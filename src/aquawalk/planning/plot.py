@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..files import write_figure
 from .plan import Plan
 
 
@@ -56,6 +57,6 @@ def plot_plan(plan: Plan, path: str | Path, title: str = "") -> Path:
     ax[-1].set_xlabel("t (s)")
     fig.tight_layout()
     out = Path(path)
-    fig.savefig(out, dpi=100)
+    write_figure(fig, out, dpi=100)
     plt.close(fig)
     return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+from ..files import write_figure
 from ..params import Params
 from .current import paper_pushes
 from .simulator import SimLog, Simulator
@@ -45,6 +46,6 @@ def plot_push_response(log: SimLog, path: str | Path) -> Path:
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    write_figure(fig, out, dpi=110)
     plt.close(fig)
     return out

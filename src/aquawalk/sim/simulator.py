@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, SimulationError
+from ..files import write_frame_csv, write_frame_parquet
 from ..params import Params
 from ..robot import ACTUATOR_NAMES, actuator_constants, check_robot, mass_properties, standing_leg_length
 from ._buffers import bool_view, float_view
@@ -267,16 +268,10 @@ class SimLog:
         return pd.DataFrame(self.data.copy(), columns=list(self.columns))
 
     def to_csv(self, path: str | Path) -> Path:
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        self.to_frame().to_csv(p, index=False)
-        return p
+        return write_frame_csv(path, self.to_frame())
 
     def to_parquet(self, path: str | Path) -> Path:
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        self.to_frame().to_parquet(p, index=False)
-        return p
+        return write_frame_parquet(path, self.to_frame())
 
 
 def _check_substeps(substeps: object) -> None:

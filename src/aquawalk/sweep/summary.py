@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from ..files import write_json
+from ..files import write_figure, write_json
 from .cases import Case
 from .config import SweepConfig
 from .store import RowStore
@@ -146,7 +146,7 @@ def plot_robustness(rows: pd.DataFrame, config: SweepConfig, path: str | Path) -
         fontsize=10,
     )
     p = Path(path)
-    fig.savefig(p, dpi=110)
+    write_figure(fig, p, dpi=110)
     plt.close(fig)
     return p
 

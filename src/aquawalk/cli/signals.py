@@ -1,0 +1,147 @@
+"""SIGINT, SIGTERM and SIGHUP, handled the same way by every command.
+
+:func:`install` is the first thing ``aquawalk``'s ``main`` does (this module imports only the
+standard library, so nothing heavy is loaded before the handler is in). A signal raises
+:class:`Interrupted`, a :class:`KeyboardInterrupt`, so that the library's closed-loop runner,
+which keeps the log of an interrupted run, treats all three signals as it treats Ctrl-C; the
+command then writes what was computed (its ``summary.json`` first, with ``"interrupted": true``)
+and ``main`` exits with 128 + the signal's number (130, 143, 129) and one line on stderr.
+
+The handler raises once, then only records further signals until :func:`rearm` is called (a
+command calls it when it has caught the first one and starts writing), so that a second signal
+cannot land a traceback in the middle of the code that reports the first. Inside
+:func:`deferred` (the writing of ``summary.json``, a log) a signal is recorded and raised when
+the block ends.
+"""
+
+from __future__ import annotations
+
+import signal
+
+# only ``signal`` at run time: this module is imported before the handlers are in
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from types import FrameType, TracebackType
+    from typing import Any
+
+#: the signals every command handles
+HANDLED: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class Interrupted(KeyboardInterrupt):
+    """The process received SIGINT, SIGTERM or SIGHUP (``signum``)."""
+
+    def __init__(self, signum: int) -> None:
+        self.signum = int(signum)
+        super().__init__(self.name)
+
+    @property
+    def name(self) -> str:
+        return signal_name(self.signum)
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+
+class _State:
+    def __init__(self) -> None:
+        self.received: list[int] = []
+        self.armed = True
+        self.depth = 0
+        self.pending: int | None = None
+
+
+_state = _State()
+
+
+def signal_name(signum: int) -> str:
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
+def _handler(signum: int, _frame: FrameType | None) -> None:
+    _state.received.append(signum)
+    if _state.depth > 0 or not _state.armed:
+        if _state.pending is None:
+            _state.pending = signum
+        return
+    _state.armed = False
+    raise Interrupted(signum)
+
+
+def install() -> Callable[[], None]:
+    """Handle :data:`HANDLED` from now on; return a function that puts the old handlers back.
+
+    A signal that was ignored when the process started (``nohup`` ignores SIGHUP, a shell's
+    background job SIGINT) stays ignored.
+    """
+    global _state
+    _state = _State()
+    old: dict[int, Any] = {}
+    for s in HANDLED:
+        try:
+            if signal.getsignal(s) == signal.SIG_IGN:
+                continue  # ignored by whoever started us (nohup, a background job): keep it so
+            old[s] = signal.signal(s, _handler)
+        except (ValueError, OSError):  # not the main thread, or a platform without the signal
+            continue
+
+    def restore() -> None:
+        for s, h in old.items():
+            try:
+                signal.signal(s, h)
+            except (ValueError, OSError, TypeError):
+                pass
+
+    return restore
+
+
+def received() -> int | None:
+    """The first signal received since :func:`install`, or None."""
+    return _state.received[0] if _state.received else None
+
+
+def exit_code(default: int = 130) -> int:
+    """128 + the first signal received (``default`` when the interruption came from elsewhere)."""
+    s = received()
+    return default if s is None else 128 + s
+
+
+def rearm() -> None:
+    """Let the next signal raise again (after the first one was caught and is being handled);
+    one that arrived in the meantime raises now. Call it where stopping is safe."""
+    _state.armed = True
+    if _state.depth == 0 and _state.pending is not None:
+        signum = _state.pending
+        _state.pending = None
+        _state.armed = False
+        raise Interrupted(signum)
+
+
+def hold() -> None:
+    """Record signals from now on, never raise (while the process reports and exits)."""
+    _state.armed = False
+
+
+class _Deferred:
+    def __enter__(self) -> None:
+        _state.depth += 1
+
+    def __exit__(
+        self, kind: type[BaseException] | None, err: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        _state.depth -= 1
+        if _state.depth == 0 and _state.pending is not None and _state.armed and err is None:
+            signum = _state.pending
+            _state.pending = None
+            _state.armed = False
+            raise Interrupted(signum)
+
+
+def deferred() -> _Deferred:
+    """Hold a signal that arrives inside the block until its end (a file being written)."""
+    return _Deferred()

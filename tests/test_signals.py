@@ -1,0 +1,173 @@
+"""SIGINT, SIGTERM and SIGHUP in every command: one line, exit 128 + signal, summary.json kept."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import psutil
+import pytest
+
+from aquawalk.cli.main import main
+
+AQUAWALK = [sys.executable, "-m", "aquawalk.cli.main"]
+
+
+def _stderr_lines(text: str) -> list[str]:
+    return [ln for ln in text.splitlines() if ln.strip()]
+
+
+def test_main_imports_nothing_heavy_before_the_handlers() -> None:
+    code = (
+        "import sys; import aquawalk.cli.main; "
+        "print(' '.join(sorted(m for m in sys.modules if m.split('.')[0] in "
+        "{'numpy', 'scipy', 'mujoco', 'matplotlib', 'pandas', 'pydantic', 'argparse', 'typing'})))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == ""
+
+
+def _wait_cpu(proc: subprocess.Popen[str], seconds: float) -> None:
+    """Wait until the child has used ``seconds`` of CPU (a loaded machine only makes it longer)."""
+    child = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 180
+    while child.cpu_times().user < seconds and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+
+
+def _wait_path(proc: subprocess.Popen[str], path: Path) -> None:
+    deadline = time.monotonic() + 180
+    while not path.exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.01)
+
+
+def _summary(out: Path) -> dict[str, Any]:
+    data: dict[str, Any] = json.loads((out / "summary.json").read_text())
+    return data
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+def test_a_signal_during_the_walk_keeps_the_log_and_summary(tmp_path: Path, sig: int, code: int) -> None:
+    proc = subprocess.Popen(
+        [*AQUAWALK, "walk", "--duration", "120", "--out", str(tmp_path)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    _wait_cpu(proc, 4.5)  # the imports, the set-up and a few seconds of the run
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=180)
+    assert proc.returncode == code, err
+    assert len(_stderr_lines(err)) == 1 and signal.Signals(sig).name in err, err
+    s = _summary(tmp_path)
+    assert s["interrupted"] is True and 0.0 < s["duration_s"] < 120.0
+    assert len((tmp_path / "log.csv").read_text().splitlines()) > 10
+    assert [Path(f).name for f in s["figures"]] == [
+        "fig20_com_uzmp_feet.png",
+        "fig21_actuators.png",
+        "fig22_fluid_velocity.png",
+    ]
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_early_in_the_walk_keeps_a_summary(tmp_path: Path, sig: int, code: int) -> None:
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [*AQUAWALK, "walk", "--duration", "600", "--out", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    _wait_path(proc, out)  # the output folder exists: the set-up or the first periods are running
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=180)
+    assert proc.returncode == code, err
+    assert len(_stderr_lines(err)) == 1 and "Traceback" not in err, err
+    s = _summary(out)
+    assert s["interrupted"] is True and s["duration_s"] < 600.0
+
+
+@pytest.mark.parametrize("moment", [0.0, 0.15, 0.4])
+def test_a_signal_in_the_first_second_is_one_line(tmp_path: Path, moment: float) -> None:
+    proc = subprocess.Popen(
+        [*AQUAWALK, "walk", "--duration", "600", "--out", str(tmp_path / "o")],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    _wait_cpu(proc, 0.1 + moment)  # past the interpreter's own start-up
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=180)
+    assert proc.returncode == 130, err
+    assert len(_stderr_lines(err)) == 1 and "interrupted" in err, err
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_while_the_figures_are_drawn_keeps_the_summary(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, sig: int, code: int
+) -> None:
+    import aquawalk.experiments.plots as plots
+
+    real = plots.plot_actuators
+
+    def signalled(*args: Any, **kwargs: Any) -> Path:
+        os.kill(os.getpid(), sig)  # delivered inside the drawing of the second figure
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(plots, "plot_actuators", signalled)
+    assert main(["walk", "--duration", "1", "--out", str(tmp_path)]) == code
+    err = capsys.readouterr().err
+    assert len(_stderr_lines(err)) == 1 and signal.Signals(sig).name in err, err
+    s = _summary(tmp_path)
+    assert s["interrupted"] is True and s["duration_s"] == pytest.approx(1.0, abs=0.01)
+    assert [Path(f).name for f in s["figures"]] == ["fig20_com_uzmp_feet.png"]
+    assert (tmp_path / "log.csv").exists()
+    assert not any(p.name.startswith(".") for p in tmp_path.iterdir())  # no temporary left
+
+
+def test_a_failed_video_keeps_the_summary(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import aquawalk.experiments.video as video
+
+    def broken(*args: Any, **kwargs: Any) -> Path:
+        raise video.VideoError("no video (MUJOCO_GL=egl): no back-end")
+
+    monkeypatch.setattr(video, "render_video", broken)
+    assert main(["walk", "--duration", "1", "--video", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert _stderr_lines(err) == ["aquawalk walk: error: no video (MUJOCO_GL=egl): no back-end"]
+    s = _summary(tmp_path)
+    assert s["fell"] is False and len(s["figures"]) == 3 and "no back-end" in s["error"]
+
+
+def test_nohup_keeps_sighup_ignored(tmp_path: Path) -> None:
+    proc = subprocess.Popen(
+        ["nohup", *AQUAWALK, "walk", "--duration", "2", "--out", str(tmp_path)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    _wait_path(proc, tmp_path / "summary.json")
+    proc.send_signal(signal.SIGHUP)
+    proc.communicate(timeout=180)
+    assert proc.returncode == 0
+    assert _summary(tmp_path)["interrupted"] is False
+
+
+def test_a_closed_stdout_is_quiet() -> None:
+    proc = subprocess.Popen(
+        [*AQUAWALK, "params", "--defaults"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    assert proc.stdout is not None and proc.stderr is not None
+    assert proc.stdout.readline().startswith("#")
+    proc.stdout.close()  # as `| head -1` does
+    err = proc.stderr.read()
+    assert proc.wait(timeout=60) == 0
+    assert err == ""
