@@ -1,6 +1,6 @@
 """Closed-loop runs: the controller on the MuJoCo twin, with outcome detection and a log.
 
-The controller sees only the simulator's :class:`~aquawalk.sim.simulator.Readings`; this
+The controller sees only the simulator's :class:`~aquawalk.interface.Readings`; this
 module, which judges the run, reads the plant's state directly (it is the experimenter's view).
 
 What failing means on this robot (the boom holds the trunk's pitch, so it cannot tip over):
@@ -31,10 +31,12 @@ from numpy.typing import NDArray
 from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingController
 from ..errors import ParameterError, SimulationError, WorkspaceError
 from ..files import write_frame_csv, write_frame_parquet
+from ..interface import Readings
 from ..params import Params
 from ..planning.gait import Gait
 from ..robot import ACTUATOR_NAMES, actuator_constants
-from ..sim.simulator import Readings, Simulator
+from ..sim.simulator import Simulator
+from .smoothing import smoothed
 
 FloatArray = NDArray[np.float64]
 
@@ -56,14 +58,14 @@ TRUTH_COLUMNS: tuple[str, ...] = (
     "Q2",
     "L1",
     "L2",
-    "foot1_x",
-    "foot1_z",
-    "foot2_x",
-    "foot2_z",
-    "touch1_heel",
-    "touch1_toe",
-    "touch2_heel",
-    "touch2_toe",
+    "foot_1_x",
+    "foot_1_z",
+    "foot_2_x",
+    "foot_2_z",
+    "touch_1_heel",
+    "touch_1_toe",
+    "touch_2_heel",
+    "touch_2_toe",
     "force_Q1",
     "force_Q2",
     "force_L1",
@@ -157,7 +159,7 @@ def run_closed_loop(
     uip = rec.uzmp
     col = rec.col
     force_cols = slice(col["force_Q1"], col["force_L2"] + 1)
-    foot_x_cols = (col["foot1_x"], col["foot2_x"])
+    foot_x_cols = (col["foot_1_x"], col["foot_2_x"])
     fell, reason, message = False, None, None
     t0 = time.perf_counter()
     steps = 0
@@ -244,8 +246,6 @@ UZMP_ACCEL_WINDOW_S = 0.05
 
 
 def _smooth_uzmp(data: FloatArray, uzmp: _TrunkUzmp, period_s: float) -> None:
-    from .metrics import smoothed
-
     if data.shape[0] < 3:
         return
     i = TRUTH_COLUMNS.index
@@ -313,11 +313,11 @@ class _TruthRecorder:
         for k, (iq, il) in enumerate(self.leg_joints):
             s, co = math.sin(qp[iq]), math.cos(qp[iq])
             ankle_x = qp[0] + qp[il] * s
-            row[c[f"foot{k + 1}_x"]] = ankle_x
-            row[c[f"foot{k + 1}_z"]] = qp[1] + self.hip_z - qp[il] * co
+            row[c[f"foot_{k + 1}_x"]] = ankle_x
+            row[c[f"foot_{k + 1}_z"]] = qp[1] + self.hip_z - qp[il] * co
             heel_x, toe_x = ankle_x - self.heel * co, ankle_x + self.toe * co
             nh, nt = float(sd[self.touch[k][0]]), float(sd[self.touch[k][1]])
-            row[c[f"touch{k + 1}_heel"]], row[c[f"touch{k + 1}_toe"]] = nh, nt
+            row[c[f"touch_{k + 1}_heel"]], row[c[f"touch_{k + 1}_toe"]] = nh, nt
             num += nh * heel_x + nt * toe_x
             den += nh + nt
             if nh + nt > self.threshold:
@@ -336,4 +336,4 @@ class _TruthRecorder:
 
     def foot_load(self, row: FloatArray, k: int) -> float:
         """Normal force (N) on foot ``k`` (0 or 1) recorded in ``row``."""
-        return float(row[self.col[f"touch{k + 1}_heel"]] + row[self.col[f"touch{k + 1}_toe"]])
+        return float(row[self.col[f"touch_{k + 1}_heel"]] + row[self.col[f"touch_{k + 1}_toe"]])
