@@ -36,15 +36,13 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {one_line(message)}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command_modules: Sequence[str]) -> argparse.ArgumentParser:
     parser = OneLineParser(
         prog="aquawalk",
         description="Dynamic walking of legged robots under water (underwater ZMP, MPC, MuJoCo twin).",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    from .main import COMMAND_MODULES
-
-    for name in COMMAND_MODULES:
+    for name in command_modules:
         importlib.import_module(f"{__package__}.{name}").register(sub)
     return parser
 
@@ -66,19 +64,19 @@ def _err(line: str) -> None:
         pass
 
 
-def run(argv: Sequence[str] | None) -> int:
+def run(argv: Sequence[str] | None, command_modules: Sequence[str]) -> int:
     """Run one command with the warnings routed; see :func:`aquawalk.cli.main.main`."""
     with warnings.catch_warnings():
         # library chatter (deprecations, layout notes) never reaches the terminal; a numerical
         # warning is a bug or a missing bound, and becomes an error (caught below)
         warnings.simplefilter("ignore")
         warnings.simplefilter("error", RuntimeWarning)
-        return _run(argv)
+        return _run(argv, command_modules)
 
 
-def _run(argv: Sequence[str] | None) -> int:
+def _run(argv: Sequence[str] | None, command_modules: Sequence[str]) -> int:
     try:
-        parser = build_parser()
+        parser = build_parser(command_modules)
     except (signals.Interrupted, KeyboardInterrupt):
         raise
     except Exception as err:

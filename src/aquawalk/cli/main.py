@@ -46,7 +46,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         from .app import run
 
-        return run(argv)
+        return run(argv, COMMAND_MODULES)
     except signals.Interrupted as err:
         signals.hold()
         _err(f"aquawalk: interrupted ({err.name})")
