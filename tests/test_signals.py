@@ -112,15 +112,18 @@ def test_a_signal_in_the_first_second_is_one_line(tmp_path: Path, moment: float)
 def test_a_signal_while_the_figures_are_drawn_keeps_the_summary(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, sig: int, code: int
 ) -> None:
-    import aquawalk.experiments.plots as plots
+    import aquawalk.figures as figures
 
-    real = plots.plot_actuators
+    real = figures.save_figure
+    calls: list[str] = []
 
-    def signalled(*args: Any, **kwargs: Any) -> Path:
-        os.kill(os.getpid(), sig)  # delivered inside the drawing of the second figure
-        return real(*args, **kwargs)
+    def signalled(fig: Any, path: Any, fmt: Any = None) -> Path:
+        calls.append(str(path))
+        if len(calls) == 2:
+            os.kill(os.getpid(), sig)  # delivered while the second figure is written
+        return real(fig, path, fmt)
 
-    monkeypatch.setattr(plots, "plot_actuators", signalled)
+    monkeypatch.setattr(figures, "save_figure", signalled)
     assert main(["walk", "--duration", "1", "--out", str(tmp_path)]) == code
     err = capsys.readouterr().err
     assert len(_stderr_lines(err)) == 1 and signal.Signals(sig).name in err, err

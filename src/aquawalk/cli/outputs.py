@@ -51,3 +51,15 @@ def interrupted_before_run(path: Path) -> Iterator[None]:
         signals.hold()
         write_summary(path, {"interrupted": True, "duration_s": 0.0})
         raise
+
+
+@contextlib.contextmanager
+def keep_summary_on_signal(path: Path, summary: dict[str, Any]) -> Iterator[None]:
+    """A signal inside the block writes ``summary`` with ``"interrupted": true`` before it goes on."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        signals.hold()
+        summary["interrupted"] = True
+        write_summary(path, summary)
+        raise
