@@ -22,7 +22,7 @@ MAX_MESSAGE_CHARS = 400
 
 def one_line(message: str) -> str:
     """``message`` on one line and at most :data:`MAX_MESSAGE_CHARS` characters."""
-    text = " ".join(str(message).split())
+    text = " ".join(part.strip() for part in str(message).strip().splitlines() if part.strip())
     if len(text) > MAX_MESSAGE_CHARS:
         text = text[: MAX_MESSAGE_CHARS - 1] + "…"
     return text
