@@ -8,48 +8,59 @@ any :class:`AquawalkError` into a one-line message on stderr and exit code 2.
 
 from __future__ import annotations
 
-import reprlib
-from typing import Any
+# nothing at run time: the command line imports this module before its signal handlers are in
+# (reprlib, for messages, is imported when the first message is made)
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    import reprlib
+    from typing import Any
 
 #: Longest echo of a bad value in a message, in characters.
 MAX_VALUE_TEXT = 80
 
-
-class _ValueRepr(reprlib.Repr):
-    """``repr`` for messages: plain numbers (no ``np.float64(...)``), short, bounded in depth."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.maxlevel = 3
-        self.maxlist = self.maxtuple = self.maxdict = self.maxset = 8
-        self.maxstring = 60
-        self.maxlong = 40
-        self.maxother = 60
-
-    def repr1(self, x: Any, level: int) -> str:
-        if type(x).__module__ == "numpy":
-            if getattr(x, "ndim", None) == 0 and hasattr(x, "item"):
-                x = x.item()  # a NumPy scalar: the Python number it holds
-            elif hasattr(x, "ravel"):
-                x = x.ravel()[: self.maxlist + 1].tolist()  # an array: its first entries
-        return super().repr1(x, level)
-
-    def repr_int(self, x: int, level: int) -> str:
-        if abs(x) < 10**self.maxlong:
-            return repr(x)
-        sign = "a negative" if x < 0 else "an"
-        if x.bit_length() < 12_000:  # str() refuses integers of more than 4300 digits
-            return f"{sign} integer of {len(str(abs(x)))} digits"
-        return f"{sign} integer of about {int(x.bit_length() * 0.30103) + 1} digits"
+_value_repr: reprlib.Repr | None = None
 
 
-_VALUE_REPR = _ValueRepr()
+def _make_value_repr() -> reprlib.Repr:
+    import reprlib
+
+    class ValueRepr(reprlib.Repr):
+        """``repr`` for messages: plain numbers (no ``np.float64(...)``), short, bounded in depth."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.maxlevel = 3
+            self.maxlist = self.maxtuple = self.maxdict = self.maxset = 8
+            self.maxstring = 60
+            self.maxlong = 40
+            self.maxother = 60
+
+        def repr1(self, x: Any, level: int) -> str:
+            if type(x).__module__ == "numpy":
+                if getattr(x, "ndim", None) == 0 and hasattr(x, "item"):
+                    x = x.item()  # a NumPy scalar: the Python number it holds
+                elif hasattr(x, "ravel"):
+                    x = x.ravel()[: self.maxlist + 1].tolist()  # an array: its first entries
+            return super().repr1(x, level)
+
+        def repr_int(self, x: int, level: int) -> str:
+            if abs(x) < 10**self.maxlong:
+                return repr(x)
+            sign = "a negative" if x < 0 else "an"
+            if x.bit_length() < 12_000:  # str() refuses integers of more than 4300 digits
+                return f"{sign} integer of {len(str(abs(x)))} digits"
+            return f"{sign} integer of about {int(x.bit_length() * 0.30103) + 1} digits"
+
+    return ValueRepr()
 
 
 def show_value(value: Any) -> str:
     """The value as a message shows it: plain numbers, at most :data:`MAX_VALUE_TEXT` characters."""
+    global _value_repr
+    if _value_repr is None:
+        _value_repr = _make_value_repr()
     try:
-        text = _VALUE_REPR.repr(value)
+        text = _value_repr.repr(value)
     except Exception:  # a value whose repr fails must not hide the message
         text = f"<{type(value).__name__}>"
     if len(text) > MAX_VALUE_TEXT:

@@ -27,6 +27,7 @@ from tqdm import tqdm
 from ..errors import ParameterError
 from ..sweep import DaskEngine, Engine, LocalPoolEngine, StopRequest, load_sweep_config, run_sweep
 from ..sweep.engines import MAX_WORKERS
+from . import signals
 from .common import dumps
 
 
@@ -59,7 +60,7 @@ def _stop_on_signals(stop: StopRequest) -> Iterator[list[int]]:
         received.append(signum)
         stop.request()
 
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    old = {s: signal.signal(s, handler) for s in signals.HANDLED}
     try:
         yield received
     finally:
