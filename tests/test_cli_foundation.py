@@ -53,7 +53,7 @@ def test_bad_params_exit_2_with_one_line(tmp_path: Path) -> None:
         text=True,
     )
     assert r.returncode == 2
-    assert r.stderr.strip() == "aquawalk analyze: error: body.buoyancy_factor = -0.2: must be in (0, 1]"
+    assert r.stderr.strip() == "aquawalk analyze: error: body.buoyancy_factor = -0.2: must be in [1e-06, 1]"
     assert "Traceback" not in r.stderr
 
 

@@ -199,3 +199,26 @@ def test_believed_added_mass_and_damping_may_be_zero() -> None:
     with pytest.raises(ParameterError) as info:
         config_from_mapping({"sweep": {"buoyancy_scale": [0.0]}})
     assert info.value.name == "sweep.buoyancy_scale[0]"
+
+
+def test_a_section_declared_the_old_way_is_named_at_import() -> None:
+    import dataclasses
+
+    from aquawalk.params.base import Section, section, spec
+
+    @dataclasses.dataclass(frozen=True)
+    class Old(Section):
+        SECTION = "robot.old"
+        x: float = spec(1.0, doc="x", low=0.0, high=2.0)
+
+    holder = type("Holder", (Section,), {"__annotations__": {"old": Old}, "old": spec(Old(), doc="old")})
+    with pytest.raises(TypeError, match="must be declared with @section"):
+        section(holder)
+
+    @section
+    class New(Section):
+        SECTION = "robot.new"
+        x: float = spec(1.0, unit="m", doc="x", low=0.0, high=2.0)
+
+    with pytest.raises(ParameterError, match=r"^robot\.new\.x = 3\.0: must be in \[0, 2\]$"):
+        New(x=3.0)
