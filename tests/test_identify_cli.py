@@ -161,6 +161,8 @@ def test_negative_added_mass(tmp_path: Path, capsys: pytest.CaptureFixture[str])
         ("--mass", "0"),
         ("--volume", "-0.001"),
         ("--density", "nan"),
+        ("--spring-stiffness", "1e300"),
+        ("--mass", "1e-300"),
     ],
 )
 def test_bad_constants(tmp_path: Path, capsys: pytest.CaptureFixture[str], option: str, value: str) -> None:
@@ -170,7 +172,7 @@ def test_bad_constants(tmp_path: Path, capsys: pytest.CaptureFixture[str], optio
     flat = [x for kv in argv.items() for x in kv]
     code, _, err = _run(capsys, "added-mass", str(path), *flat)
     assert code == 2
-    assert option in err and "> 0" in err
+    assert err.startswith(f"aquawalk identify added-mass: error: {option} = ") and "must be in [" in err
 
 
 def test_bad_damping_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -88,6 +88,6 @@ def test_bad_reference_csv_exits_2(
 def test_bad_fluid_csv_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     path = _write(tmp_path / "v.csv", "t,v", [(0.0, 0.0), (0.2, "x"), (0.4, 0.1)])
     assert main(["plan", "--fluid-velocity-csv", str(path), "--out", str(tmp_path / "o")]) == 2
-    assert "column 'v'" in capsys.readouterr().err
+    assert "column v, line 3: 'x' is not a number" in capsys.readouterr().err
     assert main(["plan", "--fluid-velocity-csv", str(tmp_path / "none.csv"), "--out", str(tmp_path)]) == 2
     assert "file not found" in capsys.readouterr().err

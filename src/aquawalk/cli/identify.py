@@ -70,9 +70,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     rg.set_defaults(func=run_rig_command)
 
 
+#: practical ranges of the rig's constants (far beyond any rig, and small enough for the fit)
+RIG_RANGES: dict[str, tuple[float, float, str]] = {
+    "--spring-stiffness": (1e-3, 1e9, "N/m"),
+    "--mass": (1e-6, 1e6, "kg"),
+    "--volume": (1e-9, 1e3, "m^3"),
+    "--density": (1.0, 2e4, "kg/m^3"),
+}
+
+
 def _positive(name: str, value: float | None, unit: str) -> None:
-    if value is not None and not (math.isfinite(value) and value > 0.0):
-        raise ParameterError(name, value, f"must be a finite number > 0 ({unit})")
+    lo, hi, _ = RIG_RANGES[name]
+    if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+        raise ParameterError(name, value, f"must be in [{lo:g}, {hi:g}] {unit}")
 
 
 def run_added_mass(args: argparse.Namespace) -> int:
@@ -84,7 +94,7 @@ def run_added_mass(args: argparse.Namespace) -> int:
     _positive("--density", args.density, "kg/m^3")
     records = [read_decay_csv(f) for f in args.files]
     result = identify_added_mass(records, args.spring_stiffness, args.mass, args.volume, args.density)
-    if args.out:
+    if args.out is not None:
         out = ensure_out_dir(args.out)
         save_figure(plot_added_mass(result, records), out / "added_mass", args.figure_format)
         result.to_csv(out / "added_mass_trials.csv")
@@ -116,7 +126,7 @@ def run_damping(args: argparse.Namespace) -> int:
 
     record = read_force_velocity_csv(args.file)
     fit = fit_damping(record)
-    if args.out:
+    if args.out is not None:
         out = ensure_out_dir(args.out)
         save_figure(plot_damping(fit, record), out / "damping", args.figure_format)
         fit.to_csv(out / "damping_fit.csv")

@@ -43,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
         plan = plan_reference(params, ref["t"], ref["uzmp_ref"], args.method)
     else:
         plan = plan_walk(params, args.method)
+    _check_finite(plan)
     plan.to_csv(out / "plan.csv")
     from ..figures import save_figure
 
@@ -55,3 +56,22 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(f"plan: {out / 'plan.csv'} ({plan.n_samples} samples, {args.method}); figure: {figure}")
     return 0
+
+
+def _check_finite(plan: Any) -> None:
+    """A plan with a NaN or an infinity is an error, never a file (the inputs are bounded, so
+    this does not happen with them; it guards the planner itself)."""
+    import numpy as np
+
+    from ..errors import SolverError
+
+    for name, values in plan.columns().items():
+        if name.startswith("support_") or name.startswith("foot_"):
+            continue  # undefined (NaN) where no foot is on the floor, by design
+        bad = np.flatnonzero(~np.isfinite(np.asarray(values, dtype=float)))
+        if bad.size:
+            t0 = float(plan.t[bad[0]])
+            raise SolverError(
+                f"the {plan.method} plan is not finite: {name} from t = {t0:g} s; the inputs drive the "
+                "planner out of its range"
+            )

@@ -12,15 +12,14 @@ line number (the header is line 1) where one applies. Extra columns are ignored.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import math
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..csvio import read_columns
 from ..errors import DataError
 from ..files import write_columns_csv
 
@@ -30,6 +29,12 @@ FloatArray = NDArray[np.float64]
 MIN_DECAY_SAMPLES = 20
 #: Fewest rows accepted in a force-velocity table (two coefficients and an interval need three).
 MIN_FORCE_ROWS = 3
+#: Most data rows accepted in an identification file (decimate longer records).
+MAX_ROWS = 1_000_000
+#: Largest magnitude of a value in each column (s, m, m/s, N): far beyond any rig or towing tank,
+#: and small enough that the fits cannot overflow.
+VALUE_BOUNDS: dict[str, float] = {"t": 1e6, "y": 100.0, "v": 100.0, "force": 1e7}
+UNITS: dict[str, str] = {"t": "s", "y": "m", "v": "m/s", "force": "N"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,11 +74,13 @@ def decay_record(t: ArrayLike, y: ArrayLike, source: str = "<array>") -> DecayRe
     dt = np.diff(t_s)
     if np.any(dt == 0.0):
         i = int(np.flatnonzero(dt == 0.0)[0]) + 1
-        raise DataError(source, f"time t is duplicated at line {i + 2} (t = {t_s[i]!r} s)")
+        raise DataError(source, f"time t is duplicated at line {i + 2} (t = {float(t_s[i]):g} s)")
     if np.any(dt < 0.0):
         i = int(np.flatnonzero(dt < 0.0)[0]) + 1
         raise DataError(
-            source, f"time t is not increasing at line {i + 2} (t = {t_s[i]!r} s after {t_s[i - 1]!r} s)"
+            source,
+            f"time t is not increasing at line {i + 2} "
+            f"(t = {float(t_s[i]):g} s after {float(t_s[i - 1]):g} s)",
         )
     return DecayRecord(source, t_s, y_m)
 
@@ -114,41 +121,19 @@ def _vector(x: ArrayLike, source: str, name: str) -> FloatArray:
         raise DataError(
             source, f"column {name} has {int(bad.sum())} NaN or infinite value(s), first at line {i + 2}"
         )
+    lim = VALUE_BOUNDS.get(name)
+    if lim is not None and a.size and float(np.max(np.abs(a))) > lim:
+        i = int(np.argmax(np.abs(a)))
+        raise DataError(
+            source,
+            f"column {name}, line {i + 2}: {float(a[i]):g} {UNITS[name]} is out of range "
+            f"(|{name}| <= {lim:g} {UNITS[name]})",
+        )
     return a
 
 
 def _read_columns(path: str | Path, names: Sequence[str]) -> list[FloatArray]:
-    source = str(path)
-    try:
-        with open(path, encoding="utf-8", newline="") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as err:
-        raise DataError(source, f"cannot read file ({err.strerror})") from err
-    except UnicodeDecodeError as err:
-        raise DataError(source, "not a text (UTF-8) CSV file") from err
-    if not rows:
-        raise DataError(source, f"empty file; expected a header {','.join(names)}")
-    header = [h.strip() for h in rows[0]]
-    missing = [n for n in names if n not in header]
-    if missing:
-        found = ",".join(header) if any(header) else "nothing"
-        raise DataError(
-            source, f"missing column(s) {', '.join(missing)} (header has {found}; expected {','.join(names)})"
-        )
-    index = [header.index(n) for n in names]
-    body = rows[1:]
-    while body and not any(c.strip() for c in body[-1]):
-        body.pop()  # trailing blank lines
-    out = [np.empty(len(body)) for _ in names]
-    for k, row in enumerate(body):
-        for j, (name, i) in enumerate(zip(names, index, strict=True)):
-            text = row[i].strip() if i < len(row) else ""
-            try:
-                value = float(text) if text else math.nan
-            except ValueError as err:
-                raise DataError(source, f"column {name}, line {k + 2}: {text!r} is not a number") from err
-            out[j][k] = value
-    return out
+    return read_columns(path, names, max_rows=MAX_ROWS, bounds=VALUE_BOUNDS, units=UNITS)
 
 
 def _write_columns(path: str | Path, names: Sequence[str], columns: Sequence[FloatArray]) -> Path:
