@@ -41,6 +41,7 @@ from .inverse_dynamics import InverseDynamics
 from .legs import LegKinematics
 from .pi import PiCompensator
 from .reference import GaitGrid
+from .strategies import make_strategy
 
 FloatArray = NDArray[np.float64]
 
@@ -93,6 +94,9 @@ class ControllerConfig:
     #: keep the Uzmp reference inside the planned support region (heel of the rearmost to toe of
     #: the foremost foot in contact); the paper adds Uzmp_aux unbounded
     clip_reference: bool = True
+    #: how a push is answered (:mod:`aquawalk.control.strategies`): ``paper`` (Eq 13-14, the
+    #: default), ``flow-mpc``, ``footstep-mpc``, ``upstream`` or ``oracle``
+    strategy: str = "paper"
 
 
 class WalkingController:
@@ -168,6 +172,8 @@ class WalkingController:
         self._heel, self._toe = leg.heel, leg.toe
         self._n_disturbances = 0
         self.reaction_steps_taken: list[tuple[float, int, float, float]] = []
+        #: the balance strategy, chosen once here (it may replace :attr:`planner` with its own)
+        self.strategy = make_strategy(self)
 
     # ------------------------------------------------------------------------------------------
     def reset(self, readings: Readings, com_x: float = 0.0) -> None:
@@ -188,6 +194,7 @@ class WalkingController:
         self._n_disturbances = 0
         self._v_trunk_lp[:] = 0.0
         self.reaction_steps_taken.clear()
+        self.strategy.reset()
 
     def step(self, r: Readings) -> FloatArray:
         """Valve commands ``(Q1, Q2, L1, L2)`` in [-1, 1] for the readings ``r``."""
@@ -200,17 +207,8 @@ class WalkingController:
         vt += self._alpha_sensor * (r.imu_velocity - vt)
         v_world_x = float(r.fluid_velocity[0] + vt[0])
         ref[24] = v_world_x
-        offset = self.detector.update(t, v_world_x) if self.config.reaction else 0.0
-        if self.config.reaction and len(self.detector.disturbances) > self._n_disturbances:
-            self._plan_reaction_steps(t)
-        # 2. pattern generator at its own sample time
-        if t >= self._next_plan_t - 1e-9:
-            shift = offset
-            if self.config.fluid_feedforward:
-                # the planner's Uzmp has no fluid term: ask it for the reference less the shift the
-                # sensed flow gives the true Uzmp now (Eq 13-14), held over the horizon
-                shift -= float(self.detector.aux(v_world_x))
-            self._plan(t, shift)
+        # 1-2. the strategy: reaction offset and steps, pattern generator at its own sample time
+        offset = self.strategy.tick(t, v_world_x, r)
         tau = t - self._seg_t0
         s0, j = self._seg_state, self._seg_jerk
         cx = s0[0] + s0[1] * tau + 0.5 * s0[2] * tau * tau + j * tau**3 / 6.0
@@ -224,6 +222,7 @@ class WalkingController:
         ref[3] = (
             float(cp[0] * cx + cp[1] * cxd + cp[2] * cxdd) + self.planner.model.offset_m
         )  # planner.output
+        ref[3] += self.strategy.fluid_share_m  # the planned Uzmp's fluid term (0 for the paper's model)
         ref[4] = self.ref_grid.uzmp_ref[k_ref] + offset
         ref[5] = offset
         ref[6], ref[7] = fg.support_lower[k], fg.support_upper[k]
@@ -300,6 +299,12 @@ class WalkingController:
 
     # ------------------------------------------------------------------------------------------
     def _plan(self, t: float, offset: float) -> None:
+        self._reference_window(t, offset)
+        jerk = self.planner.update(self.state, self._window, self._lower, self._upper)
+        self._advance(t, jerk)
+
+    def _reference_window(self, t: float, offset: float) -> None:
+        """The Uzmp reference window plus ``offset`` and the support bounds, into the work arrays."""
         n = self.planner.window_length
         self.ref_grid.window(t, self.plan_dt, n, self._window)
         self._window += offset
@@ -311,7 +316,9 @@ class WalkingController:
             # a reference the feet cannot support (a push stronger than a step can answer) is held
             # at the edge of the support the plan will have at that time
             np.clip(self._window, self._lower, self._upper, out=self._window)
-        jerk = self.planner.update(self.state, self._window, self._lower, self._upper)
+
+    def _advance(self, t: float, jerk: float) -> None:
+        """Hold ``jerk`` (m/s^3) from ``t``: the CoM reference's segment and the next planning time."""
         self._seg_state[:] = self.state
         self._seg_t0 = t
         self._seg_jerk = jerk

@@ -21,8 +21,9 @@ from .control import ControlParams, OutcomeParams
 from .current import CurrentParams
 from .hydro import BodyParams, FluidParams
 from .identification import IdentificationParams
-from .planner import GaitParams, MpcParams, PreviewParams, ReactionParams
+from .planner import FootstepParams, GaitParams, MpcParams, PreviewParams, ReactionParams
 from .robot import ActuatorParams, BoomParams, LegParams, RobotParams, SensorParams
+from .sensor import ExtraSensorParams, UpstreamSensorParams
 
 __all__ = [
     "ActuatorParams",
@@ -30,7 +31,9 @@ __all__ = [
     "BoomParams",
     "ControlParams",
     "CurrentParams",
+    "ExtraSensorParams",
     "FluidParams",
+    "FootstepParams",
     "GaitParams",
     "IdentificationParams",
     "LegParams",
@@ -43,6 +46,7 @@ __all__ = [
     "Section",
     "SensorParams",
     "Spec",
+    "UpstreamSensorParams",
     "defaults_toml",
     "load_params",
     "read_toml",
@@ -62,6 +66,8 @@ class Params:
     current: CurrentParams = dataclasses.field(default_factory=CurrentParams)
     gait: GaitParams = dataclasses.field(default_factory=GaitParams)
     reaction: ReactionParams = dataclasses.field(default_factory=ReactionParams)
+    footstep: FootstepParams = dataclasses.field(default_factory=FootstepParams)
+    sensor: ExtraSensorParams = dataclasses.field(default_factory=ExtraSensorParams)
     control: ControlParams = dataclasses.field(default_factory=ControlParams)
     outcome: OutcomeParams = dataclasses.field(default_factory=OutcomeParams)
     identification: IdentificationParams = dataclasses.field(default_factory=IdentificationParams)

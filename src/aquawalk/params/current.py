@@ -31,6 +31,13 @@ class CurrentParams(Section):
     pulse_peak_x: tuple[float, ...] = spec((), unit="m/s", doc="peak velocity of each pulse along x")
     pulse_peak_y: tuple[float, ...] = spec((), unit="m/s", doc="peak velocity of each pulse along y")
     pulse_peak_z: tuple[float, ...] = spec((), unit="m/s", doc="peak velocity of each pulse along z")
+    advection_speed: float = spec(
+        0.5,
+        unit="m/s",
+        doc="speed c at which a push travels with the water (frozen pattern; upstream lead distance / c)",
+        low=0.01,
+        high=10.0,
+    )
 
     @property
     def n_pulses(self) -> int:

@@ -112,3 +112,61 @@ class ReactionParams(Section):
     max_step_m: float = spec(
         0.3, unit="m", doc="longest reaction step from the stance foot", low=0.0, low_open=True, high=1.0
     )
+
+
+@dataclasses.dataclass(frozen=True)
+class FootstepParams(Section):
+    """The footstep MPC (strategies ``footstep-mpc``, ``upstream``, ``oracle``; beyond the paper).
+
+    Two free footholds in the horizon (Herdt et al. 2010): the step timing is fixed by these
+    durations, the positions are the MPC's; see ``docs/planner.md``.
+    """
+
+    SECTION = "footstep"
+
+    swing_s: float = spec(1.0, unit="s", doc="duration of a step's swing", low=0.2, high=10.0)
+    double_support_s: float = spec(
+        0.5, unit="s", doc="double support between the two planned steps", low=0.05, high=10.0
+    )
+    prep_s: float = spec(
+        0.1, unit="s", doc="shortest time from the decision to step to the lift-off", low=0.0, high=2.0
+    )
+    max_step_m: float = spec(
+        0.3, unit="m", doc="longest step from the stance foot (step reach)", low=0.01, high=1.0
+    )
+    max_foot_speed_mps: float = spec(
+        0.4,
+        unit="m/s",
+        doc="peak speed of the swing foot (step time: a step of l over swing_s peaks at 1.875 l / swing_s)",
+        low=0.01,
+        high=5.0,
+    )
+    reach_m: float = spec(
+        0.4,
+        unit="m",
+        doc="largest horizontal distance from the CoM to a stance ankle (leg reach)",
+        low=0.05,
+        high=1.0,
+    )
+    support_margin_m: float = spec(
+        0.01, unit="m", doc="the Uzmp is kept this far inside each sole's edges", low=0.0, high=0.04
+    )
+    step_weight: float = spec(
+        1.0,
+        unit="1/m^2",
+        doc="cost of moving a foot (keeps steps to what the constraints ask)",
+        low=1e-6,
+        high=1e6,
+    )
+    soft_weight: float = spec(
+        1e4,
+        doc="cost of a support or reach violation relative to the largest entry of the MPC's Hessian",
+        low=1.0,
+        high=1e9,
+    )
+    retarget_fraction: float = spec(
+        0.5, doc="a committed foothold is re-optimized until this fraction of its swing", low=0.0, high=0.9
+    )
+    commit_m: float = spec(
+        0.02, unit="m", doc="a planned foothold this far from the foot is stepped to", low=0.001, high=0.2
+    )

@@ -1,0 +1,291 @@
+"""Balance strategies of the walking controller: how a push of water is answered.
+
+Chosen once, when the controller is built (``ControllerConfig.strategy``); each is an object
+whose :meth:`Strategy.tick` the controller calls every period:
+
+- ``paper``: the paper's reaction step (Eq 13-14: Uzmp_aux of the extreme of the sensed flow over
+  the first 0.5 s added to the reference, a step when it leaves the feet). The baseline.
+- ``flow-mpc``: the MPC's output model holds the fluid term (:mod:`aquawalk.planning.flow_mpc`),
+  the sensed world flow held over the horizon; no Eq 14 offset.
+- ``footstep-mpc``: flow-mpc with the next two footholds as decision variables
+  (:mod:`aquawalk.planning.footstep_mpc`); the MPC's own choice of where to step is the reaction.
+- ``upstream``: footstep-mpc fed by the upstream flow sensor's forecast
+  (:class:`aquawalk.planning.forecast.UpstreamForecast`).
+- ``oracle``: footstep-mpc with the true future flow (the controller is given the true
+  ``[current]``): an upper bound, never a default.
+
+Every strategy runs the reaction detector on the sensed flow, so that the runs report the same
+disturbances; only ``paper`` acts on its offset.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..hydro import UnderwaterPendulum
+from ..planning.flow_mpc import FlowMpcPlanner
+from ..planning.footstep_mpc import FootstepMpc, StepSchedule
+from ..planning.forecast import FlowForecast, HeldFlow, OracleFlow, UpstreamForecast
+from ..planning.gait import LEFT, RIGHT, Footstep
+from ..planning.planner import FloatArray, JerkModel
+from .reference import GaitGrid
+
+if TYPE_CHECKING:
+    from ..sim.simulator import Readings
+    from .controller import WalkingController
+
+#: the strategies, as ``--strategy`` and the sweep axis ``strategy`` name them
+STRATEGIES: tuple[str, ...] = ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle")
+
+
+def check_strategy(name: str) -> None:
+    if name not in STRATEGIES:
+        raise ParameterError("strategy", name, "must be one of " + ", ".join(repr(s) for s in STRATEGIES))
+
+
+class Strategy(abc.ABC):
+    """One balance strategy; :meth:`tick` is called once per controller period."""
+
+    name: str = ""
+
+    def __init__(self, ctrl: WalkingController) -> None:
+        self.ctrl = ctrl
+
+    def reset(self) -> None:  # noqa: B027 - optional hook
+        """Back to the start of a run."""
+
+    @abc.abstractmethod
+    def tick(self, t: float, v_world_x: float, r: Readings) -> float:
+        """Run the strategy at time ``t`` (s) with the sensed world flow ``v_world_x`` (m/s).
+
+        Plans when a planner sample is due (``ctrl._plan`` / ``ctrl._advance``); returns the
+        reference offset (m) it added to the Uzmp reference (Eq 14's, or 0).
+        """
+
+    #: the planned Uzmp's share of the fluid at the current sample (m): 0 for the still-water model
+    fluid_share_m: float = 0.0
+
+
+class PaperStrategy(Strategy):
+    """The paper's reaction (Eq 13-14), exactly as the controller has always run it."""
+
+    name = "paper"
+
+    def tick(self, t: float, v_world_x: float, r: Readings) -> float:
+        c = self.ctrl
+        cfg = c.config
+        offset = c.detector.update(t, v_world_x) if cfg.reaction else 0.0
+        if cfg.reaction and len(c.detector.disturbances) > c._n_disturbances:
+            c._plan_reaction_steps(t)
+        if t >= c._next_plan_t - 1e-9:
+            shift = offset
+            if cfg.fluid_feedforward:
+                # the planner's Uzmp has no fluid term: ask it for the reference less the shift the
+                # sensed flow gives the true Uzmp now (Eq 13-14), held over the horizon
+                shift -= float(c.detector.aux(v_world_x))
+            c._plan(t, shift)
+        return offset
+
+
+def _jerk_model(ctrl: WalkingController, methods: tuple[str, ...]) -> JerkModel:
+    if ctrl.config.method not in methods:
+        raise ParameterError(
+            "method",
+            ctrl.config.method,
+            f"must be one of {', '.join(map(repr, methods))} with strategy {ctrl.config.strategy!r}",
+        )
+    return ctrl.planner.model
+
+
+def _forecast(ctrl: WalkingController, kind: str) -> FlowForecast:
+    p = ctrl.params
+    n, dt = ctrl.planner.window_length, ctrl.plan_dt
+    if kind == "oracle":
+        return OracleFlow(p.current, n, dt)
+    if kind == "upstream":
+        return UpstreamForecast(p, n, dt)
+    return HeldFlow(n)
+
+
+class FlowMpcStrategy(Strategy):
+    """flow-mpc: the fluid term in the MPC's output, the sensed world flow held over the horizon."""
+
+    name = "flow-mpc"
+
+    def __init__(self, ctrl: WalkingController) -> None:
+        super().__init__(ctrl)
+        model = _jerk_model(ctrl, ("mpc",))
+        self.planner = FlowMpcPlanner(model, ctrl.params.mpc)
+        ctrl.planner = self.planner
+        self.forecast = _forecast(ctrl, "held")
+        self._flow = np.zeros(self.planner.window_length)
+        self._d0 = np.zeros(1)
+
+    def reset(self) -> None:
+        self.planner.reset()
+        self.forecast.reset()
+        self.fluid_share_m = 0.0
+
+    def tick(self, t: float, v_world_x: float, r: Readings) -> float:
+        c = self.ctrl
+        c.detector.update(t, v_world_x)  # detection for the record only
+        self.forecast.observe(t, v_world_x, r)
+        if t >= c._next_plan_t - 1e-9:
+            c._reference_window(t, 0.0)
+            flow = self.forecast.window(t, self._flow)
+            jerk = self.planner.update_flow(c.state, c._window, flow)
+            # the planned Uzmp's share of the fluid and of the scheduled linearization (for the CoP)
+            d0 = float(self.planner.fluid.into(flow[:1], self._d0)[0])
+            self.fluid_share_m = self.planner.output_flow(c.state) - self.planner.output(c.state) + d0
+            c._advance(t, jerk)
+        return 0.0
+
+
+class FootstepStrategy(Strategy):
+    """footstep-mpc (``held`` flow), upstream (the upstream sensor's forecast), oracle (true flow).
+
+    The steps' state machine: *idle* (both feet down; the MPC plans a first step after
+    ``[footstep] prep_s`` and a second one after it; when the planned first foothold is more than
+    ``commit_m`` from the foot, the step is committed: its lift-off, landing and foothold are fixed
+    and added to the footstep plan), *step 1* (the second step still free; committed the same way
+    ``prep_s`` before its lift-off, or dropped), *step 2*; back to idle when the last foot lands.
+    """
+
+    def __init__(self, ctrl: WalkingController, forecast: str) -> None:
+        super().__init__(ctrl)
+        self.name = {"held": "footstep-mpc", "upstream": "upstream", "oracle": "oracle"}[forecast]
+        model = _jerk_model(ctrl, ("mpc", "mpc-constrained"))
+        p = ctrl.params
+        slip = UnderwaterPendulum.from_params(p).slip_velocity_limit()
+        self.fp = p.footstep
+        self.mpc = FootstepMpc(model, p.mpc, p.footstep, p.gait.foot_length, slip)
+        self.forecast = _forecast(ctrl, forecast)
+        self._flow = np.zeros(self.mpc.window_length)
+        self._d0 = np.zeros(1)
+        self.reset()
+
+    def reset(self) -> None:
+        self.mode = "idle"
+        self.direction = -1
+        self.foot_a = RIGHT
+        self.t_lift1 = self.t_land1 = self.t_lift2 = self.t_land2 = math.nan
+        self.p1: float | None = None
+        self.p2: float | None = None
+        self.mpc.reset()
+        self.forecast.reset()
+        #: every solve's (t, p1, p2, violation) while a step is being considered or made
+        self.solutions: list[tuple[float, float, float, float]] = []
+
+    def _feet(self, t: float) -> tuple[float, float]:
+        g = self.ctrl.feet_grid
+        k = g.index(t)
+        return float(g.foot_x[LEFT, k]), float(g.foot_x[RIGHT, k])
+
+    def _schedule(self, t: float, flow: FloatArray) -> StepSchedule:
+        fp = self.fp
+        feet = self._feet(t)
+        if self.mode == "idle":
+            ext = float(flow[np.argmax(np.abs(flow))])
+            if abs(ext) > self.ctrl.params.reaction.threshold_mps:
+                self.direction = 1 if ext > 0 else -1
+            dn = self.direction
+            left, right = feet
+            # A: the foot on the downstream side (a tie: the right foot, as the gait's first swing)
+            if left == right:
+                self.foot_a = RIGHT
+            else:
+                self.foot_a = LEFT if (left - right) * dn > 0 else RIGHT
+            tl1 = fp.prep_s
+            ta1 = tl1 + fp.swing_s
+            tl2 = ta1 + fp.double_support_s
+            return StepSchedule(dn, feet[self.foot_a], feet[1 - self.foot_a], tl1, ta1, tl2, tl2 + fp.swing_s)
+        xa = self._from_a
+        xb = feet[1 - self.foot_a] if self.mode == "step1" else self._from_b
+        return StepSchedule(
+            self.direction,
+            xa,
+            xb,
+            self.t_lift1 - t,
+            self.t_land1 - t,
+            self.t_lift2 - t,
+            self.t_land2 - t,
+            None if self._retarget(t, self.t_lift1) else self.p1,
+            self.p2 if self.mode == "step2" and not self._retarget(t, self.t_lift2) else None,
+        )
+
+    def _commit(self, foot: int, from_x: float, to_x: float, t_lift: float, t_land: float, new: bool) -> None:
+        """Add the step to the footstep plan (``new``), or move the landing of the one just added."""
+        c = self.ctrl
+        if new:
+            self._base_gait = c.feet_grid.gait
+            c.reaction_steps_taken.append((t_lift, foot, from_x, to_x))
+        else:
+            c.reaction_steps_taken[-1] = (t_lift, foot, from_x, to_x)
+        step = Footstep(foot, from_x, to_x, t_lift, t_land)
+        gait = self._base_gait.with_steps((step,))
+        c.feet_grid = c.ref_grid = GaitGrid(gait, c.period, c._margin)
+
+    def _retarget(self, t: float, t_lift: float) -> bool:
+        """A committed foothold is still re-optimized until mid-swing."""
+        return t < t_lift + self.fp.retarget_fraction * self.fp.swing_s
+
+    def tick(self, t: float, v_world_x: float, r: Readings) -> float:
+        c = self.ctrl
+        fp = self.fp
+        c.detector.update(t, v_world_x)  # detection for the record only
+        self.forecast.observe(t, v_world_x, r)
+        if self.mode == "step2" and t >= self.t_land2:
+            self.mode = "idle"
+        if not t >= c._next_plan_t - 1e-9:
+            return 0.0
+        flow = self.forecast.window(t, self._flow)
+        sched = self._schedule(t, flow)
+        sol = self.mpc.solve(c.state, flow, sched)
+        if self.mode != "idle" or abs(sol.p1 - sched.foot_a_x) > fp.commit_m:
+            self.solutions.append((t, sol.p1, sol.p2, sol.violation))
+        if self.mode == "idle" and abs(sol.p1 - sched.foot_a_x) > fp.commit_m:
+            self.mode = "step1"
+            self.t_lift1 = t + fp.prep_s
+            self.t_land1 = self.t_lift1 + fp.swing_s
+            self.t_lift2 = self.t_land1 + fp.double_support_s
+            self.t_land2 = self.t_lift2 + fp.swing_s
+            self.p1, self.p2 = sol.p1, None
+            self._from_a = sched.foot_a_x
+            self._commit(self.foot_a, sched.foot_a_x, sol.p1, self.t_lift1, self.t_land1, True)
+        elif self.mode == "step1" and sched.p1_fixed is None and abs(sol.p1 - (self.p1 or 0.0)) > 1e-4:
+            self.p1 = sol.p1
+            self._commit(self.foot_a, self._from_a, sol.p1, self.t_lift1, self.t_land1, False)
+        elif self.mode == "step1" and self.t_lift2 - t <= fp.prep_s:
+            xb = sched.foot_b_x
+            if abs(sol.p2 - xb) > fp.commit_m:
+                self.mode = "step2"
+                self.p2 = sol.p2
+                self._from_b = xb
+                self._commit(1 - self.foot_a, xb, sol.p2, self.t_lift2, self.t_land2, True)
+            elif t >= self.t_land1:
+                self.mode = "idle"
+        elif self.mode == "step2" and sched.p2_fixed is None and abs(sol.p2 - (self.p2 or 0.0)) > 1e-4:
+            self.p2 = sol.p2
+            self._commit(1 - self.foot_a, self._from_b, sol.p2, self.t_lift2, self.t_land2, False)
+        self.fluid_share_m = float(self.mpc.fluid.into(flow[:1], self._d0)[0])
+        c._advance(t, sol.jerk)
+        return 0.0
+
+    _from_a = 0.0
+    _from_b = 0.0
+
+
+def make_strategy(ctrl: WalkingController) -> Strategy:
+    """The strategy of ``ctrl.config.strategy`` for the controller ``ctrl``."""
+    name = ctrl.config.strategy
+    check_strategy(name)
+    if name == "paper":
+        return PaperStrategy(ctrl)
+    if name == "flow-mpc":
+        return FlowMpcStrategy(ctrl)
+    return FootstepStrategy(ctrl, {"footstep-mpc": "held", "upstream": "upstream", "oracle": "oracle"}[name])
