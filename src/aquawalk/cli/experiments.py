@@ -13,6 +13,8 @@ from ..params import Params
 from .common import add_params_argument, dumps, ensure_out_dir, params_from_args, seed_argument, write_json
 
 PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
+#: the balance strategies of ``recover --strategy`` (as :data:`aquawalk.control.strategies.STRATEGIES`)
+STRATEGIES = ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle")
 PLANNER_MODELS = ("full", "damping-only", "terrestrial")
 
 
@@ -52,6 +54,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--fluid-feedforward",
         action="store_true",
         help="beyond the paper: feed the sensed flow's Uzmp shift forward into the planner's reference",
+    )
+    r.add_argument(
+        "--strategy",
+        choices=STRATEGIES,
+        default="paper",
+        help="how a push is answered: paper (Eq 13-14, default), flow-mpc, footstep-mpc, upstream, oracle",
     )
     r.set_defaults(func=run_recover_cmd)
     a = sub.add_parser("ablation", help="walk and recover with each planner model; reaction on and off")
@@ -143,6 +151,7 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
         planner_model=args.planner_model,
         reaction=not args.no_reaction,
         fluid_feedforward=args.fluid_feedforward,
+        strategy=args.strategy,
     )
     res = run_recover(params, duration_s=duration, config=cfg, seed=args.seed)
     log = res.run.log

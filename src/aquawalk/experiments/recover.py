@@ -77,6 +77,7 @@ class RecoverResult:
             "reaction": self.config.reaction,
             "planner_model": self.config.planner_model,
             "planner_method": self.config.method,
+            "strategy": self.config.strategy,
             "max_foot_slip_m": self.run.max_foot_slip_m,
             "max_uzmp_error_m": max_uzmp_error(log),
             "uzmp_rms_error_m": uzmp_rms_error(log),
@@ -248,7 +249,7 @@ def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
         true,
         believed=belief,
         duration_s=SWEEP_PUSH_START_S + case.duration_s + case.duration_after_s,
-        config=ControllerConfig(reaction=bool(case.reaction)),
+        config=ControllerConfig(reaction=bool(case.reaction), strategy=str(case.strategy)),
         seed=int(case.seed),
     )
     rec = [d.recovered_at_s for d in res.disturbances]

@@ -25,6 +25,7 @@ from .current import CurrentField
 from .hydrodynamics import FluidForces
 from .model import JOINT_NAMES, compile_model
 from .sensors import FluidVelocitySensor, NoiseBank
+from .upstream import UpstreamFlowSensor
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -75,6 +76,9 @@ class Readings:
     - ``joint_velocity`` (4,): ``Q1d, Q2d`` (rad/s), ``L1d, L2d`` (m/s).
     - ``contacts`` (2, 2) bool: ``[foot 1|2, heel|toe]`` switches.
     - ``fluid_velocity`` (3,): fluid velocity relative to the trunk from the Fig 11 sensor, m/s.
+    - ``upstream_time``, ``upstream_velocity``: the newest sample of the upstream flow sensor
+      (:mod:`aquawalk.sim.upstream`): when it was measured (s; -inf before the first) and the
+      world flow along x it read (m/s).
 
     The simulator's in-place readings (``copy_readings=False``) are filled lazily: a step only
     marks them stale, and the first read of any field fills all of them from that step's sensor
@@ -91,6 +95,8 @@ class Readings:
         "_joint_velocity",
         "_refresh",
         "_t",
+        "_upstream_time",
+        "_upstream_velocity",
     )
 
     def __init__(
@@ -112,6 +118,8 @@ class Readings:
         self._fluid_velocity = fluid_velocity
         #: called (once) before the next read when the values are stale; None when up to date
         self._refresh: Callable[[], None] | None = None
+        self._upstream_time = -math.inf
+        self._upstream_velocity = 0.0
 
     @property
     def t(self) -> float:
@@ -156,6 +164,18 @@ class Readings:
         return self._fluid_velocity
 
     @property
+    def upstream_time(self) -> float:
+        if self._refresh is not None:
+            self._refresh()
+        return self._upstream_time
+
+    @property
+    def upstream_velocity(self) -> float:
+        if self._refresh is not None:
+            self._refresh()
+        return self._upstream_velocity
+
+    @property
     def leg_angle(self) -> FloatArray:
         return self.joint_position[0:2]
 
@@ -179,7 +199,7 @@ class Readings:
         """A detached copy (filled first if stale)."""
         if self._refresh is not None:
             self._refresh()
-        return type(self)(
+        out = type(self)(
             t=self._t,
             imu_accel=self._imu_accel.copy(),
             imu_velocity=self._imu_velocity.copy(),
@@ -188,6 +208,8 @@ class Readings:
             contacts=self._contacts.copy(),
             fluid_velocity=self._fluid_velocity.copy(),
         )
+        out._upstream_time, out._upstream_velocity = self._upstream_time, self._upstream_velocity
+        return out
 
     def __repr__(self) -> str:
         return (
@@ -321,6 +343,8 @@ class Simulator:
         self.current = CurrentField(params.current)
         self.fluid = FluidForces(params, self.model)
         self.sensor = FluidVelocitySensor(params, self.dt)
+        # its own generator (seeded from the run's seed), so the other sensors' noise is unchanged
+        self.upstream = UpstreamFlowSensor(params, self.current, np.random.default_rng([seed, 1]))
         self.noise = NoiseBank(params, self.rng)
         self.copy_readings = copy_readings
         self.log_every = log_every
@@ -426,6 +450,7 @@ class Simulator:
         rel[0] -= d.qvel[0]
         rel[2] -= d.qvel[1]
         self.sensor.reset(rel)
+        self.upstream.reset()
         self._step_count = 0
         self.log.clear()
         self._noise_k = self.noise.draw()
@@ -589,6 +614,7 @@ class Simulator:
             c[i] = sd[15 + i] > thr
         f = self._mv_fluid
         f[0], f[1], f[2] = self.sensor.estimate_floats()
+        r._upstream_time, r._upstream_velocity = self.upstream.latest(r._t)
 
     def _log_row(self) -> None:
         row = self.log.next_row()

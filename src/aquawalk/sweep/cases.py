@@ -28,6 +28,7 @@ INPUT_COLUMNS: tuple[str, ...] = (
     "seed",
     "duration_after_s",
     "params_digest",
+    "strategy",
 )
 
 
@@ -38,7 +39,8 @@ class Case:
     ``peak_velocity_mps`` is the signed peak fluid velocity along x (negative: water along -x),
     ``duration_s`` the length of the push, the three ``*_scale`` the controller's believed
     parameter over the true one, ``reaction`` whether the reaction step (Eq 14) is on,
-    ``seed`` the sensor-noise seed and ``duration_after_s`` the time simulated after the push.
+    ``seed`` the sensor-noise seed, ``duration_after_s`` the time simulated after the push and
+    ``strategy`` the balance strategy (:mod:`aquawalk.control.strategies`).
     """
 
     scenario: str
@@ -51,6 +53,7 @@ class Case:
     seed: int
     duration_after_s: float
     params_digest: str
+    strategy: str = "paper"
 
     def inputs(self) -> dict[str, Any]:
         """The inputs as a plain dict in :data:`INPUT_COLUMNS` order."""
@@ -74,6 +77,7 @@ def build_cases(config: SweepConfig) -> list[Case]:
         config.buoyancy_scale,
         config.reaction,
         range(config.seeds),
+        config.strategy,
     )
     return [
         Case(
@@ -87,6 +91,7 @@ def build_cases(config: SweepConfig) -> list[Case]:
             seed=seed,
             duration_after_s=config.duration_after_s,
             params_digest=digest,
+            strategy=strategy,
         )
-        for peak, dur, ms, ds, bs, reaction, seed in grid
+        for peak, dur, ms, ds, bs, reaction, seed, strategy in grid
     ]

@@ -12,6 +12,7 @@ Every key is optional; the defaults are those of :data:`DEFAULTS`::
     damping_scale = [1.0]                 # controller's believed X_u, X_u|u| / true ones
     buoyancy_scale = [1.0]                # controller's believed lambda / true lambda
     reaction = [true]                     # reaction step (Eq 14) on or off
+    strategy = ["paper"]                  # balance strategies (aquawalk.control.strategies)
     seeds = 1                             # repetitions with different sensor-noise seeds
     duration_after_s = 8.0                # simulated time after the push ends, s
 
@@ -53,6 +54,7 @@ DEFAULTS: dict[str, Any] = {
     "damping_scale": [1.0],
     "buoyancy_scale": [1.0],
     "reaction": [True],
+    "strategy": ["paper"],
     "seeds": 1,
     "duration_after_s": 8.0,
 }
@@ -85,6 +87,7 @@ class SweepConfig:
     damping_scale: tuple[float, ...] = (1.0,)
     buoyancy_scale: tuple[float, ...] = (1.0,)
     reaction: tuple[bool, ...] = (True,)
+    strategy: tuple[str, ...] = ("paper",)
     seeds: int = 1
     duration_after_s: float = 8.0
     params: Params = dataclasses.field(default_factory=Params)
@@ -94,7 +97,7 @@ class SweepConfig:
     def n_cases(self) -> int:
         """Number of cases of the grid (product of the axis lengths times ``seeds``)."""
         n = self.seeds
-        for name in (*FLOAT_AXES, "reaction"):
+        for name in (*FLOAT_AXES, "reaction", "strategy"):
             n *= len(getattr(self, name))
         return n
 
@@ -107,7 +110,7 @@ class SweepConfig:
     def to_dict(self) -> dict[str, Any]:
         """The sweep as plain JSON types (axes, scenario, parameter digest and values)."""
         out: dict[str, Any] = {"scenario": self.scenario}
-        for name in (*FLOAT_AXES, "reaction"):
+        for name in (*FLOAT_AXES, "reaction", "strategy"):
             out[name] = list(getattr(self, name))
         out["seeds"] = self.seeds
         out["duration_after_s"] = self.duration_after_s
@@ -154,6 +157,22 @@ def _bool_axis(key: str, value: Any) -> tuple[bool, ...]:
             raise ParameterError(f"sweep.{key}[{i}]", item, "must be true or false")
     if len(set(value)) != len(value):
         raise ParameterError(f"sweep.{key}", value, "values must be distinct")
+    return tuple(value)
+
+
+def _strategy_axis(value: Any) -> tuple[str, ...]:
+    from ..control.strategies import STRATEGIES
+
+    valid = "must be a non-empty list of distinct names from " + ", ".join(map(repr, STRATEGIES))
+    if not isinstance(value, list) or not value:
+        raise ParameterError("sweep.strategy", value, valid)
+    for i, item in enumerate(value):
+        if item not in STRATEGIES:
+            raise ParameterError(
+                f"sweep.strategy[{i}]", item, "must be one of " + ", ".join(map(repr, STRATEGIES))
+            )
+    if len(set(value)) != len(value):
+        raise ParameterError("sweep.strategy", value, "values must be distinct")
     return tuple(value)
 
 
@@ -218,6 +237,8 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: str | Path | None = N
                 f"must be <= {1.0 / lam:.4g}: the believed buoyancy factor (true {lam:g}) cannot exceed 1",
             )
     n_cases = seeds
+    strategies = _strategy_axis(merged["strategy"])
+    n_cases *= len(strategies)
     for key in (*FLOAT_AXES, "reaction"):
         n_cases *= len(axes[key]) if key in axes else len(merged["reaction"])
     if n_cases > MAX_CASES:
@@ -225,6 +246,7 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: str | Path | None = N
     return SweepConfig(
         scenario=scenario,
         reaction=_bool_axis("reaction", merged["reaction"]),
+        strategy=strategies,
         seeds=seeds,
         duration_after_s=float(after),
         params=params,
@@ -240,4 +262,4 @@ def load_sweep_config(path: str | Path) -> SweepConfig:
 
 def axis_values(config: SweepConfig) -> dict[str, Sequence[Any]]:
     """The axes of the grid in their fixed order (the order of the case table's columns)."""
-    return {name: getattr(config, name) for name in (*FLOAT_AXES, "reaction")}
+    return {name: getattr(config, name) for name in (*FLOAT_AXES, "reaction", "strategy")}

@@ -45,6 +45,7 @@ ROW_SCHEMA = pa.schema(
         ("seed", pa.int64()),
         ("duration_after_s", pa.float64()),
         ("params_digest", pa.string()),
+        ("strategy", pa.string()),
         ("fell", pa.bool_()),
         ("fall_reason", pa.string()),
         ("recovered_at_s", pa.float64()),

@@ -30,7 +30,7 @@ from .cases import Case
 from .config import SweepConfig
 from .store import RowStore
 
-MODEL_AXES: tuple[str, ...] = ("added_mass_scale", "damping_scale", "buoyancy_scale", "reaction")
+MODEL_AXES: tuple[str, ...] = ("added_mass_scale", "damping_scale", "buoyancy_scale", "reaction", "strategy")
 
 _AXIS_LABELS = {
     "duration_s": "push duration (s)",
@@ -38,6 +38,7 @@ _AXIS_LABELS = {
     "damping_scale": "believed / true damping",
     "buoyancy_scale": "believed / true buoyancy factor",
     "reaction": "reaction step",
+    "strategy": "balance strategy",
 }
 
 
@@ -133,7 +134,11 @@ def plot_robustness(rows: pd.DataFrame, config: SweepConfig, path: str | Path) -
                 ax.text(j, i, text[i][j] or "—", ha="center", va="center", fontsize=8)
         ax.set_xticks(range(len(pushes)), [f"{p:g}" for p in pushes])
         ax.set_yticks(
-            range(len(values)), [str(v).lower() if isinstance(v, bool) else f"{v:g}" for v in values]
+            range(len(values)),
+            [
+                str(v).lower() if isinstance(v, bool) else (v if isinstance(v, str) else f"{v:g}")
+                for v in values
+            ],
         )
         ax.set_xlabel("peak fluid velocity of the push (m/s)")
         ax.set_ylabel(_AXIS_LABELS[axis])
