@@ -69,6 +69,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     a.add_argument("--walk-duration", type=float, default=20.0, help="s (default 20)")
     a.add_argument("--recover-duration", type=float, default=12.0, help="s (default 12)")
     a.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default 0)")
+    a.add_argument(
+        "--strategies",
+        action="store_true",
+        help="instead: recover with each balance strategy (paper, flow-mpc, footstep-mpc, upstream, oracle)",
+    )
+    a.add_argument(
+        "--sweep",
+        metavar="DIR",
+        help="with --strategies: a finished sweep with a strategy axis (drawn: recoverable push vs duration)",
+    )
     a.set_defaults(func=run_ablation_cmd)
 
 
@@ -179,11 +189,68 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
     return _emit(args, out, summary)
 
 
+def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> int:
+    """``ablation --strategies``: the recovery experiment per strategy, its table and figures."""
+    import json
+
+    from ..experiments.strategies import (
+        cop_figure,
+        recoverable_push_figure,
+        run_strategy_comparison,
+        second_push_window,
+    )
+
+    sweep_summary = None
+    if args.sweep is not None:
+        path = Path(args.sweep) / "summary.json"
+        try:
+            sweep_summary = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as err:
+            raise ParameterError(
+                "--sweep", args.sweep, f"must be a sweep folder with a summary.json ({err})"
+            ) from err
+    rows, results = run_strategy_comparison(
+        params, duration_s=_positive("--recover-duration", args.recover_duration), seed=args.seed
+    )
+    figures = []
+    fig = cop_figure(results, second_push_window(params))
+    fig.savefig(out / "strategies_cop.png", dpi=100)
+    figures.append(str(out / "strategies_cop.png"))
+    if sweep_summary is not None:
+        fig = recoverable_push_figure(sweep_summary)
+        fig.savefig(out / "recoverable_push.png", dpi=100)
+        figures.append(str(out / "recoverable_push.png"))
+    summary = {"rows": [r.to_json_dict() for r in rows], "figures": figures}
+    if sweep_summary is not None:
+        summary["max_recoverable_push_by_strategy"] = sweep_summary.get("max_recoverable_push_by_model")
+    write_json(out / "summary.json", summary)
+    if args.json:
+        print(dumps(summary))
+    else:
+        print(
+            f"{'strategy':13s} {'fell':5s} {'slip (m)':>9s} {'steps':>5s} {'Uzmp in soles':>13s} "
+            f"{'CoP in soles':>12s} {'Uzmp out (m)':>12s}  recovery (s)"
+        )
+        for r in rows:
+            rec = ", ".join("-" if x is None else f"{x:.2f}" for x in r.recovery_times_s)
+            print(
+                f"{r.strategy:13s} {r.fell!s:5s} {r.max_foot_slip_m:9.4f} {r.steps:5d} "
+                f"{r.uzmp_in_soles_during_pushes:13.3f} {r.cop_in_soles_during_pushes:12.3f} "
+                f"{r.max_uzmp_outside_m:12.3f}  {rec}"
+            )
+        print(f"results in {out}")
+    return 0
+
+
 def run_ablation_cmd(args: argparse.Namespace) -> int:
     from ..experiments.ablation import run_ablation
 
     params = params_from_args(args)
     out = ensure_out_dir(args.out)
+    if args.strategies:
+        return run_strategies_cmd(args, params, out)
+    if args.sweep is not None:
+        raise ParameterError("--sweep", args.sweep, "is an option of --strategies")
     rows = run_ablation(
         params,
         walk_duration_s=_positive("--walk-duration", args.walk_duration),

@@ -272,7 +272,10 @@ class FootstepStrategy(Strategy):
         elif self.mode == "step2" and sched.p2_fixed is None and abs(sol.p2 - (self.p2 or 0.0)) > 1e-4:
             self.p2 = sol.p2
             self._commit(1 - self.foot_a, self._from_b, sol.p2, self.t_lift2, self.t_land2, False)
-        self.fluid_share_m = float(self.mpc.fluid.into(flow[:1], self._d0)[0])
+        # the planned Uzmp's share of the fluid and of the scheduled linearization (for the CoP)
+        m, base = self.mpc.model, c.planner.model
+        lin = float((m.C - base.C) @ c.state) + m.offset_m - base.offset_m
+        self.fluid_share_m = lin + float(self.mpc.fluid.into(flow[:1], self._d0)[0])
         c._advance(t, sol.jerk)
         return 0.0
 

@@ -167,6 +167,7 @@ class FootstepMpc:
         self._sense = sense
         self._hard_sense = sense.copy()
         self._key: tuple[int, ...] | None = None
+        self._feet_key = (math.nan, math.nan)
         # per-sample phase data (filled by _structure): foot A/B in contact, A/B position source
         self._ref = np.zeros(np_ + 1)
         self._d = np.zeros(np_ + 1)
@@ -174,6 +175,26 @@ class FootstepMpc:
         self._lo_c = np.zeros(np_)
         self._hi_c = np.zeros(np_)
         self._tmp = np.zeros(np_)
+        self._ref_base = np.zeros(np_ + 1)
+        self._ref_c1 = np.zeros(np_ + 1)
+        self._ref_c2 = np.zeros(np_ + 1)
+        self._pxs = np.zeros(np_)
+        self._xx_r = np.ascontiguousarray(self._xx[self._reach_idx])
+        self._xs = np.zeros(nr)
+        self._ra_u, self._ra_l = np.zeros(nr), np.zeros(nr)
+        self._rb_u, self._rb_l = np.zeros(nr), np.zeros(nr)
+        self._ra_on = self._rb_on = np.zeros(nr, dtype=bool)
+        # views of the bound vectors, row blocks (bounds are offset by the two simple bounds)
+        lo0, hi0, v0, ra0, rb0 = (
+            2 + r for r in (self._r_lo, self._r_hi, self._r_vel, self._r_ra, self._r_rb)
+        )
+        self._bl_lo = self._bl[lo0 : lo0 + np_]
+        self._bu_hi = self._bu[hi0 : hi0 + np_]
+        self._bu_vel, self._bl_vel = self._bu[v0 : v0 + np_], self._bl[v0 : v0 + np_]
+        self._bu_ra, self._bl_ra = self._bu[ra0 : ra0 + nr], self._bl[ra0 : ra0 + nr]
+        self._bu_rb, self._bl_rb = self._bu[rb0 : rb0 + nr], self._bl[rb0 : rb0 + nr]
+        self._fx_buf = np.zeros(nc)
+        self._rd = np.zeros(np_ + 1)
         self._last_p = (math.nan, math.nan)
         self.last_violation = 0.0
         self.iterations = 0
@@ -184,6 +205,11 @@ class FootstepMpc:
         self._rho = 1.0 / (footstep.soft_weight * scale)
 
     # ------------------------------------------------------------------------------------------
+    def _samples_before(self, t_rel: float) -> int:
+        """How many horizon samples ``i dt`` (i = 1..Np) lie strictly before ``t_rel`` (s)."""
+        k = math.ceil(t_rel / self.dt - 1e-9) - 1
+        return 0 if k < 0 else (self.np if k > self.np else k)
+
     def _phase(self, s: StepSchedule) -> FloatArray:
         """Phase (0-4) of each sample i = 1..Np."""
         t = self._t_rel
@@ -220,11 +246,42 @@ class FootstepMpc:
         a[rb, 1] = np.where(pr >= 4, -1.0, 0.0)
         self._order_dir = dn
 
-    def _bounds(
-        self, s: StepSchedule, phase: FloatArray, state: FloatArray, p_prev: tuple[float, float]
-    ) -> None:
+    def _constants(self, s: StepSchedule, phase: FloatArray) -> None:
+        """The parts of the bounds and of the reference that depend on the schedule only."""
+        h = self.half_sole
+        xa, xb, dn = s.foot_a_x, s.foot_b_x, s.direction
+        # support: the fixed parts of each edge, per phase
+        down_fixed = np.where(phase == 0, xa, np.where(phase == 1, xb, 0.0))
+        up_fixed = np.where(phase <= 2, xb, 0.0)
+        if dn < 0:
+            self._lo_c[:] = down_fixed - h
+            self._hi_c[:] = up_fixed + h
+        else:
+            self._hi_c[:] = down_fixed + h
+            self._lo_c[:] = up_fixed - h
+        # the Uzmp reference, the centre of the support: base + c1 p1 + c2 p2
+        a_fix = phase < 2
+        b_fix = phase < 4
+        w_a = np.where(phase == 1, 0.0, np.where(phase == 3, 1.0, 0.5))
+        w_b = 1.0 - w_a
+        self._ref_base[1:] = w_a * np.where(a_fix, xa, 0.0) + w_b * np.where(b_fix, xb, 0.0)
+        self._ref_base[0] = 0.5 * (xa + xb) if phase[0] != 1 else xb
+        self._ref_c1[1:] = np.where(a_fix, 0.0, w_a)
+        self._ref_c2[1:] = np.where(b_fix, 0.0, w_b)
+        # leg reach: |x_i - x_foot| <= reach for a foot in contact at sample i
+        pr = phase[self._reach_idx]
+        r = self.params.reach_m
+        a_on, b_on = pr != 1, pr != 3
+        a_const = np.where(pr >= 2, 0.0, xa)
+        b_const = np.where(pr >= 4, 0.0, xb)
+        self._ra_u[:] = np.where(a_on, r + a_const, _INF)
+        self._ra_l[:] = np.where(a_on, -r + a_const, -_INF)
+        self._rb_u[:] = np.where(b_on, r + b_const, _INF)
+        self._rb_l[:] = np.where(b_on, -r + b_const, -_INF)
+        self._ra_on, self._rb_on = a_on, b_on
+
+    def _bounds(self, s: StepSchedule, state: FloatArray, p_prev: tuple[float, float]) -> None:
         """Bounds and the Uzmp reference of this solve (in place)."""
-        np_, h = self.np, self.half_sole
         xa, xb, dn = s.foot_a_x, s.foot_b_x, s.direction
         bu, bl = self._bu, self._bl
         lmax = self.step_len_max
@@ -247,59 +304,26 @@ class FootstepMpc:
         # ordering and step reach of the second step: dir (p2 - p1) in [0, max_step]
         o = 2 + self._r_order
         bl[o], bu[o] = (-p.max_step_m, 0.0) if dn < 0 else (0.0, p.max_step_m)
-        # support: the fixed parts of each edge, per phase
-        down_fixed = np.where(phase == 0, xa, np.where(phase == 1, xb, 0.0))
-        up_fixed = np.where(phase <= 2, xb, 0.0)
-        if dn < 0:
-            lo_c = down_fixed - h
-            hi_c = up_fixed + h
-            # phase 1: B only: lower from B (above), upper from B too
-        else:
-            hi_c = down_fixed + h
-            lo_c = up_fixed - h
-        self._lo_c[:] = lo_c
-        self._hi_c[:] = hi_c
-        # Uzmp reference: the centre of the support with the previous footholds
-        p1, p2 = p_prev
-        pa = np.where(phase >= 2, p1, xa)
-        pb = np.where(phase >= 4, p2, xb)
-        centre = np.where(phase == 1, pb, np.where(phase == 3, pa, 0.5 * (pa + pb)))
-        self._ref[1:] = centre
-        self._ref[0] = 0.5 * (xa + xb) if phase[0] != 1 else xb
+        ref = self._ref
+        np.multiply(self._ref_c1, p_prev[0], out=ref)
+        ref += self._ref_base
+        ref += p_prev[1] * self._ref_c2
         off = self.model.offset_m
-        d = self._d
-        pxs = self._px @ state
-        lo = 2 + self._r_lo
-        hi = 2 + self._r_hi
-        np.subtract(self._lo_c, off, out=self._tmp)
-        self._tmp -= d[1:]
-        self._tmp -= pxs
-        bl[lo : lo + np_] = self._tmp
-        bu[lo : lo + np_] = _INF
-        np.subtract(self._hi_c, off, out=self._tmp)
-        self._tmp -= d[1:]
-        self._tmp -= pxs
-        bu[hi : hi + np_] = self._tmp
-        bl[hi : hi + np_] = -_INF
-        v = 2 + self._r_vel
-        vxs = self._vx @ state
-        bu[v : v + np_] = self.slip_mps - vxs
-        bl[v : v + np_] = -self.slip_mps - vxs
-        # leg reach: |x_i - x_foot| <= reach for a foot in contact at sample i
-        pr = phase[self._reach_idx]
-        xs = self._xx[self._reach_idx] @ state
-        r = p.reach_m
-        nr = self._reach_idx.size
-        ra = 2 + self._r_ra
-        rb = 2 + self._r_rb
-        a_on = pr != 1
-        a_const = np.where(pr >= 2, 0.0, xa)
-        bu[ra : ra + nr] = np.where(a_on, r + a_const - xs, _INF)
-        bl[ra : ra + nr] = np.where(a_on, -r + a_const - xs, -_INF)
-        b_on = pr != 3
-        b_const = np.where(pr >= 4, 0.0, xb)
-        bu[rb : rb + nr] = np.where(b_on, r + b_const - xs, _INF)
-        bl[rb : rb + nr] = np.where(b_on, -r + b_const - xs, -_INF)
+        d1 = self._d[1:]
+        tmp = self._tmp
+        np.dot(self._px, state, out=self._pxs)
+        np.add(d1, self._pxs, out=tmp)
+        tmp += off
+        np.subtract(self._lo_c, tmp, out=self._bl_lo)
+        np.subtract(self._hi_c, tmp, out=self._bu_hi)
+        np.dot(self._vx, state, out=self._pxs)
+        np.subtract(self.slip_mps, self._pxs, out=self._bu_vel)
+        np.subtract(-self.slip_mps, self._pxs, out=self._bl_vel)
+        xs = np.dot(self._xx_r, state, out=self._xs)
+        np.subtract(self._ra_u, xs, out=self._bu_ra)
+        np.subtract(self._ra_l, xs, out=self._bl_ra)
+        np.subtract(self._rb_u, xs, out=self._bu_rb)
+        np.subtract(self._rb_l, xs, out=self._bl_rb)
 
     # ------------------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -315,16 +339,21 @@ class FootstepMpc:
         new_model = j != self.bucket
         if new_model:
             self._use_model(j)
-        phase = self._phase(s)
-        k1 = int(np.searchsorted(self._t_rel, s.t_lift1))
-        k2 = int(np.searchsorted(self._t_rel, s.t_land1))
-        k3 = int(np.searchsorted(self._t_rel, s.t_lift2))
-        k4 = int(np.searchsorted(self._t_rel, s.t_land2))
-        key = (s.direction, k1, k2, k3, k4)
+        key = (
+            s.direction,
+            self._samples_before(s.t_lift1),
+            self._samples_before(s.t_land1),
+            self._samples_before(s.t_lift2),
+            self._samples_before(s.t_land2),
+        )
         changed = key != self._key
         if changed:
+            phase = self._phase(s)
             self._structure(s, phase)
             self._key = key
+        if changed or (s.foot_a_x, s.foot_b_x) != self._feet_key:
+            self._constants(s, self._phase(s))
+            self._feet_key = (s.foot_a_x, s.foot_b_x)
         p_prev = self._last_p
         if not (math.isfinite(p_prev[0]) and math.isfinite(p_prev[1])):
             p_prev = (s.foot_a_x, s.foot_b_x)
@@ -332,9 +361,14 @@ class FootstepMpc:
             p_prev = (s.p1_fixed, p_prev[1])
         if s.p2_fixed is not None:
             p_prev = (p_prev[0], s.p2_fixed)
-        self._bounds(s, phase, state, p_prev)
+        self._bounds(s, state, p_prev)
         f = self._f
-        f[2:] = self.qp.Fx @ state - self.qp.Fr @ (self._ref - self._d) + self.qp.f0
+        qp = self.qp
+        np.subtract(self._ref, self._d, out=self._rd)
+        np.dot(qp.Fx, state, out=self._fx_buf)
+        self._fx_buf += qp.f0
+        f[2:] = self._fx_buf
+        f[2:] -= qp.Fr @ self._rd
         w = 2.0 * self.params.step_weight
         f[0] = -w * s.foot_a_x
         f[1] = -w * s.foot_b_x
@@ -359,7 +393,8 @@ class FootstepMpc:
                 {"exitflag": int(flag), "state": [float(x) for x in state], "key": list(key)},
             )
         self.iterations = int(info["iterations"])
-        viol = self.violation(z, state)
+        # exit flag 2: optimal with some soft constraint relaxed; 1: every constraint holds
+        viol = self.violation(z, state) if flag != 1 else 0.0
         self.last_violation = viol
         self._last_p = (float(z[0]), float(z[1]))
         sol = FootstepSolution(float(z[2]), float(z[0]), float(z[1]), viol, self.iterations)

@@ -1,0 +1,103 @@
+"""Step time of the balance strategies' planners in the closed loop (the paper's two pushes, boom).
+
+For ``footstep-mpc`` and ``upstream`` (Np 90, Nc 20, two free footholds: 22 variables, DAQP hot
+started) the recovery experiment (12 s, the paper's pushes) is run once each; every solve of the
+footstep MPC is timed with ``perf_counter_ns``, and so is the strategy's whole tick (forecast,
+schedule, solve, step commits). In the same run the constrained MPC without footholds
+(``mpc-constrained``, 20 variables) is timed on the same recovery for the ratio. Median and 99th
+percentile in µs; the machine is shared, so ratios measured in one run are the meaningful numbers.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from aquawalk.control.controller import ControllerConfig
+from aquawalk.control.strategies import FootstepStrategy
+from aquawalk.experiments.recover import run_recover
+from aquawalk.params import Params
+from aquawalk.planning.mpc_constrained import ConstrainedMpcPlanner
+
+
+def _timed(obj: Any, name: str, sink: list[float]) -> None:
+    fn = getattr(obj, name)
+    clock = time.perf_counter_ns
+
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        t0 = clock()
+        out = fn(*args, **kwargs)
+        sink.append((clock() - t0) * 1e-3)
+        return out
+
+    setattr(obj, name, wrapper)
+
+
+def _stats(prefix: str, samples: list[float]) -> dict[str, float]:
+    a = np.asarray(samples)
+    return {
+        f"{prefix}_us_median": float(np.median(a)),
+        f"{prefix}_us_p99": float(np.percentile(a, 99)),
+        f"{prefix}_n": float(a.size),
+    }
+
+
+def run() -> dict[str, Any]:
+    params = Params()
+    out: dict[str, Any] = {
+        "method": "closed-loop recovery (paper's pushes, 12 s, boom): wall time per call, µs",
+        "prediction_horizon": params.mpc.prediction_horizon,
+        "control_horizon": params.mpc.control_horizon,
+        "free_footsteps": 2,
+    }
+    from aquawalk.control import controller as controller_module
+
+    original = controller_module.make_strategy
+    for strategy in ("footstep-mpc", "upstream"):
+        solves: list[float] = []
+        ticks: list[float] = []
+
+        def instrumented(ctrl: Any, _s: list[float] = solves, _t: list[float] = ticks) -> Any:
+            st = original(ctrl)
+            assert isinstance(st, FootstepStrategy)
+            _timed(st.mpc, "solve", _s)
+            _timed(st, "tick", _t)
+            return st
+
+        controller_module.make_strategy = instrumented  # type: ignore[assignment]
+        try:
+            run_recover(params, config=ControllerConfig(strategy=strategy))
+        finally:
+            controller_module.make_strategy = original
+        key = strategy.replace("-", "_")
+        out.update(_stats(f"{key}_solve", solves))
+        out.update(_stats(f"{key}_tick", ticks))
+    # the constrained MPC without footholds on the same experiment (paper's reaction), same run
+    base: list[float] = []
+    original_init = ConstrainedMpcPlanner.__init__
+
+    res = None
+    try:
+
+        def init(self: ConstrainedMpcPlanner, *args: Any, **kwargs: Any) -> None:
+            original_init(self, *args, **kwargs)
+            _timed(self, "update", base)
+
+        ConstrainedMpcPlanner.__init__ = init  # type: ignore[method-assign]
+        res = run_recover(params, config=ControllerConfig(method="mpc-constrained"))
+    finally:
+        ConstrainedMpcPlanner.__init__ = original_init  # type: ignore[method-assign]
+    assert res is not None
+    out.update(_stats("mpc_constrained_update", base))
+    out["footstep_over_constrained_median_ratio"] = (
+        out["footstep_mpc_solve_us_median"] / out["mpc_constrained_update_us_median"]
+    )
+    return out
+
+
+if __name__ == "__main__":
+    import json
+
+    print(json.dumps(run(), indent=2))
