@@ -28,7 +28,7 @@ def test_upstream_reading_shifted_by_distance_over_c_is_the_flow_at_the_robot() 
     for k in range(int(10.0 / 0.004)):
         t = k * 0.004
         tm, v = sensor.latest(t)
-        if math.isfinite(tm) and (not samples or tm > samples[-1][0]):
+        if tm >= 0.0 and (not samples or tm > samples[-1][0]):
             assert t >= tm + u.latency - 1e-9  # it reached the controller after its latency
             samples.append((tm, v))
     tm = np.array([s[0] for s in samples])

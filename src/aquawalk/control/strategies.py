@@ -36,7 +36,7 @@ from ..planning.planner import FloatArray, JerkModel
 from .reference import GaitGrid
 
 if TYPE_CHECKING:
-    from ..sim.simulator import Readings
+    from ..interface import Readings
     from .controller import WalkingController
 
 #: the strategies, as ``--strategy`` and the sweep axis ``strategy`` name them

@@ -1,6 +1,6 @@
 """Closed-loop runs: the controller on the MuJoCo twin, with outcome detection and a log.
 
-The controller sees only the simulator's :class:`~aquawalk.sim.simulator.Readings`; this
+The controller sees only the simulator's :class:`~aquawalk.interface.Readings`; this
 module, which judges the run, reads the plant's state directly (it is the experimenter's view).
 
 What failing means on this robot (the boom holds the trunk's pitch, so it cannot tip over):
@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -30,10 +31,12 @@ from numpy.typing import NDArray
 
 from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingController
 from ..errors import ParameterError, SimulationError, WorkspaceError
+from ..interface import Readings
 from ..params import Params
 from ..planning.gait import Gait
 from ..robot import ACTUATOR_NAMES, actuator_constants
-from ..sim.simulator import Readings, Simulator
+from ..sim.simulator import Simulator
+from .smoothing import smoothed
 
 FloatArray = NDArray[np.float64]
 
@@ -140,8 +143,11 @@ def run_closed_loop(
     config: ControllerConfig | None = None,
     *,
     seed: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> RunResult:
-    """Run the controller (built on ``believed_params``) on the twin (``true_params``)."""
+    """Run the controller (built on ``believed_params``) on the twin (``true_params``).
+
+    ``progress``, if given, is called with the simulated time (s) about every simulated second."""
     if not (math.isfinite(duration_s) and 0.0 < duration_s <= MAX_RUN_S):
         raise ParameterError("duration_s", duration_s, f"must be in (0, {MAX_RUN_S:g}] s")
     sim = Simulator(true_params, seed=seed, n_steps=1, log_every=0, copy_readings=False)
@@ -166,6 +172,7 @@ def run_closed_loop(
     force_cols = slice(col["force_Q1"], col["force_L2"] + 1)
     foot_x_cols = (col["foot_1_x"], col["foot_2_x"])
     fell, reason, message = False, None, None
+    progress_every = max(1, round(1.0 / (decim * sim.dt)))
     t0 = time.perf_counter()
     steps = 0
     n_rows = 0
@@ -205,6 +212,8 @@ def run_closed_loop(
                 message = f"actuator {ACTUATOR_NAMES[j]} at its force limit for {out.saturation_s} s"
             if fell or tick == n_ticks - 1:
                 break
+            if progress is not None and tick % progress_every == 0:
+                progress(float(t))
             try:
                 # one controller period: the hydrodynamic forces and the fluid sensor are held over it
                 # (multi-rate stepping, docs/simulation.md); contacts and actuators run every 1 ms
@@ -251,8 +260,6 @@ UZMP_ACCEL_WINDOW_S = 0.05
 
 
 def _smooth_uzmp(data: FloatArray, uzmp: _TrunkUzmp, period_s: float) -> None:
-    from .metrics import smoothed
-
     if data.shape[0] < 3:
         return
     i = TRUTH_COLUMNS.index

@@ -23,16 +23,19 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from ..control.controller import ControllerConfig
 from ..control.strategies import STRATEGIES
+from ..figures import legend_outside, new_figure, support_band
 from ..params import Params
 from .recover import RecoverResult, run_recover, with_default_pushes
 from .runner import RunLog
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: a sample belongs to a push while the true current is stronger than this, m/s
 PUSH_THRESHOLD_MPS = 0.01
@@ -117,29 +120,27 @@ def second_push_window(params: Params) -> tuple[float, float]:
 def cop_figure(results: dict[str, RecoverResult], window: tuple[float, float]) -> Figure:
     """Uzmp and measured CoP against the soles during a push: one panel per strategy."""
     names = list(results)
-    fig = Figure(figsize=(11, 2.2 * len(names) + 0.6))
+    fig = new_figure(11, 2.0 * len(names) + 0.8)
     axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
     for ax, name in zip(axes, names, strict=True):
         log = results[name].run.log
         t = log["t"]
         m = (t >= window[0]) & (t <= window[1])
-        ax.fill_between(
+        support_band(
+            ax,
             t[m],
             log["support_true_lower"][m],
             log["support_true_upper"][m],
-            color="0.85",
-            label="soles (loaded)",
-            step="mid",
+            "soles on the floor (heel to toe)",
         )
         ax.plot(t[m], log["uzmp_true"][m], color="C4", lw=1, label="Uzmp (Eq 8, measured)")
         ax.plot(t[m], log["cop_x"][m], color="C3", lw=1, label="CoP (measured)")
-        ax.plot(t[m], log["x"][m], color="k", lw=1, ls="--", label="CoM x")
+        ax.plot(t[m], log["x"][m], color="k", lw=1, ls="--", label="CoM x (measured)")
         ax.set_ylabel(f"{name}\nx (m)")
         ax.grid(True, alpha=0.3)
-    axes[0].legend(ncol=4, fontsize=8, loc="lower left")
+    legend_outside(axes[0])
     axes[0].set_title("The second push: Uzmp and measured CoP against the soles, per strategy")
-    axes[-1].set_xlabel("t (s)")
-    fig.tight_layout()
+    axes[-1].set_xlabel("time (s)")
     return fig
 
 
@@ -155,7 +156,7 @@ def recoverable_push_figure(summary: dict[str, Any], title: str = "") -> Figure:
         by.setdefault(str(e.get("strategy", "paper")), []).append(
             (float(e["duration_s"]), math.nan if v is None else abs(float(v)))
         )
-    fig = Figure(figsize=(7, 4.5))
+    fig = new_figure(8, 4.5)
     ax = fig.subplots()
     for k, name in enumerate(s for s in STRATEGIES if s in by):
         pts = sorted(by[name])
@@ -164,6 +165,5 @@ def recoverable_push_figure(summary: dict[str, Any], title: str = "") -> Figure:
     ax.set_ylabel("largest recovered push |v| (m/s)")
     ax.set_title(title or "Recoverable push against duration, per strategy")
     ax.grid(True, alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
+    legend_outside(ax)
     return fig

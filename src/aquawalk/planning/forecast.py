@@ -101,7 +101,7 @@ class UpstreamForecast(FlowForecast):
 
     def observe(self, t: float, v_world_x: float, readings: Any) -> None:
         tm = float(readings.upstream_time)
-        if not tm > self._last_t:
+        if not (tm >= 0.0 and tm > self._last_t):  # none yet (-1), or no new sample
             return
         cap = self._t.size
         if self._n == cap:  # drop the oldest half

@@ -45,7 +45,7 @@ class UpstreamFlowSensor:
 
     def reset(self) -> None:
         self._k = -1
-        self._t = -math.inf
+        self._t = -1.0
         self._v = 0.0
 
     def flow_at_sensor(self, t: float) -> float:
@@ -55,7 +55,7 @@ class UpstreamFlowSensor:
     def latest(self, t: float) -> tuple[float, float]:
         """The newest sample that has reached the controller at ``t``: (measured at, value), s and m/s.
 
-        Before the first sample has arrived: ``(-inf, 0.0)``.
+        Before the first sample has arrived: ``(-1.0, 0.0)`` (sample times are >= 0).
         """
         k = math.floor((t - self.latency_s) / self.period_s + 1e-9)
         if k > self._k and k >= 0:
