@@ -85,6 +85,14 @@ def test_demo_writes_report(tmp_path: Path) -> None:
     assert "Analysis" in html and "analysis.png" in html
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["analysis"]["slip_velocity_limit_mps"] == pytest.approx(0.3408, abs=1e-4)
+    assert "Balance strategies" in html
+    assert [r["strategy"] for r in summary["strategies"]] == [
+        "paper",
+        "flow-mpc",
+        "footstep-mpc",
+        "upstream",
+        "oracle",
+    ]
 
 
 def test_binary_parameter_file_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -121,6 +121,8 @@ def test_layout_table_describes_readings() -> None:
         "joint_velocity",
         "contacts",
         "fluid_velocity",
+        "upstream_time",
+        "upstream_velocity",
     )
     for f in READINGS_LAYOUT:
         value = getattr(r, f.name)

@@ -294,9 +294,11 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
             raise ParameterError(
                 "--sweep", args.sweep, f"must be a sweep folder with a summary.json ({err})"
             ) from err
-    rows, results = run_strategy_comparison(
-        params, duration_s=_positive("--recover-duration", args.recover_duration), seed=args.seed
-    )
+    recover_s = _positive("--recover-duration", args.recover_duration)
+    with simulated_time_bar(5 * recover_s, "ablation --strategies") as progress:
+        rows, results = run_strategy_comparison(
+            params, duration_s=recover_s, seed=args.seed, progress=progress
+        )
     from ..figures import save_figures
 
     figs = {"strategies_cop": cop_figure(results, second_push_window(params))}

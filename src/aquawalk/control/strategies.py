@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import abc
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -37,7 +37,10 @@ from .reference import GaitGrid
 
 if TYPE_CHECKING:
     from ..interface import Readings
-    from .controller import WalkingController
+
+#: the controller a strategy drives (``aquawalk.control.controller.WalkingController``; not imported
+#: here, the controller imports this module)
+WalkingController = Any
 
 #: the strategies, as ``--strategy`` and the sweep axis ``strategy`` name them
 STRATEGIES: tuple[str, ...] = ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle")
@@ -99,7 +102,8 @@ def _jerk_model(ctrl: WalkingController, methods: tuple[str, ...]) -> JerkModel:
             ctrl.config.method,
             f"must be one of {', '.join(map(repr, methods))} with strategy {ctrl.config.strategy!r}",
         )
-    return ctrl.planner.model
+    model: JerkModel = ctrl.planner.model
+    return model
 
 
 def _forecast(ctrl: WalkingController, kind: str) -> FlowForecast:
@@ -232,7 +236,7 @@ class FootstepStrategy(Strategy):
 
     def _retarget(self, t: float, t_lift: float) -> bool:
         """A committed foothold is still re-optimized until mid-swing."""
-        return t < t_lift + self.fp.retarget_fraction * self.fp.swing_s
+        return bool(t < t_lift + self.fp.retarget_fraction * self.fp.swing_s)
 
     def tick(self, t: float, v_world_x: float, r: Readings) -> float:
         c = self.ctrl

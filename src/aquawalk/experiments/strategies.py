@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -97,12 +97,18 @@ def run_strategy_comparison(
     strategies: Sequence[str] = STRATEGIES,
     duration_s: float = 12.0,
     seed: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> tuple[list[StrategyRow], dict[str, RecoverResult]]:
-    """The recovery experiment (the paper's pushes unless ``[current]`` has pulses) per strategy."""
+    """The recovery experiment (the paper's pushes unless ``[current]`` has pulses) per strategy.
+
+    ``progress``, if given, is called with the simulated time (s) summed over the runs so far."""
     rows: list[StrategyRow] = []
     results: dict[str, RecoverResult] = {}
-    for s in strategies:
-        res = run_recover(params, duration_s=duration_s, config=ControllerConfig(strategy=s), seed=seed)
+    for k, s in enumerate(strategies):
+        base = k * duration_s
+        tick = None if progress is None else (lambda t, b=base: progress(b + t))
+        cfg = ControllerConfig(strategy=s)
+        res = run_recover(params, duration_s=duration_s, config=cfg, seed=seed, progress=tick)
         results[s] = res
         rows.append(strategy_row(s, res))
         if res.run.interrupted:
