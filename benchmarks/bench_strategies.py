@@ -5,7 +5,10 @@ started) the recovery experiment (12 s, the paper's pushes) is run once each; ev
 footstep MPC is timed with ``perf_counter_ns``, and so is the strategy's whole tick (forecast,
 schedule, solve, step commits). In the same run the constrained MPC without footholds
 (``mpc-constrained``, 20 variables) is timed on the same recovery for the ratio. Median and 99th
-percentile in µs; the machine is shared, so ratios measured in one run are the meaningful numbers.
+percentile in µs, of the wall time and of the thread's CPU time (``thread_time_ns``): on a shared
+machine a solve is now and then descheduled for a scheduling period (tens of ms, at different
+solves each run), which the wall time's p99 shows and the CPU time does not. Ratios measured in one
+run are the meaningful numbers.
 """
 
 from __future__ import annotations
@@ -22,14 +25,16 @@ from aquawalk.params import Params
 from aquawalk.planning.mpc_constrained import ConstrainedMpcPlanner
 
 
-def _timed(obj: Any, name: str, sink: list[float]) -> None:
+def _timed(obj: Any, name: str, sink: list[float], cpu: list[float] | None = None) -> None:
     fn = getattr(obj, name)
-    clock = time.perf_counter_ns
+    clock, cpu_clock = time.perf_counter_ns, time.thread_time_ns
 
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        t0 = clock()
+        t0, c0 = clock(), cpu_clock()
         out = fn(*args, **kwargs)
         sink.append((clock() - t0) * 1e-3)
+        if cpu is not None:
+            cpu.append((cpu_clock() - c0) * 1e-3)
         return out
 
     setattr(obj, name, wrapper)
@@ -57,13 +62,21 @@ def run() -> dict[str, Any]:
     original = controller_module.make_strategy
     for strategy in ("footstep-mpc", "upstream"):
         solves: list[float] = []
+        solves_cpu: list[float] = []
         ticks: list[float] = []
+        ticks_cpu: list[float] = []
 
-        def instrumented(ctrl: Any, _s: list[float] = solves, _t: list[float] = ticks) -> Any:
+        def instrumented(
+            ctrl: Any,
+            _s: list[float] = solves,
+            _sc: list[float] = solves_cpu,
+            _t: list[float] = ticks,
+            _tc: list[float] = ticks_cpu,
+        ) -> Any:
             st = original(ctrl)
             assert isinstance(st, FootstepStrategy)
-            _timed(st.mpc, "solve", _s)
-            _timed(st, "tick", _t)
+            _timed(st.mpc, "solve", _s, _sc)
+            _timed(st, "tick", _t, _tc)
             return st
 
         controller_module.make_strategy = instrumented  # type: ignore[assignment]
@@ -73,9 +86,12 @@ def run() -> dict[str, Any]:
             controller_module.make_strategy = original
         key = strategy.replace("-", "_")
         out.update(_stats(f"{key}_solve", solves))
+        out.update(_stats(f"{key}_solve_cpu", solves_cpu))
         out.update(_stats(f"{key}_tick", ticks))
+        out.update(_stats(f"{key}_tick_cpu", ticks_cpu))
     # the constrained MPC without footholds on the same experiment (paper's reaction), same run
     base: list[float] = []
+    base_cpu: list[float] = []
     original_init = ConstrainedMpcPlanner.__init__
 
     res = None
@@ -83,7 +99,7 @@ def run() -> dict[str, Any]:
 
         def init(self: ConstrainedMpcPlanner, *args: Any, **kwargs: Any) -> None:
             original_init(self, *args, **kwargs)
-            _timed(self, "update", base)
+            _timed(self, "update", base, base_cpu)
 
         ConstrainedMpcPlanner.__init__ = init  # type: ignore[method-assign]
         res = run_recover(params, config=ControllerConfig(method="mpc-constrained"))
@@ -91,6 +107,7 @@ def run() -> dict[str, Any]:
         ConstrainedMpcPlanner.__init__ = original_init  # type: ignore[method-assign]
     assert res is not None
     out.update(_stats("mpc_constrained_update", base))
+    out.update(_stats("mpc_constrained_update_cpu", base_cpu))
     out["footstep_over_constrained_median_ratio"] = (
         out["footstep_mpc_solve_us_median"] / out["mpc_constrained_update_us_median"]
     )

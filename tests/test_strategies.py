@@ -95,3 +95,17 @@ def test_strategy_is_a_sweep_axis() -> None:
     assert len({c.case_id for c in cases}) == len(STRATEGIES)
     with pytest.raises(ParameterError, match=r"sweep\.strategy\[1\]"):
         config_from_mapping({"sweep": {"strategy": ["paper", "fast"]}})
+
+
+def test_ablation_strategies_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["ablation", "--strategies", "--recover-duration", "1", "--out", str(tmp_path), "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [r["strategy"] for r in out["rows"]] == list(STRATEGIES)
+    for r in out["rows"]:
+        assert 0.0 <= r["uzmp_in_soles_during_pushes"] <= 1.0
+    assert (tmp_path / "strategies_cop.png").stat().st_size > 0
+    bad = ["ablation", "--strategies", "--sweep", str(tmp_path / "nowhere"), "--out", str(tmp_path)]
+    assert main(bad) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--sweep" in err[0]

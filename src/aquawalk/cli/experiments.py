@@ -352,7 +352,7 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
     summary: dict[str, Any] = {"rows": [r.to_json_dict() for r in rows], "figures": figures}
     if sweep_summary is not None:
         summary["max_recoverable_push_by_strategy"] = sweep_summary.get("max_recoverable_push_by_model")
-    write_json(out / "summary.json", summary)
+    write_summary(out / "summary.json", summary)
     if args.json:
         print(dumps(summary))
     else:
