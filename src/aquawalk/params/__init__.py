@@ -21,8 +21,9 @@ from .control import ControlParams, OutcomeParams
 from .current import CurrentParams
 from .hydro import BodyParams, FluidParams
 from .identification import IdentificationParams
-from .planner import GaitParams, MpcParams, PreviewParams, ReactionParams
+from .planner import FootstepParams, GaitParams, MpcParams, PreviewParams, ReactionParams
 from .robot import ActuatorParams, BoomParams, LegParams, RobotParams, SensorParams
+from .sensor import ExtraSensorParams, UpstreamSensorParams
 from .tomlio import read_toml, to_toml
 
 __all__ = [
@@ -31,7 +32,9 @@ __all__ = [
     "BoomParams",
     "ControlParams",
     "CurrentParams",
+    "ExtraSensorParams",
     "FluidParams",
+    "FootstepParams",
     "GaitParams",
     "IdentificationParams",
     "LegParams",
@@ -44,6 +47,7 @@ __all__ = [
     "Section",
     "SensorParams",
     "Spec",
+    "UpstreamSensorParams",
     "changed_fields",
     "defaults_toml",
     "json_schema",
@@ -66,6 +70,8 @@ class Params(Section):
     current: CurrentParams = dataclasses.field(default_factory=CurrentParams)
     gait: GaitParams = dataclasses.field(default_factory=GaitParams)
     reaction: ReactionParams = dataclasses.field(default_factory=ReactionParams)
+    footstep: FootstepParams = dataclasses.field(default_factory=FootstepParams)
+    sensor: ExtraSensorParams = dataclasses.field(default_factory=ExtraSensorParams)
     control: ControlParams = dataclasses.field(default_factory=ControlParams)
     outcome: OutcomeParams = dataclasses.field(default_factory=OutcomeParams)
     identification: IdentificationParams = dataclasses.field(default_factory=IdentificationParams)

@@ -12,6 +12,7 @@ Every key is optional; the defaults are those of :data:`DEFAULTS`::
     damping_scale = [1.0]                 # controller's believed X_u, X_u|u| / true ones
     buoyancy_scale = [1.0]                # controller's believed lambda / true lambda
     reaction = [true]                     # reaction step (Eq 14) on or off
+    strategy = ["paper"]                  # balance strategies (aquawalk.control.strategies)
     seeds = 1                             # repetitions with different sensor-noise seeds
     duration_after_s = 8.0                # simulated time after the push ends, s
 
@@ -50,6 +51,7 @@ AXES: tuple[str, ...] = (
     "damping_scale",
     "buoyancy_scale",
     "reaction",
+    "strategy",
 )
 
 
@@ -88,6 +90,7 @@ class SweepTable(Section):
         (1.0,), doc="controller's believed lambda / true lambda", low=0.0, low_open=True, high=10.0
     )
     reaction: tuple[bool, ...] = spec((True,), doc="reaction step (Eq 14) on or off")
+    strategy: tuple[str, ...] = spec(("paper",), doc="balance strategies (aquawalk.control.strategies)")
     seeds: int = spec(1, doc="repetitions with different sensor-noise seeds", low=1, high=MAX_SEEDS)
     duration_after_s: float = spec(
         8.0, unit="s", doc="simulated time after the push ends", low=0.0, high=MAX_DURATION_AFTER_S
@@ -100,6 +103,13 @@ class SweepTable(Section):
             raise ParameterError(
                 "sweep.scenario", self.scenario, "must be one of " + ", ".join(map(repr, scenario_names()))
             )
+        from ..control.strategies import STRATEGIES
+
+        for i, name in enumerate(self.strategy):
+            if name not in STRATEGIES:
+                raise ParameterError(
+                    f"sweep.strategy[{i}]", name, "must be one of " + ", ".join(map(repr, STRATEGIES))
+                )
         if self.params == "":
             raise ParameterError("sweep.params", self.params, "must be the path of a TOML parameter file")
         n_cases = self.seeds
@@ -143,6 +153,7 @@ class SweepConfig:
     damping_scale: tuple[float, ...] = (1.0,)
     buoyancy_scale: tuple[float, ...] = (1.0,)
     reaction: tuple[bool, ...] = (True,)
+    strategy: tuple[str, ...] = ("paper",)
     seeds: int = 1
     duration_after_s: float = 8.0
     params: Params = dataclasses.field(default_factory=Params)
