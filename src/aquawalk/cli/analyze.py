@@ -7,10 +7,14 @@ import math
 
 from ..analysis import analyze
 from ..errors import ParameterError
+from ..hydro.thrust import thrust_analysis
 from .common import add_params_argument, dumps, params_from_args
 
 #: the largest current ``analyze`` evaluates Eq 14 for, m/s (a fast tidal stream is 2-3 m/s)
 MAX_FLUID_VELOCITY_MPS = 10.0
+#: the largest thrust component (N) and walking speed (m/s) ``analyze`` evaluates
+MAX_THRUST_N = 1.0e4
+MAX_WALK_SPEED_MPS = 10.0
 
 _ROWS = (
     ("slip_velocity_limit_mps", "slip velocity limit (Eq 24)", "m/s"),
@@ -25,12 +29,27 @@ _ROWS = (
     ("apparent_mass_kg", "apparent mass m + m'", "kg"),
     ("uzmp_aux_m", "Uzmp_aux for the fluid velocity (Eq 14)", "m"),
 )
+_THRUST_ROWS = (
+    ("slip_velocity_limit_with_thrust_mps", "slip velocity limit with the thrust (Eq 24 + T)", "m/s"),
+    ("min_thrust_for_walk_n", "least thrust for the walk speed, magnitude", "N"),
+    ("min_thrust_for_walk_x_n", "least thrust for the walk speed, x", "N"),
+    ("min_thrust_for_walk_z_n", "least thrust for the walk speed, z (down < 0)", "N"),
+)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("analyze", help="closed-form analysis of the underwater pendulum")
     add_params_argument(p)
     p.add_argument("--fluid-velocity", type=float, metavar="V", help="fluid velocity along x (m/s) for Eq 14")
+    p.add_argument(
+        "--thrust-x", type=float, metavar="N", help="thrust along x (N, forward > 0) for the slip limit"
+    )
+    p.add_argument(
+        "--thrust-z", type=float, metavar="N", help="thrust along z (N, up > 0: pressing down is < 0)"
+    )
+    p.add_argument(
+        "--walk-speed", type=float, metavar="V", help="walking speed (m/s) for the least thrust that holds it"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -42,12 +61,27 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(
             "--fluid-velocity", v, f"must be in [-{MAX_FLUID_VELOCITY_MPS:g}, {MAX_FLUID_VELOCITY_MPS:g}] m/s"
         )
+    for flag, value, bound in (
+        ("--thrust-x", args.thrust_x, MAX_THRUST_N),
+        ("--thrust-z", args.thrust_z, MAX_THRUST_N),
+        ("--walk-speed", args.walk_speed, MAX_WALK_SPEED_MPS),
+    ):
+        if value is not None and not (math.isfinite(value) and abs(value) <= bound):
+            unit = "m/s" if flag == "--walk-speed" else "N"
+            raise ParameterError(flag, value, f"must be in [-{bound:g}, {bound:g}] {unit}")
     result = analyze(params, v).to_json_dict()
+    if args.thrust_z is not None and args.thrust_z >= result["net_weight_n"]:
+        raise ParameterError(
+            "--thrust-z", args.thrust_z, f"must be < the net weight m g lambda ({result['net_weight_n']:g} N)"
+        )
+    extra = thrust_analysis(params, args.thrust_x, args.thrust_z, args.walk_speed)
+    result.update(extra)
     if args.json:
         print(dumps(result))
         return 0
-    width = max(len(label) for _, label, _ in _ROWS)
-    for key, label, unit in _ROWS:
+    rows = _ROWS + tuple(row for row in _THRUST_ROWS if row[0] in extra)
+    width = max(len(label) for _, label, _ in rows)
+    for key, label, unit in rows:
         value = result[key]
         text = "—" if value is None else f"{value:.6g}"
         print(f"{label:<{width}}  {text:>12} {unit}")

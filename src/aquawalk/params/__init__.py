@@ -23,6 +23,7 @@ from .hydro import BodyParams, FluidParams
 from .identification import IdentificationParams
 from .planner import GaitParams, MpcParams, PreviewParams, ReactionParams
 from .robot import ActuatorParams, BoomParams, LegParams, RobotParams, SensorParams
+from .thrust import ThrustersParams, ThrustParams
 
 __all__ = [
     "ActuatorParams",
@@ -43,6 +44,8 @@ __all__ = [
     "Section",
     "SensorParams",
     "Spec",
+    "ThrustParams",
+    "ThrustersParams",
     "defaults_toml",
     "load_params",
     "read_toml",
@@ -65,6 +68,7 @@ class Params:
     control: ControlParams = dataclasses.field(default_factory=ControlParams)
     outcome: OutcomeParams = dataclasses.field(default_factory=OutcomeParams)
     identification: IdentificationParams = dataclasses.field(default_factory=IdentificationParams)
+    thrust: ThrustParams = dataclasses.field(default_factory=ThrustParams)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

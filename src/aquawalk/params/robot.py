@@ -21,6 +21,7 @@ import dataclasses
 
 from ..errors import ParameterError
 from .base import Section, spec
+from .thrust import ThrustersParams
 
 
 @dataclasses.dataclass(frozen=True)
@@ -212,3 +213,4 @@ class RobotParams(Section):
     leg: LegParams = spec(LegParams(), doc="each leg")  # noqa: RUF009
     actuator: ActuatorParams = spec(ActuatorParams(), doc="hydraulic actuators")  # noqa: RUF009
     sensor: SensorParams = spec(SensorParams(), doc="sensors")  # noqa: RUF009
+    thrusters: ThrustersParams = spec(ThrustersParams(), doc="thrusters (used when [thrust] is enabled)")  # noqa: RUF009
