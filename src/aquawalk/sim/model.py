@@ -40,6 +40,7 @@ import mujoco
 from ..errors import ParameterError
 from ..params import Params
 from ..robot import actuator_constants, check_robot, mass_properties, standing_leg_length
+from . import thrusters
 
 #: Integrator: the cylinders are stiff velocity sources (damping A^2/K_c), handled implicitly.
 INTEGRATOR = "implicitfast"
@@ -154,6 +155,7 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
         f'size="{_v(r.trunk_length / 2, r.width / 2, trunk_h / 2)}" rgba="0.9 0.9 0.9 1"/>'
     )
     add('      <site name="imu" pos="0 0 0" size="0.01"/>')
+    lines.extend(thrusters.site_lines(params))  # none unless [thrust] enabled
     boom_y = r.width / 2 + boom_len / 2
     add(f'      <body name="boom" pos="0 {_f(boom_y)} 0" gravcomp="{_f(gc_boom)}">')
     add(f'        <inertial pos="0 0 0" mass="{_f(max(r.boom.mass, 1e-6))}" diaginertia="{boom_inertia}"/>')
@@ -235,6 +237,7 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
             f'    <general name="L{i}" class="cylinder" joint="L{i}" gainprm="{_f(c.max_force_n)}" '
             f'biasprm="0 0 {_f(-c.damping_nspm)}" forcerange="{_v(-c.max_force_n, c.max_force_n)}"/>'
         )
+    lines.extend(thrusters.actuator_lines(params))  # none unless [thrust] enabled
     add("  </actuator>")
     add("  <sensor>")
     add('    <accelerometer name="imu_accel" site="imu"/>')

@@ -25,6 +25,7 @@ from .current import CurrentField
 from .hydrodynamics import FluidForces
 from .model import JOINT_NAMES, compile_model
 from .sensors import FluidVelocitySensor, NoiseBank
+from .thrusters import ThrusterBank, thrusters_enabled
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -344,8 +345,10 @@ class Simulator:
         self._qpos = self.data.qpos
         self._qvel = self.data.qvel
         self._qacc = self.data.qacc
-        self._ctrl = self.data.ctrl
-        self._act = self.data.act
+        # the four cylinders (thrusters, when enabled, follow them: sim/thrusters.py)
+        self._ctrl = self.data.ctrl[:4]
+        self._act = self.data.act[:4]
+        self.thrusters = ThrusterBank(params, self.model, self.data) if thrusters_enabled(params) else None
         self._warning_number = self.data.warning.number  # a view into MjData
         assert np.shares_memory(self._warning_number, self.data.warning.number)
         self._vf = np.zeros(3)
@@ -417,8 +420,8 @@ class Simulator:
             d.qpos[k] = state[name]
             d.qvel[k] = state[name + "d"]
         if hold:
-            d.act[:] = self.holding_command()
-            d.ctrl[:] = d.act
+            self._act[:] = self.holding_command()
+            self._ctrl[:] = self._act
         self.fluid.external_trunk_force[:] = 0.0
         self._set_current(0.0)
         mujoco.mj_forward(m, d)
@@ -679,7 +682,7 @@ class Simulator:
             current_velocity=self._vf.copy(),
             current_acceleration=self._af.copy(),
             actuator_force=self._sd_force.copy(),
-            valve_spool=d.act.copy(),
+            valve_spool=self._act.copy(),
             trunk_fluid_force=self.fluid.trunk_force.copy(),
             sensor_deflection=self.sensor.s,
             mechanical_energy_j=self.mechanical_energy(),
