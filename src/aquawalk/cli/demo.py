@@ -28,6 +28,7 @@ from .common import (
 )
 from .demo_context import DemoContext
 from .demo_experiments import ablation_step, recover_step, walk_step
+from .demo_thrust import thrust_step
 from .progress import progress_bar
 
 
@@ -322,6 +323,7 @@ DEMO_STEPS: list[tuple[str, Callable[[DemoContext], None]]] = [
     ("walk", walk_step),
     ("recover", recover_step),
     ("ablation", ablation_step),
+    ("thrust", thrust_step),
 ]
 
 

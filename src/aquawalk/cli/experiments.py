@@ -64,6 +64,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     _common(w)
     w.add_argument("--duration", type=float, default=54.0, help="simulated time, s (default: %(default)g)")
     w.add_argument("--steps", type=int, help="number of swings (default: as many as fit in --duration)")
+    w.add_argument(
+        "--speed",
+        type=float,
+        metavar="V",
+        help="a gait of mean speed V (m/s) while stepping (default: [gait])",
+    )
+    w.add_argument(
+        "--thrust", choices=("on", "off"), help="use the thrusters of [robot.thrusters] (default: [thrust])"
+    )
     w.set_defaults(func=run_walk_cmd)
     r = sub.add_parser("recover", help="experiment 2: balance recovery from pushes of water")
     _common(r)
@@ -194,11 +203,12 @@ def recover_lines(summary: dict[str, Any]) -> list[str]:
 def run_walk_cmd(args: argparse.Namespace) -> int:
     from ..control.controller import ControllerConfig
     from ..experiments.plots import walk_figures
+    from ..experiments.speed import walk_options
     from ..experiments.walk import run_walk
     from ..figures import save_figures
     from ..provenance import provenance
 
-    params = params_from_args(args)
+    params = walk_options(params_from_args(args), args.speed, args.thrust)
     duration = _positive("--duration", args.duration)
     if args.steps is not None and args.steps < 1:
         raise ParameterError("--steps", args.steps, "must be >= 1")

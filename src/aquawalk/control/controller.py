@@ -41,6 +41,7 @@ from .inverse_dynamics import InverseDynamics
 from .legs import LegKinematics
 from .pi import PiCompensator
 from .reference import GaitGrid
+from .thrust import ThrustControl, make_thrust_control
 
 FloatArray = NDArray[np.float64]
 
@@ -110,6 +111,13 @@ class WalkingController:
             raise ParameterError(
                 "control.period_s", c.period_s, f"must be <= the planner's sample time ({self.plan_dt:g} s)"
             )
+        #: thrusters (``[thrust] enabled``): the planner becomes the thrust MPC (control/thrust.py)
+        self.thrust: ThrustControl | None = None
+        #: thrust commands (N per thruster) of the last step; None without thrusters
+        self.thrust_command: FloatArray | None = None
+        if params.thrust.enabled:
+            replan = c.period_s if c.mpc_every_period else self.plan_dt
+            self.planner, self.thrust = make_thrust_control(params, cfg.method, cfg.planner_model, replan)
         self.base_gait = gait
         margin = self.planner.window_length * self.plan_dt + 1.0
         self._margin = margin
@@ -188,6 +196,8 @@ class WalkingController:
         self._n_disturbances = 0
         self._v_trunk_lp[:] = 0.0
         self.reaction_steps_taken.clear()
+        if self.thrust is not None:
+            self.thrust.reset()
 
     def step(self, r: Readings) -> FloatArray:
         """Valve commands ``(Q1, Q2, L1, L2)`` in [-1, 1] for the readings ``r``."""
@@ -204,6 +214,8 @@ class WalkingController:
         if self.config.reaction and len(self.detector.disturbances) > self._n_disturbances:
             self._plan_reaction_steps(t)
         # 2. pattern generator at its own sample time
+        if self.thrust is not None:
+            self.thrust.planner.fluid_velocity_mps = v_world_x  # the slip rows' current (thrust MPC)
         if t >= self._next_plan_t - 1e-9:
             shift = offset
             if self.config.fluid_feedforward:
@@ -224,6 +236,10 @@ class WalkingController:
         ref[3] = (
             float(cp[0] * cx + cp[1] * cxd + cp[2] * cxdd) + self.planner.model.offset_m
         )  # planner.output
+        if self.thrust is not None:
+            self.thrust_command = self.thrust.step()
+            ext = self.inverse.fluid.external_trunk_force  # the thrust is an external force (Eq 15)
+            ext[0], ext[2] = self.thrust.force_xz
         ref[4] = self.ref_grid.uzmp_ref[k_ref] + offset
         ref[5] = offset
         ref[6], ref[7] = fg.support_lower[k], fg.support_upper[k]

@@ -33,6 +33,7 @@ from ..planning.gait import Gait
 from ..planning.planner import planner_pendulum
 from ..planning.reaction import Disturbance, detect
 from ..sim.current import paper_pushes
+from .energy import thrust_summary
 from .metrics import smoothed, uzmp_rms_error
 from .runner import RunLog, RunResult, run_closed_loop
 from .walk import gait_start_x
@@ -67,9 +68,12 @@ class RecoverResult:
     run: RunResult
     config: ControllerConfig
     disturbances: tuple[DisturbanceOutcome, ...]
+    #: the true parameters of the run (for the thrust and energy numbers)
+    params: Params | None = None
 
     def to_json_dict(self) -> dict[str, Any]:
         log = self.run.log
+        extra = {} if self.params is None else thrust_summary(self.run, self.params)
         return {
             "fell": self.run.fell,
             "fall_reason": self.run.fall_reason,
@@ -85,6 +89,7 @@ class RecoverResult:
             "real_time_factor": self.run.real_time_factor,
             "fall_message": self.run.fall_message,
             "interrupted": self.run.interrupted,
+            **extra,
         }
 
 
@@ -179,7 +184,7 @@ def run_recover(
                 recovered_at_s=None if run.fell else recovered_time(run.log, true, d.t_decided_s, t_next),
             )
         )
-    return RecoverResult(run=run, config=cfg, disturbances=tuple(outcomes))
+    return RecoverResult(run=run, config=cfg, disturbances=tuple(outcomes), params=true)
 
 
 #: when a sweep case's push starts, s (the robot settles first)

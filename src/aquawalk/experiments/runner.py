@@ -82,6 +82,8 @@ TRUTH_COLUMNS: tuple[str, ...] = (
     "support_true_upper",
 )
 LOG_COLUMNS: tuple[str, ...] = TRUTH_COLUMNS + REFERENCE_COLUMNS
+#: columns of :attr:`RunResult.energy`
+ENERGY_COLUMNS: tuple[str, ...] = ("thrust_x", "thrust_z", "thrust_power_w", "hydraulic_power_w")
 
 
 @dataclasses.dataclass
@@ -129,6 +131,9 @@ class RunResult:
     controller: WalkingController
     #: the run was stopped by Ctrl-C; the log holds what was simulated until then
     interrupted: bool = False
+    #: per controller period: thrust x, z (N), thrusters' electrical power and the cylinders'
+    #: mechanical power (W); see :data:`ENERGY_COLUMNS` and :mod:`aquawalk.experiments.energy`
+    energy: FloatArray | None = None
 
     @property
     def real_time_factor(self) -> float:
@@ -155,6 +160,8 @@ def run_closed_loop(
     decim = max(1, round(ctrl.period / sim.dt))
     n_ticks = math.floor(duration_s / (decim * sim.dt) + 1e-9) + 1
     log = np.full((n_ticks, len(LOG_COLUMNS)), np.nan)
+    energy = np.zeros((n_ticks, len(ENERGY_COLUMNS)))
+    thrusters = sim.thrusters
     d = sim.data
     r = sim.reset()
     ctrl.reset(r, com_x=float(d.qpos[0]))
@@ -184,6 +191,9 @@ def run_closed_loop(
                 u = ctrl.step(r).copy()
             except WorkspaceError as err:
                 fell, reason, message = True, "workspace", str(err)
+            if thrusters is not None and ctrl.thrust_command is not None:
+                thrusters.set_command(ctrl.thrust_command)
+            _energy_row(energy[tick], sim)
             row = log[tick]
             n_rows = tick + 1
             rec.fill(row, r)
@@ -238,6 +248,7 @@ def run_closed_loop(
             log=RunLog(LOG_COLUMNS, data),
             controller=ctrl,
             interrupted=interrupted,
+            energy=energy[:0],
         )
     _smooth_uzmp(data, uip, true_params.control.period_s)
     return RunResult(
@@ -251,7 +262,19 @@ def run_closed_loop(
         log=RunLog(LOG_COLUMNS, data),
         controller=ctrl,
         interrupted=interrupted,
+        energy=energy[:n_rows],
     )
+
+
+def _energy_row(row: FloatArray, sim: Simulator) -> None:
+    """Thrust (N), thrusters' electrical and the cylinders' mechanical power (W) now."""
+    d = sim.data
+    f, v = d.actuator_force, d.actuator_velocity
+    row[3] = sum(abs(float(f[j]) * float(v[j])) for j in range(4))
+    th = sim.thrusters
+    if th is not None:
+        row[0], row[1] = th.force_trunk_frame()
+        row[2] = th.power_w()
 
 
 #: the true Uzmp is evaluated with the trunk acceleration averaged over this window (s): the

@@ -7,12 +7,16 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from ..control.controller import ControllerConfig
 from ..errors import ParameterError
 from ..params import GaitParams, Params
 from ..planning.gait import Gait
+from .energy import energy_summary
 from .metrics import joint_rms_error, run_summary, touchdowns, uzmp_inside_support_fraction, uzmp_rms_error
-from .runner import RunResult, run_closed_loop
+from .runner import RunLog, RunResult, run_closed_loop
+from .speed import stepping_speed_mps
 
 
 def gait_start_x(params: Params) -> float:
@@ -38,6 +42,22 @@ def walking_gait(params: Params, duration_s: float, n_steps: int | None = None) 
     return Gait.from_params(g, start_x=gait_start_x(params))
 
 
+def mean_stepping_speed(log: RunLog, gait: Gait, *, steady: bool = False) -> float | None:
+    """The trunk's mean speed (m/s) from the first lift-off to the last landing (or the run's end).
+
+    ``steady``: from the second lift-off to the last-but-one landing instead, leaving out the
+    first and the last swing (half steps, from and to standing).
+    """
+    steps = gait.steps[1:-1] if steady else gait.steps
+    if not steps or log.data.shape[0] < 2:
+        return None
+    t, x = log["t"], log["x"]
+    t0, t1 = steps[0].t_lift_s, min(steps[-1].t_land_s, float(t[-1]))
+    if t1 <= t0:
+        return None
+    return float((np.interp(t1, t, x) - np.interp(t0, t, x)) / (t1 - t0))
+
+
 @dataclasses.dataclass(frozen=True)
 class WalkResult:
     """The walk's run, its gait and the numbers ``aquawalk walk --json`` prints."""
@@ -45,11 +65,22 @@ class WalkResult:
     run: RunResult
     gait: Gait
     config: ControllerConfig
+    #: the parameters of the run (for the thrust and energy numbers)
+    params: Params | None = None
 
     def to_json_dict(self) -> dict[str, Any]:
         log = self.run.log
         distance = float(log["x"][-1] - log["x"][0])
         duration = self.run.duration_s
+        extra: dict[str, Any] = {}
+        if self.params is not None:
+            extra = {
+                "thrust": self.params.thrust.enabled,
+                "walk_speed_mps": stepping_speed_mps(self.params),
+                "mean_stepping_speed_mps": mean_stepping_speed(log, self.gait),
+                "steady_stepping_speed_mps": mean_stepping_speed(log, self.gait, steady=True),
+                **energy_summary(self.run, self.params),
+            }
         return {
             "fell": self.run.fell,
             "fall_reason": self.run.fall_reason,
@@ -67,6 +98,7 @@ class WalkResult:
             "planner_model": self.config.planner_model,
             "fall_message": self.run.fall_message,
             "interrupted": self.run.interrupted,
+            **extra,
         }
 
 
@@ -86,7 +118,7 @@ def run_walk(
     cfg = config if config is not None else ControllerConfig()
     gait = walking_gait(params, duration_s, n_steps)
     run = run_closed_loop(params, believed or params, gait, duration_s, cfg, seed=seed, progress=progress)
-    return WalkResult(run=run, gait=gait, config=cfg)
+    return WalkResult(run=run, gait=gait, config=cfg, params=params)
 
 
 __all__ = ["WalkResult", "run_summary", "run_walk", "steps_for_duration", "walking_gait"]

@@ -125,6 +125,10 @@ class ThrustParams(Section):
         low=1.0,
         high=1e5,
     )
+    plan_drag_compensated: bool = spec(
+        True,
+        doc="the planner's Uzmp leaves the drag out (the thrust takes it over); false: Eq 9 with the drag",
+    )
     friction_margin: float = spec(
         0.8,
         doc="share of the friction cone mu (m g lambda - T_z) the plan may use (slip constraint)",
