@@ -8,6 +8,7 @@ step, so an interrupted demo keeps what it had finished.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -19,16 +20,17 @@ from ..planning.pipeline import plan_reaction, plan_walk
 from ..planning.plot import plot_plan
 from ..report import Report
 from ..sim.current import CurrentField, paper_pushes
+from . import signals
 from .common import (
     add_figure_format_argument,
     add_params_argument,
     ensure_out_dir,
     params_from_args,
-    write_json,
 )
 from .demo_context import DemoContext
 from .demo_experiments import ablation_step, recover_step, walk_step
 from .demo_thrust import thrust_step
+from .outputs import keep_summary_on_signal, write_summary
 from .progress import progress_bar
 
 
@@ -358,7 +360,10 @@ def run(args: argparse.Namespace) -> int:
     report.add_file(out / "summary.json", "every number of this page, as JSON")
     ctx = DemoContext(out, params, report, {"provenance": prov}, video=not args.no_video)
     timings: dict[str, float] = {}
-    with progress_bar(len(DEMO_STEPS), "demo", unit="stage") as bar:
+    with (
+        keep_summary_on_signal(out / "summary.json", ctx.summary),
+        progress_bar(len(DEMO_STEPS), "demo", unit="stage") as bar,
+    ):
         for name, step in DEMO_STEPS:
             bar.set_postfix_str(name)
             t0 = time.perf_counter()
@@ -367,7 +372,15 @@ def run(args: argparse.Namespace) -> int:
             bar.update(1)
             ctx.summary["wall_time_s"] = timings
             report.stage_times = dict(timings)
-            report.write()
-            write_json(out / "summary.json", ctx.summary)
+            if signals.received() is not None:  # a run inside the step was stopped: stop here
+                ctx.summary["interrupted"] = True
+            write_summary(out / "summary.json", ctx.summary)
+            with signals.deferred():
+                report.write()
+            if ctx.summary.get("interrupted"):
+                bar.close()
+                what = signals.signal_name(signals.received() or 2)
+                print(f"aquawalk demo: interrupted ({what}); what was finished is in {out}", file=sys.stderr)
+                return signals.exit_code()
     print(f"report: {out / 'index.html'} ({sum(timings.values()):.0f} s)")
     return 0

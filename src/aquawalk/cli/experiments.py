@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from ..errors import ParameterError
 from ..params import Params
+from . import signals
 from .common import (
     add_figure_format_argument,
     add_params_argument,
@@ -17,8 +19,8 @@ from .common import (
     ensure_out_dir,
     params_from_args,
     seed_argument,
-    write_json,
 )
+from .outputs import interrupted_before_run, keep_summary, write_summary
 from .progress import simulated_time_bar
 
 PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
@@ -114,9 +116,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _emit(args: argparse.Namespace, out: Path, summary: dict[str, Any], lines: list[str]) -> int:
-    """Write the summary, print it (``lines`` for a person, or ``--json``); exit code 130 when the
-    run was interrupted (its log is kept)."""
-    write_json(out / "summary.json", summary)
+    """Print the summary (already written: ``lines`` for a person, or ``--json``); exit 128 + the
+    signal when the run was interrupted (what was simulated is kept)."""
     if args.json:
         print(dumps(summary))
     else:
@@ -124,9 +125,43 @@ def _emit(args: argparse.Namespace, out: Path, summary: dict[str, Any], lines: l
             print(line)
         print(f"results in {out} (summary.json, {', '.join(Path(f).name for f in summary.get('logs', []))})")
     if summary.get("interrupted"):
-        print(f"aquawalk {args.command}: interrupted; what was simulated is in {out}", file=sys.stderr)
-        return 130
+        name = signals.signal_name(signals.received() or 2)
+        print(
+            f"aquawalk {args.command}: interrupted ({name}); what was simulated is in {out}",
+            file=sys.stderr,
+        )
+        return signals.exit_code()
     return 0
+
+
+def _write_outputs(
+    args: argparse.Namespace,
+    out: Path,
+    summary: dict[str, Any],
+    n_rows: int,
+    write_logs: Callable[[], list[str]],
+    make_figures: Callable[[], Mapping[str, Any]],
+    video: Callable[[], None],
+    lines: Callable[[dict[str, Any]], list[str]],
+) -> int:
+    """``summary.json`` first, then the log, the figures and the video (see cli/outputs.py)."""
+    from ..figures import save_figure
+
+    summary["logs"] = []
+    summary["figures"] = []
+    with keep_summary(out / "summary.json", summary):
+        with signals.deferred():
+            summary["logs"] = write_logs()
+        signals.rearm()  # a signal from now on stops the figures; the summary is kept
+        stopped_early = bool(summary.get("interrupted")) and n_rows < 2
+        if not stopped_early:
+            for name, fig in make_figures().items():
+                summary["figures"].append(str(save_figure(fig, out / name, args.figure_format)))
+        if not summary.get("interrupted"):
+            video()
+    if stopped_early:
+        return _emit(args, out, summary, [f"{args.command}: interrupted before a period was simulated"])
+    return _emit(args, out, summary, lines(summary))
 
 
 def _video(args: argparse.Namespace, params: Params, log: Any, out: Path, summary: dict[str, Any]) -> None:
@@ -205,7 +240,6 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
     from ..experiments.plots import walk_figures
     from ..experiments.speed import walk_options
     from ..experiments.walk import run_walk
-    from ..figures import save_figures
     from ..provenance import provenance
 
     params = walk_options(params_from_args(args), args.speed, args.thrust)
@@ -213,7 +247,7 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
     if args.steps is not None and args.steps < 1:
         raise ParameterError("--steps", args.steps, "must be >= 1")
     out = ensure_out_dir(args.out)
-    with simulated_time_bar(duration, "walk") as progress:
+    with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "walk") as progress:
         res = run_walk(
             params,
             duration_s=duration,
@@ -226,18 +260,23 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
     summary = res.to_json_dict()
     summary["wall_time_s"] = res.run.wall_time_s
     prov = provenance(params, args.params, args.seed)
-    summary["logs"] = write_log(log, out, args.log_format, params, prov)
-    summary["figures"] = [str(p) for p in save_figures(walk_figures(log), out, args.figure_format).values()]
     summary["provenance"] = prov
-    _video(args, params, log, out, summary)
-    return _emit(args, out, summary, walk_lines(summary))
+    return _write_outputs(
+        args,
+        out,
+        summary,
+        len(log["t"]),
+        lambda: write_log(log, out, args.log_format, params, prov),
+        lambda: walk_figures(log),
+        lambda: _video(args, params, log, out, summary),
+        walk_lines,
+    )
 
 
 def run_recover_cmd(args: argparse.Namespace) -> int:
     from ..control.controller import ControllerConfig
     from ..experiments.plots import recover_figures
     from ..experiments.recover import run_recover, with_default_pushes
-    from ..figures import save_figures
     from ..provenance import provenance
 
     params = params_from_args(args)
@@ -249,19 +288,24 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
         reaction=not args.no_reaction,
         fluid_feedforward=args.fluid_feedforward,
     )
-    with simulated_time_bar(duration, "recover") as progress:
+    with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "recover") as progress:
         res = run_recover(params, duration_s=duration, config=cfg, seed=args.seed, progress=progress)
     log = res.run.log
     summary = res.to_json_dict()
     summary["wall_time_s"] = res.run.wall_time_s
     true_params = with_default_pushes(params)
     prov = provenance(params, args.params, args.seed)
-    summary["logs"] = write_log(log, out, args.log_format, true_params, prov)
-    figs = recover_figures(log, params, args.planner_model, true_params.current.pulse_start)
-    summary["figures"] = [str(p) for p in save_figures(figs, out, args.figure_format).values()]
     summary["provenance"] = prov
-    _video(args, true_params, log, out, summary)
-    return _emit(args, out, summary, recover_lines(summary))
+    return _write_outputs(
+        args,
+        out,
+        summary,
+        len(log["t"]),
+        lambda: write_log(log, out, args.log_format, true_params, prov),
+        lambda: recover_figures(log, params, args.planner_model, true_params.current.pulse_start),
+        lambda: _video(args, true_params, log, out, summary),
+        recover_lines,
+    )
 
 
 def run_ablation_cmd(args: argparse.Namespace) -> int:
@@ -276,8 +320,9 @@ def run_ablation_cmd(args: argparse.Namespace) -> int:
         rows = run_ablation(
             params, walk_duration_s=walk_s, recover_duration_s=recover_s, seed=args.seed, progress=progress
         )
-    summary = {"rows": [r.to_json_dict() for r in rows]}
-    write_json(out / "summary.json", summary)
+    interrupted = any(r.interrupted for r in rows)
+    summary: dict[str, Any] = {"rows": [r.to_json_dict() for r in rows], "interrupted": interrupted}
+    write_summary(out / "summary.json", summary)
     if args.json:
         print(dumps(summary))
     else:
@@ -291,4 +336,8 @@ def run_ablation_cmd(args: argparse.Namespace) -> int:
                 f"{r.experiment:10s} {r.planner_model:13s} {r.reaction!s:8s} {r.fell!s:5s} "
                 f"{r.uzmp_rms_error_m:12.4f} {r.max_foot_slip_m:9.4f}  {rec}"
             )
+    if interrupted:
+        name = signals.signal_name(signals.received() or 2)
+        print(f"aquawalk ablation: interrupted ({name}); the rows so far are in {out}", file=sys.stderr)
+        return signals.exit_code()
     return 0
