@@ -32,7 +32,7 @@ from ..params import Params
 from ..planning.factory import method_dt
 from ..planning.planner import JerkModel, planner_pendulum
 from ..planning.thrust_mpc import ThrustMpcPlanner, make_thrust_planner
-from ..sim.thrusters import allocate, direction_vectors
+from ..thrusters import allocate, direction_vectors
 
 FloatArray = NDArray[np.float64]
 

@@ -60,6 +60,7 @@ import numpy as np
 from ..errors import SolverError
 from ..hydro.thrust import ThrustPendulum
 from ..params import MpcParams, Params, ThrustParams
+from ..thrusters import thrust_box
 from .mpc import build_qp
 from .planner import FloatArray, JerkModel, Planner
 
@@ -363,8 +364,6 @@ def make_thrust_planner(
     params: Params, model: JerkModel, *, replan_dt: float | None = None, support: bool = True
 ) -> ThrustMpcPlanner:
     """The thrust MPC for ``params`` (the slip constraint on the real body of ``[body]``)."""
-    from ..sim.thrusters import thrust_box
-
     (xlo, xhi), (zlo, zhi) = thrust_box(params)
     k = float(np.mean(params.robot.thrusters.power_coefficient))
     return ThrustMpcPlanner(
