@@ -104,3 +104,13 @@ def test_energy_summary_integrates_power() -> None:
     assert e["hydraulic_work_j"] == pytest.approx(2.0)
     assert e["max_thrust_n"] == pytest.approx(5.0)
     assert e["cost_of_transport"] == pytest.approx(12.0 / (net_weight_n(Params()) * 2.0))
+
+
+def test_walk_thrust_options_refuse_bad_input(tmp_path: object, capsys: pytest.CaptureFixture[str]) -> None:
+    from aquawalk.cli.main import main
+
+    out = str(tmp_path)
+    assert main(["walk", "--speed", "5", "--duration", "1", "--out", out]) == 2
+    assert "--speed = 5.0: must be in (0, 2] m/s" in capsys.readouterr().err
+    assert main(["walk", "--thrust", "on", "--method", "preview", "--duration", "1", "--out", out]) == 2
+    assert "thrust.enabled = True: needs the method 'mpc' or 'mpc-constrained'" in capsys.readouterr().err
