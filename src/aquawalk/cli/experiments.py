@@ -24,6 +24,8 @@ from .outputs import interrupted_before_run, keep_summary, write_summary
 from .progress import simulated_time_bar
 
 PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
+#: the balance strategies of ``recover --strategy`` (as :data:`aquawalk.control.strategies.STRATEGIES`)
+STRATEGIES = ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle")
 PLANNER_MODELS = ("full", "damping-only", "terrestrial")
 #: formats of the run log (``--log-format``)
 LOG_FORMATS = ("csv", "parquet")
@@ -94,6 +96,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="beyond the paper: feed the sensed flow's Uzmp shift forward into the planner's reference "
         "(default: off)",
     )
+    r.add_argument(
+        "--strategy",
+        choices=STRATEGIES,
+        default="paper",
+        help="how a push is answered: paper (Eq 13-14, default), flow-mpc, footstep-mpc, upstream, oracle",
+    )
     r.set_defaults(func=run_recover_cmd)
     a = sub.add_parser("ablation", help="walk and recover with each planner model; reaction on and off")
     add_params_argument(a)
@@ -112,6 +120,17 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="simulated time of each recovery, s (default: %(default)g)",
     )
     a.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default: 0)")
+    add_figure_format_argument(a)
+    a.add_argument(
+        "--strategies",
+        action="store_true",
+        help="instead: recover with each balance strategy (paper, flow-mpc, footstep-mpc, upstream, oracle)",
+    )
+    a.add_argument(
+        "--sweep",
+        metavar="DIR",
+        help="with --strategies: a finished sweep with a strategy axis (drawn: recoverable push vs duration)",
+    )
     a.set_defaults(func=run_ablation_cmd)
 
 
@@ -287,6 +306,7 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
         planner_model=args.planner_model,
         reaction=not args.no_reaction,
         fluid_feedforward=args.fluid_feedforward,
+        strategy=args.strategy,
     )
     with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "recover") as progress:
         res = run_recover(params, duration_s=duration, config=cfg, seed=args.seed, progress=progress)
@@ -308,11 +328,68 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
     )
 
 
+def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> int:
+    """``ablation --strategies``: the recovery experiment per strategy, its table and figures."""
+    import json
+
+    from ..experiments.strategies import (
+        cop_figure,
+        recoverable_push_figure,
+        run_strategy_comparison,
+        second_push_window,
+    )
+
+    sweep_summary = None
+    if args.sweep is not None:
+        path = Path(args.sweep) / "summary.json"
+        try:
+            sweep_summary = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as err:
+            raise ParameterError(
+                "--sweep", args.sweep, f"must be a sweep folder with a summary.json ({err})"
+            ) from err
+    recover_s = _positive("--recover-duration", args.recover_duration)
+    with simulated_time_bar(5 * recover_s, "ablation --strategies") as progress:
+        rows, results = run_strategy_comparison(
+            params, duration_s=recover_s, seed=args.seed, progress=progress
+        )
+    from ..figures import save_figures
+
+    figs = {"strategies_cop": cop_figure(results, second_push_window(params))}
+    if sweep_summary is not None:
+        figs["recoverable_push"] = recoverable_push_figure(sweep_summary)
+    figures = [str(p) for p in save_figures(figs, out, args.figure_format).values()]
+    summary: dict[str, Any] = {"rows": [r.to_json_dict() for r in rows], "figures": figures}
+    if sweep_summary is not None:
+        summary["max_recoverable_push_by_strategy"] = sweep_summary.get("max_recoverable_push_by_model")
+    write_summary(out / "summary.json", summary)
+    if args.json:
+        print(dumps(summary))
+    else:
+        print(
+            f"{'strategy':13s} {'fell':5s} {'slip (m)':>9s} {'steps':>5s} {'Uzmp in soles':>13s} "
+            f"{'CoP in soles':>12s} {'Uzmp out (m)':>12s}  recovery (s)"
+        )
+        for r in rows:
+            rec = ", ".join("-" if x is None else f"{x:.2f}" for x in r.recovery_times_s)
+            print(
+                f"{r.strategy:13s} {r.fell!s:5s} {r.max_foot_slip_m:9.4f} {r.steps:5d} "
+                f"{r.uzmp_in_soles_during_pushes:13.3f} {r.cop_in_soles_during_pushes:12.3f} "
+                f"{r.max_uzmp_outside_m:12.3f}  {rec}"
+            )
+        print(f"results in {out}")
+    return 0
+
+
 def run_ablation_cmd(args: argparse.Namespace) -> int:
     from ..experiments.ablation import run_ablation
 
     params = params_from_args(args)
     out = ensure_out_dir(args.out)
+    if args.strategies:
+        return run_strategies_cmd(args, params, out)
+    if args.sweep is not None:
+        raise ParameterError("--sweep", args.sweep, "is an option of --strategies")
     walk_s = _positive("--walk-duration", args.walk_duration)
     recover_s = _positive("--recover-duration", args.recover_duration)
     total = len(PLANNER_MODELS) * walk_s + (len(PLANNER_MODELS) + 2) * recover_s

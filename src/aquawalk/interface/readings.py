@@ -33,6 +33,9 @@ class Readings:
     - ``joint_velocity`` (4,): ``Q1d, Q2d`` (rad/s), ``L1d, L2d`` (m/s).
     - ``contacts`` (2, 2) bool: ``[foot 1|2, heel|toe]`` switches.
     - ``fluid_velocity`` (3,): fluid velocity relative to the trunk from the Fig 11 sensor, m/s.
+    - ``upstream_time``, ``upstream_velocity``: the newest sample of the upstream flow sensor
+      (:mod:`aquawalk.sim.upstream`; beyond the prototype): when it was measured (s; -1 before
+      the first) and the world flow along x it read (m/s).
 
     Construct with every field by keyword (or positionally in table order). A producer that
     fills readings in place (the simulator) sets :attr:`stale` to a callable: the first read of
@@ -83,6 +86,15 @@ class Readings:
         50.0,
         "fluid velocity relative to the trunk (Fig 11 sensor), world axes",
         elements=("fluid_velocity_x", "fluid_velocity_y", "fluid_velocity_z"),
+    )
+    upstream_time = scalar(
+        "s",
+        -1.0,
+        MAX_TIME_S,
+        "upstream flow sensor (beyond the prototype): when its newest sample was measured (-1: none yet)",
+    )
+    upstream_velocity = scalar(
+        "m/s", -50.0, 50.0, "upstream flow sensor: the world flow along x its newest sample read"
     )
     # ---- end of the table
 

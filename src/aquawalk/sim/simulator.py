@@ -27,6 +27,7 @@ from .model import JOINT_NAMES, compile_model
 from .sensors import FluidVelocitySensor, NoiseBank
 from .thrusters import ThrusterBank, thrusters_enabled
 from .truth import Truth
+from .upstream import UpstreamFlowSensor
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -81,6 +82,8 @@ class Simulator:
         self.current = CurrentField(params.current)
         self.fluid = FluidForces(params, self.model)
         self.sensor = FluidVelocitySensor(params, self.dt)
+        # its own generator (seeded from the run's seed), so the other sensors' noise is unchanged
+        self.upstream = UpstreamFlowSensor(params, self.current, np.random.default_rng([seed, 1]))
         self.noise = NoiseBank(params, self.rng)
         self.copy_readings = copy_readings
         self.log_every = log_every
@@ -119,6 +122,7 @@ class Simulator:
         lay = r.layout
         self._r_values = vals = r.storage()
         self._r_t = lay["t"].index
+        self._r_up_t, self._r_up_v = lay["upstream_time"].index, lay["upstream_velocity"].index
         self._mv_accel = float_view(vals[lay["imu_accel"].index])
         self._mv_velocity = float_view(vals[lay["imu_velocity"].index])
         self._mv_position = float_view(vals[lay["joint_position"].index])
@@ -191,6 +195,7 @@ class Simulator:
         rel[0] -= d.qvel[0]
         rel[2] -= d.qvel[1]
         self.sensor.reset(rel)
+        self.upstream.reset()
         self._step_count = 0
         self.log.clear()
         self._noise_k = self.noise.draw()
@@ -353,6 +358,8 @@ class Simulator:
             c[i] = sd[15 + i] > thr
         f = self._mv_fluid
         f[0], f[1], f[2] = self.sensor.estimate_floats()
+        vals = self._r_values
+        vals[self._r_up_t], vals[self._r_up_v] = self.upstream.latest(vals[self._r_t])
 
     def _log_row(self) -> None:
         row = self.log.next_row()
