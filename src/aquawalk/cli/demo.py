@@ -29,8 +29,8 @@ from .common import (
 )
 from .demo_context import DemoContext
 from .demo_experiments import ablation_step, recover_step, walk_step
-from .demo_thrust import thrust_step
 from .demo_strategies import strategies_step
+from .demo_thrust import thrust_step
 from .outputs import keep_summary_on_signal, write_summary
 from .progress import progress_bar
 

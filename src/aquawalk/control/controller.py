@@ -41,8 +41,8 @@ from .inverse_dynamics import InverseDynamics
 from .legs import LegKinematics
 from .pi import PiCompensator
 from .reference import GaitGrid
-from .thrust import ThrustControl, make_thrust_control
 from .strategies import make_strategy
+from .thrust import ThrustControl, make_thrust_control
 
 FloatArray = NDArray[np.float64]
 

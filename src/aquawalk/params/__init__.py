@@ -23,8 +23,8 @@ from .hydro import BodyParams, FluidParams
 from .identification import IdentificationParams
 from .planner import FootstepParams, GaitParams, MpcParams, PreviewParams, ReactionParams
 from .robot import ActuatorParams, BoomParams, LegParams, RobotParams, SensorParams
-from .thrust import ThrustersParams, ThrustParams
 from .sensor import ExtraSensorParams, UpstreamSensorParams
+from .thrust import ThrustersParams, ThrustParams
 
 __all__ = [
     "ActuatorParams",
