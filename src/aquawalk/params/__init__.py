@@ -24,6 +24,7 @@ from .identification import IdentificationParams
 from .planner import FootstepParams, GaitParams, MpcParams, PreviewParams, ReactionParams
 from .robot import ActuatorParams, BoomParams, LegParams, RobotParams, SensorParams
 from .sensor import ExtraSensorParams, UpstreamSensorParams
+from .thrust import ThrustersParams, ThrustParams
 from .tomlio import read_toml, to_toml
 
 __all__ = [
@@ -47,6 +48,8 @@ __all__ = [
     "Section",
     "SensorParams",
     "Spec",
+    "ThrustParams",
+    "ThrustersParams",
     "UpstreamSensorParams",
     "changed_fields",
     "defaults_toml",
@@ -75,6 +78,7 @@ class Params(Section):
     control: ControlParams = dataclasses.field(default_factory=ControlParams)
     outcome: OutcomeParams = dataclasses.field(default_factory=OutcomeParams)
     identification: IdentificationParams = dataclasses.field(default_factory=IdentificationParams)
+    thrust: ThrustParams = dataclasses.field(default_factory=ThrustParams)
 
     def with_overrides(self, **sections: Mapping[str, Any]) -> Self:
         """A copy with some keys changed, e.g. ``p.with_overrides(body={"mass": 3.0})``."""

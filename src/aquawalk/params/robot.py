@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from ..errors import ParameterError
 from .base import Section, section, spec
+from .thrust import ThrustersParams
 
 
 @section
@@ -229,3 +230,4 @@ class RobotParams(Section):
     leg: LegParams = spec(LegParams(), doc="each leg")
     actuator: ActuatorParams = spec(ActuatorParams(), doc="hydraulic actuators")
     sensor: SensorParams = spec(SensorParams(), doc="sensors")
+    thrusters: ThrustersParams = spec(ThrustersParams(), doc="thrusters (used when [thrust] is enabled)")
