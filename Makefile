@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test lint typecheck demo bench clean
+.PHONY: setup setup-browser test lint typecheck demo bench clean
 
 setup: $(STAMP)
 
@@ -14,6 +14,15 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[dev,video,dask]"
 	touch $(STAMP)
 
+# Debian's chromium, for the test that renders the report page (tests/test_report_page.py);
+# installed where apt-get is there and we are root, else the test says why it skips
+setup-browser:
+	@if command -v chromium >/dev/null 2>&1; then :; \
+	elif command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null) \
+		|| echo "setup-browser: chromium could not be installed; the report page test will skip"; \
+	else echo "setup-browser: no apt-get or not root; the report page test skips without chromium"; fi
+
 lint: setup
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/ruff format --check src tests benchmarks
@@ -21,7 +30,7 @@ lint: setup
 typecheck: setup
 	$(BIN)/mypy
 
-test: setup lint typecheck
+test: setup setup-browser lint typecheck
 	$(BIN)/python -m pytest
 
 demo: setup

@@ -79,14 +79,6 @@ def test_non_finite_fluid_velocity_is_rejected(capsys: pytest.CaptureFixture[str
     assert "--fluid-velocity" in capsys.readouterr().err
 
 
-def test_demo_writes_report(tmp_path: Path) -> None:
-    assert main(["demo", "--out", str(tmp_path), "--no-video"]) == 0
-    html = (tmp_path / "index.html").read_text()
-    assert "Analysis" in html and "analysis.png" in html
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["analysis"]["slip_velocity_limit_mps"] == pytest.approx(0.3408, abs=1e-4)
-
-
 def test_binary_parameter_file_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     f = tmp_path / "p.toml"
     f.write_bytes(b"\xff\xfe\x00\x01")

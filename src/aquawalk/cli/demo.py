@@ -304,7 +304,10 @@ def simulation_step(ctx: DemoContext) -> None:
             "from being read as drag (about 10 % high at the peaks, docs/simulation.md)."
         ),
         look_for="the sensed velocity (orange) follows the true relative one (green), reading a little high "
-        "at the peaks; without control the trunk is carried downstream by centimetres.",
+        "at the first peak; without feedback the trunk is carried downstream by "
+        f"{1000 * abs(float(log['x'][-1] - log['x'][0])):.0f} mm and sinks by "
+        f"{1000 * abs(float(log['z'][-1] - log['z'][0])):.0f} mm: this is what the controller has to "
+        "prevent.",
     )
     s.link(robot, "the robot (MJCF)")
     s.link(scene, "the scene: robot, floor, water, camera (open it in MuJoCo's viewer)")

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..experiments.ablation import run_ablation
+from ..experiments.mcap_log import write_mcap
 from ..experiments.plots import recover_figures, walk_figures
 from ..experiments.recover import run_recover, with_default_pushes
 from ..experiments.video import VideoError, render_video
@@ -22,6 +23,8 @@ PAPER_WALK_SPEED_MPS = 0.02
 PAPER_RECOVERY_S = (4.0, 7.0)
 PAPER_PEAKS_MPS = (-0.15, -0.2)
 PAPER_UZMP_AUX_M = (-0.05, -0.1)
+#: the walking video plays this many times faster than real time
+WALK_VIDEO_SPEED = 4.0
 
 
 def walk_step(ctx: DemoContext) -> None:
@@ -31,6 +34,7 @@ def walk_step(ctx: DemoContext) -> None:
         res = run_walk(ctx.params, duration_s=54.0, progress=progress)
     log = res.run.log
     log.to_csv(out / "log.csv")
+    write_mcap(log, out / "log.mcap", ctx.params, metadata=ctx.summary.get("provenance"))
     m = res.to_json_dict()
     s = ctx.report.section("Experiment 1: walking 54 s (Section 3.1)")
     s.paragraph(
@@ -97,6 +101,19 @@ def walk_step(ctx: DemoContext) -> None:
         caption, look = captions[name]
         s.figure(fig, f"walk/{name}", caption, look_for=look)
     s.link(out / "log.csv", "the run's log, one row per 4 ms (columns in docs/logs.md)")
+    s.link(out / "log.mcap", "the same log as MCAP, with the robot in 3D: open it in Foxglove")
+    if ctx.video:
+        try:
+            video = render_video(ctx.params, log, out / "walk.mp4", speed=WALK_VIDEO_SPEED)
+            s.video(
+                video,
+                f"The walk at {WALK_VIDEO_SPEED:g} times real time, rendered offscreen by MuJoCo from the "
+                "log: a fixed side camera, the time, the current and the steps in the corner.",
+            )
+            m["video"] = ctx.report.rel(video)
+        except VideoError as err:
+            s.paragraph(f"No video: {err}")
+            m["video"] = None
     ctx.report.add_summary(
         "walk of 54 s: fell",
         fell,
@@ -131,6 +148,7 @@ def recover_step(ctx: DemoContext) -> None:
         res = run_recover(ctx.params, progress=progress)
     log = res.run.log
     log.to_csv(out / "log.csv")
+    write_mcap(log, out / "log.mcap", with_default_pushes(ctx.params), metadata=ctx.summary.get("provenance"))
     m = res.to_json_dict()
     s = ctx.report.section("Experiment 2: recovery from two pushes of water (Section 3.2)")
     s.paragraph(
@@ -221,6 +239,7 @@ def recover_step(ctx: DemoContext) -> None:
         caption, look = captions[name]
         s.figure(fig, f"recover/{name}", caption, look_for=look)
     s.link(out / "log.csv", "the run's log, one row per 4 ms (columns in docs/logs.md)")
+    s.link(out / "log.mcap", "the same log as MCAP, with the robot in 3D: open it in Foxglove")
     for k, d in enumerate(dist[:2]):
         ctx.report.add_summary(
             f"push {k + 1} ({PAPER_PEAKS_MPS[k]:g} m/s): Uzmp_aux reference",

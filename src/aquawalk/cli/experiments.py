@@ -24,7 +24,7 @@ from .progress import simulated_time_bar
 PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
 PLANNER_MODELS = ("full", "damping-only", "terrestrial")
 #: formats of the run log (``--log-format``)
-LOG_FORMATS = ("csv", "parquet")
+LOG_FORMATS = ("csv", "parquet", "mcap")
 
 
 #: longest simulated run the experiment commands accept, s (a log row every 4 ms)
@@ -54,7 +54,7 @@ def _common(p: argparse.ArgumentParser) -> None:
         "--log-format",
         choices=LOG_FORMATS,
         default="csv",
-        help="format of the run log: log.csv or log.parquet (default: %(default)s)",
+        help="format of the run log: log.csv, log.parquet or log.mcap (for Foxglove; default: %(default)s)",
     )
     add_figure_format_argument(p)
 
@@ -135,6 +135,10 @@ def write_log(log: Any, out: Path, fmt: str, params: Params, meta: dict[str, Any
         return [str(log.to_csv(out / "log.csv"))]
     if fmt == "parquet":
         return [str(log.to_parquet(out / "log.parquet"))]
+    if fmt == "mcap":
+        from ..experiments.mcap_log import write_mcap
+
+        return [str(write_mcap(log, out / "log.mcap", params, metadata=meta))]
     raise ParameterError("--log-format", fmt, f"must be one of {', '.join(LOG_FORMATS)}")
 
 

@@ -42,7 +42,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--mass", type=float, required=True, metavar="M", help="mass on the spring, m of Eq 23 (kg)"
     )
     am.add_argument("--volume", type=float, metavar="V", help="displaced volume (m^3), for C_m (Eq 19)")
-    am.add_argument("--density", type=float, default=1000.0, metavar="RHO", help="water density (kg/m^3)")
+    am.add_argument(
+        "--density",
+        type=float,
+        default=1000.0,
+        metavar="RHO",
+        help="water density, kg/m^3 (default: %(default)g)",
+    )
     am.add_argument("--json", action="store_true", help="print one JSON object")
     am.add_argument("--out", metavar="DIR", help="write added_mass.png and added_mass_trials.csv here")
     add_figure_format_argument(am)
@@ -63,8 +69,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     rg = isub.add_parser("rig", help="simulate the Fig 14 rig and a towing sweep, identify them back")
     add_params_argument(rg)
     rg.add_argument("--out", required=True, metavar="DIR", help="folder for the trial CSVs, figures, summary")
-    rg.add_argument("--trials", type=int, default=10, metavar="N", help="number of free-decay trials")
-    rg.add_argument("--seed", type=seed_argument, default=0, metavar="S", help="random seed, >= 0")
+    rg.add_argument(
+        "--trials",
+        type=int,
+        default=10,
+        metavar="N",
+        help="number of free-decay trials (default: %(default)s)",
+    )
+    rg.add_argument(
+        "--seed", type=seed_argument, default=0, metavar="S", help="random seed, >= 0 (default: %(default)s)"
+    )
     rg.add_argument("--json", action="store_true", help="print the round-trip summary as JSON")
     add_figure_format_argument(rg)
     rg.set_defaults(func=run_rig_command)

@@ -33,6 +33,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="aquawalk",
         description="Dynamic walking of legged robots under water (underwater ZMP, MPC, MuJoCo twin).",
     )
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"aquawalk {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(f"{__package__}.{name}").register(sub)

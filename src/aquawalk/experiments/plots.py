@@ -17,6 +17,10 @@ from ..hydro import UnderwaterPendulum
 from ..params import Params
 from ..robot import ACTUATOR_NAMES
 from .runner import RunLog
+from .smoothing import smoothed
+
+#: the true vertical flow of Figs 22/24 is drawn averaged over this window, s
+TRUE_Z_AVERAGE_S = 0.1
 
 #: the paper's Uzmp_aux of the two pushes (Fig 25), m
 PAPER_UZMP_AUX_M: tuple[float, ...] = (-0.05, -0.1)
@@ -91,12 +95,19 @@ def plot_fluid_velocity(log: RunLog, title: str) -> Figure:
     fig = new_figure(11, 6)
     axes = fig.subplots(2, 1, sharex=True)
     t = log["t"]
-    true_rel = {"x": log["current_x"] - log["xd"], "z": log["current_z"] - log["zd"]}
+    # the trunk's vertical velocity carries the contact solver's chatter (millimetres a second at
+    # 250 Hz): the truth along z is drawn averaged over TRUE_Z_AVERAGE_S, and said so
+    window = max(1, round(TRUE_Z_AVERAGE_S / float(np.median(np.diff(t))))) if t.size > 1 else 1
+    true_rel = {"x": log["current_x"] - log["xd"], "z": smoothed(log["current_z"] - log["zd"], window)}
+    true_label = {
+        "x": "true, relative to the trunk",
+        "z": f"true, relative to the trunk ({TRUE_Z_AVERAGE_S:g} s average)",
+    }
     for ax, axis in zip(axes, ("x", "z"), strict=True):
         if axis == "x":
             ax.plot(t, log["current_x"], color="C2", lw=1.2, label="current (world frame)")
+        ax.plot(t, true_rel[axis], color="k", lw=0.8, alpha=0.55, label=true_label[axis])
         ax.plot(t, log[f"sensed_fluid_{axis}"], color="C0", lw=0.8, label="sensed, relative to the trunk")
-        ax.plot(t, true_rel[axis], color="k", lw=0.8, alpha=0.55, label="true, relative to the trunk")
         ax.set_ylabel(f"fluid velocity v_{axis} (m/s)")
         ax.grid(True, alpha=0.3)
         legend_outside(ax)
@@ -135,7 +146,7 @@ def plot_uzmp_aux(
             label="paper, Fig 25 (−0.05 m, −0.1 m)" if k == 0 else "_nolegend_",
         )
         ax.annotate(
-            f"paper {value:g} m",
+            f"paper {value:g} m".replace("-", "−"),
             (t0 + hold_s, value),
             xytext=(4, 0),
             textcoords="offset points",

@@ -24,24 +24,65 @@ from .runner import LOG_COLUMNS, RunLog
 
 #: the log columns the replay needs: trunk position and joint positions (qpos order)
 REPLAY_COLUMNS: tuple[str, ...] = ("t", "x", "z", "Q1", "L1", "Q2", "L2")
+#: columns of the overlay drawn on each frame: time, flow velocity along x (world), step count
+OVERLAY_COLUMNS: tuple[str, ...] = ("current_x", "step")
+
+#: frame size, pixels
+WIDTH, HEIGHT = 960, 540
+#: vertical field of view of the camera, degrees (MuJoCo's default)
+FOVY_DEG = 45.0
+#: height the camera frames, m: the robot (about 0.9 m) with a margin
+FRAMED_HEIGHT_M = 1.4
 
 
 class VideoError(AquawalkError):
     """Rendering is not available here (no OpenGL back-end, no ffmpeg)."""
 
 
+#: a foot off the floor for less than this is a bounce at touch-down, not a step, s
+MIN_SWING_S = 0.2
+
+
+def step_count(log: RunLog) -> np.ndarray[Any, np.dtype[np.float64]]:
+    """Swings begun up to each row: lift-offs of either foot (``foot_k_stance`` from 1 to 0) after
+    which the foot stays off the floor for at least :data:`MIN_SWING_S`."""
+    t = log["t"]
+    n = np.zeros(t.size)
+    for k in (1, 2):
+        stance = np.nan_to_num(log[f"foot_{k}_stance"]) > 0.5
+        lifts = np.flatnonzero(stance[:-1] & ~stance[1:]) + 1
+        lands = np.flatnonzero(~stance[:-1] & stance[1:]) + 1
+        for i in lifts:
+            later = lands[lands > i]
+            if later.size == 0 or t[later[0]] - t[i] >= MIN_SWING_S:
+                n[i:] += 1
+    return n
+
+
+def framing(x: np.ndarray[Any, Any]) -> tuple[float, float]:
+    """Centre (m) and camera distance (m) of a fixed side view that holds every trunk position of
+    ``x`` with the whole robot, at :data:`FOVY_DEG` and the frame's aspect ratio."""
+    lo, hi = float(np.nanmin(x)), float(np.nanmax(x))
+    width = (hi - lo) + 1.0  # the robot's length, the legs' reach and a margin
+    half = np.tan(np.radians(FOVY_DEG / 2))
+    distance = max(FRAMED_HEIGHT_M / 2 / half, width / 2 / (half * WIDTH / HEIGHT))
+    return 0.5 * (lo + hi), float(distance)
+
+
 def render_video(params: Params, log: RunLog, path: str | Path, *, fps: int = 30, speed: float = 1.0) -> Path:
     """Replay ``log`` (trunk and joint positions) in the twin and write an MP4 at ``fps``.
 
-    ``speed`` > 1 plays faster than real time. Rendered offscreen in a child process with
-    ``MUJOCO_GL`` (default ``egl``); raises :class:`VideoError` with the reason when it cannot.
+    A fixed side camera frames the whole run; the overlay gives the time, the current's velocity and
+    the swings begun. ``speed`` > 1 plays faster than real time. Rendered offscreen in a child
+    process with ``MUJOCO_GL`` (default ``egl``); raises :class:`VideoError` with the reason when it cannot.
     """
     out = Path(path)
     with tempfile.TemporaryDirectory(prefix="aquawalk-video-") as tmp:
         params_file = Path(tmp) / "params.toml"
         params_file.write_text(params.to_toml(), encoding="utf-8")
         replay = Path(tmp) / "replay.npy"
-        np.save(replay, np.column_stack([log[c] for c in REPLAY_COLUMNS]))
+        overlay = np.column_stack([log["current_x"], step_count(log)])
+        np.save(replay, np.column_stack([*(log[c] for c in REPLAY_COLUMNS), overlay]))
         env = dict(os.environ)
         env.setdefault("MUJOCO_GL", "egl")
         cmd = [sys.executable, "-m", __name__, str(params_file), str(replay), str(out), str(fps), str(speed)]
@@ -56,6 +97,20 @@ def render_video(params: Params, log: RunLog, path: str | Path, *, fps: int = 30
     return out
 
 
+def _overlay(frame: np.ndarray[Any, Any], lines: list[str]) -> np.ndarray[Any, Any]:
+    from PIL import Image, ImageDraw, ImageFont
+
+    img = Image.fromarray(frame)
+    draw = ImageDraw.Draw(img, "RGBA")
+    font = ImageFont.load_default(size=22)
+    pad, step = 10, 28
+    width = max(int(draw.textlength(line, font=font)) for line in lines) + 2 * pad
+    draw.rectangle((0, 0, width, pad + step * len(lines)), fill=(0, 0, 0, 150))
+    for i, line in enumerate(lines):
+        draw.text((pad, pad // 2 + step * i), line, font=font, fill=(255, 255, 255, 255))
+    return np.asarray(img)
+
+
 def _render(params: Params, q: np.ndarray[Any, Any], path: Path, fps: int, speed: float) -> Path:
     import imageio.v2 as imageio
     import mujoco
@@ -63,32 +118,47 @@ def _render(params: Params, q: np.ndarray[Any, Any], path: Path, fps: int, speed
     from ..sim.model import compile_model
 
     model = compile_model(params)
-    model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), 720)
-    model.vis.global_.offheight = max(int(model.vis.global_.offheight), 480)
+    model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), WIDTH)
+    model.vis.global_.offheight = max(int(model.vis.global_.offheight), HEIGHT)
     data = mujoco.MjData(model)
-    renderer = mujoco.Renderer(model, 480, 720)
+    renderer = mujoco.Renderer(model, HEIGHT, WIDTH)
+    n_q = len(REPLAY_COLUMNS)
+    t = q[:, 0]
+    centre, distance = framing(q[:, 1])
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    cam.distance, cam.elevation, cam.azimuth = 1.9, -8.0, 90.0
-    t = q[:, 0]
+    cam.distance, cam.elevation, cam.azimuth = distance, -6.0, 90.0
+    cam.lookat[:] = (centre, 0.0, 0.5)
     frames = np.arange(t[0], t[-1], speed / fps)
-    tmp = path.with_suffix(".tmp.mp4")
     try:
-        writer: Any = imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8)
+        writer: Any = imageio.get_writer(
+            path.with_suffix(".tmp.mp4"), fps=fps, codec="libx264", quality=7, macro_block_size=8
+        )
         with writer:
             for tf in frames:
                 k = min(int(np.searchsorted(t, tf)), t.size - 1)
-                data.qpos[:] = q[k, 1:]
+                data.qpos[:] = q[k, 1:n_q]
                 mujoco.mj_forward(model, data)
-                cam.lookat[:] = (data.qpos[0], 0.0, 0.45)
                 renderer.update_scene(data, camera=cam)
-                writer.append_data(renderer.render())
+                scene = renderer.scene
+                for i in range(scene.ngeom):  # the slider-crank rods MuJoCo draws for the hip actuators
+                    g = scene.geoms[i]
+                    if g.objtype == mujoco.mjtObj.mjOBJ_ACTUATOR:
+                        g.rgba[3] = 0.0
+                        g.size[:] = 0.0
+                v, steps = q[k, n_q], int(q[k, n_q + 1])
+                text = [
+                    f"t = {t[k]:5.2f} s" + (f"  (x{speed:g})" if speed != 1 else ""),
+                    f"current v_x = {v:+.3f} m/s",
+                    f"steps: {steps}",
+                ]
+                writer.append_data(_overlay(renderer.render(), text))
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        path.with_suffix(".tmp.mp4").unlink(missing_ok=True)
         raise
     finally:
         renderer.close()
-    tmp.replace(path)
+    path.with_suffix(".tmp.mp4").replace(path)
     return path
 
 
@@ -96,8 +166,8 @@ def main(argv: list[str]) -> int:
     """``python -m aquawalk.experiments.video PARAMS.toml REPLAY.npy OUT.mp4 FPS SPEED``."""
     params_file, replay, out, fps, speed = argv
     q = np.load(replay)
-    if q.ndim != 2 or q.shape[1] != len(REPLAY_COLUMNS):
-        print(f"{replay}: expected columns {', '.join(REPLAY_COLUMNS)}", file=sys.stderr)
+    if q.ndim != 2 or q.shape[1] != len(REPLAY_COLUMNS) + len(OVERLAY_COLUMNS):
+        print(f"{replay}: expected columns {', '.join(REPLAY_COLUMNS + OVERLAY_COLUMNS)}", file=sys.stderr)
         return 2
     _render(load_params(params_file), q, Path(out), int(fps), float(speed))
     return 0

@@ -240,7 +240,7 @@ class Report:
                 look_html = f"<span class='look'><b>What to look for:</b> {e(look)}</span>" if look else ""
                 parts.append(
                     f"<figure id='figure-{n_fig}'><a href='{e(path)}'>"
-                    f"<img src='{e(path)}' alt='{e(caption)}' loading='lazy'></a>"
+                    f"<img src='{e(path)}' alt='{e(caption)}'></a>"
                     f"<figcaption><b>Figure {n_fig}.</b> {e(caption)}{look_html}</figcaption></figure>"
                 )
             for path, caption in s.videos:

@@ -18,7 +18,8 @@ Names (see :mod:`aquawalk.robot` for frames and signs):
   ``{Q1,Q2,L1,L2}_pos``, ``{...}_vel``, ``{...}_force`` (actuator force, N), then the touch
   sensors ``leg1_heel_touch``, ``leg1_toe_touch``, ``leg2_heel_touch``, ``leg2_toe_touch`` (N).
 
-Hydrodynamic mass and buoyancy (DESIGN.md; never a force from the last acceleration):
+Hydrodynamic mass and buoyancy (in the model, never a force from the last acceleration: that is
+unstable when m' is close to m, see docs/simulation.md):
 
 - trunk and boom: dry mass in the body, ``gravcomp = 1 - lambda``; their added mass in the
   ``armature`` of the slides (x: ``body.added_mass + boom.added_mass``; z: the trunk's scaled by
@@ -252,9 +253,22 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
     return "\n".join(lines) + "\n"
 
 
+#: the stretch of floor the scene's camera frames, m (the paper's walk: 54 s at about 0.02 m/s)
+WALK_FRAMED_M = 1.0
+#: distance of the scene's side camera from the plane of motion, m
+CAMERA_DISTANCE_M = 2.4
+#: depth and half length of the water volume drawn in the scene (visual only), m
+WATER_DEPTH_M = 1.5
+WATER_HALF_LENGTH_M = 3.0
+
+
 def scene_xml(params: Params, robot_file: str = "robot.xml") -> str:
-    """The scene file (``scene.xml``): includes the robot; floor with ``body.friction``, light."""
+    """The scene file (``scene.xml``): includes the robot; floor with ``body.friction``, light, the
+    water as a translucent visual-only volume, a side camera ``side`` that frames the walk and the
+    keyframe ``standing`` (the pose :meth:`~aquawalk.sim.simulator.Simulator.reset` starts from)."""
     mu = params.body.friction
+    lo = standing_leg_length(params)
+    cx = WALK_FRAMED_M / 2
     return f"""<mujoco model="aquawalk_scene">
   <include file="{robot_file}"/>
   <statistic center="0 0 0.45" extent="1.2"/>
@@ -269,10 +283,21 @@ def scene_xml(params: Params, robot_file: str = "robot.xml") -> str:
     <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.1"/>
   </asset>
   <worldbody>
-    <light pos="0 0 3" dir="0 0 -1" directional="true"/>
+    <light pos="0 0 3" dir="0 0 -1" directional="true" castshadow="false"/>
     <geom name="floor" type="plane" size="0 0 0.05" material="groundplane" contype="1" conaffinity="1"
       condim="3" friction="{_f(mu)} 0.005 0.0001"/>
+    <!-- the water, to see: visual only (no contact, no mass); buoyancy, added mass and damping
+         are in the robot's model, not in this volume -->
+    <geom name="water" type="box" pos="{_v(cx, 0.0, WATER_DEPTH_M / 2)}"
+      size="{_v(WATER_HALF_LENGTH_M, 0.6, WATER_DEPTH_M / 2)}" rgba="0.2 0.5 0.85 0.12"
+      contype="0" conaffinity="0" density="0" group="1"/>
+    <!-- a fixed side view that frames the walk (about 1 m along +x) -->
+    <camera name="side" mode="fixed" pos="{_v(cx, -CAMERA_DISTANCE_M, 0.55)}" xyaxes="1 0 0 0 0 1"/>
   </worldbody>
+  <keyframe>
+    <!-- standing: feet flat under the hips, trunk at body.com_height (qpos: x z Q1 L1 Q2 L2) -->
+    <key name="standing" qpos="0 {_f(params.body.com_height)} 0 {_f(lo)} 0 {_f(lo)}"/>
+  </keyframe>
 </mujoco>
 """
 

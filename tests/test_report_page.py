@@ -1,0 +1,129 @@
+"""The demo's report page, rendered in headless Chromium: every image and video loads, nothing
+overflows at 800 px, and the page has its summary, contents, provenance and files."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from aquawalk.cli.main import main
+
+#: appended to a copy of the page: waits for every image and video, then writes what it found
+_CHECK_SCRIPT = """
+<script>
+window.addEventListener("load", async () => {
+  const media = [...document.querySelectorAll("video")].map(v => new Promise(done => {
+    if (v.readyState >= 1) return done();
+    v.addEventListener("loadedmetadata", done); v.addEventListener("error", done);
+  }));
+  await Promise.all(media);
+  const width = document.documentElement.clientWidth;
+  const r = {
+    width: width,
+    scrollWidth: document.documentElement.scrollWidth,
+    images: [...document.images].map(i => [i.getAttribute("src"), i.complete && i.naturalWidth > 0]),
+    videos: [...document.querySelectorAll("video")]
+      .map(v => [v.getAttribute("src"), v.readyState >= 1 && !v.error]),
+    wide: [...document.body.querySelectorAll("*")]
+      .filter(e => e.getBoundingClientRect().right > width + 0.5)
+      .map(e => e.tagName + (e.id ? "#" + e.id : "")),
+    scrolled: [...document.querySelectorAll(".table-wrap")]
+      .filter(e => e.scrollWidth > e.clientWidth + 0.5)
+      .map(e => e.textContent.slice(0, 60)),
+  };
+  const pre = document.createElement("pre");
+  pre.id = "aquawalk-check";
+  pre.textContent = JSON.stringify(r);
+  document.body.appendChild(pre);
+});
+</script>
+"""
+
+
+def _chromium() -> str | None:
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("demo")
+    assert main(["demo", "--out", str(out)]) == 0
+    return out
+
+
+def _render(page: Path, width: int) -> dict[str, object]:
+    browser = _chromium()
+    if browser is None:
+        pytest.skip("no Chromium here (make setup-browser installs Debian's chromium where apt and root are)")
+    probe = page.with_name(f".check-{width}.html")
+    probe.write_text(page.read_text(encoding="utf-8").replace("</body>", _CHECK_SCRIPT + "</body>"))
+    cmd = [
+        browser,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--hide-scrollbars",
+        "--allow-file-access-from-files",
+        "--autoplay-policy=no-user-gesture-required",
+        f"--window-size={width},1000",
+        "--virtual-time-budget=20000",
+        "--dump-dom",
+        probe.as_uri(),
+    ]
+    env = dict(os.environ, HOME=str(page.parent))
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=180, env=env, check=False)
+    probe.unlink()
+    m = re.search(r'<pre id="aquawalk-check">(.*?)</pre>', proc.stdout, re.S)
+    assert m, f"the check did not run: {proc.stderr[-2000:]}"
+    import html
+
+    result: dict[str, object] = json.loads(html.unescape(m.group(1)))
+    return result
+
+
+def test_demo_summary_and_page(demo: Path) -> None:
+    page = (demo / "index.html").read_text(encoding="utf-8")
+    summary = json.loads((demo / "summary.json").read_text())
+    assert summary["analysis"]["slip_velocity_limit_mps"] == pytest.approx(0.3408, abs=1e-4)
+    assert "<meta name='viewport'" in page
+    # the summary table comes before the contents, the contents before the first section
+    assert page.index("id='summary'") < page.index("id='contents'") < page.index("<section")
+    # every section is in the contents, and every link of the contents has its anchor
+    for anchor in re.findall(r"<li><a href='#([^']+)'>", page):
+        assert f"id='{anchor}'" in page
+    # provenance: version, digest, seed; the files are linked
+    assert summary["provenance"]["aquawalk_version"] in page
+    assert summary["provenance"]["params_digest"] in page
+    for rel in ("summary.json", "walk/log.csv", "recover/log.csv", "model/scene.xml"):
+        assert f"href='{rel}'" in page
+        assert (demo / rel).is_file()
+    # walk and recover figures under the names aquawalk walk / recover use
+    for rel in ("walk/fig20_com_uzmp_feet.png", "recover/fig25_uzmp_aux.png"):
+        assert f"src='{rel}'" in page
+
+
+@pytest.mark.parametrize("width", [800, 1600])
+def test_page_in_chromium(demo: Path, width: int) -> None:
+    r = _render(demo / "index.html", width)
+    images = r["images"]
+    assert isinstance(images, list) and len(images) >= 12
+    assert [src for src, ok in images if not ok] == []
+    assert r["scrollWidth"] == r["width"] == width
+    assert r["wide"] == []
+    assert r["scrolled"] == []
+    videos = r["videos"]
+    assert isinstance(videos, list)
+    assert [src for src, ok in videos if not ok] == []
+    if not list((demo / "recover").glob("*.mp4")):
+        pytest.skip("no video rendered here (no OpenGL back-end): images and layout were checked")
+    assert len(videos) >= 2
