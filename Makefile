@@ -24,8 +24,8 @@ setup-browser:
 	else echo "setup-browser: no apt-get or not root; the report page test skips without chromium"; fi
 
 lint: setup
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/ruff format --check src tests benchmarks examples
 
 typecheck: setup
 	$(BIN)/mypy

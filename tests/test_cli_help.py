@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import subprocess
 import sys
 
@@ -54,3 +55,34 @@ def test_python_dash_m() -> None:
     )
     assert out.returncode == 0
     assert out.stdout.strip() == f"aquawalk {aquawalk.__version__}"
+
+
+def test_walk_prints_a_short_summary_with_units(tmp_path: object, capsys: pytest.CaptureFixture[str]) -> None:
+    from aquawalk.cli.main import main
+
+    assert main(["walk", "--duration", "2", "--out", str(tmp_path)]) == 0
+    out, err = capsys.readouterr()
+    assert err == ""  # no progress bar when stderr is not a terminal
+    lines = out.strip().splitlines()
+    assert len(lines) <= 8
+    assert "did not fall" in lines[0] and "s simulated" in lines[0]
+    assert "m/s" in out and "mm" in out and "rad" in out
+    assert "None" not in out
+    assert re.search(r"\d\.\d{6,}", out) is None  # no 53.99999999996485
+
+
+def test_progress_bar_draws_only_on_a_terminal(monkeypatch: pytest.MonkeyPatch) -> None:
+    import io
+
+    from aquawalk.cli import progress
+
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    for stream, drawn in ((io.StringIO(), False), (Tty(), True)):
+        monkeypatch.setattr(sys, "stderr", stream)
+        with progress.simulated_time_bar(2.0, "walk") as update:
+            update(1.0)
+            update(2.0)
+        assert ("aquawalk walk" in stream.getvalue()) is drawn

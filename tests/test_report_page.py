@@ -12,7 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from aquawalk.cli.main import main
+from aquawalk.cli.demo import run_demo
+from aquawalk.experiments.recover import run_recover, with_default_pushes
+from aquawalk.experiments.video import VideoError, render_video
+from aquawalk.params import Params
 
 #: appended to a copy of the page: waits for every image and video, then writes what it found
 _CHECK_SCRIPT = """
@@ -56,8 +59,18 @@ def _chromium() -> str | None:
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The demo's page (``aquawalk demo --no-video``: its full videos take minutes on two cores to
+    render), with a section holding two short clips of the same kind."""
     out = tmp_path_factory.mktemp("demo")
-    assert main(["demo", "--out", str(out)]) == 0
+    ctx = run_demo(out, Params(), video=False)
+    s = ctx.report.section("Clips", intro="Short clips rendered like the demo's videos.")
+    res = run_recover(Params(), duration_s=1.0)
+    for name in ("clip_a.mp4", "clip_b.mp4"):
+        try:
+            s.video(render_video(with_default_pushes(Params()), res.run.log, out / name, fps=5), name)
+        except VideoError:  # no OpenGL back-end here: the page is checked without videos
+            break
+    ctx.report.write()
     return out
 
 
@@ -124,6 +137,6 @@ def test_page_in_chromium(demo: Path, width: int) -> None:
     videos = r["videos"]
     assert isinstance(videos, list)
     assert [src for src, ok in videos if not ok] == []
-    if not list((demo / "recover").glob("*.mp4")):
+    if not list(demo.glob("*.mp4")):
         pytest.skip("no video rendered here (no OpenGL back-end): images and layout were checked")
     assert len(videos) >= 2

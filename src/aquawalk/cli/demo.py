@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import argparse
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..analysis import PAPER_VALUES, analyze, plot_analysis
+from ..params import Params
 from ..planning.pipeline import plan_reaction, plan_walk
 from ..planning.plot import plot_plan
 from ..report import Report
@@ -346,21 +348,30 @@ REPORT_INTRO = (
 )
 
 
-def run(args: argparse.Namespace) -> int:
+def run_demo(
+    out: Path,
+    params: Params,
+    *,
+    params_file: str | None = None,
+    video: bool = True,
+    figure_format: str = "png",
+    steps: Sequence[tuple[str, Callable[[DemoContext], None]]] | None = None,
+) -> DemoContext:
+    """Run the demo's ``steps`` (default :data:`DEMO_STEPS`) into ``out``; the report and
+    ``summary.json`` are rewritten after each step. Returns the context (its report included)."""
     from ..provenance import provenance
 
-    out = ensure_out_dir(args.out)
-    params = params_from_args(args)
     report = Report(
-        out, "aquawalk: dynamic walking under water", figure_format=args.figure_format, intro=REPORT_INTRO
+        out, "aquawalk: dynamic walking under water", figure_format=figure_format, intro=REPORT_INTRO
     )
-    prov = provenance(params, getattr(args, "params", None), seed=0)
+    prov = provenance(params, params_file, seed=0)
     report.provenance.update(prov)
     report.add_file(out / "summary.json", "every number of this page, as JSON")
-    ctx = DemoContext(out, params, report, {"provenance": prov}, video=not args.no_video)
+    ctx = DemoContext(out, params, report, {"provenance": prov}, video=video)
     timings: dict[str, float] = {}
-    with progress_bar(len(DEMO_STEPS), "demo", unit="stage") as bar:
-        for name, step in DEMO_STEPS:
+    todo = DEMO_STEPS if steps is None else steps
+    with progress_bar(len(todo), "demo", unit="stage") as bar:
+        for name, step in todo:
             bar.set_postfix_str(name)
             t0 = time.perf_counter()
             step(ctx)
@@ -370,5 +381,19 @@ def run(args: argparse.Namespace) -> int:
             report.stage_times = dict(timings)
             report.write()
             write_json(out / "summary.json", ctx.summary)
-    print(f"report: {out / 'index.html'} ({sum(timings.values()):.0f} s)")
+    return ctx
+
+
+def run(args: argparse.Namespace) -> int:
+    out = ensure_out_dir(args.out)
+    params = params_from_args(args)
+    ctx = run_demo(
+        out,
+        params,
+        params_file=getattr(args, "params", None),
+        video=not args.no_video,
+        figure_format=args.figure_format,
+    )
+    total = sum(ctx.report.stage_times.values())
+    print(f"report: {out / 'index.html'} ({total:.0f} s)")
     return 0

@@ -24,7 +24,7 @@ PAPER_RECOVERY_S = (4.0, 7.0)
 PAPER_PEAKS_MPS = (-0.15, -0.2)
 PAPER_UZMP_AUX_M = (-0.05, -0.1)
 #: the walking video plays this many times faster than real time
-WALK_VIDEO_SPEED = 4.0
+WALK_VIDEO_SPEED = 6.0
 
 
 def walk_step(ctx: DemoContext) -> None:
@@ -104,7 +104,7 @@ def walk_step(ctx: DemoContext) -> None:
     s.link(out / "log.mcap", "the same log as MCAP, with the robot in 3D: open it in Foxglove")
     if ctx.video:
         try:
-            video = render_video(ctx.params, log, out / "walk.mp4", speed=WALK_VIDEO_SPEED)
+            video = render_video(ctx.params, log, out / "walk.mp4", fps=20, speed=WALK_VIDEO_SPEED)
             s.video(
                 video,
                 f"The walk at {WALK_VIDEO_SPEED:g} times real time, rendered offscreen by MuJoCo from the "

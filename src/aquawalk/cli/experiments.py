@@ -148,7 +148,7 @@ def _mm(x: float) -> str:
 
 def _fell_line(command: str, summary: dict[str, Any]) -> str:
     wall = summary.get("wall_time_s")
-    speed = f", {summary['real_time_factor']:.0f}x real time" if summary.get("real_time_factor") else ""
+    speed = f", {summary['real_time_factor']:.1f}x real time" if summary.get("real_time_factor") else ""
     state = (
         f"FELL ({summary['fall_reason']}: {summary.get('fall_message') or 'see summary.json'})"
         if summary["fell"]
