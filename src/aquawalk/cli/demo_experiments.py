@@ -93,8 +93,9 @@ def walk_step(ctx: DemoContext) -> None:
             "The flow sensed by the Fig 11 sensor, relative to the trunk, along x and z, beside the true "
             "relative flow (content of Fig 22; the y channel is left out: the planar twin has no flow across "
             "its plane, so the sensor reads only noise there).",
-            "in still water the sensed x velocity mirrors the robot's own walking speed (about -0.02 m/s "
-            "while stepping); z shows the trunk's bob at each step.",
+            "in still water the sensed x velocity mirrors the robot's own motion (the trunk moving at "
+            "about 0.02 m/s reads as water flowing back at that speed); along z the flow stays within a "
+            "few mm/s, and the sensed trace follows the averaged truth.",
         ),
     }
     for name, fig in figs.items():
@@ -299,10 +300,10 @@ def ablation_step(ctx: DemoContext) -> None:
             "planner model",
             "reaction",
             "fell",
-            "Uzmp RMS error (m)",
-            "max Uzmp error (m)",
-            "Uzmp in support",
-            "max slip (m)",
+            "Uzmp RMS error (mm)",
+            "max Uzmp error (mm)",
+            "Uzmp in support (%)",
+            "max slip (mm)",
             "recovered at (s)",
         ],
         [
@@ -311,11 +312,11 @@ def ablation_step(ctx: DemoContext) -> None:
                 r.planner_model,
                 r.reaction,
                 r.fell,
-                r.uzmp_rms_error_m,
-                r.max_uzmp_error_m,
-                r.uzmp_inside_support_fraction,
-                r.max_foot_slip_m,
-                ", ".join("never" if x is None else f"{x:.2f}" for x in r.recovery_times_s) or "-",
+                1000 * r.uzmp_rms_error_m,
+                1000 * r.max_uzmp_error_m,
+                100 * r.uzmp_inside_support_fraction,
+                1000 * r.max_foot_slip_m,
+                ", ".join("never" if x is None else f"{x:.2f}" for x in r.recovery_times_s) or "—",
             ]
             for r in rows
         ],

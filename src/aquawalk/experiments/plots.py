@@ -79,7 +79,8 @@ def plot_actuators(log: RunLog, title: str) -> Figure:
         ax.plot(t, log[name], color="C1", lw=0.9, label="measured")
         ax.set_ylabel(_ACTUATOR_LABELS.get(name, name))
         ax.grid(True, alpha=0.3)
-    legend_outside(axes[0, 1])
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside upper right", ncols=2, fontsize=8)
     for ax in axes[1]:
         ax.set_xlabel("time t (s)")
     fig.suptitle(title)

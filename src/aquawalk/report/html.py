@@ -45,9 +45,9 @@ h2 { color: #2a6f97; margin-top: 2.2em; border-bottom: 1px solid #dde; }
 h2 a.anchor { color: #bbb; text-decoration: none; font-size: 0.8em; margin-left: 0.3em; }
 p, li { max-width: 75ch; }
 .table-wrap { max-width: 100%; overflow-x: auto; margin: 1em 0; }
-table { border-collapse: collapse; font-size: 0.92em; }
+table { border-collapse: collapse; font-size: 0.9em; }
 caption { caption-side: top; text-align: left; font-weight: 600; padding: 0.3em 0; }
-td, th { border: 1px solid #ccc; padding: 4px 8px; vertical-align: top; overflow-wrap: break-word; }
+td, th { border: 1px solid #ccc; padding: 4px 6px; vertical-align: top; overflow-wrap: break-word; }
 th { background: #eef4f8; text-align: left; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 figure { margin: 1.5em 0; }
