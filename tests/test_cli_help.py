@@ -10,7 +10,12 @@ import sys
 import pytest
 
 import aquawalk
-from aquawalk.cli.main import build_parser
+from aquawalk.cli.app import build_parser as _build
+from aquawalk.cli.main import COMMAND_MODULES
+
+
+def build_parser() -> argparse.ArgumentParser:
+    return _build(COMMAND_MODULES)
 
 
 def _parsers(

@@ -26,11 +26,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from ..files import atomic_path
 from ..params import Params
 from .runner import JOINTS, RunLog
 
@@ -172,8 +172,6 @@ def write_mcap(
     from ..sim.model import compile_model
 
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
     model = compile_model(params)
     data = mujoco.MjData(model)
     body_names = [
@@ -182,92 +180,86 @@ def write_mcap(
     qadr = [int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]) for j in JOINTS]
     q_cols = [log[j] for j in JOINTS]
     ctx = foxglove.Context()
-    try:
-        with foxglove.open_mcap(tmp, allow_overwrite=True, context=ctx) as writer:
-            tf = FrameTransformsChannel("/tf", context=ctx)
-            robot = SceneUpdateChannel("/robot", context=ctx)
-            joints = JointStatesChannel("/joint_states", context=ctx)
-            com = Point3InFrameChannel("/com", context=ctx)
-            uzmp = Point3InFrameChannel("/uzmp", context=ctx)
-            json_channels = {
-                topic: (
-                    foxglove.Channel(
-                        topic,
-                        schema=foxglove.Schema(
-                            name=f"aquawalk.{topic.strip('/').title().replace('_', '')}",
-                            encoding="jsonschema",
-                            data=json.dumps(_json_schema(fields)).encode(),
-                        ),
-                        message_encoding="json",
-                        context=ctx,
+    with atomic_path(target) as tmp, foxglove.open_mcap(tmp, allow_overwrite=True, context=ctx) as writer:
+        tf = FrameTransformsChannel("/tf", context=ctx)
+        robot = SceneUpdateChannel("/robot", context=ctx)
+        joints = JointStatesChannel("/joint_states", context=ctx)
+        com = Point3InFrameChannel("/com", context=ctx)
+        uzmp = Point3InFrameChannel("/uzmp", context=ctx)
+        json_channels = {
+            topic: (
+                foxglove.Channel(
+                    topic,
+                    schema=foxglove.Schema(
+                        name=f"aquawalk.{topic.strip('/').title().replace('_', '')}",
+                        encoding="jsonschema",
+                        data=json.dumps(_json_schema(fields)).encode(),
                     ),
-                    fields,
-                )
-                for topic, fields in JSON_CHANNELS.items()
-            }
-            json_cols = {
-                topic: {k: log[c] for k, (c, _) in fields.items()} for topic, fields in JSON_CHANNELS.items()
-            }
-            t_col, x_col, z_col, u_col = log["t"], log["x"], log["z"], log["uzmp_true"]
-            js_cols = [(n, log[n], log[f]) for n, f in JOINT_STATE_COLUMNS]
-            robot.log(_robot_entities(model, body_names), log_time=0)
-            for k in range(t_col.size):
-                t = float(t_col[k])
-                ns = round(t * 1e9)
-                stamp = _stamp(t)
-                for a, col in zip(qadr, q_cols, strict=True):
-                    data.qpos[a] = col[k]
-                mujoco.mj_kinematics(model, data)
-                transforms = []
-                for b, name in enumerate(body_names, start=1):
-                    p, q = data.xpos[b], data.xquat[b]
-                    transforms.append(
-                        FrameTransform(
-                            timestamp=stamp,
-                            parent_frame_id="world",
-                            child_frame_id=name,
-                            translation=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                            rotation=Quaternion(x=float(q[1]), y=float(q[2]), z=float(q[3]), w=float(q[0])),
-                        )
-                    )
-                tf.log(FrameTransforms(transforms=transforms), log_time=ns)
-                joints.log(
-                    JointStates(
+                    message_encoding="json",
+                    context=ctx,
+                ),
+                fields,
+            )
+            for topic, fields in JSON_CHANNELS.items()
+        }
+        json_cols = {
+            topic: {k: log[c] for k, (c, _) in fields.items()} for topic, fields in JSON_CHANNELS.items()
+        }
+        t_col, x_col, z_col, u_col = log["t"], log["x"], log["z"], log["uzmp_true"]
+        js_cols = [(n, log[n], log[f]) for n, f in JOINT_STATE_COLUMNS]
+        robot.log(_robot_entities(model, body_names), log_time=0)
+        for k in range(t_col.size):
+            t = float(t_col[k])
+            ns = round(t * 1e9)
+            stamp = _stamp(t)
+            for a, col in zip(qadr, q_cols, strict=True):
+                data.qpos[a] = col[k]
+            mujoco.mj_kinematics(model, data)
+            transforms = []
+            for b, name in enumerate(body_names, start=1):
+                p, q = data.xpos[b], data.xquat[b]
+                transforms.append(
+                    FrameTransform(
                         timestamp=stamp,
-                        joints=[
-                            JointState(name=n, position=float(p[k]), effort=float(f[k]))
-                            for n, p, f in js_cols
-                        ],
-                    ),
-                    log_time=ns,
+                        parent_frame_id="world",
+                        child_frame_id=name,
+                        translation=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
+                        rotation=Quaternion(x=float(q[1]), y=float(q[2]), z=float(q[3]), w=float(q[0])),
+                    )
                 )
-                com.log(
+            tf.log(FrameTransforms(transforms=transforms), log_time=ns)
+            joints.log(
+                JointStates(
+                    timestamp=stamp,
+                    joints=[
+                        JointState(name=n, position=float(p[k]), effort=float(f[k])) for n, p, f in js_cols
+                    ],
+                ),
+                log_time=ns,
+            )
+            com.log(
+                Point3InFrame(
+                    timestamp=stamp,
+                    frame_id="world",
+                    point=Point3(x=float(x_col[k]), y=0.0, z=float(z_col[k])),
+                ),
+                log_time=ns,
+            )
+            if math.isfinite(u_col[k]):
+                uzmp.log(
                     Point3InFrame(
-                        timestamp=stamp,
-                        frame_id="world",
-                        point=Point3(x=float(x_col[k]), y=0.0, z=float(z_col[k])),
+                        timestamp=stamp, frame_id="world", point=Point3(x=float(u_col[k]), y=0.0, z=0.0)
                     ),
                     log_time=ns,
                 )
-                if math.isfinite(u_col[k]):
-                    uzmp.log(
-                        Point3InFrame(
-                            timestamp=stamp, frame_id="world", point=Point3(x=float(u_col[k]), y=0.0, z=0.0)
-                        ),
-                        log_time=ns,
-                    )
-                for topic, (channel, _) in json_channels.items():
-                    msg: dict[str, float | None] = {"t": t}
-                    msg |= {name: _num(col[k]) for name, col in json_cols[topic].items()}
-                    channel.log(msg, log_time=ns)
-            if metadata:
-                writer.write_metadata(
-                    "aquawalk", {str(k): "" if v is None else str(v) for k, v in metadata.items()}
-                )
-        os.replace(tmp, target)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+            for topic, (channel, _) in json_channels.items():
+                msg: dict[str, float | None] = {"t": t}
+                msg |= {name: _num(col[k]) for name, col in json_cols[topic].items()}
+                channel.log(msg, log_time=ns)
+        if metadata:
+            writer.write_metadata(
+                "aquawalk", {str(k): "" if v is None else str(v) for k, v in metadata.items()}
+            )
     return target
 
 

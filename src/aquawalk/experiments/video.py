@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import AquawalkError
+from ..files import atomic_path
 from ..params import Params, load_params
 from .runner import LOG_COLUMNS, RunLog
 
@@ -131,34 +132,29 @@ def _render(params: Params, q: np.ndarray[Any, Any], path: Path, fps: int, speed
     cam.lookat[:] = (centre, 0.0, 0.5)
     frames = np.arange(t[0], t[-1], speed / fps)
     try:
-        writer: Any = imageio.get_writer(
-            path.with_suffix(".tmp.mp4"), fps=fps, codec="libx264", quality=7, macro_block_size=8
-        )
-        with writer:
-            for tf in frames:
-                k = min(int(np.searchsorted(t, tf)), t.size - 1)
-                data.qpos[:] = q[k, 1:n_q]
-                mujoco.mj_forward(model, data)
-                renderer.update_scene(data, camera=cam)
-                scene = renderer.scene
-                for i in range(scene.ngeom):  # the slider-crank rods MuJoCo draws for the hip actuators
-                    g = scene.geoms[i]
-                    if g.objtype == mujoco.mjtObj.mjOBJ_ACTUATOR:
-                        g.rgba[3] = 0.0
-                        g.size[:] = 0.0
-                v, steps = q[k, n_q], int(q[k, n_q + 1])
-                text = [
-                    f"t = {t[k]:5.2f} s" + (f"  (x{speed:g})" if speed != 1 else ""),
-                    f"current v_x = {v:+.3f} m/s",
-                    f"steps: {steps}",
-                ]
-                writer.append_data(_overlay(renderer.render(), text))
-    except BaseException:
-        path.with_suffix(".tmp.mp4").unlink(missing_ok=True)
-        raise
+        with atomic_path(path) as tmp:
+            writer: Any = imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8)
+            with writer:
+                for tf in frames:
+                    k = min(int(np.searchsorted(t, tf)), t.size - 1)
+                    data.qpos[:] = q[k, 1:n_q]
+                    mujoco.mj_forward(model, data)
+                    renderer.update_scene(data, camera=cam)
+                    scene = renderer.scene
+                    for i in range(scene.ngeom):  # the slider-crank rods MuJoCo draws for the hip actuators
+                        g = scene.geoms[i]
+                        if g.objtype == mujoco.mjtObj.mjOBJ_ACTUATOR:
+                            g.rgba[3] = 0.0
+                            g.size[:] = 0.0
+                    v, steps = q[k, n_q], int(q[k, n_q + 1])
+                    text = [
+                        f"t = {t[k]:5.2f} s" + (f"  (x{speed:g})" if speed != 1 else ""),
+                        f"current v_x = {v:+.3f} m/s",
+                        f"steps: {steps}",
+                    ]
+                    writer.append_data(_overlay(renderer.render(), text))
     finally:
         renderer.close()
-    path.with_suffix(".tmp.mp4").replace(path)
     return path
 
 
