@@ -316,7 +316,9 @@ def test_video_is_rendered_offscreen(tmp_path: Path) -> None:
         frames.append(frame)
     # 0.5 s at 10 frames per second: 5 written; the container's timestamps may yield one more
     assert 5 <= len(frames) <= 6
-    assert frames[0].shape == (540, 960, 3)
+    from aquawalk.experiments.video import HEIGHT, WIDTH
+
+    assert frames[0].shape == (HEIGHT, WIDTH, 3)
     assert frames[0].std() > 5.0  # a picture, not a blank frame
 
 

@@ -29,7 +29,7 @@ REPLAY_COLUMNS: tuple[str, ...] = ("t", "x", "z", "Q1", "L1", "Q2", "L2")
 OVERLAY_COLUMNS: tuple[str, ...] = ("current_x", "step")
 
 #: frame size, pixels
-WIDTH, HEIGHT = 960, 540
+WIDTH, HEIGHT = 960, 544  # multiples of 16, the encoder's macro block: no rescaling
 #: vertical field of view of the camera, degrees (MuJoCo's default)
 FOVY_DEG = 45.0
 #: height the camera frames, m: the robot (about 0.9 m) with a margin
