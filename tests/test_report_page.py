@@ -108,6 +108,14 @@ def test_demo_summary_and_page(demo: Path) -> None:
     page = (demo / "index.html").read_text(encoding="utf-8")
     summary = json.loads((demo / "summary.json").read_text())
     assert summary["analysis"]["slip_velocity_limit_mps"] == pytest.approx(0.3408, abs=1e-4)
+    assert "Balance strategies" in page
+    assert [r["strategy"] for r in summary["strategies"]] == [
+        "paper",
+        "flow-mpc",
+        "footstep-mpc",
+        "upstream",
+        "oracle",
+    ]
     assert "<meta name='viewport'" in page
     # the summary table comes before the contents, the contents before the first section
     assert page.index("id='summary'") < page.index("id='contents'") < page.index("<section")

@@ -31,6 +31,7 @@ from .common import (
 )
 from .demo_context import DemoContext
 from .demo_experiments import ablation_step, recover_step, walk_step
+from .demo_strategies import strategies_step
 from .outputs import keep_summary_on_signal, write_summary
 from .progress import progress_bar
 
@@ -329,6 +330,7 @@ DEMO_STEPS: list[tuple[str, Callable[[DemoContext], None]]] = [
     ("walk", walk_step),
     ("recover", recover_step),
     ("ablation", ablation_step),
+    ("strategies", strategies_step),
 ]
 
 
