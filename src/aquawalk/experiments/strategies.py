@@ -139,6 +139,10 @@ def cop_figure(results: dict[str, RecoverResult], window: tuple[float, float]) -
             log["support_true_upper"][m],
             "soles on the floor (heel to toe)",
         )
+        if not m.any():
+            res = results[name].run
+            why = f"fell ({res.fall_reason}) at {res.duration_s:.2f} s" if res.fell else "the run ended"
+            ax.text(0.5, 0.5, f"{why}, before this window", transform=ax.transAxes, ha="center")
         ax.plot(t[m], log["uzmp_true"][m], color="C4", lw=1, label="Uzmp (Eq 8, measured)")
         ax.plot(t[m], log["cop_x"][m], color="C3", lw=1, label="CoP (measured)")
         ax.plot(t[m], log["x"][m], color="k", lw=1, ls="--", label="CoM x (measured)")

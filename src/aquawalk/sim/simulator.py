@@ -81,8 +81,8 @@ class Simulator:
         self.current = CurrentField(params.current)
         self.fluid = FluidForces(params, self.model)
         self.sensor = FluidVelocitySensor(params, self.dt)
-        # its own generator (seeded from the run's seed), so the other sensors' noise is unchanged
-        self.upstream = UpstreamFlowSensor(params, self.current, np.random.default_rng([seed, 1]))
+        # its own generator (seeded from the run's seed, stream 2), so the other sensors' noise is unchanged
+        self.upstream = UpstreamFlowSensor(params, self.current, np.random.default_rng([seed, 2]))
         self.noise = NoiseBank(params, self.rng)
         self.copy_readings = copy_readings
         self.log_every = log_every
