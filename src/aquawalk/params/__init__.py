@@ -24,6 +24,7 @@ from .identification import IdentificationParams
 from .planner import FootstepParams, GaitParams, MpcParams, PreviewParams, ReactionParams
 from .robot import ActuatorParams, BoomParams, LegParams, RobotParams, SensorParams
 from .sensor import ExtraSensorParams, UpstreamSensorParams
+from .thrust import ThrustersParams, ThrustParams
 
 __all__ = [
     "ActuatorParams",
@@ -46,6 +47,8 @@ __all__ = [
     "Section",
     "SensorParams",
     "Spec",
+    "ThrustParams",
+    "ThrustersParams",
     "UpstreamSensorParams",
     "defaults_toml",
     "load_params",
@@ -71,6 +74,7 @@ class Params:
     control: ControlParams = dataclasses.field(default_factory=ControlParams)
     outcome: OutcomeParams = dataclasses.field(default_factory=OutcomeParams)
     identification: IdentificationParams = dataclasses.field(default_factory=IdentificationParams)
+    thrust: ThrustParams = dataclasses.field(default_factory=ThrustParams)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
