@@ -80,7 +80,15 @@ def test_non_finite_fluid_velocity_is_rejected(capsys: pytest.CaptureFixture[str
 
 
 def test_demo_writes_report(tmp_path: Path) -> None:
-    assert main(["demo", "--out", str(tmp_path), "--no-video"]) == 0
+    import os
+
+    old = os.umask(0o022)
+    try:
+        assert main(["demo", "--out", str(tmp_path), "--no-video"]) == 0
+    finally:
+        os.umask(old)
+    modes = {str(p.relative_to(tmp_path)): p.stat().st_mode & 0o777 for p in tmp_path.rglob("*")}
+    assert modes == {k: 0o755 if (tmp_path / k).is_dir() else 0o644 for k in modes}  # every output
     html = (tmp_path / "index.html").read_text()
     assert "Analysis" in html and "analysis.png" in html
     summary = json.loads((tmp_path / "summary.json").read_text())

@@ -36,6 +36,18 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {one_line(message)}\n")
 
 
+#: MuJoCo's warnings of this process (its text would go to stderr and MUJOCO_LOG.TXT otherwise);
+#: the simulator reads MuJoCo's warning counters and reports a bad state as a fall
+MUJOCO_WARNINGS: list[str] = []
+
+
+def _quiet_mujoco() -> None:
+    mujoco = sys.modules.get("mujoco")  # imported by the command modules that simulate
+    if mujoco is None or not hasattr(mujoco, "set_mju_user_warning"):
+        return
+    mujoco.set_mju_user_warning(lambda text: MUJOCO_WARNINGS.append(str(text)))
+
+
 def build_parser(command_modules: Sequence[str]) -> argparse.ArgumentParser:
     parser = OneLineParser(
         prog="aquawalk",
@@ -91,6 +103,7 @@ def _run(argv: Sequence[str] | None, command_modules: Sequence[str]) -> int:
             "(egl: libegl1, osmesa: libosmesa6)"
         )
         return 2
+    _quiet_mujoco()
     try:
         args = parser.parse_args(argv)
     except SystemExit as done:  # --help, or a one-line usage error (OneLineParser.error)
@@ -123,10 +136,10 @@ def _run(argv: Sequence[str] | None, command_modules: Sequence[str]) -> int:
         where = f"{err.filename}: " if err.filename else ""
         _err(f"{prefix}: error: {where}{one_line(err.strerror or str(err))}")
         return 2
-    except (RuntimeWarning, FloatingPointError) as err:
+    except (RuntimeWarning, FloatingPointError, OverflowError) as err:
         _err(
-            f"{prefix}: error: numerical failure ({one_line(str(err))}): an input is outside what the "
-            "model can compute; please report the input that caused it"
+            f"{prefix}: error: numerical failure ({one_line(str(err))}): an input is outside the range "
+            "the model can compute (check the magnitudes in the parameter file and the inputs)"
         )
-        return 1
+        return 2
     return code

@@ -12,7 +12,11 @@ What failing means on this robot (the boom holds the trunk's pitch, so it cannot
   (the limit of Eq 24 and the paper's Section 4);
 - ``"workspace"``: a leg was asked to reach outside its length or angle range;
 - ``"force"``: an actuator stayed at its force limit (``P_s A``) for ``[outcome] saturation_s``;
-- ``"simulation"``: the simulation diverged and had to stop.
+- ``"simulation"``: the simulation diverged and had to stop (MuJoCo reported a bad state);
+- ``"diverged"``: a value of the closed loop (state, reference, command) became NaN or infinite,
+  or a floating-point overflow, division by zero or invalid operation happened in it;
+- ``"no_contact"``: no foot carried more than ``robot.sensor.contact_threshold`` for
+  :data:`NO_CONTACT_S` (1 s): the robot left the floor, or the threshold is above every load.
 
 The run stops at the first failure. The log is preallocated, one row per controller period.
 """
@@ -46,6 +50,12 @@ JOINTS: tuple[str, ...] = ("x", "z", "Q1", "L1", "Q2", "L2")
 
 #: longest closed-loop run, s (its log is preallocated: a row every controller period)
 MAX_RUN_S = 24 * 3600.0
+
+#: log columns that are NaN by design where they are undefined (no foot on the floor)
+MAY_BE_UNDEFINED: frozenset[str] = frozenset({"cop_x", "support_true_lower", "support_true_upper"})
+#: a run in which no foot carries more than the contact threshold for this long has left the
+#: floor (or its threshold is above every load): fall_reason "no_contact", s
+NO_CONTACT_S = 1.0
 
 #: columns of the run log, in order (SI units; ``*_ref`` from the controller)
 TRUTH_COLUMNS: tuple[str, ...] = (
@@ -171,6 +181,10 @@ def run_closed_loop(
     n_rows = 0
     u = sim.holding_command()
     interrupted = False
+    finite = np.array([c not in MAY_BE_UNDEFINED for c in LOG_COLUMNS])
+    unloaded_since = math.nan
+    # a numerical error anywhere in the loop is a documented fall ("diverged"), never a warning
+    old_err = np.seterr(over="raise", divide="raise", invalid="raise")
     try:
         for tick in range(n_ticks):
             try:
@@ -181,12 +195,22 @@ def run_closed_loop(
             n_rows = tick + 1
             rec.fill(row, r)
             row[len(TRUTH_COLUMNS) :] = ctrl.reference
+            if not fell and not np.isfinite(row[finite]).all():
+                bad = [
+                    c
+                    for c, x in zip(LOG_COLUMNS, row, strict=True)
+                    if c not in MAY_BE_UNDEFINED and not math.isfinite(x)
+                ]
+                fell, reason = True, "diverged"
+                message = f"non-finite {', '.join(bad[:3])} at t = {row[0]:.4f} s"
             # outcome checks on the plant's state
             if not fell and row[col["z"]] < z_min:
                 fell, reason = True, "sank"
                 message = f"trunk at z = {row[col['z']]:.3f} m, below {z_min:.3f} m"
+            loaded = False
             for i in range(2):
                 if rec.foot_load(row, i) > thr:
+                    loaded = True
                     if math.isnan(anchor[i]):
                         anchor[i] = row[foot_x_cols[i]]
                     slip = abs(row[foot_x_cols[i]] - anchor[i])
@@ -196,6 +220,15 @@ def run_closed_loop(
                         message = f"foot {i + 1} slid {slip:.3f} m"
                 else:
                     anchor[i] = np.nan
+            unloaded_since = (
+                math.nan if loaded else (row[0] if math.isnan(unloaded_since) else unloaded_since)
+            )
+            if not fell and row[0] - unloaded_since >= NO_CONTACT_S:
+                fell, reason = True, "no_contact"
+                message = (
+                    f"no foot has carried more than robot.sensor.contact_threshold = {thr:g} N "
+                    f"for {NO_CONTACT_S:g} s"
+                )
             at_limit = np.abs(row[force_cols]) >= 0.999 * fmax
             t = row[col["t"]]
             sat_since = np.where(at_limit, np.where(np.isnan(sat_since), t, sat_since), np.nan)
@@ -217,6 +250,14 @@ def run_closed_loop(
                 break
     except KeyboardInterrupt:  # keep what was simulated: the caller writes it
         interrupted = True
+    except (FloatingPointError, RuntimeWarning) as err:
+        fell, reason, message = (
+            True,
+            "diverged",
+            f"numerical failure at t = {log[max(n_rows - 1, 0), 0]:.4f} s ({err})",
+        )
+    finally:
+        np.seterr(**old_err)
     wall = time.perf_counter() - t0
     data = log[:n_rows]
     if n_rows == 0:  # interrupted before the first period
