@@ -42,6 +42,7 @@ from .legs import LegKinematics
 from .pi import PiCompensator
 from .reference import GaitGrid
 from .strategies import make_strategy
+from .thrust import ThrustControl, make_thrust_control
 
 FloatArray = NDArray[np.float64]
 
@@ -114,6 +115,13 @@ class WalkingController:
             raise ParameterError(
                 "control.period_s", c.period_s, f"must be <= the planner's sample time ({self.plan_dt:g} s)"
             )
+        #: thrusters (``[thrust] enabled``): the planner becomes the thrust MPC (control/thrust.py)
+        self.thrust: ThrustControl | None = None
+        #: thrust commands (N per thruster) of the last step; None without thrusters
+        self.thrust_command: FloatArray | None = None
+        if params.thrust.enabled:
+            replan = c.period_s if c.mpc_every_period else self.plan_dt
+            self.planner, self.thrust = make_thrust_control(params, cfg.method, cfg.planner_model, replan)
         self.base_gait = gait
         margin = self.planner.window_length * self.plan_dt + 1.0
         self._margin = margin
@@ -194,6 +202,8 @@ class WalkingController:
         self._n_disturbances = 0
         self._v_trunk_lp[:] = 0.0
         self.reaction_steps_taken.clear()
+        if self.thrust is not None:
+            self.thrust.reset()
         self.strategy.reset()
 
     def step(self, r: Readings) -> FloatArray:
@@ -207,6 +217,8 @@ class WalkingController:
         vt += self._alpha_sensor * (r.imu_velocity - vt)
         v_world_x = float(r.fluid_velocity[0] + vt[0])
         ref[24] = v_world_x
+        if self.thrust is not None:
+            self.thrust.planner.fluid_velocity_mps = v_world_x  # the slip rows' current (thrust MPC)
         # 1-2. the strategy: reaction offset and steps, pattern generator at its own sample time
         offset = self.strategy.tick(t, v_world_x, r)
         tau = t - self._seg_t0
@@ -222,6 +234,10 @@ class WalkingController:
         ref[3] = (
             float(cp[0] * cx + cp[1] * cxd + cp[2] * cxdd) + self.planner.model.offset_m
         )  # planner.output
+        if self.thrust is not None:
+            self.thrust_command = self.thrust.step()
+            ext = self.inverse.fluid.external_trunk_force  # the thrust is an external force (Eq 15)
+            ext[0], ext[2] = self.thrust.force_xz
         ref[3] += self.strategy.fluid_share_m  # the planned Uzmp's fluid term (0 for the paper's model)
         ref[4] = self.ref_grid.uzmp_ref[k_ref] + offset
         ref[5] = offset
