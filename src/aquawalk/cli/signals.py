@@ -7,9 +7,10 @@ which keeps the log of an interrupted run, treats all three signals as it treats
 command then writes what was computed (its ``summary.json`` first, with ``"interrupted": true``)
 and ``main`` exits with 128 + the signal's number (130, 143, 129) and one line on stderr.
 
-The handler raises once, then only records further signals until :func:`rearm` is called (a
-command calls it when it has caught the first one and starts writing), so that a second signal
-cannot land a traceback in the middle of the code that reports the first. Inside
+The handler raises once, then records a second signal (raised by :func:`rearm`, which a
+command calls when it has caught the first one and starts writing, or by a third signal), so
+that a second signal cannot land in the middle of the code that saves what the first one
+stopped; once :func:`hold` is called (the process reports and exits) signals are only recorded. Inside
 :func:`deferred` (the writing of ``summary.json``, a log) a signal is recorded and raised when
 the block ends.
 """
@@ -49,6 +50,7 @@ class _State:
     def __init__(self) -> None:
         self.received: list[int] = []
         self.armed = True
+        self.held = False
         self.depth = 0
         self.pending: int | None = None
 
@@ -65,11 +67,15 @@ def signal_name(signum: int) -> str:
 
 def _handler(signum: int, _frame: FrameType | None) -> None:
     _state.received.append(signum)
-    if _state.depth > 0 or not _state.armed:
+    if _state.held or _state.depth > 0:
         if _state.pending is None:
             _state.pending = signum
         return
-    _state.armed = False
+    if not _state.armed and _state.pending is None:
+        _state.pending = signum  # the first one is being handled: record this one ...
+        return
+    _state.armed = False  # ... and stop at the next (a loop of runs that does not look at the first)
+    _state.pending = None
     raise Interrupted(signum)
 
 
@@ -114,6 +120,8 @@ def exit_code(default: int = 130) -> int:
 def rearm() -> None:
     """Let the next signal raise again (after the first one was caught and is being handled);
     one that arrived in the meantime raises now. Call it where stopping is safe."""
+    if _state.held:
+        return
     _state.armed = True
     if _state.depth == 0 and _state.pending is not None:
         signum = _state.pending
@@ -125,6 +133,7 @@ def rearm() -> None:
 def hold() -> None:
     """Record signals from now on, never raise (while the process reports and exits)."""
     _state.armed = False
+    _state.held = True
 
 
 class _Deferred:
