@@ -10,12 +10,14 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..analysis import PAPER_VALUES, analyze, plot_analysis
+from ..params import Params
 from ..planning.pipeline import plan_reaction, plan_walk
 from ..planning.plot import plot_plan
 from ..report import Report
@@ -308,7 +310,10 @@ def simulation_step(ctx: DemoContext) -> None:
             "from being read as drag (about 10 % high at the peaks, docs/simulation.md)."
         ),
         look_for="the sensed velocity (orange) follows the true relative one (green), reading a little high "
-        "at the peaks; without control the trunk is carried downstream by centimetres.",
+        "at the first peak; without feedback the trunk is carried downstream by "
+        f"{1000 * abs(float(log['x'][-1] - log['x'][0])):.0f} mm and sinks by "
+        f"{1000 * abs(float(log['z'][-1] - log['z'][0])):.0f} mm: this is what the controller has to "
+        "prevent.",
     )
     s.link(robot, "the robot (MJCF)")
     s.link(scene, "the scene: robot, floor, water, camera (open it in MuJoCo's viewer)")
@@ -349,24 +354,33 @@ REPORT_INTRO = (
 )
 
 
-def run(args: argparse.Namespace) -> int:
+def run_demo(
+    out: Path,
+    params: Params,
+    *,
+    params_file: str | None = None,
+    video: bool = True,
+    figure_format: str = "png",
+    steps: Sequence[tuple[str, Callable[[DemoContext], None]]] | None = None,
+) -> DemoContext:
+    """Run the demo's ``steps`` (default :data:`DEMO_STEPS`) into ``out``; the report and
+    ``summary.json`` are rewritten after each step. Returns the context (its report included)."""
     from ..provenance import provenance
 
-    out = ensure_out_dir(args.out)
-    params = params_from_args(args)
     report = Report(
-        out, "aquawalk: dynamic walking under water", figure_format=args.figure_format, intro=REPORT_INTRO
+        out, "aquawalk: dynamic walking under water", figure_format=figure_format, intro=REPORT_INTRO
     )
-    prov = provenance(params, getattr(args, "params", None), seed=0)
+    prov = provenance(params, params_file, seed=0)
     report.provenance.update(prov)
     report.add_file(out / "summary.json", "every number of this page, as JSON")
-    ctx = DemoContext(out, params, report, {"provenance": prov}, video=not args.no_video)
+    ctx = DemoContext(out, params, report, {"provenance": prov}, video=video)
     timings: dict[str, float] = {}
+    todo = DEMO_STEPS if steps is None else steps
     with (
         keep_summary_on_signal(out / "summary.json", ctx.summary),
-        progress_bar(len(DEMO_STEPS), "demo", unit="stage") as bar,
+        progress_bar(len(todo), "demo", unit="stage") as bar,
     ):
-        for name, step in DEMO_STEPS:
+        for name, step in todo:
             bar.set_postfix_str(name)
             t0 = time.perf_counter()
             step(ctx)
@@ -381,8 +395,24 @@ def run(args: argparse.Namespace) -> int:
                 report.write()
             if ctx.summary.get("interrupted"):
                 bar.close()
-                what = signals.signal_name(signals.received() or 2)
-                print(f"aquawalk demo: interrupted ({what}); what was finished is in {out}", file=sys.stderr)
-                return signals.exit_code()
-    print(f"report: {out / 'index.html'} ({sum(timings.values()):.0f} s)")
+                break
+    return ctx
+
+
+def run(args: argparse.Namespace) -> int:
+    out = ensure_out_dir(args.out)
+    params = params_from_args(args)
+    ctx = run_demo(
+        out,
+        params,
+        params_file=getattr(args, "params", None),
+        video=not args.no_video,
+        figure_format=args.figure_format,
+    )
+    if ctx.summary.get("interrupted"):
+        what = signals.signal_name(signals.received() or 2)
+        print(f"aquawalk demo: interrupted ({what}); what was finished is in {out}", file=sys.stderr)
+        return signals.exit_code()
+    total = sum(ctx.report.stage_times.values())
+    print(f"report: {out / 'index.html'} ({total:.0f} s)")
     return 0
