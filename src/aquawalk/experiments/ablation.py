@@ -19,7 +19,7 @@ from ..params import Params
 from ..planning.planner import PLANNER_MODELS
 from .metrics import uzmp_inside_support_fraction, uzmp_rms_error
 from .recover import max_uzmp_error, run_recover
-from .runner import RunResult
+from .runner import LoopRun
 from .walk import run_walk
 
 
@@ -49,7 +49,7 @@ def _row(
     experiment: str,
     model: str,
     reaction: bool,
-    run: RunResult,
+    run: LoopRun,
     recovery_times_s: tuple[float | None, ...] = (),
     distance_m: float | None = None,
 ) -> AblationRow:

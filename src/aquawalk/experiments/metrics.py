@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..robot import ACTUATOR_NAMES
-from .runner import RunLog, RunResult
+from .runner import LoopRun, RunLog
 from .smoothing import smoothed
 
 __all__ = [
@@ -52,7 +52,7 @@ def touchdowns(log: RunLog) -> int:
     return n
 
 
-def run_summary(run: RunResult) -> dict[str, object]:
+def run_summary(run: LoopRun) -> dict[str, object]:
     """The fields every experiment reports about its run."""
     return {
         "fell": run.fell,

@@ -23,7 +23,7 @@ import dataclasses
 import math
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -113,9 +113,22 @@ class RunLog:
         return p
 
 
+class LoopController(Protocol):
+    """What the run loop needs of a controller: :class:`WalkingController`, or a stand-in for one
+    (the network bridge's remote controller). ``reference`` fills the log's
+    :data:`REFERENCE_COLUMNS` (NaN where unknown)."""
+
+    period: float
+    reference: FloatArray
+
+    def reset(self, readings: Readings, com_x: float = 0.0) -> None: ...
+
+    def step(self, r: Readings) -> FloatArray: ...
+
+
 @dataclasses.dataclass(frozen=True)
-class RunResult:
-    """Outcome of a closed-loop run (SI units) and its log."""
+class LoopRun:
+    """Outcome of a closed-loop run (SI units) and its log, whatever drove the controller."""
 
     fell: bool
     fall_reason: str | None
@@ -125,13 +138,19 @@ class RunResult:
     physics_steps: int
     max_foot_slip_m: float
     log: RunLog
-    controller: WalkingController
     #: the run was stopped by Ctrl-C; the log holds what was simulated until then
     interrupted: bool = False
 
     @property
     def real_time_factor(self) -> float:
         return self.duration_s / self.wall_time_s if self.wall_time_s > 0 else math.inf
+
+
+@dataclasses.dataclass(frozen=True)
+class RunResult(LoopRun):
+    """A :class:`LoopRun` of the in-process :class:`WalkingController`, with the controller."""
+
+    controller: WalkingController = dataclasses.field(kw_only=True)
 
 
 def run_closed_loop(
@@ -146,8 +165,16 @@ def run_closed_loop(
     """Run the controller (built on ``believed_params``) on the twin (``true_params``)."""
     if not (math.isfinite(duration_s) and 0.0 < duration_s <= MAX_RUN_S):
         raise ParameterError("duration_s", duration_s, f"must be in (0, {MAX_RUN_S:g}] s")
-    sim = Simulator(true_params, seed=seed, n_steps=1, log_every=0, copy_readings=False)
     ctrl = WalkingController(believed_params, gait, config)
+    run = run_loop(true_params, ctrl, duration_s, seed=seed)
+    return RunResult(**{f.name: getattr(run, f.name) for f in dataclasses.fields(LoopRun)}, controller=ctrl)
+
+
+def run_loop(true_params: Params, ctrl: LoopController, duration_s: float, *, seed: int = 0) -> LoopRun:
+    """Run ``ctrl`` on the twin (``true_params``) for ``duration_s`` s: :func:`run_closed_loop`'s loop."""
+    if not (math.isfinite(duration_s) and 0.0 < duration_s <= MAX_RUN_S):
+        raise ParameterError("duration_s", duration_s, f"must be in (0, {MAX_RUN_S:g}] s")
+    sim = Simulator(true_params, seed=seed, n_steps=1, log_every=0, copy_readings=False)
     decim = max(1, round(ctrl.period / sim.dt))
     n_ticks = math.floor(duration_s / (decim * sim.dt) + 1e-9) + 1
     log = np.full((n_ticks, len(LOG_COLUMNS)), np.nan)
@@ -220,7 +247,7 @@ def run_closed_loop(
     wall = time.perf_counter() - t0
     data = log[:n_rows]
     if n_rows == 0:  # interrupted before the first period
-        return RunResult(
+        return LoopRun(
             fell=False,
             fall_reason=None,
             fall_message=None,
@@ -229,11 +256,10 @@ def run_closed_loop(
             physics_steps=0,
             max_foot_slip_m=0.0,
             log=RunLog(LOG_COLUMNS, data),
-            controller=ctrl,
             interrupted=interrupted,
         )
     _smooth_uzmp(data, uip, true_params.control.period_s)
-    return RunResult(
+    return LoopRun(
         fell=fell,
         fall_reason=reason,
         fall_message=message,
@@ -242,7 +268,6 @@ def run_closed_loop(
         physics_steps=steps,
         max_foot_slip_m=max_slip,
         log=RunLog(LOG_COLUMNS, data),
-        controller=ctrl,
         interrupted=interrupted,
     )
 

@@ -11,7 +11,7 @@ from ..errors import ParameterError
 from ..params import GaitParams, Params
 from ..planning.gait import Gait
 from .metrics import joint_rms_error, run_summary, touchdowns, uzmp_inside_support_fraction, uzmp_rms_error
-from .runner import RunResult, run_closed_loop
+from .runner import LoopRun, run_closed_loop
 
 
 def gait_start_x(params: Params) -> float:
@@ -41,7 +41,7 @@ def walking_gait(params: Params, duration_s: float, n_steps: int | None = None) 
 class WalkResult:
     """The walk's run, its gait and the numbers ``aquawalk walk --json`` prints."""
 
-    run: RunResult
+    run: LoopRun
     gait: Gait
     config: ControllerConfig
 
