@@ -17,6 +17,7 @@ from typing import Any, Self
 
 from ..errors import DataError, ParameterError
 from .base import Section, Spec, spec
+from .bridge import BridgeParams
 from .control import ControlParams, OutcomeParams
 from .current import CurrentParams
 from .hydro import BodyParams, FluidParams
@@ -28,6 +29,7 @@ __all__ = [
     "ActuatorParams",
     "BodyParams",
     "BoomParams",
+    "BridgeParams",
     "ControlParams",
     "CurrentParams",
     "FluidParams",
@@ -65,6 +67,7 @@ class Params:
     control: ControlParams = dataclasses.field(default_factory=ControlParams)
     outcome: OutcomeParams = dataclasses.field(default_factory=OutcomeParams)
     identification: IdentificationParams = dataclasses.field(default_factory=IdentificationParams)
+    bridge: BridgeParams = dataclasses.field(default_factory=BridgeParams)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
