@@ -170,11 +170,18 @@ def run_closed_loop(
     if not (math.isfinite(duration_s) and 0.0 < duration_s <= MAX_RUN_S):
         raise ParameterError("duration_s", duration_s, f"must be in (0, {MAX_RUN_S:g}] s")
     ctrl = WalkingController(believed_params, gait, config)
-    run = run_loop(true_params, ctrl, duration_s, seed=seed)
+    run = run_loop(true_params, ctrl, duration_s, seed=seed, progress=progress)
     return RunResult(**{f.name: getattr(run, f.name) for f in dataclasses.fields(LoopRun)}, controller=ctrl)
 
 
-def run_loop(true_params: Params, ctrl: LoopController, duration_s: float, *, seed: int = 0) -> LoopRun:
+def run_loop(
+    true_params: Params,
+    ctrl: LoopController,
+    duration_s: float,
+    *,
+    seed: int = 0,
+    progress: Callable[[float], None] | None = None,
+) -> LoopRun:
     """Run ``ctrl`` on the twin (``true_params``) for ``duration_s`` s: :func:`run_closed_loop`'s loop."""
     if not (math.isfinite(duration_s) and 0.0 < duration_s <= MAX_RUN_S):
         raise ParameterError("duration_s", duration_s, f"must be in (0, {MAX_RUN_S:g}] s")
