@@ -109,6 +109,10 @@ def test_controller_and_plant_meet_only_at_the_seam() -> None:
     assert not any(t.startswith("aquawalk.control") for t in sim)
     # the seam itself depends on nothing else of aquawalk
     assert all(t.startswith("aquawalk.interface") for t in interface)
+    # the bridge (protocol and client library) speaks the seam, not the controller or the twin
+    bridge = deps("aquawalk.bridge")
+    assert "aquawalk.interface" in bridge
+    assert all(t.split(".")[1] in ("interface", "bridge", "errors") for t in bridge), bridge
 
 
 def test_layout_table_describes_readings() -> None:

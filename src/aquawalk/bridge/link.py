@@ -77,9 +77,8 @@ class Link:
             if (
                 self.expect == Kind.READINGS
                 and msg.status & ReadingsStatus.START
-                and not msg.status & ReadingsStatus.RESEND
                 and msg.timestamp_ns != self._start_stamp
-            ):  # a new run (not a copy of the start of this one): its numbers begin again
+            ):  # a new run (a copy or a resend of a start has its stamp): its numbers begin again
                 self._start_stamp = msg.timestamp_ns
                 self.restart()
             last = self._last_seq
@@ -130,17 +129,17 @@ class RobotLink(Link):
     ) -> None:
         super().__init__(endpoint if endpoint is not None else UdpEndpoint(peer=peer), Kind.COMMAND, codec)
         self.sequence = -1
+        self._stamp = 0
 
     def send_readings(self, r: Readings, status: int = 0, *, resend: bool = False) -> int:
         """Send ``r`` with the next sequence number (``resend``: the same number again, flagged
         RESEND); returns the sequence sent."""
         if not resend:
             self.sequence += 1
+            self._stamp = time.monotonic_ns()
         else:
             status |= ReadingsStatus.RESEND
-        data = self.codec.encode_readings(
-            r, self.sequence, status=int(status), timestamp_ns=time.monotonic_ns()
-        )
+        data = self.codec.encode_readings(r, self.sequence, status=int(status), timestamp_ns=self._stamp)
         self.sent += 1
         self.endpoint.send(data)
         return self.sequence

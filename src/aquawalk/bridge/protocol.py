@@ -10,7 +10,7 @@ Every datagram is a 32-byte header, a payload and a CRC-32 trailer::
     12     4    u32      ack           command: the sequence of the readings it answers; readings: 0
     16     4    u32      status        bit flags (ReadingsStatus, CommandStatus)
     20     4    u32      reserved      sent as 0, ignored
-    24     8    u64      timestamp_ns  the sender's monotonic clock when it sent the message, ns
+    24     8    u64      timestamp_ns  the sender's monotonic clock when it first sent the message, ns
     32     ...           payload       the message's float64 elements, then its byte elements
     end-4  4    u32      crc32         CRC-32 (zlib, ISO-HDLC) of every byte before it
 

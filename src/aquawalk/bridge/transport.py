@@ -206,6 +206,17 @@ class FaultyEndpoint(UdpEndpoint):
                 heapq.heappush(self._out, (now + delay, self._n, d, to))
         self.poll()
 
+    def drain(self, timeout_s: float = 1.0) -> None:
+        """Wait (at most ``timeout_s``) until every delayed outgoing datagram is sent."""
+        end = time.monotonic() + timeout_s
+        while self._out and time.monotonic() < end:
+            time.sleep(max(0.0, min(self._out[0][0], end) - time.monotonic()))
+            self.poll()
+
+    def close(self) -> None:
+        self.drain()
+        super().close()
+
     def poll(self) -> None:
         """Send the delayed datagrams that are due."""
         now = time.monotonic()

@@ -25,6 +25,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "sim_check",
     "sweep",
     "experiments",
+    "bridge_cmd",
 )
 
 

@@ -27,6 +27,13 @@ class BridgeParams(Section):
         low=0.005,
         high=10.0,
     )
+    connect_timeout_s: float = spec(
+        10.0,
+        unit="s",
+        doc="robot side: how long the first readings wait for a controller to answer",
+        low=0.01,
+        high=600.0,
+    )
     retransmit_s: float = spec(
         0.02,
         unit="s",

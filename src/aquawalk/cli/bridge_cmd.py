@@ -1,0 +1,282 @@
+"""``aquawalk control`` and ``aquawalk sim-robot``: the controller and the twin as two processes
+joined over UDP (docs/protocol.md)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from ..errors import ParameterError
+from .common import (
+    add_figure_format_argument,
+    add_params_argument,
+    dumps,
+    ensure_out_dir,
+    params_from_args,
+    seed_argument,
+    write_json,
+)
+from .experiments import LOG_FORMATS, MAX_DURATION_S, PLANNER_METHODS, PLANNER_MODELS
+
+#: the walk's summary keys that need the controller's references, which the robot does not see
+REMOTE_UNKNOWN_KEYS = (
+    "steps_taken",
+    "joint_rms_error",
+    "uzmp_rms_error_m",
+    "steps_planned",
+    "planner_method",
+    "planner_model",
+)
+
+
+def _probability(flag: str) -> Any:
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+            raise argparse.ArgumentTypeError(f"{text!r}: must be a probability in [0, 1]")
+        return value
+
+    parse.__name__ = flag
+    return parse
+
+
+def _milliseconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and 0.0 <= value <= 10_000.0):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be in [0, 10000] ms")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be an integer >= 1")
+    return value
+
+
+def _duration(name: str, value: float) -> float:
+    if not (math.isfinite(value) and 0 < value <= MAX_DURATION_S):
+        raise ParameterError(name, value, f"must be in (0, {MAX_DURATION_S:g}] s")
+    return value
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    c = sub.add_parser(
+        "control",
+        help="run the walking controller as a process answering readings over UDP (docs/protocol.md)",
+    )
+    c.add_argument("--listen", required=True, metavar="HOST:PORT", help="UDP address to listen on")
+    add_params_argument(c)
+    c.add_argument("--log", metavar="DIR", help="write DIR/log.csv (received and sent) and DIR/summary.json")
+    c.add_argument("--json", action="store_true", help="print the report as one JSON object on stdout")
+    c.add_argument("--max-ticks", type=_positive_int, help="stop after N commands (default: until a signal)")
+    c.add_argument(
+        "--duration", type=float, default=54.0, help="length of the walk the gait is planned for, s (54)"
+    )
+    c.add_argument("--steps", type=_positive_int, help="number of swings (default: as many as fit)")
+    c.add_argument("--method", choices=PLANNER_METHODS, default="mpc", help="pattern generator (mpc)")
+    c.add_argument("--planner-model", choices=PLANNER_MODELS, default="full", help="the planner's model")
+    c.add_argument("--no-reaction", action="store_true", help="switch the reaction step (Eq 13-14) off")
+    c.add_argument(
+        "--fluid-feedforward",
+        action="store_true",
+        help="beyond the paper: feed the sensed flow's Uzmp shift forward into the planner's reference",
+    )
+    c.set_defaults(func=run_control_cmd)
+
+    r = sub.add_parser("sim-robot", help="run the twin as a stand-in robot for `aquawalk control` over UDP")
+    r.add_argument("--connect", required=True, metavar="HOST:PORT", help="the controller's UDP address")
+    mode = r.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--realtime",
+        dest="mode",
+        action="store_const",
+        const="realtime",
+        help="step on the wall clock at the control period, holding the last command (default)",
+    )
+    mode.add_argument(
+        "--lockstep",
+        dest="mode",
+        action="store_const",
+        const="lockstep",
+        help="wait for each command before stepping (deterministic: the in-process walk)",
+    )
+    add_params_argument(r)
+    r.add_argument("--duration", type=float, default=54.0, help="simulated time, s (default: 54)")
+    r.add_argument("--out", required=True, metavar="DIR", help="output folder (log, figures, summary.json)")
+    r.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
+    r.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default: 0)")
+    r.add_argument("--log-format", choices=LOG_FORMATS, default="csv", help="log.csv or log.parquet")
+    add_figure_format_argument(r)
+    f = r.add_argument_group("fault injection (applied to every datagram, both directions)")
+    f.add_argument("--drop", type=_probability("--drop"), default=0.0, metavar="P", help="loss probability")
+    f.add_argument("--delay-ms", type=_milliseconds, default=0.0, metavar="D", help="delay, ms")
+    f.add_argument(
+        "--jitter-ms", type=_milliseconds, default=0.0, metavar="J", help="delay +- J ms (uniform)"
+    )
+    f.add_argument("--duplicate", type=_probability("--duplicate"), default=0.0, metavar="P")
+    f.add_argument(
+        "--reorder", type=_probability("--reorder"), default=0.0, metavar="P", help="held back one period"
+    )
+    f.add_argument(
+        "--corrupt", type=_probability("--corrupt"), default=0.0, metavar="P", help="one bit flipped"
+    )
+    f.add_argument("--fault-seed", type=seed_argument, default=0, help="seed of the fault injection (0)")
+    r.set_defaults(func=run_sim_robot_cmd, mode="realtime")
+
+
+@contextmanager
+def _stop_on_signals() -> Iterator[list[bool]]:
+    """A flag set by SIGINT or SIGTERM (the previous handlers are restored after)."""
+    flag = [False]
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        flag[0] = True
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield flag
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def _say(command: str) -> Any:
+    def notify(message: str) -> None:
+        print(f"aquawalk {command}: {message}", file=sys.stderr, flush=True)
+
+    return notify
+
+
+def run_control_cmd(args: argparse.Namespace) -> int:
+    from ..bridge.link import ControllerLink
+    from ..bridge.transport import parse_address
+    from ..control.controller import ControllerConfig
+    from ..experiments.walk import walking_gait
+    from ..hil.control_node import ControllerNode
+
+    params = params_from_args(args)
+    address = parse_address(args.listen, "--listen")
+    duration = _duration("--duration", args.duration)
+    log_dir = ensure_out_dir(args.log) if args.log else None
+    gait = walking_gait(params, duration, args.steps)
+    config = ControllerConfig(
+        method=args.method,
+        planner_model=args.planner_model,
+        reaction=not args.no_reaction,
+        fluid_feedforward=args.fluid_feedforward,
+    )
+    link = ControllerLink(address)
+    say = _say("control")
+    try:
+        node = ControllerNode(
+            params, gait, config, link, max_ticks=args.max_ticks, log=log_dir is not None, notify=say
+        )
+        host, port = link.endpoint.address
+        say(f"listening on {host}:{port} (period {params.control.period_s:g} s)")
+        with _stop_on_signals() as stop:
+            report = node.serve(lambda: stop[0])
+    finally:
+        link.close()
+    summary = report.to_json_dict()
+    if log_dir is not None:
+        run_log = node.run_log()
+        assert run_log is not None
+        summary["logs"] = [str(run_log.to_csv(log_dir / "log.csv"))]
+        write_json(log_dir / "summary.json", summary)
+    if args.json:
+        print(dumps(summary))
+    else:
+        for key, value in summary.items():
+            print(f"{key:20s} {value}")
+    return 0
+
+
+def run_sim_robot_cmd(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ..bridge.link import RobotLink
+    from ..bridge.transport import Faults, FaultyEndpoint, UdpEndpoint, parse_address
+    from ..control.controller import ControllerConfig
+    from ..experiments.plots import walk_figures
+    from ..experiments.runner import RunLog
+    from ..experiments.walk import WalkResult, walking_gait
+    from ..figures import save_figures
+    from ..hil.sim_robot import ROBOT_COLUMNS, run_sim_robot
+    from ..provenance import provenance
+    from .experiments import write_log
+
+    params = params_from_args(args)
+    peer = parse_address(args.connect, "--connect")
+    duration = _duration("--duration", args.duration)
+    faults = Faults(
+        drop=args.drop,
+        delay_ms=args.delay_ms,
+        jitter_ms=args.jitter_ms,
+        duplicate=args.duplicate,
+        reorder=args.reorder,
+        corrupt=args.corrupt,
+        reorder_hold_ms=1000.0 * params.control.period_s,
+        seed=args.fault_seed,
+    )
+    out = ensure_out_dir(args.out)
+    endpoint = FaultyEndpoint(faults, peer=peer) if faults.active else UdpEndpoint(peer=peer)
+    link = RobotLink(peer, endpoint=endpoint)
+    try:
+        run, remote = run_sim_robot(
+            params, link, duration, mode=args.mode, seed=args.seed, notify=_say("sim-robot")
+        )
+    finally:
+        link.close()
+    n = run.log.data.shape[0]
+    extra = np.full((n, len(ROBOT_COLUMNS)), np.nan)
+    m = min(n, remote.ticks)
+    extra[:m] = remote.applied[:m]
+    log = RunLog(run.log.columns + ROBOT_COLUMNS, np.hstack([run.log.data, extra]))
+    summary: dict[str, Any] = WalkResult(
+        run=run, gait=walking_gait(params, duration), config=ControllerConfig()
+    ).to_json_dict()
+    for key in REMOTE_UNKNOWN_KEYS:
+        summary[key] = None
+    summary["wall_time_s"] = run.wall_time_s
+    summary.update(remote.stats())
+    if isinstance(endpoint, FaultyEndpoint):
+        summary["faults_injected"] = {
+            "sent": endpoint.sent.to_dict(),
+            "received": endpoint.received.to_dict(),
+        }
+    prov = provenance(params, args.params, args.seed)
+    summary["logs"] = write_log(log, out, args.log_format, params, prov)
+    summary["figures"] = [str(p) for p in save_figures(walk_figures(log), out, args.figure_format).values()]
+    summary["provenance"] = prov
+    write_json(out / "summary.json", summary)
+    if args.json:
+        print(dumps(summary))
+    else:
+        state = f"FELL ({summary['fall_reason']})" if summary["fell"] else "did not fall"
+        print(
+            f"sim-robot ({args.mode}): {state} in {summary['duration_s']:.1f} s simulated, "
+            f"{summary['distance_m']:.3f} m walked; commands late {summary['commands_late']}, "
+            f"missing {summary['commands_missing']}; robot watchdog trips {summary['watchdog_trips']}"
+        )
+        print(f"results in {out} (summary.json, {', '.join(Path(f).name for f in summary['logs'])})")
+    if summary.get("interrupted"):
+        print(f"aquawalk sim-robot: interrupted; what was simulated is in {out}", file=sys.stderr)
+        return 130
+    return 0

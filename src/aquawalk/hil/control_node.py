@@ -1,0 +1,265 @@
+"""``aquawalk control``: the walking controller as a process answering readings with commands.
+
+:class:`ControllerNode` listens on a :class:`~aquawalk.bridge.link.ControllerLink`. Each new
+valid readings message is given to the :class:`~aquawalk.control.controller.WalkingController`
+and answered with its valve command (ack = the readings' sequence). A readings message flagged
+START begins a run (a fresh controller, reset on those readings, as ``walk`` does in process);
+END closes it. A repeat of the readings just answered (a resend, or a duplicated datagram) is
+answered with the same command again, flagged REPEAT, without stepping the controller.
+
+Watchdog: during a run, with no valid readings for ``[bridge] watchdog_s`` the node commands the
+safe state (:data:`~aquawalk.interface.SAFE_COMMAND`, status CONTROLLER_SAFE) once per control
+period to the last robot heard, and says so; the next valid readings resume control.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..bridge.link import ControllerLink
+from ..bridge.protocol import CommandStatus, ReadingsStatus
+from ..control.controller import ControllerConfig, WalkingController
+from ..errors import WorkspaceError
+from ..experiments.runner import LOG_COLUMNS, TRUTH_COLUMNS, RunLog
+from ..interface import ACTUATOR_NAMES, SAFE_COMMAND, Readings
+from ..params import Params
+from ..planning.gait import Gait
+
+FloatArray = NDArray[np.float64]
+
+#: columns the controller's log adds after those of ``walk``'s log
+NODE_COLUMNS: tuple[str, ...] = (
+    *(f"valve_{n}" for n in ACTUATOR_NAMES),
+    "command_status",
+    "readings_sequence",
+    "compute_us",
+)
+CONTROL_LOG_COLUMNS: tuple[str, ...] = LOG_COLUMNS + NODE_COLUMNS
+
+#: how often (s) an idle node looks at its stop flag
+IDLE_POLL_S = 0.05
+
+
+def percentile_us(values: list[float], q: float) -> float | None:
+    return float(np.percentile(values, q)) if values else None
+
+
+@dataclasses.dataclass
+class ControlReport:
+    """What the node did (``aquawalk control --json`` prints :meth:`to_json_dict`)."""
+
+    ticks: int = 0
+    late_ticks: int = 0
+    compute_us: list[float] = dataclasses.field(default_factory=list)
+    turnaround_us: list[float] = dataclasses.field(default_factory=list)
+    rejected: dict[str, int] = dataclasses.field(default_factory=dict)
+    sequence_gaps: int = 0
+    watchdog_trips: int = 0
+    runs: int = 0
+    repeats: int = 0
+    safe_commands: int = 0
+    faults: int = 0
+    period_s: float = math.nan
+
+    def to_json_dict(self) -> dict[str, Any]:
+        c = self.compute_us
+        return {
+            "ticks": self.ticks,
+            "late_ticks": self.late_ticks,
+            "compute_us_p50": percentile_us(c, 50),
+            "compute_us_p99": percentile_us(c, 99),
+            "compute_us_max": max(c) if c else None,
+            "rejected": dict(self.rejected),
+            "sequence_gaps": self.sequence_gaps,
+            "watchdog_trips": self.watchdog_trips,
+            "runs": self.runs,
+            "repeats": self.repeats,
+            "safe_commands": self.safe_commands,
+            "faults": self.faults,
+            "turnaround_us_p50": percentile_us(self.turnaround_us, 50),
+            "turnaround_us_p99": percentile_us(self.turnaround_us, 99),
+            "period_s": self.period_s,
+        }
+
+
+class _GrowingLog:
+    """Rows of :data:`CONTROL_LOG_COLUMNS`, preallocated and grown in chunks."""
+
+    def __init__(self, capacity: int = 16_384) -> None:
+        self.data = np.full((capacity, len(CONTROL_LOG_COLUMNS)), np.nan)
+        self.n = 0
+        self.col = {c: k for k, c in enumerate(CONTROL_LOG_COLUMNS)}
+
+    def next_row(self) -> FloatArray:
+        if self.n >= self.data.shape[0]:
+            grown = np.full((2 * self.data.shape[0], self.data.shape[1]), np.nan)
+            grown[: self.n] = self.data[: self.n]
+            self.data = grown
+        row: FloatArray = self.data[self.n]
+        self.n += 1
+        return row
+
+    def run_log(self) -> RunLog:
+        return RunLog(CONTROL_LOG_COLUMNS, self.data[: self.n].copy())
+
+
+class ControllerNode:
+    """The controller behind a link (see the module docstring).
+
+    ``notify`` receives the node's one-line messages (watchdog trips, runs); ``max_ticks``
+    stops it after that many commands computed; ``log``: keep a row per command.
+    """
+
+    def __init__(
+        self,
+        params: Params,
+        gait: Gait,
+        config: ControllerConfig,
+        link: ControllerLink,
+        *,
+        max_ticks: int | None = None,
+        log: bool = True,
+        notify: Callable[[str], None] | None = None,
+    ) -> None:
+        self.params = params
+        self.gait = gait
+        self.config = config
+        self.link = link
+        self.max_ticks = max_ticks
+        self.notify = notify or (lambda _msg: None)
+        self.period = params.control.period_s
+        self.watchdog_s = params.bridge.watchdog_s
+        self.report = ControlReport(period_s=self.period)
+        self.log = _GrowingLog() if log else None
+        self._spare: WalkingController | None = self._make()
+        self.ctrl: WalkingController | None = None
+        self.readings = Readings.empty()
+
+    def _make(self) -> WalkingController:
+        return WalkingController(self.params, self.gait, self.config)
+
+    def _fresh(self) -> WalkingController:
+        ctrl = self._spare if self._spare is not None else self._make()
+        self._spare = None
+        return ctrl
+
+    def serve(self, stop: Callable[[], bool] = lambda: False) -> ControlReport:
+        """Answer readings until ``stop()`` is true or ``max_ticks`` commands were computed."""
+        link, rep = self.link, self.report
+        active = tripped = False
+        last_valid = time.monotonic()
+        next_safe = 0.0
+        last_ack = 0
+        cached: tuple[int, FloatArray, int] | None = None  # (readings sequence, command, status)
+        safe = np.array(SAFE_COMMAND)
+        try:
+            while not stop() and not (self.max_ticks is not None and rep.ticks >= self.max_ticks):
+                now = time.monotonic()
+                if not active:
+                    deadline = now + IDLE_POLL_S
+                elif tripped:
+                    deadline = min(next_safe, now + IDLE_POLL_S)
+                else:
+                    deadline = min(last_valid + self.watchdog_s, now + IDLE_POLL_S)
+                for msg, addr, new in link.receive(deadline):
+                    t_recv = time.perf_counter_ns()
+                    if not new:
+                        if (
+                            cached is not None
+                            and cached[0] == msg.sequence
+                            and not (msg.status & ReadingsStatus.END)
+                        ):
+                            link.send_command(cached[1], msg.sequence, cached[2] | CommandStatus.REPEAT, addr)
+                            rep.repeats += 1
+                        continue
+                    if msg.status & ReadingsStatus.END:
+                        if active:
+                            self.notify(f"run ended at readings {msg.sequence}")
+                        active = tripped = False
+                        cached = None
+                        if self._spare is None:
+                            self._spare = self._make()
+                        continue
+                    r = link.codec.fill_readings(msg, self.readings)
+                    if msg.status & ReadingsStatus.START or self.ctrl is None:
+                        if not msg.status & ReadingsStatus.START:
+                            self.notify(f"joined a run at t = {r.t:.3f} s (no START seen)")
+                        self.ctrl = self._fresh()
+                        self.ctrl.reset(r, com_x=0.0)
+                        rep.runs += 1
+                        self.notify(f"run {rep.runs} started at t = {r.t:.3f} s")
+                    if tripped:
+                        gap = time.monotonic() - last_valid
+                        self.notify(f"watchdog: valid readings again after {gap:.3f} s; control resumed")
+                        tripped = False
+                    active = True
+                    last_valid = time.monotonic()
+                    last_ack = msg.sequence
+                    c0 = time.perf_counter_ns()
+                    status = 0
+                    try:
+                        u = self.ctrl.step(r)
+                    except WorkspaceError as err:
+                        u, status = safe, int(CommandStatus.FAULT)
+                        rep.faults += 1
+                        self.notify(f"fault at t = {r.t:.3f} s: {err}; commanding the safe state")
+                    c1 = time.perf_counter_ns()
+                    link.send_command(u, msg.sequence, status, addr)
+                    t_sent = time.perf_counter_ns()
+                    us = (c1 - c0) / 1000.0
+                    rep.compute_us.append(us)
+                    rep.turnaround_us.append((t_sent - t_recv) / 1000.0)
+                    rep.ticks += 1
+                    if us * 1e-6 > self.period:
+                        rep.late_ticks += 1
+                    cached = (msg.sequence, np.array(u, dtype=float), status)
+                    if self.log is not None:
+                        self._log_row(r, u, status, msg.sequence, us)
+                    if self.max_ticks is not None and rep.ticks >= self.max_ticks:
+                        break
+                now = time.monotonic()
+                if active and not tripped and now - last_valid >= self.watchdog_s:
+                    tripped = True
+                    rep.watchdog_trips += 1
+                    self.notify(
+                        f"watchdog: no valid readings for {now - last_valid:.3f} s "
+                        f"(bridge.watchdog_s = {self.watchdog_s:g}); commanding the safe state"
+                    )
+                    next_safe = now
+                if tripped and now >= next_safe:
+                    link.send_command(safe, last_ack, int(CommandStatus.CONTROLLER_SAFE))
+                    rep.safe_commands += 1
+                    next_safe = now + self.period
+        finally:
+            rep.rejected = link.rejected.to_dict()
+            rep.sequence_gaps = link.sequence_gaps
+        return rep
+
+    def _log_row(self, r: Readings, u: FloatArray, status: int, seq: int, us: float) -> None:
+        assert self.log is not None and self.ctrl is not None
+        row = self.log.next_row()
+        c = self.log.col
+        row[c["t"]] = r.t
+        jp, fv = r.joint_position, r.fluid_velocity
+        for k, n in enumerate(ACTUATOR_NAMES):
+            row[c[n]] = jp[k]
+            row[c[f"valve_{n}"]] = u[k]
+        row[c["sensed_fluid_x"]], row[c["sensed_fluid_y"]], row[c["sensed_fluid_z"]] = fv[0], fv[1], fv[2]
+        n_truth = len(TRUTH_COLUMNS)
+        row[n_truth : len(LOG_COLUMNS)] = self.ctrl.reference
+        row[c["command_status"]] = status
+        row[c["readings_sequence"]] = seq
+        row[c["compute_us"]] = us
+
+    def run_log(self) -> RunLog | None:
+        return None if self.log is None else self.log.run_log()
+
+
+__all__ = ["CONTROL_LOG_COLUMNS", "NODE_COLUMNS", "ControlReport", "ControllerNode"]

@@ -1,0 +1,158 @@
+"""``aquawalk control`` and ``aquawalk sim-robot`` as processes over loopback: the lockstep walk
+equals ``walk``, the report on SIGTERM, the robot's watchdog when the controller is killed."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from aquawalk.cli.main import main
+from aquawalk.control.controller import REFERENCE_COLUMNS
+from aquawalk.experiments.runner import TRUTH_COLUMNS
+
+CLI = [sys.executable, "-m", "aquawalk.cli.main"]
+
+
+@contextmanager
+def control(*extra: str) -> Iterator[tuple[subprocess.Popen[str], str]]:
+    """``aquawalk control`` on an ephemeral loopback port; yields the process and HOST:PORT."""
+    proc = subprocess.Popen(
+        [*CLI, "control", "--listen", "127.0.0.1:0", *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert proc.stderr is not None
+        line = proc.stderr.readline()  # "aquawalk control: listening on HOST:PORT (...)"
+        assert "listening on" in line, line
+        yield proc, line.split("listening on ")[1].split()[0]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(timeout=30)
+        for f in (proc.stdout, proc.stderr):
+            if f is not None:
+                f.close()
+
+
+def _csv(path: Path) -> pd.DataFrame:
+    return pd.read_csv(path, dtype=str, keep_default_na=False)
+
+
+def test_lockstep_processes_give_the_walk_and_the_report(tmp_path: Path) -> None:
+    duration = "0.5"
+    assert main(["walk", "--duration", duration, "--out", str(tmp_path / "walk")]) == 0
+    dest = ["--out", str(tmp_path / "robot"), "--json"]
+    with control("--duration", duration, "--log", str(tmp_path / "ctl"), "--json") as (proc, addr):
+        r = subprocess.run(
+            [*CLI, "sim-robot", "--connect", addr, "--lockstep", "--duration", duration, *dest],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        assert r.returncode == 0, r.stderr
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    report = json.loads(out)
+    for key in ("ticks", "late_ticks", "compute_us_p50", "compute_us_p99", "compute_us_max", "rejected"):
+        assert key in report
+    assert report["ticks"] == 126 and report["watchdog_trips"] == 0 and report["sequence_gaps"] == 0
+    assert 0 < report["compute_us_p50"] <= report["compute_us_p99"] <= report["compute_us_max"]
+    summary = json.loads(r.stdout)
+    walk = json.loads((tmp_path / "walk" / "summary.json").read_text())
+    for key in ("fell", "duration_s", "distance_m", "max_foot_slip_m", "uzmp_inside_support_fraction"):
+        assert summary[key] == walk[key], key
+    assert summary["commands_late"] == 0 and summary["commands_missing"] == 0
+    w, rob, ctl = (_csv(tmp_path / d / "log.csv") for d in ("walk", "robot", "ctl"))
+    assert list(rob.columns[: len(w.columns)]) == list(w.columns)
+    assert rob[list(TRUTH_COLUMNS)].equals(w[list(TRUTH_COLUMNS)])  # the plant moved as in `walk`
+    assert ctl[list(REFERENCE_COLUMNS)].equals(w[list(REFERENCE_COLUMNS)])  # the controller planned so
+    assert {p.name for p in (tmp_path / "robot").iterdir()} >= {"log.csv", "summary.json"}
+    assert len(summary["figures"]) == 3
+
+
+def test_controller_killed_mid_walk_the_robot_goes_safe(tmp_path: Path) -> None:
+    params = tmp_path / "p.toml"
+    params.write_text("[bridge]\nrobot_watchdog_s = 0.08\n")
+    dest = ["--out", str(tmp_path / "robot"), "--json"]
+    with control("--duration", "3") as (proc, addr):
+        robot = subprocess.Popen(
+            [
+                *CLI,
+                "sim-robot",
+                "--connect",
+                addr,
+                "--realtime",
+                "--duration",
+                "3",
+                "--params",
+                str(params),
+                *dest,
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        try:
+            # kill the controller half a second into the walk
+            assert proc.stderr is not None
+            line = proc.stderr.readline()
+            assert "run 1 started" in line, line
+            time.sleep(0.5)
+            os.kill(proc.pid, signal.SIGKILL)
+            out, err = robot.communicate(timeout=120)
+        finally:
+            if robot.poll() is None:
+                robot.kill()
+                robot.wait()
+    assert robot.returncode == 0, err
+    s = json.loads(out)
+    assert s["watchdog_trips"] == 1
+    (delay,) = s["safe_state_delays_s"]
+    assert 0.08 <= delay < 0.08 + 0.5
+    assert s["safe_state_s"] > 0.5  # the rest of the walk in the safe state
+    assert "valves in the safe state" in err
+    log = pd.read_csv(tmp_path / "robot" / "log.csv")
+    safe = log[log["robot_safe"] == 1.0]
+    assert len(safe) > 0 and (safe[[f"valve_{n}" for n in ("Q1", "Q2", "L1", "L2")]] == 0.0).all().all()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["control", "--listen", "nohost"], "--listen = 'nohost': must be HOST:PORT"),
+        (["control", "--listen", "127.0.0.1:99999"], "must be HOST:PORT with a port in [0, 65535]"),
+        (["sim-robot", "--connect", "127.0.0.1:1", "--out", "o", "--drop", "2"], "argument --drop"),
+        (
+            ["sim-robot", "--connect", "x:1", "--out", "o", "--jitter-ms", "3"],
+            "--jitter-ms = 3.0: must be <=",
+        ),
+    ],
+)
+def test_bad_bridge_arguments_are_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    argv = [a if a != "o" else str(tmp_path / "o") for a in argv]
+    with pytest.raises(SystemExit) if "--drop" in argv else _nothing():
+        code = main(argv)
+        assert code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert len([line for line in err.splitlines() if "error" in line]) == 1
+
+
+@contextmanager
+def _nothing() -> Iterator[None]:
+    yield

@@ -1,0 +1,231 @@
+"""The bridge over loopback (127.0.0.1): lockstep equals in process, rejection counts, watchdogs,
+fault injection. The controller node runs in a thread of the test process; every run is short."""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import threading
+import time
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from aquawalk.bridge import Codec, CommandStatus, Faults, FaultyEndpoint, Kind, ReadingsStatus, RobotLink
+from aquawalk.bridge.link import ControllerLink
+from aquawalk.bridge.transport import UdpEndpoint
+from aquawalk.control.controller import ControllerConfig
+from aquawalk.experiments.runner import TRUTH_COLUMNS
+from aquawalk.experiments.walk import run_walk, walking_gait
+from aquawalk.hil.control_node import ControllerNode
+from aquawalk.hil.sim_robot import run_sim_robot
+from aquawalk.interface import READINGS_LAYOUT, SAFE_COMMAND, Readings
+from aquawalk.params import Params
+
+LOCAL = ("127.0.0.1", 0)
+
+
+@contextlib.contextmanager
+def controller(
+    params: Params, duration_s: float, max_ticks: int | None = None
+) -> Iterator[tuple[ControllerNode, tuple[str, int]]]:
+    """A controller node serving in a thread; stopped and joined on exit."""
+    link = ControllerLink(LOCAL)
+    node = ControllerNode(
+        params, walking_gait(params, duration_s), ControllerConfig(), link, max_ticks=max_ticks
+    )
+    stop = threading.Event()
+    th = threading.Thread(target=node.serve, args=(stop.is_set,), daemon=True)
+    th.start()
+    try:
+        yield node, link.endpoint.address
+    finally:
+        stop.set()
+        th.join(timeout=10)
+        link.close()
+    assert not th.is_alive()
+
+
+def _truth(log: object) -> np.ndarray:
+    data = log.data  # type: ignore[attr-defined]
+    return np.asarray(data[:, : len(TRUTH_COLUMNS)])
+
+
+@pytest.mark.parametrize(
+    "faults",
+    [None, Faults(drop=0.2, duplicate=0.1, reorder=0.1, corrupt=0.1, reorder_hold_ms=4.0, seed=5)],
+    ids=["clean", "faulty-link"],
+)
+def test_lockstep_equals_the_in_process_walk(params: Params, faults: Faults | None) -> None:
+    duration = 0.6
+    expected = run_walk(params, duration_s=duration).run
+    fast = params.with_overrides(bridge={"retransmit_s": 0.005})  # resend quickly: a short test
+    with controller(params, duration) as (node, addr):
+        endpoint = FaultyEndpoint(faults, peer=addr) if faults else UdpEndpoint(peer=addr)
+        link = RobotLink(addr, endpoint=endpoint)
+        try:
+            run, remote = run_sim_robot(fast, link, duration, mode="lockstep")
+        finally:
+            link.close()
+    assert not run.fell and not expected.fell
+    got, want = _truth(run.log), _truth(expected.log)
+    assert got.shape == want.shape
+    assert got.tobytes() == want.tobytes()  # bit for bit, NaN included
+    # the controller's references are those of the in-process controller too
+    n = len(TRUTH_COLUMNS)
+    log = node.run_log()
+    assert log is not None
+    ref = log.data[: want.shape[0], n : n + expected.log.data.shape[1] - n]
+    assert ref.tobytes() == expected.log.data[:, n:].tobytes()
+    stats = remote.stats()
+    assert stats["commands_missing"] == 0  # every period was answered (after resends)
+    if not faults:
+        assert stats["watchdog_trips"] == 0 and stats["resends"] == 0
+    if faults:
+        assert stats["resends"] > 0  # drops were made good by resending
+        assert endpoint.sent.dropped + endpoint.received.dropped > 0  # type: ignore[attr-defined]
+        rejected = node.report.rejected
+        assert rejected["bad_checksum"] + stats["rejected"]["bad_checksum"] > 0
+        assert rejected["duplicate"] + stats["rejected"]["duplicate"] > 0
+
+
+def _standing() -> Readings:
+    """Readings of a plausible standing pose (the legs under the hips, at rest)."""
+    r = Readings.empty()
+    r.joint_position[:] = (0.0, 0.0, 0.4, 0.4)
+    r.imu_accel[2] = 9.81
+    return r
+
+
+def _raw_robot(addr: tuple[str, int]) -> UdpEndpoint:
+    return UdpEndpoint(peer=addr)
+
+
+def _answers(ep: UdpEndpoint, codec: Codec, wait_s: float) -> list:  # type: ignore[type-arg]
+    end = time.monotonic() + wait_s
+    out = []
+    while time.monotonic() < end:
+        for data, _ in ep.receive(end):
+            out.append(codec.decode(data))
+    return out
+
+
+def test_every_malformed_kind_is_rejected_counted_and_never_answered(params: Params) -> None:
+    from test_bridge_protocol import KINDS, _bad
+
+    codec = Codec()
+    with controller(params, 1.0) as (node, addr):
+        ep = _raw_robot(addr)
+        try:
+            expected: dict[str, int] = {}
+            for kind in KINDS:
+                data, reason = _bad(kind)
+                ep.send(data)
+                expected[reason] = expected.get(reason, 0) + 1
+            assert _answers(ep, codec, 0.3) == []  # nothing reached the controller
+            # a command sent to the controller is the wrong kind for it
+            ep.send(codec.encode_command(SAFE_COMMAND, 0, 0))
+            expected["bad_kind"] += 1
+            r = _standing()
+            ep.send(codec.encode_readings(r, 0, status=ReadingsStatus.START, timestamp_ns=1))
+            got = _answers(ep, codec, 0.5)
+            answers = [m for m in got if not m.status & CommandStatus.CONTROLLER_SAFE]
+            assert [(m.kind, m.ack) for m in answers] == [(Kind.COMMAND, 0)]
+            # the rest: the controller's watchdog, the readings having stopped
+            deadline = time.monotonic() + 5
+            while node.link.rejected.total < sum(expected.values()) and time.monotonic() < deadline:
+                time.sleep(0.01)
+            counts = node.link.rejected.to_dict()
+        finally:
+            ep.close()
+    for reason, n in expected.items():
+        assert counts[reason] == n, reason
+    assert sum(counts.values()) == sum(expected.values())
+    assert node.report.ticks == 1
+
+
+def test_controller_watchdog_trips_then_resumes(params: Params) -> None:
+    wd = 0.05
+    p = params.with_overrides(bridge={"watchdog_s": wd})
+    codec = Codec()
+    r = _standing()
+    with controller(p, 1.0) as (node, addr):
+        ep = _raw_robot(addr)
+        try:
+            for k in range(3):
+                r.storage()[READINGS_LAYOUT["t"].index] = k * 0.004
+                status = ReadingsStatus.START if k == 0 else 0
+                last_sent = time.monotonic()
+                ep.send(codec.encode_readings(r, k, status=status, timestamp_ns=5))
+                assert [m.ack for m in _answers(ep, codec, 0.02)] == [k]
+            safe = []
+            end = last_sent + 2.0
+            while not safe and time.monotonic() < end:
+                for data, _ in ep.receive(end):
+                    m = codec.decode(data)
+                    if m.status & CommandStatus.CONTROLLER_SAFE:
+                        safe.append((time.monotonic(), m))
+            assert safe, "no safe command within 2 s"
+            t_safe, m = safe[0]
+            assert wd <= t_safe - last_sent < wd + 0.5
+            assert codec.command_values(m).tolist() == list(SAFE_COMMAND)
+            # readings again: control resumes with a normal command answering them
+            r.storage()[READINGS_LAYOUT["t"].index] = 3 * 0.004
+            ep.send(codec.encode_readings(r, 3))
+            end = time.monotonic() + 1.0
+            got = []
+            while not got and time.monotonic() < end:
+                got = [codec.decode(d) for d, _ in ep.receive(end)]
+                got = [m for m in got if m.ack == 3]
+            assert got and got[0].status == 0
+            assert node.report.watchdog_trips == 1 and node.report.ticks == 4
+        finally:
+            ep.close()
+
+
+def test_robot_watchdog_puts_the_valves_in_the_safe_state_when_the_controller_stops(params: Params) -> None:
+    wd = 0.06
+    p = params.with_overrides(bridge={"robot_watchdog_s": wd})
+    with controller(p, 1.0, max_ticks=60) as (_node, addr):
+        link = RobotLink(addr)
+        try:
+            _run, remote = run_sim_robot(p, link, 1.0, mode="realtime")
+        finally:
+            link.close()
+    st = remote.stats()
+    assert st["watchdog_trips"] == 1
+    (delay,) = st["safe_state_delays_s"]
+    assert wd <= delay < wd + 0.3
+    applied = remote.applied[: remote.ticks]
+    safe_rows = applied[applied[:, 4] == 1.0]
+    assert len(safe_rows) > 0 and np.all(safe_rows[:, 0:4] == 0.0)
+    assert np.all(applied[-5:, 4] == 1.0)  # it stays safe: the controller is gone
+
+
+@pytest.mark.parametrize(
+    ("drop", "delay_ms", "jitter_ms"),
+    [(0.05, 2.0, 1.0), (0.2, 0.0, 0.0)],
+    ids=["5pc-drops-2ms", "20pc-drops"],
+)
+def test_realtime_walk_through_a_lossy_link(
+    params: Params, drop: float, delay_ms: float, jitter_ms: float
+) -> None:
+    duration = 2.0
+    faults = Faults(drop=drop, delay_ms=delay_ms, jitter_ms=jitter_ms, seed=11)
+    with controller(params, duration) as (node, addr):
+        endpoint = FaultyEndpoint(faults, peer=addr)
+        link = RobotLink(addr, endpoint=endpoint)
+        try:
+            run, remote = run_sim_robot(params, link, duration, mode="realtime")
+        finally:
+            link.close()
+    st = remote.stats()
+    lost = endpoint.sent.dropped + endpoint.received.dropped
+    assert lost > 0
+    # the link lost datagrams, yet either the robot walked, or its watchdog stopped it safely
+    assert (not run.fell) or st["watchdog_trips"] > 0, run.fall_message
+    assert run.duration_s == pytest.approx(duration) or run.fell
+    assert st["commands_missing"] + st["commands_late"] > 0  # the faults were felt
+    assert node.report.ticks > 0.5 * remote.ticks
+    assert math.isfinite(run.log.data[-1, 1])
