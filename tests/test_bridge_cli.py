@@ -145,14 +145,7 @@ def test_bad_bridge_arguments_are_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
 ) -> None:
     argv = [a if a != "o" else str(tmp_path / "o") for a in argv]
-    with pytest.raises(SystemExit) if "--drop" in argv else _nothing():
-        code = main(argv)
-        assert code == 2
+    assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
     assert len([line for line in err.splitlines() if "error" in line]) == 1
-
-
-@contextmanager
-def _nothing() -> Iterator[None]:
-    yield

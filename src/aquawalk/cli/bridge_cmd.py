@@ -9,7 +9,6 @@ import signal
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
-from pathlib import Path
 from types import FrameType
 from typing import Any
 
@@ -217,10 +216,10 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
     from ..experiments.plots import walk_figures
     from ..experiments.runner import RunLog
     from ..experiments.walk import WalkResult, walking_gait
-    from ..figures import save_figures
     from ..hil.sim_robot import ROBOT_COLUMNS, run_sim_robot
     from ..provenance import provenance
-    from .experiments import write_log
+    from .experiments import _write_outputs, write_log
+    from .outputs import interrupted_before_run
 
     params = params_from_args(args)
     peer = parse_address(args.connect, "--connect")
@@ -239,9 +238,10 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
     endpoint = FaultyEndpoint(faults, peer=peer) if faults.active else UdpEndpoint(peer=peer)
     link = RobotLink(peer, endpoint=endpoint)
     try:
-        run, remote = run_sim_robot(
-            params, link, duration, mode=args.mode, seed=args.seed, notify=_say("sim-robot")
-        )
+        with interrupted_before_run(out / "summary.json"):
+            run, remote = run_sim_robot(
+                params, link, duration, mode=args.mode, seed=args.seed, notify=_say("sim-robot")
+            )
     finally:
         link.close()
     n = run.log.data.shape[0]
@@ -256,27 +256,31 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
         summary[key] = None
     summary["wall_time_s"] = run.wall_time_s
     summary.update(remote.stats())
+    active = run.wall_time_s - remote.connect_wait_s
+    summary["real_time_factor"] = run.duration_s / active if active > 0 else None
     if isinstance(endpoint, FaultyEndpoint):
-        summary["faults_injected"] = {
-            "sent": endpoint.sent.to_dict(),
-            "received": endpoint.received.to_dict(),
-        }
+        sent, received = endpoint.sent.to_dict(), endpoint.received.to_dict()
+        summary["faults_injected"] = {"sent": sent, "received": received}
     prov = provenance(params, args.params, args.seed)
-    summary["logs"] = write_log(log, out, args.log_format, params, prov)
-    summary["figures"] = [str(p) for p in save_figures(walk_figures(log), out, args.figure_format).values()]
     summary["provenance"] = prov
-    write_json(out / "summary.json", summary)
-    if args.json:
-        print(dumps(summary))
-    else:
-        state = f"FELL ({summary['fall_reason']})" if summary["fell"] else "did not fall"
-        print(
-            f"sim-robot ({args.mode}): {state} in {summary['duration_s']:.1f} s simulated, "
-            f"{summary['distance_m']:.3f} m walked; commands late {summary['commands_late']}, "
-            f"missing {summary['commands_missing']}; robot watchdog trips {summary['watchdog_trips']}"
-        )
-        print(f"results in {out} (summary.json, {', '.join(Path(f).name for f in summary['logs'])})")
-    if summary.get("interrupted"):
-        print(f"aquawalk sim-robot: interrupted; what was simulated is in {out}", file=sys.stderr)
-        return 130
-    return 0
+    mode = args.mode
+
+    def lines(s: dict[str, Any]) -> list[str]:
+        state = f"FELL ({s['fall_reason']})" if s["fell"] else "did not fall"
+        return [
+            f"sim-robot ({mode}): {state} in {s['duration_s']:.1f} s simulated, "
+            f"{s['distance_m']:.3f} m walked",
+            f"commands late {s['commands_late']}, missing {s['commands_missing']}; "
+            f"robot watchdog trips {s['watchdog_trips']}; rejected {sum(s['rejected'].values())}",
+        ]
+
+    return _write_outputs(
+        args,
+        out,
+        summary,
+        n,
+        lambda: write_log(log, out, args.log_format, params, prov),
+        lambda: walk_figures(log),
+        lambda: None,
+        lines,
+    )
