@@ -22,6 +22,7 @@ def build_cases(config: SweepConfig) -> list[Case]:
         config.buoyancy_scale,
         config.reaction,
         range(config.seeds),
+        config.strategy,
     )
     return [
         Case(
@@ -35,6 +36,7 @@ def build_cases(config: SweepConfig) -> list[Case]:
             seed=seed,
             duration_after_s=config.duration_after_s,
             params_digest=digest,
+            strategy=strategy,
         )
-        for peak, dur, ms, ds, bs, reaction, seed in grid
+        for peak, dur, ms, ds, bs, reaction, seed, strategy in grid
     ]
