@@ -14,12 +14,14 @@ from aquawalk.bridge.doc import generated_part, render_tables
 from aquawalk.bridge.protocol import (
     COMMAND_MESSAGE,
     HEADER,
+    LAYOUT_DIGESTS,
     MAGIC,
     PROTOCOL_VERSION,
     READINGS_MESSAGE,
     Codec,
     Kind,
     Rejected,
+    layout_digest,
 )
 from aquawalk.interface import READINGS_LAYOUT, Readings
 
@@ -27,8 +29,10 @@ DOC = Path(__file__).resolve().parents[1] / "docs" / "protocol.md"
 
 
 def _readings(t: float = 1.25) -> Readings:
+    """Readings with plausible values in the prototype's fields (the others at their zeros)."""
     rng = np.random.default_rng(3)
-    return Readings(
+    values = {f.name: f.empty() for f in READINGS_LAYOUT}
+    values.update(
         t=t,
         imu_accel=rng.normal(size=3) + np.array([0.0, 0.0, 9.81]),
         imu_velocity=rng.normal(scale=0.01, size=2),
@@ -37,6 +41,7 @@ def _readings(t: float = 1.25) -> Readings:
         contacts=np.array([[True, False], [False, True]]),
         fluid_velocity=rng.normal(scale=0.05, size=3),
     )
+    return Readings(**values)
 
 
 def _with_crc(body: bytes) -> bytes:
@@ -47,7 +52,10 @@ def test_readings_round_trip_is_exact() -> None:
     codec = Codec()
     r = _readings()
     data = codec.encode_readings(r, 7, status=1, timestamp_ns=123)
-    assert len(data) == READINGS_MESSAGE.size == 32 + 8 * 17 + 4 + 4
+    n_floats = sum(f.size for f in READINGS_LAYOUT if f.dtype == "f8")
+    n_bytes = sum(f.size for f in READINGS_LAYOUT if f.dtype == "u1")
+    assert n_floats >= 17 and n_bytes >= 4  # the prototype's sensors at least
+    assert len(data) == READINGS_MESSAGE.size == 32 + 8 * n_floats + n_bytes + 4
     msg = codec.decode(data)
     assert (msg.kind, msg.sequence, msg.status, msg.timestamp_ns) == (Kind.READINGS, 7, 1, 123)
     back = codec.fill_readings(msg, Readings.empty())
@@ -135,6 +143,16 @@ def test_out_of_range_names_the_element() -> None:
     data, _ = _bad("out_of_range")
     with pytest.raises(Rejected, match="Q2"):
         Codec().decode(data)
+
+
+def test_the_protocol_version_follows_the_layouts() -> None:
+    got = layout_digest()
+    assert LAYOUT_DIGESTS.get(PROTOCOL_VERSION) == got, (
+        f"the layout tables changed: set PROTOCOL_VERSION = {max(LAYOUT_DIGESTS) + 1}, add "
+        f"{{{max(LAYOUT_DIGESTS) + 1}: {got!r}}} to LAYOUT_DIGESTS (aquawalk/bridge/protocol.py), "
+        "then run python -m aquawalk.bridge.doc docs/protocol.md"
+    )
+    assert len(set(LAYOUT_DIGESTS.values())) == len(LAYOUT_DIGESTS)  # a new version, a new layout
 
 
 def test_crc_is_zlibs_iso_hdlc() -> None:

@@ -106,6 +106,26 @@ _FLAG_DOCS: dict[str, dict[str, str]] = {
 }
 
 
+def c_structs() -> list[str]:
+    """The messages as packed C structs (little-endian machine), in wire order."""
+    lines = [
+        "#pragma pack(push, 1)",
+        "struct aw_header { char magic[4]; uint16_t version, kind; uint32_t sequence, ack, status, reserved;",
+        "                   uint64_t timestamp_ns; };",
+    ]
+    for name, m in (("aw_readings", MESSAGES[Kind.READINGS]), ("aw_command", MESSAGES[Kind.COMMAND])):
+        lines.append(f"struct {name} {{")
+        lines.append("    struct aw_header h;")
+        for f in (*m.float_fields, *m.byte_fields):
+            ctype = "double" if f.dtype == "f8" else "uint8_t"
+            dims = "".join(f"[{d}]" for d in f.shape)
+            lines.append(f"    {ctype} {f.name}{dims};")
+        lines.append("    uint32_t crc32;")
+        lines.append(f"}};  /* {m.size} bytes */")
+    lines.append("#pragma pack(pop)")
+    return lines
+
+
 def render_tables() -> str:
     """The generated part of ``docs/protocol.md``."""
     r, c = MESSAGES[Kind.READINGS], MESSAGES[Kind.COMMAND]
@@ -136,6 +156,12 @@ def render_tables() -> str:
         "### Status bits of a command message",
         "",
         *_flags(CommandStatus),
+        "",
+        "### The same as C structs",
+        "",
+        "```c",
+        *c_structs(),
+        "```",
         "",
         "### Reasons a datagram is rejected (checked in this order)",
         "",

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import hashlib
 import struct
 import zlib
 from collections.abc import Iterable, Mapping
@@ -41,9 +42,9 @@ from ..interface import COMMAND_LAYOUT, READINGS_LAYOUT, Layout, Readings
 FloatArray = NDArray[np.float64]
 
 MAGIC = b"AQWK"
-#: version 1: readings t, imu_accel, imu_velocity, joint_position, joint_velocity, contacts,
-#: fluid_velocity; command valve_command (bump it whenever a layout table changes)
-PROTOCOL_VERSION = 1
+#: the version of the layouts; bump it whenever a layout table changes (a test checks
+#: :data:`LAYOUT_DIGESTS`): 1, the prototype's sensors; 2, with the upstream flow sensor
+PROTOCOL_VERSION = 2
 
 HEADER = struct.Struct("<4sHHIIIIQ")
 TRAILER = struct.Struct("<I")
@@ -51,6 +52,21 @@ HEADER_SIZE = HEADER.size
 TRAILER_SIZE = TRAILER.size
 #: the largest datagram a receiver needs to read (larger ones are ``long``)
 MAX_DATAGRAM = 2048
+
+
+def layout_digest() -> str:
+    """A digest of every row of the readings' and the command's layout tables (names, shapes,
+    types, units, ranges, element names): it changes whenever the wire format does."""
+    rows = [
+        (t.name, f.name, f.shape, f.dtype, f.units, f.low, f.high, f.elements)
+        for t in (READINGS_LAYOUT, COMMAND_LAYOUT)
+        for f in t
+    ]
+    return hashlib.sha256(repr(rows).encode()).hexdigest()[:16]
+
+
+#: :func:`layout_digest` of each protocol version's layouts
+LAYOUT_DIGESTS: dict[int, str] = {1: "f1d3adb6d38a7407", 2: "4c6a8bb6f1cb160b"}
 
 
 class Kind(enum.IntEnum):

@@ -22,7 +22,7 @@ from .common import (
     seed_argument,
     write_json,
 )
-from .experiments import LOG_FORMATS, MAX_DURATION_S, PLANNER_METHODS, PLANNER_MODELS
+from .experiments import LOG_FORMATS, MAX_DURATION_S, PLANNER_METHODS, PLANNER_MODELS, STRATEGIES
 
 #: the walk's summary keys that need the controller's references, which the robot does not see
 REMOTE_UNKNOWN_KEYS = (
@@ -92,6 +92,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     c.add_argument("--method", choices=PLANNER_METHODS, default="mpc", help="pattern generator (mpc)")
     c.add_argument("--planner-model", choices=PLANNER_MODELS, default="full", help="the planner's model")
     c.add_argument("--no-reaction", action="store_true", help="switch the reaction step (Eq 13-14) off")
+    c.add_argument("--strategy", choices=STRATEGIES, default="paper", help="how a push is answered (paper)")
     c.add_argument(
         "--fluid-feedforward",
         action="store_true",
@@ -180,6 +181,7 @@ def run_control_cmd(args: argparse.Namespace) -> int:
         planner_model=args.planner_model,
         reaction=not args.no_reaction,
         fluid_feedforward=args.fluid_feedforward,
+        strategy=args.strategy,
     )
     link = ControllerLink(address)
     say = _say("control")
