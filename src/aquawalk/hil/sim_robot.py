@@ -74,6 +74,8 @@ class RemoteController:
         self.notify = notify or (lambda _msg: None)
         #: the controller's references are not sent over the link: NaN in the log
         self.reference = np.full(len(REFERENCE_COLUMNS), np.nan)
+        #: thruster commands are not carried by the protocol (yet): the remote robot has none
+        self.thrust_command: FloatArray | None = None
         self.applied = np.full((max(max_ticks, 1), len(ROBOT_COLUMNS)), np.nan)
         self.ticks = 0
         self.commands_late = 0

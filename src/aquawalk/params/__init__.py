@@ -25,6 +25,7 @@ from .identification import IdentificationParams
 from .planner import FootstepParams, GaitParams, MpcParams, PreviewParams, ReactionParams
 from .robot import ActuatorParams, BoomParams, LegParams, RobotParams, SensorParams
 from .sensor import ExtraSensorParams, UpstreamSensorParams
+from .thrust import ThrustersParams, ThrustParams
 
 __all__ = [
     "ActuatorParams",
@@ -48,6 +49,8 @@ __all__ = [
     "Section",
     "SensorParams",
     "Spec",
+    "ThrustParams",
+    "ThrustersParams",
     "UpstreamSensorParams",
     "defaults_toml",
     "load_params",
@@ -73,6 +76,7 @@ class Params:
     control: ControlParams = dataclasses.field(default_factory=ControlParams)
     outcome: OutcomeParams = dataclasses.field(default_factory=OutcomeParams)
     identification: IdentificationParams = dataclasses.field(default_factory=IdentificationParams)
+    thrust: ThrustParams = dataclasses.field(default_factory=ThrustParams)
     bridge: BridgeParams = dataclasses.field(default_factory=BridgeParams)
 
     def __post_init__(self) -> None:
