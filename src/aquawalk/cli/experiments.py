@@ -28,7 +28,7 @@ PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
 STRATEGIES = ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle")
 PLANNER_MODELS = ("full", "damping-only", "terrestrial")
 #: formats of the run log (``--log-format``)
-LOG_FORMATS = ("csv", "parquet")
+LOG_FORMATS = ("csv", "parquet", "mcap")
 
 
 #: longest simulated run the experiment commands accept, s (a log row every 4 ms)
@@ -58,7 +58,7 @@ def _common(p: argparse.ArgumentParser) -> None:
         "--log-format",
         choices=LOG_FORMATS,
         default="csv",
-        help="format of the run log: log.csv or log.parquet (default: %(default)s)",
+        help="format of the run log: log.csv, log.parquet or log.mcap (for Foxglove; default: %(default)s)",
     )
     add_figure_format_argument(p)
 
@@ -198,6 +198,10 @@ def write_log(log: Any, out: Path, fmt: str, params: Params, meta: dict[str, Any
         return [str(log.to_csv(out / "log.csv"))]
     if fmt == "parquet":
         return [str(log.to_parquet(out / "log.parquet"))]
+    if fmt == "mcap":
+        from ..experiments.mcap_log import write_mcap
+
+        return [str(write_mcap(log, out / "log.mcap", params, metadata=meta))]
     raise ParameterError("--log-format", fmt, f"must be one of {', '.join(LOG_FORMATS)}")
 
 
@@ -207,7 +211,7 @@ def _mm(x: float) -> str:
 
 def _fell_line(command: str, summary: dict[str, Any]) -> str:
     wall = summary.get("wall_time_s")
-    speed = f", {summary['real_time_factor']:.0f}x real time" if summary.get("real_time_factor") else ""
+    speed = f", {summary['real_time_factor']:.1f}x real time" if summary.get("real_time_factor") else ""
     state = (
         f"FELL ({summary['fall_reason']}: {summary.get('fall_message') or 'see summary.json'})"
         if summary["fell"]
