@@ -86,13 +86,28 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     c.add_argument("--json", action="store_true", help="print the report as one JSON object on stdout")
     c.add_argument("--max-ticks", type=_positive_int, help="stop after N commands (default: until a signal)")
     c.add_argument(
-        "--duration", type=float, default=54.0, help="length of the walk the gait is planned for, s (54)"
+        "--duration",
+        type=float,
+        default=54.0,
+        help="length of the walk the gait is planned for, s (default: %(default)s)",
     )
     c.add_argument("--steps", type=_positive_int, help="number of swings (default: as many as fit)")
-    c.add_argument("--method", choices=PLANNER_METHODS, default="mpc", help="pattern generator (mpc)")
-    c.add_argument("--planner-model", choices=PLANNER_MODELS, default="full", help="the planner's model")
+    c.add_argument(
+        "--method", choices=PLANNER_METHODS, default="mpc", help="pattern generator (default: %(default)s)"
+    )
+    c.add_argument(
+        "--planner-model",
+        choices=PLANNER_MODELS,
+        default="full",
+        help="the planner's model (default: %(default)s)",
+    )
     c.add_argument("--no-reaction", action="store_true", help="switch the reaction step (Eq 13-14) off")
-    c.add_argument("--strategy", choices=STRATEGIES, default="paper", help="how a push is answered (paper)")
+    c.add_argument(
+        "--strategy",
+        choices=STRATEGIES,
+        default="paper",
+        help="how a push is answered (default: %(default)s)",
+    )
     c.add_argument(
         "--fluid-feedforward",
         action="store_true",
@@ -115,29 +130,65 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         dest="mode",
         action="store_const",
         const="lockstep",
-        help="wait for each command before stepping (deterministic: the in-process walk)",
+        help="wait for each command before stepping (deterministic: the in-process walk; default: realtime)",
     )
     add_params_argument(r)
     r.add_argument("--duration", type=float, default=54.0, help="simulated time, s (default: 54)")
     r.add_argument("--out", required=True, metavar="DIR", help="output folder (log, figures, summary.json)")
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     r.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default: 0)")
-    r.add_argument("--log-format", choices=LOG_FORMATS, default="csv", help="log.csv or log.parquet")
+    r.add_argument(
+        "--log-format",
+        choices=LOG_FORMATS,
+        default="csv",
+        help="log.csv or log.parquet (default: %(default)s)",
+    )
     add_figure_format_argument(r)
     f = r.add_argument_group("fault injection (applied to every datagram, both directions)")
-    f.add_argument("--drop", type=_probability("--drop"), default=0.0, metavar="P", help="loss probability")
-    f.add_argument("--delay-ms", type=_milliseconds, default=0.0, metavar="D", help="delay, ms")
     f.add_argument(
-        "--jitter-ms", type=_milliseconds, default=0.0, metavar="J", help="delay +- J ms (uniform)"
-    )
-    f.add_argument("--duplicate", type=_probability("--duplicate"), default=0.0, metavar="P")
-    f.add_argument(
-        "--reorder", type=_probability("--reorder"), default=0.0, metavar="P", help="held back one period"
+        "--drop",
+        type=_probability("--drop"),
+        default=0.0,
+        metavar="P",
+        help="loss probability (default: %(default)s)",
     )
     f.add_argument(
-        "--corrupt", type=_probability("--corrupt"), default=0.0, metavar="P", help="one bit flipped"
+        "--delay-ms", type=_milliseconds, default=0.0, metavar="D", help="delay, ms (default: %(default)s)"
     )
-    f.add_argument("--fault-seed", type=seed_argument, default=0, help="seed of the fault injection (0)")
+    f.add_argument(
+        "--jitter-ms",
+        type=_milliseconds,
+        default=0.0,
+        metavar="J",
+        help="delay +- J ms, uniform (default: %(default)s)",
+    )
+    f.add_argument(
+        "--duplicate",
+        type=_probability("--duplicate"),
+        default=0.0,
+        metavar="P",
+        help="duplication probability (default: %(default)s)",
+    )
+    f.add_argument(
+        "--reorder",
+        type=_probability("--reorder"),
+        default=0.0,
+        metavar="P",
+        help="probability of holding a datagram back one period (default: %(default)s)",
+    )
+    f.add_argument(
+        "--corrupt",
+        type=_probability("--corrupt"),
+        default=0.0,
+        metavar="P",
+        help="probability of one bit flipped (default: %(default)s)",
+    )
+    f.add_argument(
+        "--fault-seed",
+        type=seed_argument,
+        default=0,
+        help="seed of the fault injection (default: %(default)s)",
+    )
     r.set_defaults(func=run_sim_robot_cmd, mode="realtime")
 
 
