@@ -22,7 +22,7 @@ from .progress import simulated_time_bar
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from ..experiments.runner import RunResult
+    from ..experiments.runner import LoopRun
     from ..params import Params
 
 #: the demo's thrust walk: planned speed (m/s), gait length and simulated time (s)
@@ -62,7 +62,7 @@ def _fate(m: dict[str, Any]) -> str:
     return f"did not fail in {m['duration_s']:.0f} s"
 
 
-def thrust_figure(run: RunResult, period_s: float, title: str) -> Figure:
+def thrust_figure(run: LoopRun, period_s: float, title: str) -> Figure:
     """Thrust (x, z) and the thrusters' electrical power over a run (a matplotlib Figure)."""
     from matplotlib.figure import Figure
 

@@ -1,6 +1,6 @@
 """Energy of a closed-loop run: thrusters' electrical energy, the cylinders' work, cost of transport.
 
-From :attr:`RunResult.energy` (one row per controller period, :data:`ENERGY_COLUMNS`):
+From :attr:`LoopRun.energy` (one row per controller period, :data:`ENERGY_COLUMNS`):
 
 - ``thrust_energy_j``: the thrusters' electrical energy, the integral of ``sum_i k_i |T_i|^p``
   (``[robot.thrusters]`` power curve) over the run, J;
@@ -21,13 +21,13 @@ import numpy as np
 
 from ..params import Params
 from ..robot import net_weight_n
-from .runner import ENERGY_COLUMNS, RunResult
+from .runner import ENERGY_COLUMNS, LoopRun
 
 #: below this distance (m) a cost of transport is not reported
 MIN_DISTANCE_M = 1e-3
 
 
-def energy_summary(run: RunResult, params: Params) -> dict[str, Any]:
+def energy_summary(run: LoopRun, params: Params) -> dict[str, Any]:
     """``thrust_energy_j``, ``hydraulic_work_j``, ``cost_of_transport``, ``max_thrust_n`` of a run."""
     e = run.energy if run.energy is not None else np.zeros((0, len(ENERGY_COLUMNS)))
     dt = params.control.period_s
@@ -45,7 +45,7 @@ def energy_summary(run: RunResult, params: Params) -> dict[str, Any]:
     }
 
 
-def thrust_summary(run: RunResult, params: Params) -> dict[str, Any]:
+def thrust_summary(run: LoopRun, params: Params) -> dict[str, Any]:
     """``thrust`` (on or off) and :func:`energy_summary` of a run."""
     return {"thrust": params.thrust.enabled, **energy_summary(run, params)}
 

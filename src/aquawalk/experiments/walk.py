@@ -15,7 +15,7 @@ from ..params import GaitParams, Params
 from ..planning.gait import Gait
 from .energy import energy_summary
 from .metrics import joint_rms_error, run_summary, touchdowns, uzmp_inside_support_fraction, uzmp_rms_error
-from .runner import RunLog, RunResult, run_closed_loop
+from .runner import LoopRun, RunLog, run_closed_loop
 from .speed import stepping_speed_mps
 
 
@@ -62,7 +62,7 @@ def mean_stepping_speed(log: RunLog, gait: Gait, *, steady: bool = False) -> flo
 class WalkResult:
     """The walk's run, its gait and the numbers ``aquawalk walk --json`` prints."""
 
-    run: RunResult
+    run: LoopRun
     gait: Gait
     config: ControllerConfig
     #: the parameters of the run (for the thrust and energy numbers)

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any, Self
 
 from .base import Section, Spec, adapter, section, spec
+from .bridge import BridgeParams
 from .control import ControlParams, OutcomeParams
 from .current import CurrentParams
 from .hydro import BodyParams, FluidParams
@@ -31,6 +32,7 @@ __all__ = [
     "ActuatorParams",
     "BodyParams",
     "BoomParams",
+    "BridgeParams",
     "ControlParams",
     "CurrentParams",
     "ExtraSensorParams",
@@ -79,6 +81,7 @@ class Params(Section):
     outcome: OutcomeParams = dataclasses.field(default_factory=OutcomeParams)
     identification: IdentificationParams = dataclasses.field(default_factory=IdentificationParams)
     thrust: ThrustParams = dataclasses.field(default_factory=ThrustParams)
+    bridge: BridgeParams = dataclasses.field(default_factory=BridgeParams)
 
     def with_overrides(self, **sections: Mapping[str, Any]) -> Self:
         """A copy with some keys changed, e.g. ``p.with_overrides(body={"mass": 3.0})``."""
