@@ -1,11 +1,14 @@
 """Sweep throughput: pendulum and closed-loop cases per second on a local pool of 1 and 2 workers.
 
 Method: a fixed grid of 96 pendulum cases (8 pushes x 3 durations x reaction on/off x 2 seeds,
-8 s after each push) run end to end by ``run_sweep`` into a fresh folder (pool start-up, one
-Parquet file per row, the summary and the robustness map included), timed with ``perf_counter``;
-plus the bare cost of one case in this process. The machine may be shared: read the numbers as
-an order of magnitude. The closed loop (``recover`` scenario): a grid of 6 cases (3 pushes x
-reaction on/off, 1 s push, 4 s after it), the same way.
+8 s after each push) run end to end by ``run_sweep`` into a fresh folder (pool start-up, the
+chunks, one Parquet file per chunk, the summary and the robustness map included), timed with
+``perf_counter``; the same grid with 20 seeds (960 cases) on one worker, where the fixed costs
+(pool start-up, the map: about 1 s) weigh less; plus the bare cost of one case in this process
+and the ratio of the sweep's rate to it. The closed loop (``recover`` scenario): a grid of 6 cases
+(3 pushes x reaction on/off, 1 s push, 4 s after it), the same way, and one case in this process
+cold (its models compiled) and warm (the compiled models kept). The machine may be shared:
+compare the ratios, measured in one run, more than the rates.
 """
 
 from __future__ import annotations
@@ -15,7 +18,9 @@ import time
 from pathlib import Path
 from typing import Any
 
+from aquawalk.experiments.recover import run_recover_case
 from aquawalk.params import Params
+from aquawalk.sim import model as sim_model
 from aquawalk.sweep import LocalPoolEngine, build_cases, config_from_mapping, run_pendulum_case, run_sweep
 
 GRID = {
@@ -26,7 +31,7 @@ GRID = {
     "seeds": 2,
     "duration_after_s": 8.0,
 }
-
+LARGE_GRID = {**GRID, "seeds": 20}
 
 RECOVER_GRID = {
     "scenario": "recover",
@@ -38,7 +43,7 @@ RECOVER_GRID = {
 }
 
 
-def _rate(grid: dict[str, Any], workers: int) -> float:
+def _rate(grid: dict[str, Any], workers: int) -> tuple[float, int]:
     cfg = config_from_mapping({"sweep": grid})
     n = len(build_cases(cfg))
     with tempfile.TemporaryDirectory() as tmp:
@@ -46,7 +51,7 @@ def _rate(grid: dict[str, Any], workers: int) -> float:
         result = run_sweep(cfg, Path(tmp) / "sweep", LocalPoolEngine(workers))
         elapsed = time.perf_counter() - start
     assert result.cases_run == n
-    return n / elapsed
+    return n / elapsed, result.chunk_size
 
 
 def run() -> dict[str, Any]:
@@ -62,8 +67,34 @@ def run() -> dict[str, Any]:
         "cases": len(cases),
         "pendulum_case_ms_in_process": 1000 * serial_s / len(cases),
     }
+    in_process_rate = len(cases) / serial_s
+    rcfg = config_from_mapping({"sweep": RECOVER_GRID})
+    rcase = build_cases(rcfg)[0]
+    sim_model._compile_xml.cache_clear()
+    start = time.perf_counter()
+    run_recover_case(rcase, rcfg.params)
+    cold = time.perf_counter() - start
+    start = time.perf_counter()
+    run_recover_case(rcase, rcfg.params)
+    warm = time.perf_counter() - start
+    out["recover_case_s_in_process_cold"] = cold
+    out["recover_case_s_in_process_warm"] = warm
     for workers in (1, 2):
         suffix = f"{workers}_worker{'s' if workers > 1 else ''}"
-        out[f"pendulum_cases_per_s_{suffix}"] = _rate(GRID, workers)
-        out[f"recover_cases_per_s_{suffix}"] = _rate(RECOVER_GRID, workers)
+        rate, chunk = _rate(GRID, workers)
+        out[f"pendulum_cases_per_s_{suffix}"] = rate
+        out[f"pendulum_chunk_{suffix}"] = chunk
+        out[f"recover_cases_per_s_{suffix}"] = _rate(RECOVER_GRID, workers)[0]
+    large, chunk = _rate(LARGE_GRID, 1)
+    out["pendulum_960_cases_per_s_1_worker"] = large
+    out["pendulum_960_chunk_1_worker"] = chunk
+    out["pendulum_960_sweep_over_in_process_1_worker"] = large / in_process_rate
+    out["pendulum_sweep_over_in_process_1_worker"] = out["pendulum_cases_per_s_1_worker"] / in_process_rate
+    out["recover_sweep_over_in_process_warm_1_worker"] = out["recover_cases_per_s_1_worker"] * warm
+    out["pendulum_speedup_2_over_1_workers"] = (
+        out["pendulum_cases_per_s_2_workers"] / out["pendulum_cases_per_s_1_worker"]
+    )
+    out["recover_speedup_2_over_1_workers"] = (
+        out["recover_cases_per_s_2_workers"] / out["recover_cases_per_s_1_worker"]
+    )
     return out

@@ -180,7 +180,7 @@ class WalkingController:
         self.planner.reset(self.state)
         self.pi.reset()
         self.detector.reset()
-        self.feet_grid = self.ref_grid = GaitGrid(self.base_gait, self.period, self._margin)
+        self.feet_grid = self.ref_grid  # the base gait's grid: reaction steps change only a copy
         self._touched = [False, False]
         self._descent = [0.0, 0.0]
         self._was_stance = [True, True]
@@ -376,5 +376,6 @@ class WalkingController:
             return
         for s in steps:
             self.reaction_steps_taken.append((s.t_lift_s, s.foot, s.from_x, s.to_x))
-        gait = self.feet_grid.gait.with_steps(steps)
-        self.feet_grid = GaitGrid(gait, self.period, self._margin)
+        if self.feet_grid is self.ref_grid:
+            self.feet_grid = self.ref_grid.copy()
+        self.feet_grid.add_steps(steps)  # recomputed from the first reaction step's lift-off on
