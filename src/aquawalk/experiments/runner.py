@@ -22,7 +22,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +45,9 @@ JOINTS: tuple[str, ...] = ("x", "z", "Q1", "L1", "Q2", "L2")
 
 #: longest closed-loop run, s (its log is preallocated: a row every controller period)
 MAX_RUN_S = 24 * 3600.0
+
+#: rows of the log written to a file at a time (a log is never copied whole to be written)
+LOG_BLOCK_ROWS = 1 << 14
 
 #: columns of the run log, in order (SI units; ``*_ref`` from the controller)
 TRUTH_COLUMNS: tuple[str, ...] = (
@@ -99,17 +102,42 @@ class RunLog:
 
         return pd.DataFrame(self.data, columns=list(self.columns))
 
+    def blocks(self, rows: int | None = None) -> Iterator[Any]:
+        """The log as DataFrames of at most ``rows`` rows each (default :data:`LOG_BLOCK_ROWS`),
+        in order: the whole log is never copied at once."""
+        import pandas as pd
+
+        rows = LOG_BLOCK_ROWS if rows is None else rows
+        for i in range(0, max(self.data.shape[0], 1), rows):
+            yield pd.DataFrame(self.data[i : i + rows], columns=list(self.columns))
+
     def to_csv(self, path: str | Path) -> Path:
+        """Write the log as CSV (``%.7g``), a block of :data:`LOG_BLOCK_ROWS` rows at a time."""
         p = Path(path)
         tmp = p.with_suffix(p.suffix + ".tmp")
-        self.to_frame().to_csv(tmp, index=False, float_format="%.7g")
+        with open(tmp, "w", encoding="utf-8", newline="") as fh:
+            for k, frame in enumerate(self.blocks()):
+                frame.to_csv(fh, header=k == 0, index=False, float_format="%.7g")
         tmp.replace(p)
         return p
 
     def to_parquet(self, path: str | Path) -> Path:
+        """Write the log as Parquet, one row group per block of :data:`LOG_BLOCK_ROWS` rows."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
         p = Path(path)
         tmp = p.with_suffix(p.suffix + ".tmp")
-        self.to_frame().to_parquet(tmp, index=False)
+        writer: Any = None
+        try:
+            for frame in self.blocks():
+                table = pa.Table.from_pandas(frame, preserve_index=False)
+                if writer is None:
+                    writer = pq.ParquetWriter(tmp, table.schema)
+                writer.write_table(table)
+        finally:
+            if writer is not None:
+                writer.close()
         tmp.replace(p)
         return p
 
