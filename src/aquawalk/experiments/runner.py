@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingController
 from ..errors import ParameterError, SimulationError, WorkspaceError
+from ..files import write_with
 from ..interface import Readings
 from ..params import Params
 from ..planning.gait import Gait
@@ -112,34 +113,33 @@ class RunLog:
             yield pd.DataFrame(self.data[i : i + rows], columns=list(self.columns))
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write the log as CSV (``%.7g``), a block of :data:`LOG_BLOCK_ROWS` rows at a time."""
-        p = Path(path)
-        tmp = p.with_suffix(p.suffix + ".tmp")
-        with open(tmp, "w", encoding="utf-8", newline="") as fh:
+        """Write the log as CSV (``%.7g``) atomically, a block of :data:`LOG_BLOCK_ROWS` rows at a time."""
+
+        def write(fh: Any) -> None:
             for k, frame in enumerate(self.blocks()):
                 frame.to_csv(fh, header=k == 0, index=False, float_format="%.7g")
-        tmp.replace(p)
-        return p
+
+        return write_with(path, write)
 
     def to_parquet(self, path: str | Path) -> Path:
-        """Write the log as Parquet, one row group per block of :data:`LOG_BLOCK_ROWS` rows."""
-        import pyarrow as pa
-        import pyarrow.parquet as pq
+        """Write the log as Parquet atomically, one row group per block of :data:`LOG_BLOCK_ROWS` rows."""
 
-        p = Path(path)
-        tmp = p.with_suffix(p.suffix + ".tmp")
-        writer: Any = None
-        try:
-            for frame in self.blocks():
-                table = pa.Table.from_pandas(frame, preserve_index=False)
-                if writer is None:
-                    writer = pq.ParquetWriter(tmp, table.schema)
-                writer.write_table(table)
-        finally:
-            if writer is not None:
-                writer.close()
-        tmp.replace(p)
-        return p
+        def write(fh: Any) -> None:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            writer: Any = None
+            try:
+                for frame in self.blocks():
+                    table = pa.Table.from_pandas(frame, preserve_index=False)
+                    if writer is None:
+                        writer = pq.ParquetWriter(fh, table.schema)
+                    writer.write_table(table)
+            finally:
+                if writer is not None:
+                    writer.close()
+
+        return write_with(path, write, binary=True)
 
 
 @dataclasses.dataclass(frozen=True)
