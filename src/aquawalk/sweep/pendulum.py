@@ -154,14 +154,12 @@ def simulate_push(case: Case, params: Params) -> PushTrajectory:
     t_log = np.arange(n, dtype=np.float64) * CONTROL_DT_S
     x_log, xd_log, p_log, ref_log, lo_log, hi_log, v_log, vm_log = (np.zeros(n) for _ in range(8))
 
-    def accel(x: float, xd: float, p: float, v: float) -> float:
-        vr = v - xd
-        return (w_t * (x - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / (z * m_t)
-
     def aux_b(v: float) -> float:
         return z * (xu_b + xuu_b * abs(v)) * v / w_b
 
     x, xd, ref = 0.0, 0.0, 0.0
+    sin, pi = math.sin, math.pi
+    h2, h6, zm = h / 2, h / 6, z * m_t
     lo, hi = -FOOT_HALF_LENGTH_M, FOOT_HALF_LENGTH_M
     detected_at: float | None = None
     v_extreme = 0.0
@@ -202,16 +200,29 @@ def simulate_push(case: Case, params: Params) -> PushTrajectory:
             break
         if k == n - 1:
             break
-        for j in range(sub):  # RK4 on the true plant, ground point held
+        # RK4 on the true plant (Eq 5-6), ground point held; its acceleration
+        #   xdd = (W (x - p) + z (X_u + X_u|u| |v - xd|) (v - xd)) / (z (m + m'))
+        # and push_velocity() are written inline (the same arithmetic, in the same order)
+        for j in range(sub):
             tj = t + j * h
-            va, vb = push_velocity(tj, peak, dur), push_velocity(tj + h / 2, peak, dur)
-            vc = push_velocity(tj + h, peak, dur)
-            k1x, k1v = xd, accel(x, xd, p, va)
-            k2x, k2v = xd + h / 2 * k1v, accel(x + h / 2 * k1x, xd + h / 2 * k1v, p, vb)
-            k3x, k3v = xd + h / 2 * k2v, accel(x + h / 2 * k2x, xd + h / 2 * k2v, p, vb)
-            k4x, k4v = xd + h * k3v, accel(x + h * k3x, xd + h * k3v, p, vc)
-            x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
-            xd += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            tb, tc = tj + h2, tj + h
+            va = peak * sin(pi * tj / dur) ** 2 if 0.0 <= tj <= dur else 0.0
+            vb = peak * sin(pi * tb / dur) ** 2 if 0.0 <= tb <= dur else 0.0
+            vc = peak * sin(pi * tc / dur) ** 2 if 0.0 <= tc <= dur else 0.0
+            k1x = xd
+            vr = va - xd
+            k1v = (w_t * (x - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            k2x = xd + h2 * k1v
+            vr = vb - k2x
+            k2v = (w_t * ((x + h2 * k1x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            k3x = xd + h2 * k2v
+            vr = vb - k3x
+            k3v = (w_t * ((x + h2 * k2x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            k4x = xd + h * k3v
+            vr = vc - k4x
+            k4v = (w_t * ((x + h * k3x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            x += h6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+            xd += h6 * (k1v + 2 * k2v + 2 * k3v + k4v)
 
     s = slice(0, last + 1)
     return PushTrajectory(
