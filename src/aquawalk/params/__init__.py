@@ -21,8 +21,10 @@ from .control import ControlParams, OutcomeParams
 from .current import CurrentParams
 from .hydro import BodyParams, FluidParams
 from .identification import IdentificationParams
-from .planner import GaitParams, MpcParams, PreviewParams, ReactionParams
+from .planner import FootstepParams, GaitParams, MpcParams, PreviewParams, ReactionParams
 from .robot import ActuatorParams, BoomParams, LegParams, RobotParams, SensorParams
+from .sensor import ExtraSensorParams, UpstreamSensorParams
+from .thrust import ThrustersParams, ThrustParams
 
 __all__ = [
     "ActuatorParams",
@@ -30,7 +32,9 @@ __all__ = [
     "BoomParams",
     "ControlParams",
     "CurrentParams",
+    "ExtraSensorParams",
     "FluidParams",
+    "FootstepParams",
     "GaitParams",
     "IdentificationParams",
     "LegParams",
@@ -43,6 +47,9 @@ __all__ = [
     "Section",
     "SensorParams",
     "Spec",
+    "ThrustParams",
+    "ThrustersParams",
+    "UpstreamSensorParams",
     "defaults_toml",
     "load_params",
     "read_toml",
@@ -62,9 +69,12 @@ class Params:
     current: CurrentParams = dataclasses.field(default_factory=CurrentParams)
     gait: GaitParams = dataclasses.field(default_factory=GaitParams)
     reaction: ReactionParams = dataclasses.field(default_factory=ReactionParams)
+    footstep: FootstepParams = dataclasses.field(default_factory=FootstepParams)
+    sensor: ExtraSensorParams = dataclasses.field(default_factory=ExtraSensorParams)
     control: ControlParams = dataclasses.field(default_factory=ControlParams)
     outcome: OutcomeParams = dataclasses.field(default_factory=OutcomeParams)
     identification: IdentificationParams = dataclasses.field(default_factory=IdentificationParams)
+    thrust: ThrustParams = dataclasses.field(default_factory=ThrustParams)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
