@@ -26,7 +26,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingController
 from ..errors import ParameterError, SimulationError, WorkspaceError
-from ..files import write_frame_csv, write_frame_parquet
+from ..files import write_with
 from ..interface import Readings
 from ..params import Params
 from ..planning.gait import Gait
@@ -56,6 +56,8 @@ MAY_BE_UNDEFINED: frozenset[str] = frozenset({"cop_x", "support_true_lower", "su
 #: a run in which no foot carries more than the contact threshold for this long has left the
 #: floor (or its threshold is above every load): fall_reason "no_contact", s
 NO_CONTACT_S = 1.0
+#: rows of the log written to a file at a time (a log is never copied whole to be written)
+LOG_BLOCK_ROWS = 1 << 14
 
 #: columns of the run log, in order (SI units; ``*_ref`` from the controller)
 TRUTH_COLUMNS: tuple[str, ...] = (
@@ -112,11 +114,43 @@ class RunLog:
 
         return pd.DataFrame(self.data, columns=list(self.columns))
 
+    def blocks(self, rows: int | None = None) -> Iterator[Any]:
+        """The log as DataFrames of at most ``rows`` rows each (default :data:`LOG_BLOCK_ROWS`),
+        in order: the whole log is never copied at once."""
+        import pandas as pd
+
+        rows = LOG_BLOCK_ROWS if rows is None else rows
+        for i in range(0, max(self.data.shape[0], 1), rows):
+            yield pd.DataFrame(self.data[i : i + rows], columns=list(self.columns))
+
     def to_csv(self, path: str | Path) -> Path:
-        return write_frame_csv(path, self.to_frame(), float_format="%.7g")
+        """Write the log as CSV (``%.7g``) atomically, a block of :data:`LOG_BLOCK_ROWS` rows at a time."""
+
+        def write(fh: Any) -> None:
+            for k, frame in enumerate(self.blocks()):
+                frame.to_csv(fh, header=k == 0, index=False, float_format="%.7g")
+
+        return write_with(path, write)
 
     def to_parquet(self, path: str | Path) -> Path:
-        return write_frame_parquet(path, self.to_frame())
+        """Write the log as Parquet atomically, one row group per block of :data:`LOG_BLOCK_ROWS` rows."""
+
+        def write(fh: Any) -> None:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            writer: Any = None
+            try:
+                for frame in self.blocks():
+                    table = pa.Table.from_pandas(frame, preserve_index=False)
+                    if writer is None:
+                        writer = pq.ParquetWriter(fh, table.schema)
+                    writer.write_table(table)
+            finally:
+                if writer is not None:
+                    writer.close()
+
+        return write_with(path, write, binary=True)
 
 
 class LoopController(Protocol):
