@@ -168,6 +168,56 @@ def mass_properties(params: Params) -> MassProperties:
     )
 
 
+@dataclasses.dataclass(frozen=True)
+class PitchHydrodynamics:
+    """The trunk's hydrodynamics in pitch on the free mount (strip theory on its box), SI units.
+
+    The trunk is a box of length ``l`` (x) and height ``h`` (z). Rotating at ``w`` about its
+    centre, a horizontal slice at height ``z`` moves along x at ``w z`` and a vertical slice at ``x``
+    along z at ``w x``. Spreading the trunk's translational constants uniformly over its height
+    (x motion) and its length (z motion) and integrating the slices' moments:
+
+    - added inertia ``J' = (m'_x h^2 + m'_z l^2) / 12``;
+    - linear damping ``c_1 = (X_u h^2 + X_u,z l^2) / 12`` (N m s/rad);
+    - quadratic damping ``c_2 = (X_u|u| h^3 + X_u|u|,z l^3) / 32`` (N m s^2/rad^2),
+
+    each times ``robot.trunk_pitch_added_inertia_ratio`` or ``robot.trunk_pitch_damping_ratio``.
+    The damping acts on the angular velocity relative to the water, which a uniform current does
+    not rotate: ``tau = -(c_1 + c_2 |w|) w``.
+    """
+
+    added_inertia_kgm2: float
+    linear_nms: float
+    quadratic_nms2: float
+
+
+def trunk_box_height(params: Params) -> float:
+    """Height of the trunk's box, m: it reaches ``robot.height`` and is centred on the CoM."""
+    return 2.0 * (params.robot.height - params.body.com_height)
+
+
+def trunk_pitch_inertia(params: Params) -> float:
+    """Rigid pitch inertia of the trunk about its centre of mass, kg m^2: ``m (l^2 + h^2) / 12``."""
+    h, length = trunk_box_height(params), params.robot.trunk_length
+    return params.body.mass * (length * length + h * h) / 12.0
+
+
+def trunk_pitch_hydrodynamics(params: Params) -> PitchHydrodynamics:
+    """See :class:`PitchHydrodynamics`."""
+    r, b = params.robot, params.body
+    mp = mass_properties(params)
+    h, length = trunk_box_height(params), r.trunk_length
+    zr = r.trunk_damping_z_ratio
+    added = (mp.trunk_added_mass_x_kg * h * h + mp.trunk_added_mass_z_kg * length * length) / 12.0
+    lin = b.linear_damping * (h * h + zr * length * length) / 12.0
+    quad = b.quadratic_damping * (h**3 + zr * length**3) / 32.0
+    return PitchHydrodynamics(
+        added_inertia_kgm2=r.trunk_pitch_added_inertia_ratio * added,
+        linear_nms=r.trunk_pitch_damping_ratio * lin,
+        quadratic_nms2=r.trunk_pitch_damping_ratio * quad,
+    )
+
+
 def net_weight_n(params: Params) -> float:
     """``g sum m_i lambda_i`` over trunk, boom and both legs (Eq 3 per body), N."""
     g = params.fluid.gravity

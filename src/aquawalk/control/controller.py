@@ -36,6 +36,7 @@ from ..planning.gait import Gait
 from ..planning.planner import planner_pendulum
 from ..planning.reaction import ReactionDetector, reaction_steps
 from ..robot import actuator_constants, standing_leg_length
+from ..sim.model import actuator_names, joint_names
 from ..sim.simulator import Readings
 from .inverse_dynamics import InverseDynamics
 from .legs import LegKinematics
@@ -71,6 +72,10 @@ REFERENCE_COLUMNS: tuple[str, ...] = (
     "wrench_error_x",
     "wrench_error_z",
     "fluid_world_est_x",
+    "cop_target",
+    "pitch_residual",
+    "ankle1_ref",
+    "ankle2_ref",
 )
 
 
@@ -118,18 +123,28 @@ class WalkingController:
         self.detector = ReactionDetector(planner_pendulum(params, cfg.planner_model), params.reaction)
         self.legs = (LegKinematics(params, "1"), LegKinematics(params, "2"))
         self.inverse = InverseDynamics(params, moment_weight=c.cop_moment_weight)
+        #: ``robot.mount`` of the robot the controller believes it drives
+        self.free = params.robot.mount == "free"
+        self.actuator_names = actuator_names(params)
+        jn = joint_names(params)
+        self._j = {n: k for k, n in enumerate(jn)}
         act = actuator_constants(params)
         names = ("Q1", "Q2", "L1", "L2")
-        self._max_force = np.array([act[n].max_force_n for n in names])
-        self._max_speed = np.array([act[n].max_speed_mps for n in names])
+        a = params.robot.actuator
+        ankle = [a.ankle_max_torque] * 2 if self.free else []
+        self._max_force = np.array([act[n].max_force_n for n in names] + ankle)
+        self._max_speed = np.array([act[n].max_speed_mps for n in names] + ([a.ankle_max_speed] * 2 if self.free else []))
         self._hip_arm = params.robot.actuator.hip_lever_arm
+        n_act = len(self.actuator_names)
         self.pi = PiCompensator(
-            kp=[c.kp_hip, c.kp_hip, c.kp_leg, c.kp_leg],
-            ki=[c.ki_hip, c.ki_hip, c.ki_leg, c.ki_leg],
+            kp=[c.kp_hip, c.kp_hip, c.kp_leg, c.kp_leg] + [c.kp_ankle] * (n_act - 4),
+            ki=[c.ki_hip, c.ki_hip, c.ki_leg, c.ki_leg] + [c.ki_ankle] * (n_act - 4),
             kc=c.compensation_gain / self._max_force,
-            kv=np.full(4, c.velocity_feedforward),
+            kv=np.full(n_act, c.velocity_feedforward),
             dt=self.period,
         )
+        self._kd_pitch, self._kp_pitch = c.kd_pitch, c.kp_pitch
+        self._q_meas = np.zeros(n_act)
         leg = params.robot.leg
         #: the gait's foot positions are sole centres; the ankle is this far behind the centre
         self.ankle_offset = 0.5 * (leg.toe - leg.heel)
@@ -148,12 +163,13 @@ class WalkingController:
         self._seg_t0 = 0.0
         self._seg_jerk = 0.0
         self._next_plan_t = 0.0
-        self._qpos = np.zeros(6)
-        self._qvel = np.zeros(6)
-        self._qacc = np.zeros(6)
-        self._q_ref = np.zeros(4)
-        self._qd_ref = np.zeros(4)
-        self._v_cyl = np.zeros(4)
+        nq = len(jn)
+        self._qpos = np.zeros(nq)
+        self._qvel = np.zeros(nq)
+        self._qacc = np.zeros(nq)
+        self._q_ref = np.zeros(n_act)
+        self._qd_ref = np.zeros(n_act)
+        self._v_cyl = np.zeros(n_act)
         self._contact_active = np.zeros(4, dtype=bool)
         self._v_fluid = np.zeros(3)
         self._touched = [False, False]
@@ -235,6 +251,7 @@ class WalkingController:
         qpos[0], qpos[1] = cx, self.com_height
         qvel[0], qvel[1] = cxd, 0.0
         qacc[0], qacc[1] = cxdd, 0.0
+        jx = self._j
         for i in range(2):
             stance = self._foot_state(i, k, r)
             if stance and not self._was_stance[i]:
@@ -250,20 +267,32 @@ class WalkingController:
             if stance:
                 fz = min(fz, 0.0)
                 vx = vz = ax = az = 0.0
-            # the foot is rigid with the leg: tilted by Q, its heel (Q > 0) or toe (Q < 0) is the
-            # lowest point; lift the ankle so that point, not the ankle, is at the planned height
-            lift = self._lift[i]
-            for _ in range(2):
+            if self.free:
+                # the ankle keeps the sole flat: the leg's angle in the world is the IK's, the
+                # trunk upright (pitch reference 0), the ankle at minus the leg's angle
                 q, ell, qd, ld, qdd, ldd = self.legs[i].solve(
-                    fx - hip_x, fz + lift - hip_z, vx - cxd, vz, ax - cxdd, az
+                    fx - hip_x, fz - hip_z, vx - cxd, vz, ax - cxdd, az
                 )
-                sq = math.sin(q)
-                lift = max(self._heel * sq, -self._toe * sq, 0.0)
-            self._lift[i] = lift
-            fz += lift
-            qpos[2 + 2 * i], qpos[3 + 2 * i] = q, ell
-            qvel[2 + 2 * i], qvel[3 + 2 * i] = qd, ld
-            qacc[2 + 2 * i], qacc[3 + 2 * i] = qdd, ldd
+                ia = jx[f"ankle{i + 1}"]
+                qpos[ia], qvel[ia], qacc[ia] = -q, -qd, -qdd
+                self._q_ref[4 + i], self._qd_ref[4 + i] = -q, -qd
+                ref[27 + i] = -q
+            else:
+                # the foot is rigid with the leg: tilted by Q, its heel (Q > 0) or toe (Q < 0) is the
+                # lowest point; lift the ankle so that point, not the ankle, is at the planned height
+                lift = self._lift[i]
+                for _ in range(2):
+                    q, ell, qd, ld, qdd, ldd = self.legs[i].solve(
+                        fx - hip_x, fz + lift - hip_z, vx - cxd, vz, ax - cxdd, az
+                    )
+                    sq = math.sin(q)
+                    lift = max(self._heel * sq, -self._toe * sq, 0.0)
+                self._lift[i] = lift
+                fz += lift
+            iq, il = jx[f"Q{i + 1}"], jx[f"L{i + 1}"]
+            qpos[iq], qpos[il] = q, ell
+            qvel[iq], qvel[il] = qd, ld
+            qacc[iq], qacc[il] = qdd, ldd
             self._q_ref[i], self._q_ref[2 + i] = q, ell
             self._qd_ref[i], self._qd_ref[2 + i] = qd, ld
             ref[12 + 2 * i], ref[13 + 2 * i] = fx + self.ankle_offset, fz
@@ -286,17 +315,32 @@ class WalkingController:
         v[1] = r.fluid_velocity[1]
         v[2] = r.fluid_velocity[2] + r.imu_velocity[1]
         sol = self.inverse.solve(qpos, qvel, qacc, v, self._contact_active, ref[3])
-        ref[16:20] = sol.actuator_force_n
-        f = sol.contact.forces
+        ref[16:20] = sol.actuator_force_n[:4]
+        f = sol.forces
         self._foot_load[0] = f[0, 1] + f[1, 1]
         self._foot_load[1] = f[2, 1] + f[3, 1]
         ref[22], ref[23] = sol.contact.wrench_error[0], sol.contact.wrench_error[1]
-        # 6. PI + dynamic compensation; cylinder speeds: hip r cos(Q) Qd, leg Ld
+        ref[25], ref[26] = sol.cop_target_x, sol.pitch_residual_nm
+        # 6. PI + dynamic compensation; cylinder speeds: hip r cos(Q) Qd, leg Ld (ankle: its rate)
         vc = self._v_cyl
         for i in range(2):
             vc[i] = self._hip_arm * math.cos(self._q_ref[i]) * self._qd_ref[i]
             vc[2 + i] = self._qd_ref[2 + i]
-        return self.pi(self._q_ref, r.joint_position, vc / self._max_speed, sol.actuator_force_n)
+        qm = self._q_meas
+        qm[0:4] = r.joint_position
+        if self.free:
+            vc[4:6] = self._qd_ref[4:6]
+            qm[4:6] = r.ankle_angle
+        u = self.pi(self._q_ref, qm, vc / self._max_speed, sol.actuator_force_n)
+        if self.free:
+            # the pitch loop through the stance hips: a hip's torque on its leg reacts on the trunk
+            # (a positive Q torque pitches the trunk forward); the hips' PIs see the pitch in their
+            # error already (Q = leg angle in the world + pitch), this adds rate damping
+            corr = -(self._kd_pitch * r.pitch_rate + self._kp_pitch * r.pitch)
+            for i in range(2):
+                if ref[20 + i] > 0.5:
+                    u[i] = min(max(u[i] + corr, -1.0), 1.0)
+        return u
 
     # ------------------------------------------------------------------------------------------
     def _plan(self, t: float, offset: float) -> None:
@@ -335,7 +379,8 @@ class WalkingController:
         """
         j = 1 - i
         q, ell = r.joint_position[0:2], r.joint_position[2:4]
-        measured = ell[i] * math.sin(q[i]) - ell[j] * math.sin(q[j])
+        th = float(r.pitch) if self.free else 0.0  # legs in the world: Q - pitch
+        measured = ell[i] * math.sin(q[i] - th) - ell[j] * math.sin(q[j] - th)
         g = self.feet_grid
         planned = g.foot_x[i, k] - (g.foot_x[j, k] + self._landing_correction[j])
         self._landing_correction[i] = measured - planned

@@ -38,6 +38,26 @@ class ControlParams(Section):
     ki_hip: float = spec(20.0, unit="1/(rad s)", doc="integral gain of the hip loops", low=0.0)
     kp_leg: float = spec(80.0, unit="1/m", doc="proportional gain of the leg-length (L) loops", low=0.0)
     ki_leg: float = spec(150.0, unit="1/(m s)", doc="integral gain of the leg-length loops", low=0.0)
+    kp_ankle: float = spec(
+        20.0, unit="1/rad", doc="free mount: proportional gain of the ankle loops", low=0.0, high=1000.0
+    )
+    ki_ankle: float = spec(
+        40.0, unit="1/(rad s)", doc="free mount: integral gain of the ankle loops", low=0.0, high=10000.0
+    )
+    kd_pitch: float = spec(
+        0.5,
+        unit="s/rad",
+        doc="free mount: pitch loop, valve command of each stance hip per rad/s of trunk pitch rate",
+        low=0.0,
+        high=50.0,
+    )
+    kp_pitch: float = spec(
+        0.0,
+        unit="1/rad",
+        doc="free mount: pitch loop, extra valve command of each stance hip per rad of trunk pitch",
+        low=0.0,
+        high=500.0,
+    )
     compensation_gain: float = spec(
         1.0,
         doc="dynamic compensation: multiple of F_id / (P_s A) added to the valve command",
@@ -48,10 +68,11 @@ class ControlParams(Section):
         1.0, doc="multiple of v_ref / v_max added to the valve command (0: Fig 6 exactly)", low=0.0, high=5.0
     )
     cop_moment_weight: float = spec(
-        0.01,
-        doc="weight of the centre-of-pressure row in the force QP (force rows: 1); small, so that the "
-        "forces the trunk needs come first and the CoP only splits the load",
+        100.0,
+        doc="weight of Eq 16's moment row (centre of pressure at the planner's Uzmp, held inside the "
+        "loaded soles) in the force QP, N m against the force rows' N (weight 1): enforced",
         low=0.0,
+        high=1.0e4,
     )
     paper_pi_hip: tuple[float, ...] = spec(
         (0.04, 300.0), doc="Table 2 PI of Q1, Q2 on the prototype (not used on the twin)", length=2
@@ -98,3 +119,20 @@ class OutcomeParams(Section):
         0.02, unit="m", doc="recovered: |Uzmp - reference| under this", low=0.0, low_open=True
     )
     recovered_hold_s: float = spec(0.5, unit="s", doc="recovered: both conditions held this long", low=0.0)
+    pitch_limit_rad: float = spec(
+        0.5,
+        unit="rad",
+        doc="fell (tipped): the trunk's pitch, or the whole robot's lean over its soles, past this",
+        low=0.05,
+        high=1.5,
+    )
+    foot_roll_rad: float = spec(
+        0.15,
+        unit="rad",
+        doc="fell (foot_rolled): a loaded sole tilted more than this for longer than foot_roll_s",
+        low=0.01,
+        high=1.0,
+    )
+    foot_roll_s: float = spec(
+        0.2, unit="s", doc="fell (foot_rolled): how long a loaded sole may stay tilted past foot_roll_rad", low=0.0, high=5.0, low_open=True
+    )

@@ -81,6 +81,14 @@ class LegParams(Section):
     contact_radius: float = spec(
         0.01, unit="m", doc="radius of the heel and toe contact spheres", low=0.0, low_open=True
     )
+    foot_mass: float = spec(
+        0.05,
+        unit="kg",
+        doc="free mount: mass of the sole plate below the ankle (taken out of the rod + foot's share)",
+        low=0.0,
+        high=0.5,
+        low_open=True,
+    )
 
     def check(self) -> None:
         if self.max_length <= self.min_length:
@@ -144,6 +152,23 @@ class ActuatorParams(Section):
     valve_time_constant: float = spec(
         0.01, unit="s", doc="servo-valve spool time constant (first order)", low=0.0, low_open=True
     )
+    ankle_max_torque: float = spec(
+        6.0,
+        unit="N m",
+        doc="free mount: stall torque of each ankle's rotary actuator (its command is in [-1, 1])",
+        low=0.1,
+        high=100.0,
+    )
+    ankle_max_speed: float = spec(
+        4.0,
+        unit="rad/s",
+        doc="free mount: no-load speed of each ankle actuator (torque falls linearly to 0 there)",
+        low=0.1,
+        high=50.0,
+    )
+    ankle_range: float = spec(
+        0.8, unit="rad", doc="free mount: ankle angle range is [-ankle_range, ankle_range]", low=0.1, high=1.5
+    )
 
     def check(self) -> None:
         if self.hip_rod_length <= 2.0 * self.hip_lever_arm:
@@ -189,6 +214,12 @@ class SensorParams(Section):
     fluid_filter_time: float = spec(
         0.1, unit="s", doc="low-pass time constant of the drag-force estimate", low=0.0, low_open=True
     )
+    pitch_noise: float = spec(0.002, unit="rad", doc="trunk IMU pitch angle noise", low=0.0, high=0.5)
+    pitch_rate_noise: float = spec(0.005, unit="rad/s", doc="trunk IMU pitch rate (gyro) noise", low=0.0, high=1.0)
+    load_cell_noise: float = spec(
+        0.05, unit="N", doc="heel and toe load cell noise (each foot has one under each)", low=0.0, high=10.0
+    )
+    ankle_angle_noise: float = spec(0.001, unit="rad", doc="ankle encoder noise", low=0.0, high=0.1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -208,6 +239,25 @@ class RobotParams(Section):
         1.0, doc="trunk added mass along z over body.added_mass (along x)", low=0.0
     )
     trunk_damping_z_ratio: float = spec(1.0, doc="trunk damping along z over the x damping", low=0.0)
+    mount: str = spec(
+        "boom",
+        doc="boom: the prototype's rig holds the pitch (no ankles); free: pitch free, actuated ankles",
+        choices=("boom", "free"),
+    )
+    trunk_pitch_added_inertia_ratio: float = spec(
+        1.0,
+        doc="free mount: the trunk's added pitch inertia over the strip estimate "
+        "(m'_x h^2 + m'_z l^2) / 12 (docs/simulation.md)",
+        low=0.0,
+        high=10.0,
+    )
+    trunk_pitch_damping_ratio: float = spec(
+        1.0,
+        doc="free mount: the trunk's rotational damping over the strip estimate from X_u, X_u|u| "
+        "(docs/simulation.md)",
+        low=0.0,
+        high=10.0,
+    )
     boom: BoomParams = spec(BoomParams(), doc="the boom (axes)")  # noqa: RUF009
     leg: LegParams = spec(LegParams(), doc="each leg")  # noqa: RUF009
     actuator: ActuatorParams = spec(ActuatorParams(), doc="hydraulic actuators")  # noqa: RUF009

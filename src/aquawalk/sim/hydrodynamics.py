@@ -254,3 +254,112 @@ class FluidForces:
             f[row + 6] = fn * c + lmx * afx
             f[row + 8] = fn * s + lmz * afz
             row += 12
+
+
+class FreeFluidForces(FluidForces):
+    """The same forces on the free mount, where the trunk pitches and each foot has its ankle.
+
+    Body velocities come from MuJoCo (``mj_objectVelocity`` at each centre of mass, after
+    ``mj_kinematics``/``mj_comPos``/``mj_comVel`` for the state at the start of the step), since
+    the planar shortcut of :class:`FluidForces` assumes a trunk that does not rotate. Per body:
+
+    - trunk: the x, z damping and Morison terms of :class:`FluidForces`, plus the pitch damping of
+      :func:`aquawalk.robot.trunk_pitch_hydrodynamics`, ``tau_y = -(c_1 + c_2 |w|) w`` on the
+      trunk's angular velocity relative to the water (a uniform current does not rotate);
+    - boom: as on the boom mount (it rotates with the trunk about its own axis);
+    - leg parts: cross-flow drag normal to the leg's axis (the body's z axis in the world);
+    - the two sole plates (``leg{i}_foot``, 50 g each): no damping and no Morison term (2 % of a
+      leg's mass, 0.1 m long next to the floor).
+    """
+
+    def __init__(self, params: Params, model: mujoco.MjModel) -> None:
+        from ..robot import trunk_pitch_hydrodynamics
+
+        self._model = model
+        c = body_coefficients(params)
+        self._trunk = c["trunk"]
+        self._boom = c["boom"]
+        self._upper = c["leg_upper"]
+        self._lower = c["leg_lower"]
+        self._pack()
+        pitch = trunk_pitch_hydrodynamics(params)
+        self.pitch_linear, self.pitch_quadratic = pitch.linear_nms, pitch.quadratic_nms2
+        leg = params.robot.leg
+        self.upper_com_m = leg.upper_length / 2.0
+        self.lower_com_m = leg.lower_length / 2.0
+
+        def bid(name: str) -> int:
+            return int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name))
+
+        self._trunk_id, self._boom_id = bid("trunk"), bid("boom")
+        self._legs = tuple((bid(f"leg{i}_upper"), bid(f"leg{i}_lower")) for i in (1, 2))
+        self.external_trunk_force = np.zeros(3)
+        self.trunk_force = np.zeros(2)
+        #: last computed hydrodynamic pitch moment on the trunk, N m (about +y)
+        self.trunk_pitch_moment = 0.0
+        self._v6 = np.zeros(6)
+        self._data = None
+        self._xfrc = None
+
+    def _velocity(self, data: mujoco.MjData, body: int) -> tuple[float, float, float]:
+        """(v_x, v_z, w_y) of ``body``'s centre of mass, world frame."""
+        v = self._v6
+        mujoco.mj_objectVelocity(self._model, data, mujoco.mjtObj.mjOBJ_BODY, body, v, 0)
+        w = v.tolist()
+        return w[3], w[5], w[1]
+
+    def apply_state(
+        self,
+        data: mujoco.MjData,
+        qpos: Sequence[float],
+        qvel: Sequence[float],
+        vfx: float,
+        vfz: float,
+        afx: float,
+        afz: float,
+    ) -> None:
+        m = self._model
+        mujoco.mj_kinematics(m, data)
+        mujoco.mj_comPos(m, data)
+        mujoco.mj_comVel(m, data)
+        xf = data.xfrc_applied
+        xf[:] = 0.0
+        (
+            tlx, tqx, tmx, tlz, tqz, tmz,
+            blx, bqx, bmx, blz, bqz, bmz,
+            ulx, uqx, umx, umz, llx, lqx, lmx, lmz,
+        ) = self._coef  # fmt: skip
+        e0, e1, e2 = self.external_trunk_force.tolist()
+        vx, vz, wy = self._velocity(data, self._trunk_id)
+        rx, rz = vfx - vx, vfz - vz
+        fx = (tlx + tqx * abs(rx)) * rx + tmx * afx
+        fz = (tlz + tqz * abs(rz)) * rz + tmz * afz
+        tau = -(self.pitch_linear + self.pitch_quadratic * abs(wy)) * wy
+        self.trunk_force[0], self.trunk_force[1] = fx, fz
+        self.trunk_pitch_moment = tau
+        t = self._trunk_id
+        xf[t, 0], xf[t, 1], xf[t, 2], xf[t, 4] = fx + e0, e1, fz + e2, tau
+        vx, vz, _ = self._velocity(data, self._boom_id)
+        rx, rz = vfx - vx, vfz - vz
+        b = self._boom_id
+        xf[b, 0] = (blx + bqx * abs(rx)) * rx + bmx * afx
+        xf[b, 2] = (blz + bqz * abs(rz)) * rz + bmz * afz
+        xmat = data.xmat
+        for parts in self._legs:
+            for body, (lin, quad, mx, mz) in zip(
+                parts, ((ulx, uqx, umx, umz), (llx, lqx, lmx, lmz)), strict=True
+            ):
+                vx, vz, _ = self._velocity(data, body)
+                axis = xmat[body].tolist()  # row-major 3x3: the z axis is the third column
+                nx, nz = axis[8], -axis[2]  # normal to the axis (a_x, a_z) in the x-z plane
+                wn = (vfx - vx) * nx + (vfz - vz) * nz
+                fn = (lin + quad * abs(wn)) * wn
+                xf[body, 0] = fn * nx + mx * afx
+                xf[body, 2] = fn * nz + mz * afz
+
+
+def make_fluid_forces(params: Params, model: mujoco.MjModel) -> FluidForces:
+    """The hydrodynamic forces for ``robot.mount`` (boom: :class:`FluidForces`; free: :class:`FreeFluidForces`)."""
+    if params.robot.mount == "free":
+        return FreeFluidForces(params, model)
+    return FluidForces(params, model)

@@ -39,7 +39,13 @@ import mujoco
 
 from ..errors import ParameterError
 from ..params import Params
-from ..robot import actuator_constants, check_robot, mass_properties, standing_leg_length
+from ..robot import (
+    actuator_constants,
+    check_robot,
+    mass_properties,
+    standing_leg_length,
+    trunk_pitch_hydrodynamics,
+)
 
 #: Integrator: the cylinders are stiff velocity sources (damping A^2/K_c), handled implicitly.
 INTEGRATOR = "implicitfast"
@@ -49,7 +55,7 @@ DEFAULT_TIMESTEP_S = 0.001
 #: 32 N friction capacity) crept 20 mm in 5 s; with these, 2 mm (measured, docs/simulation.md).
 IMPRATIO = 10.0
 _SENSOR_SITE_SCALE = 1.5
-#: Joint names in qpos order (all one-coordinate joints: qpos index = position in this tuple).
+#: Joint names in qpos order on the boom mount (one-coordinate joints: qpos index = position here).
 JOINT_NAMES: tuple[str, ...] = (
     "x",
     "z",
@@ -57,7 +63,22 @@ JOINT_NAMES: tuple[str, ...] = (
     "L1",
     "Q2",
     "L2",
-)  # touch sites are this much larger than the contact spheres
+)
+#: Joint names in qpos order on the free mount: the trunk's pitch and the two ankles added.
+FREE_JOINT_NAMES: tuple[str, ...] = ("x", "z", "pitch", "Q1", "L1", "ankle1", "Q2", "L2", "ankle2")
+#: Actuators (ctrl order) of each mount; the free mount's ankles come after the four cylinders.
+BOOM_ACTUATORS: tuple[str, ...] = ("Q1", "Q2", "L1", "L2")
+FREE_ACTUATORS: tuple[str, ...] = ("Q1", "Q2", "L1", "L2", "ankle1", "ankle2")
+
+
+def joint_names(params: Params) -> tuple[str, ...]:
+    """The model's joints in qpos (and qvel) order for ``robot.mount``."""
+    return FREE_JOINT_NAMES if params.robot.mount == "free" else JOINT_NAMES
+
+
+def actuator_names(params: Params) -> tuple[str, ...]:
+    """The model's actuators in ctrl order for ``robot.mount``."""
+    return FREE_ACTUATORS if params.robot.mount == "free" else BOOM_ACTUATORS
 
 
 def _f(x: float) -> str:
@@ -84,6 +105,7 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
     """
     check_robot(params)
     r, leg, body = params.robot, params.robot.leg, params.body
+    free = r.mount == "free"
     mp = mass_properties(params)
     act = actuator_constants(params)
     a = r.actuator
@@ -104,9 +126,14 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
     gc_boom = 1.0 - r.boom.buoyancy_factor
 
     m_up = mp.upper_leg_mass_kg + mp.upper_leg_added_mass_kg
-    m_lo = mp.lower_leg_mass_kg + mp.lower_leg_added_mass_kg
+    # free mount: the sole plate (its own body below the ankle) takes robot.leg.foot_mass out of the
+    # rod + foot's dry mass; its net weight m g lambda is kept by its gravcomp (no added mass)
+    m_foot = min(leg.foot_mass, 0.5 * mp.lower_leg_mass_kg) if free else 0.0
+    m_lo_dry = mp.lower_leg_mass_kg - m_foot
+    m_lo = m_lo_dry + mp.lower_leg_added_mass_kg
     gc_up = 1.0 - mp.upper_leg_mass_kg * leg.buoyancy_factor / m_up if m_up > 0 else 0.0
-    gc_lo = 1.0 - mp.lower_leg_mass_kg * leg.buoyancy_factor / m_lo if m_lo > 0 else 0.0
+    gc_lo = 1.0 - m_lo_dry * leg.buoyancy_factor / m_lo if m_lo > 0 else 0.0
+    gc_foot = 1.0 - leg.buoyancy_factor
     leg_d = max(leg.diameter, 0.005)
 
     lines: list[str] = []
@@ -148,6 +175,14 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
         f'      <joint name="z" type="slide" axis="0 0 1" limited="false" ref="{_f(z0)}" '
         f'armature="{_f(mp.trunk_added_mass_z_kg + mp.boom_added_mass_kg)}"/>'
     )
+    if free:
+        # the boom holds only the sagittal plane: the trunk pitches about y at its centre of mass
+        # (pitch > 0 leans the top forward); the water's added pitch inertia is the armature
+        pitch_hydro = trunk_pitch_hydrodynamics(params)
+        add(
+            '      <joint name="pitch" type="hinge" axis="0 1 0" limited="false" '
+            f'armature="{_f(pitch_hydro.added_inertia_kgm2)}"/>'
+        )
     add(f'      <inertial pos="0 0 0" mass="{_f(body.mass)}" diaginertia="{trunk_inertia}"/>')
     add(
         '      <geom name="trunk" class="visual" type="box" '
@@ -197,24 +232,49 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
             f'fromto="0 0 {_f(rc)} 0 0 {_f(leg.lower_length)}" rgba="0.7 0.7 0.75 1"/>'
         )
         foot_len = leg.heel + leg.toe
+        pad = "          "
+        if free:
+            # the ankle: a hinge at the sole's ankle point (the leg's kinematics are the boom
+            # mount's), about -y like Q (a positive angle lifts the toe relative to the leg)
+            pad = "            "
+            foot_inertia = _v(
+                m_foot * (0.04**2 + rc**2) / 12.0,
+                m_foot * (foot_len**2 + rc**2) / 12.0,
+                m_foot * (foot_len**2 + 0.04**2) / 12.0,
+            )
+            add(f'          <body name="leg{i}_foot" pos="0 0 0" gravcomp="{_f(gc_foot)}">')
+            add(
+                f'            <joint name="ankle{i}" type="hinge" axis="0 -1 0" '
+                f'range="{_v(-a.ankle_range, a.ankle_range)}"/>'
+            )
+            add(
+                f'            <inertial pos="{_v((leg.toe - leg.heel) / 2, 0.0, rc)}" mass="{_f(m_foot)}" '
+                f'diaginertia="{foot_inertia}"/>'
+            )
         add(
-            f'          <geom name="leg{i}_foot" class="visual" type="box" '
+            f'{pad}<geom name="leg{i}_foot" class="visual" type="box" '
             f'size="{_v(foot_len / 2, 0.02, rc / 2)}" pos="{_v((leg.toe - leg.heel) / 2, 0.0, rc)}"/>'
         )
         for part, px in (("heel", -leg.heel), ("toe", leg.toe)):
-            add(f'          <geom name="leg{i}_{part}" class="foot_contact" pos="{_v(px, 0.0, rc)}"/>')
-            add(f'          <site name="leg{i}_{part}" class="touch" pos="{_v(px, 0.0, rc)}"/>')
+            add(f'{pad}<geom name="leg{i}_{part}" class="foot_contact" pos="{_v(px, 0.0, rc)}"/>')
+            add(f'{pad}<site name="leg{i}_{part}" class="touch" pos="{_v(px, 0.0, rc)}"/>')
+        if free:
+            add("          </body>")
         add("        </body>")
         add("      </body>")
     add("    </body>")
     add("  </worldbody>")
     add('  <contact><exclude body1="leg1_lower" body2="leg2_lower"/></contact>')
+    if free:
+        add('  <contact><exclude body1="leg1_foot" body2="leg2_foot"/></contact>')
     if locked:
         add("  <equality>")
+        names = joint_names(params)
         ref = {"x": 0.0, "z": z0, "Q1": 0.0, "Q2": 0.0, "L1": l0, "L2": l0}
+        ref.update(pitch=0.0, ankle1=0.0, ankle2=0.0)
         for name, value in locked.items():
-            if name not in JOINT_NAMES:
-                raise ParameterError("locked", name, f"must be a joint name ({', '.join(JOINT_NAMES)})")
+            if name not in names:
+                raise ParameterError("locked", name, f"must be a joint name ({', '.join(names)})")
             # MuJoCo's joint equality holds q - qpos0 = polycoef[0]; qpos0 is the joint's ref
             add(
                 f'    <joint joint1="{name}" polycoef="{_f(value - ref[name])} 0 0 0 0" solref="0.002 1" '
@@ -235,6 +295,15 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
             f'    <general name="L{i}" class="cylinder" joint="L{i}" gainprm="{_f(c.max_force_n)}" '
             f'biasprm="0 0 {_f(-c.damping_nspm)}" forcerange="{_v(-c.max_force_n, c.max_force_n)}"/>'
         )
+    if free:
+        # each ankle: a rotary actuator with the cylinders' law, torque = T (u_spool - w / w_max)
+        # clamped to +-T (u in [-1, 1] through the same first-order valve)
+        t_max, w_max = a.ankle_max_torque, a.ankle_max_speed
+        for i in (1, 2):
+            add(
+                f'    <general name="ankle{i}" class="cylinder" joint="ankle{i}" gainprm="{_f(t_max)}" '
+                f'biasprm="0 0 {_f(-t_max / w_max)}" forcerange="{_v(-t_max, t_max)}"/>'
+            )
     add("  </actuator>")
     add("  <sensor>")
     add('    <accelerometer name="imu_accel" site="imu"/>')
@@ -247,6 +316,16 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
     for i in (1, 2):
         for part in ("heel", "toe"):
             add(f'    <touch name="leg{i}_{part}_touch" site="leg{i}_{part}"/>')
+    if free:
+        # appended after the boom mount's sensors, so that their addresses stay the same
+        add('    <jointpos name="pitch_pos" joint="pitch"/>')
+        add('    <gyro name="imu_gyro" site="imu"/>')
+        for name in ("ankle1", "ankle2"):
+            add(f'    <jointpos name="{name}_pos" joint="{name}"/>')
+        for name in ("ankle1", "ankle2"):
+            add(f'    <jointvel name="{name}_vel" joint="{name}"/>')
+        for name in ("ankle1", "ankle2"):
+            add(f'    <actuatorfrc name="{name}_force" actuator="{name}"/>')
     add("  </sensor>")
     add("</mujoco>")
     return "\n".join(lines) + "\n"
@@ -307,11 +386,16 @@ def joint_dof_index(model: mujoco.MjModel, name: str) -> int:
 
 
 __all__ = [
+    "BOOM_ACTUATORS",
     "DEFAULT_TIMESTEP_S",
+    "FREE_ACTUATORS",
+    "FREE_JOINT_NAMES",
     "INTEGRATOR",
     "JOINT_NAMES",
+    "actuator_names",
     "compile_model",
     "joint_dof_index",
+    "joint_names",
     "joint_qpos_index",
     "robot_xml",
     "scene_xml",

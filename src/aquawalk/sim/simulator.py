@@ -22,8 +22,8 @@ from ..params import Params
 from ..robot import ACTUATOR_NAMES, actuator_constants, check_robot, mass_properties, standing_leg_length
 from ._buffers import bool_view, float_view
 from .current import CurrentField
-from .hydrodynamics import FluidForces
-from .model import JOINT_NAMES, compile_model
+from .hydrodynamics import make_fluid_forces
+from .model import JOINT_NAMES, actuator_names, compile_model, joint_names
 from .sensors import FluidVelocitySensor, NoiseBank
 
 FloatArray = NDArray[np.float64]
@@ -319,7 +319,13 @@ class Simulator:
         self.data = mujoco.MjData(self.model)
         self.rng = np.random.default_rng(seed)
         self.current = CurrentField(params.current)
-        self.fluid = FluidForces(params, self.model)
+        self.fluid = make_fluid_forces(params, self.model)
+        #: ``robot.mount``; the model's joints (qpos order) and actuators (ctrl order)
+        self.mount = params.robot.mount
+        self.joint_names = joint_names(params)
+        self.actuator_names = actuator_names(params)
+        self.state_keys = self.joint_names + tuple(f"{n}d" for n in self.joint_names)
+        self._jid = {n: k for k, n in enumerate(self.joint_names)}
         self.sensor = FluidVelocitySensor(params, self.dt)
         self.noise = NoiseBank(params, self.rng)
         self.copy_readings = copy_readings
@@ -328,12 +334,13 @@ class Simulator:
         self.actuators = actuator_constants(params)
         self._contact_threshold = params.robot.sensor.contact_threshold
         m = self.model
-        for k, name in enumerate(JOINT_NAMES):
+        for k, name in enumerate(self.joint_names):
             jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
             assert m.jnt_qposadr[jid] == k and m.jnt_dofadr[jid] == k, "joint layout changed"
         sd = self.data.sensordata
         adr = int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "imu_accel")])
-        assert adr == 0 and sd.size == 3 + 4 * 4
+        # the free mount appends pitch (1), gyro (3) and the ankles' position, velocity, torque (6)
+        assert adr == 0 and sd.size == 3 + 4 * 4 + (10 if self.mount == "free" else 0)
         self._sd = sd
         self._sd_accel = sd[0:3]
         self._sd_pos = sd[3:7]
@@ -374,7 +381,7 @@ class Simulator:
     def standing_state(self) -> dict[str, float]:
         """The default pose: both feet flat under the hips, trunk at ``body.com_height``, at rest."""
         lo = standing_leg_length(self.params)
-        state = dict.fromkeys(STATE_KEYS, 0.0)
+        state = dict.fromkeys(self.state_keys, 0.0)
         state.update(z=self.params.body.com_height, L1=lo, L2=lo)
         return state
 
@@ -393,7 +400,7 @@ class Simulator:
             + 2.0 * mp.upper_leg_mass_kg * lam_leg
         ) * g
         u_leg = 0.5 * above / self.actuators["L1"].max_force_n
-        return np.array([0.0, 0.0, u_leg, u_leg])
+        return np.array([0.0, 0.0, u_leg, u_leg] + [0.0] * (len(self.actuator_names) - 4))
 
     def reset(self, q_init: Mapping[str, float] | None = None, *, hold: bool = True) -> Readings:
         """Reset to the standing pose, overridden by ``q_init`` (keys :data:`STATE_KEYS`).
@@ -406,14 +413,14 @@ class Simulator:
             for key, value in q_init.items():
                 if key not in state:
                     raise ParameterError(
-                        f"q_init.{key}", value, f"unknown key (known: {', '.join(STATE_KEYS)})"
+                        f"q_init.{key}", value, f"unknown key (known: {', '.join(self.state_keys)})"
                     )
                 if not isinstance(value, (int, float)) or not math.isfinite(value):
                     raise ParameterError(f"q_init.{key}", value, "must be a finite number")
                 state[key] = float(value)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        for k, name in enumerate(JOINT_NAMES):
+        for k, name in enumerate(self.joint_names):
             d.qpos[k] = state[name]
             d.qvel[k] = state[name + "d"]
         if hold:
@@ -479,11 +486,16 @@ class Simulator:
             ctrl[:] = valve_command
         except (ValueError, TypeError) as err:
             raise ParameterError(
-                "valve_command", valve_command, "must be 4 numbers (Q1, Q2, L1, L2)"
+                "valve_command",
+                valve_command,
+                f"must be {len(self.actuator_names)} numbers ({', '.join(self.actuator_names)})",
             ) from err
-        c0, c1, c2, c3 = ctrl.tolist()
-        if not math.isfinite(c0 + c1 + c2 + c3):
-            raise ParameterError("valve_command", ctrl.tolist(), "must be 4 finite numbers in [-1, 1]")
+        if not math.isfinite(sum(ctrl.tolist())):
+            raise ParameterError(
+                "valve_command",
+                ctrl.tolist(),
+                f"must be {len(self.actuator_names)} finite numbers in [-1, 1]",
+            )
         t0 = d.time
         cur = self._current_floats if self.current.is_constant else self._set_current(t0)
         qpos0 = self._qpos.tolist()
@@ -513,7 +525,7 @@ class Simulator:
                 f"|x|, |z| <= {DIVERGENCE_POSITION_M} m, |v| <= {DIVERGENCE_SPEED_MPS} m/s)",
                 float(t0),
                 {
-                    "joint_names": list(JOINT_NAMES),
+                    "joint_names": list(self.joint_names),
                     "qpos_before": qpos0,
                     "qvel_before": qvel0,
                     "spool_before": act0,
@@ -626,10 +638,7 @@ class Simulator:
         out = np.zeros((2, 2))
         f6 = np.zeros(6)
         floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
-        feet = {
-            int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "leg1_lower")): 0,
-            int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "leg2_lower")): 1,
-        }
+        feet = {self.foot_body(0): 0, self.foot_body(1): 1}
         for i in range(d.ncon):
             c = d.contact[i]
             if floor not in (c.geom1, c.geom2):
@@ -645,6 +654,62 @@ class Simulator:
             out[foot, 0] += world[0]
             out[foot, 1] += world[2]
         return out
+
+    def foot_body(self, foot: int) -> int:
+        """MuJoCo id of the body that carries foot ``foot``'s (0 or 1) sole and contacts."""
+        gid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, f"leg{foot + 1}_heel")
+        return int(self.model.geom_bodyid[gid])
+
+    def contact_cop_x(self) -> tuple[float, float]:
+        """Centre of pressure on the floor from MuJoCo's contact forces: ``(x, total normal force)``.
+
+        ``x = sum(f_n,i x_i) / sum(f_n,i)`` over the floor's contacts with either foot, ``x_i``
+        the contact point (m, world); NaN when nothing touches.
+        """
+        m, d = self.model, self.data
+        floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        feet = {self.foot_body(0), self.foot_body(1)}
+        f6 = np.zeros(6)
+        num = den = 0.0
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if floor not in (c.geom1, c.geom2):
+                continue
+            other = c.geom2 if c.geom1 == floor else c.geom1
+            if int(m.geom_bodyid[other]) not in feet:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            num += f6[0] * float(c.pos[0])
+            den += f6[0]
+        return (num / den if den > 0 else math.nan), den
+
+    def sole_tilt(self) -> FloatArray:
+        """Tilt of each sole (rad, about -y like Q: positive lifts the toe), world frame."""
+        out = np.zeros(2)
+        for k in range(2):
+            xm = self.data.xmat[self.foot_body(k)]
+            out[k] = math.atan2(float(xm[6]), float(xm[0]))  # the body's x axis: (xm[0], xm[6])
+        return out
+
+    def boom_pitch_moment(self) -> float:
+        """Pitch moment (N m, about +y at the trunk's centre of mass) that the boom supplies.
+
+        On the boom mount the trunk has no pitch joint: the rig holds it. The moment is the y
+        torque of the trunk's interaction wrench with the world (``cfrc_int`` from
+        ``mj_rnePostConstraint``, expressed about the subtree's centre of mass), moved to the trunk's
+        centre of mass, where the x and z slide forces (added mass, water) act with no arm. Zero
+        on the free mount (nothing holds the pitch).
+        """
+        if self.mount == "free":
+            return 0.0
+        m, d = self.model, self.data
+        mujoco.mj_rnePostConstraint(m, d)
+        trunk = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "trunk"))
+        tau = d.cfrc_int[trunk, 0:3]
+        force = d.cfrc_int[trunk, 3:6]
+        p = d.subtree_com[int(m.body_rootid[trunk])]
+        r = p - d.xipos[trunk]  # torque about the trunk's CoM = tau_P + (P - C) x F
+        return float(tau[1] + r[2] * force[0] - r[0] * force[2])
 
     def mechanical_energy(self) -> float:
         """Kinetic energy (added mass included) + potential energy of the net weights, J."""
@@ -662,11 +727,16 @@ class Simulator:
         d = self.data
         qp, qv = d.qpos, d.qvel
         hz = self.params.robot.hip_offset_z
+        j = self._jid
+        pitch = float(qp[j["pitch"]]) if "pitch" in j else 0.0
         feet = np.zeros((2, 2))
-        for k, (iq, il) in enumerate(((2, 3), (4, 5))):
-            feet[k, 0] = qp[0] + qp[il] * math.sin(qp[iq])
-            feet[k, 1] = qp[1] + hz - qp[il] * math.cos(qp[iq])
-        idx = [2, 4, 3, 5]
+        for k in range(2):
+            iq, il = j[f"Q{k + 1}"], j[f"L{k + 1}"]
+            phi = qp[iq] - pitch  # the leg's angle in the world
+            hx = qp[0] + hz * math.sin(pitch)
+            feet[k, 0] = hx + qp[il] * math.sin(phi)
+            feet[k, 1] = qp[1] + hz * math.cos(pitch) - qp[il] * math.cos(phi)
+        idx = [j["Q1"], j["Q2"], j["L1"], j["L2"]]
         return Truth(
             t=float(d.time),
             trunk_position=qp[0:2].copy(),
