@@ -79,6 +79,8 @@ REFERENCE_COLUMNS: tuple[str, ...] = (
 )
 
 
+#: share of a sole's extent the ankle may use for its centre of pressure (free mount)
+SOLE_MARGIN = 0.9
 #: a stance foot planned to carry less than this share of the load is "light" (see step 6)
 LIGHT_FOOT_SHARE = 0.15
 #: leak rate (1/s) of the hip integrator of such a light stance foot
@@ -145,9 +147,12 @@ class WalkingController:
         )
         self._kd_pitch, self._kp_pitch = c.kd_pitch, c.kp_pitch
         self._q_meas = np.zeros(n_act)
+        self._q_meas_init = False
+        self._alpha_encoder = self.period / (c.encoder_filter_s + self.period)
         leg = params.robot.leg
         #: the gait's foot positions are sole centres; the ankle is this far behind the centre
         self.ankle_offset = 0.5 * (leg.toe - leg.heel)
+        self._shift_grid = self._standing_shift(self.ref_grid)
         self.com_height = params.body.com_height
         self.hip_offset_z = params.robot.hip_offset_z
         self.stand_length = standing_leg_length(params)
@@ -195,8 +200,10 @@ class WalkingController:
         self._next_plan_t = readings.t
         self.planner.reset(self.state)
         self.pi.reset()
+        self._q_meas_init = False
         self.detector.reset()
         self.feet_grid = self.ref_grid = GaitGrid(self.base_gait, self.period, self._margin)
+        self._shift_grid = self._standing_shift(self.ref_grid)
         self._touched = [False, False]
         self._descent = [0.0, 0.0]
         self._was_stance = [True, True]
@@ -240,7 +247,7 @@ class WalkingController:
         ref[3] = (
             float(cp[0] * cx + cp[1] * cxd + cp[2] * cxdd) + self.planner.model.offset_m
         )  # planner.output
-        ref[4] = self.ref_grid.uzmp_ref[k_ref] + offset
+        ref[4] = self.ref_grid.uzmp_ref[k_ref] + offset + self._shift_grid[k_ref]
         ref[5] = offset
         ref[6], ref[7] = fg.support_lower[k], fg.support_upper[k]
         if self.config.clip_reference:
@@ -304,7 +311,7 @@ class WalkingController:
                 heel_on = toe_on = True
             self._contact_active[2 * i] = stance and heel_on
             self._contact_active[2 * i + 1] = stance and toe_on
-        ref[8:12] = self._q_ref
+        ref[8:12] = self._q_ref[:4]
         # 5. inverse dynamics with the fluid velocity in the world: the sensor's reading (relative
         # to the trunk) plus the trunk velocity as measured. (Measured on the 54 s walk: with the
         # low-passed trunk velocity of step 1 here the Uzmp RMS error grew from 14 to 23 mm; while
@@ -327,19 +334,37 @@ class WalkingController:
             vc[i] = self._hip_arm * math.cos(self._q_ref[i]) * self._qd_ref[i]
             vc[2 + i] = self._qd_ref[2 + i]
         qm = self._q_meas
-        qm[0:4] = r.joint_position
+        a_enc = self._alpha_encoder
+        if self._q_meas_init:
+            qm[0:4] += a_enc * (r.joint_position - qm[0:4])
+        else:
+            qm[0:4] = r.joint_position
         if self.free:
             vc[4:6] = self._qd_ref[4:6]
-            qm[4:6] = r.ankle_angle
+            if self._q_meas_init:
+                qm[4:6] += a_enc * (r.ankle_angle - qm[4:6])
+            else:
+                qm[4:6] = r.ankle_angle
+        self._q_meas_init = True
         u = self.pi(self._q_ref, qm, vc / self._max_speed, sol.actuator_force_n)
         if self.free:
             # the pitch loop through the stance hips: a hip's torque on its leg reacts on the trunk
             # (a positive Q torque pitches the trunk forward); the hips' PIs see the pitch in their
             # error already (Q = leg angle in the world + pitch), this adds rate damping
             corr = -(self._kd_pitch * r.pitch_rate + self._kp_pitch * r.pitch)
+            ff = r.foot_force
+            av = r.ankle_velocity
             for i in range(2):
                 if ref[20 + i] > 0.5:
                     u[i] = min(max(u[i] + corr, -1.0), 1.0)
+                    # the ankle never asks more of a sole than it can carry: its torque t_A puts the
+                    # sole's centre of pressure at -t_A / F (F: the load cells' normal force), kept
+                    # inside the sole's extent less a margin, so the ankle alone cannot roll the foot
+                    load = max(float(ff[i, 0] + ff[i, 1]), 0.0) * SOLE_MARGIN
+                    lo = -self._toe * load / self._max_force[4 + i]
+                    hi = self._heel * load / self._max_force[4 + i]
+                    spin = float(av[i]) / self._max_speed[4 + i]
+                    u[4 + i] = min(max(u[4 + i], lo + spin), hi + spin)
         return u
 
     # ------------------------------------------------------------------------------------------
@@ -347,6 +372,7 @@ class WalkingController:
         n = self.planner.window_length
         self.ref_grid.window(t, self.plan_dt, n, self._window)
         self._window += offset
+        self._window += np.take(self._shift_grid, self.ref_grid.window_indices(t, self.plan_dt, n))
         g = self.feet_grid
         idx = g.window_indices(t, self.plan_dt, n)
         np.take(g.support_lower, idx, out=self._lower)
@@ -362,6 +388,22 @@ class WalkingController:
         step = self._replan_s
         self.planner.propagate(self.state, jerk, self.state, dt=step)
         self._next_plan_t = t + step
+
+    def _standing_shift(self, grid: GaitGrid) -> FloatArray:
+        """Shift of the Uzmp reference per grid sample: to the ankles while the feet stand side by
+        side on the boom mount, else 0.
+
+        A rigid foot is flat only with its leg vertical, i.e. with the CoM above its ankle. With the
+        reference at the sole centres (2 cm ahead of the ankles) the standing robot leaned its legs,
+        its feet rolled onto their toes and the boom carried 2.1 N m. While walking the legs tilt
+        and the rigid feet roll anyway; moving the reference there made the Uzmp tracking worse
+        (26 against 14 mm RMS over 20 s), so only standing phases are shifted.
+        """
+        if self.free:
+            return np.zeros_like(grid.uzmp_ref)
+        side_by_side = np.abs(grid.foot_x[0] - grid.foot_x[1]) < 1e-3
+        out: FloatArray = np.where(side_by_side, -self.ankle_offset, 0.0)
+        return out
 
     def _light(self, i: int) -> bool:
         """Foot ``i`` bore under :data:`LIGHT_FOOT_SHARE` of the planned load at the last period
@@ -410,7 +452,8 @@ class WalkingController:
         new = tuple(self.detector.disturbances[self._n_disturbances :])
         self._n_disturbances = len(self.detector.disturbances)
         k = self.feet_grid.index(t)
-        base = float(self.ref_grid.uzmp_ref[self.ref_grid.index(t)])
+        k_ref = self.ref_grid.index(t)
+        base = float(self.ref_grid.uzmp_ref[k_ref] + self._shift_grid[k_ref])
         feet = (float(self.feet_grid.foot_x[0, k]), float(self.feet_grid.foot_x[1, k]))
         steps = reaction_steps(new, base, feet, self.feet_grid.gait.foot_length, self.params.reaction)
         steps = tuple(dataclasses.replace(s, t_lift_s=max(s.t_lift_s, t)) for s in steps)

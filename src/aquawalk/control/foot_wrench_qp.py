@@ -93,6 +93,11 @@ class FootWrenchQP:
         self._G[0, 0::3] = 1.0
         self._G[1, 1::3] = 1.0
         self._G[2, 2::3] = -1.0
+        self._g2 = self._G[2]
+        g01 = self._G[:2]
+        self._H0 = force_weight * (g01.T @ g01) + regularization * np.eye(nv)
+        self._h = np.empty((nv, nv))
+        self._f = np.empty(nv)
         self._model = daqp.Model()
         self._setup = False
 
@@ -116,26 +121,39 @@ class FootWrenchQP:
         if not (math.isfinite(float(pts.sum() + ext.sum())) and math.isfinite(float(w.sum()))):
             raise ParameterError("wrench", w.tolist(), "must be finite (ankle points, soles and wrench)")
         g = self._G
-        g[2, 0::3] = pts[:, 1]  # r_z f_x
-        g[2, 1::3] = -pts[:, 0]  # - r_x f_z
-        wd = np.array([self._wf, self._wf, self._wm])
-        h = g.T @ (wd[:, None] * g) + self._eps * np.eye(3 * self.n)
-        f = -(g.T @ (wd * w))
+        g2 = self._g2
+        g2[0::3] = pts[:, 1]  # r_z f_x
+        g2[1::3] = -pts[:, 0]  # - r_x f_z
+        # H = G^T W G + eps I, f = -G^T W w with W = diag(w_f, w_f, w_m); the force rows are constant
+        h = self._h
+        np.multiply.outer(g2, self._wm * g2, out=h)
+        h += self._H0
+        f = self._f
+        np.multiply(g2, -self._wm * float(w[2]), out=f)
+        f[0::3] -= self._wf * float(w[0])
+        f[1::3] -= self._wf * float(w[1])
         a = self._A
+        changed = False
         for i in range(self.n):
-            a[4 * i + 2, 3 * i + 1] = -ext[i, 1]
-            a[4 * i + 3, 3 * i + 1] = ext[i, 0]
-        on = np.repeat(act, 3)
+            r, t = float(ext[i, 0]), float(ext[i, 1])
+            if a[4 * i + 2, 3 * i + 1] != -t or a[4 * i + 3, 3 * i + 1] != r:
+                a[4 * i + 2, 3 * i + 1] = -t
+                a[4 * i + 3, 3 * i + 1] = r
+                changed = True
         nv = 3 * self.n
         bu, bl = self._bu, self._bl
-        bu[:nv] = np.where(on, MAX_WRENCH, 0.0)
-        bl[:nv] = -bu[:nv]
-        bl[1:nv:3] = 0.0  # the ground only pushes
+        for i in range(self.n):
+            big = MAX_WRENCH if act[i] else 0.0
+            bu[3 * i], bu[3 * i + 1], bu[3 * i + 2] = big, big, big
+            bl[3 * i], bl[3 * i + 1], bl[3 * i + 2] = -big, 0.0, -big
         if not self._setup:
             self._model.setup(h, f, a, bu, bl)
             self._setup = True
         else:
-            self._model.update(H=h, f=f, A=a, bupper=bu, blower=bl)
+            if changed:
+                self._model.update(H=h, f=f, A=a, bupper=bu, blower=bl)
+            else:
+                self._model.update(H=h, f=f, bupper=bu, blower=bl)
         x, _fval, exitflag, _info = self._model.solve()
         if exitflag < 1:
             x = np.zeros(nv)

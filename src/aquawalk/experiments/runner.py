@@ -12,7 +12,11 @@ What failing means on this robot (the boom holds the trunk's pitch, so it cannot
   (the limit of Eq 24 and the paper's Section 4);
 - ``"workspace"``: a leg was asked to reach outside its length or angle range;
 - ``"force"``: an actuator stayed at its force limit (``P_s A``) for ``[outcome] saturation_s``;
-- ``"simulation"``: the simulation diverged and had to stop.
+- ``"simulation"``: the simulation diverged and had to stop;
+- on the free mount only (the boom holds the pitch): ``"tipped"``, the trunk's pitch or the
+  robot's lean (the hip's angle from the vertical over the middle of the loaded soles) past
+  ``[outcome] pitch_limit_rad``; ``"foot_rolled"``, a loaded sole tilted more than
+  ``[outcome] foot_roll_rad`` for ``[outcome] foot_roll_s`` without a break.
 
 The run stops at the first failure. The log is preallocated, one row per controller period.
 """
@@ -33,7 +37,8 @@ from ..errors import ParameterError, SimulationError, WorkspaceError
 from ..params import Params
 from ..planning.gait import Gait
 from ..robot import ACTUATOR_NAMES, actuator_constants
-from ..sim.simulator import Readings, Simulator
+from ..control.inverse_dynamics import CONTACT_SITES
+from ..sim.simulator import Readings, Simulator, measured_cop_x
 
 FloatArray = NDArray[np.float64]
 
@@ -77,6 +82,15 @@ TRUTH_COLUMNS: tuple[str, ...] = (
     "cop_x",
     "support_true_lower",
     "support_true_upper",
+    "pitch",
+    "pitch_rate",
+    "ankle1",
+    "ankle2",
+    "sole_1_tilt",
+    "sole_2_tilt",
+    "lean",
+    "boom_pitch_moment",
+    "cop_contact_x",
 )
 LOG_COLUMNS: tuple[str, ...] = TRUTH_COLUMNS + REFERENCE_COLUMNS
 
@@ -166,6 +180,8 @@ def run_closed_loop(
     force_cols = slice(col["force_Q1"], col["force_L2"] + 1)
     foot_x_cols = (col["foot_1_x"], col["foot_2_x"])
     fell, reason, message = False, None, None
+    free = true_params.robot.mount == "free"
+    rolled = _BalanceWatch(thr)
     t0 = time.perf_counter()
     steps = 0
     n_rows = 0
@@ -196,6 +212,8 @@ def run_closed_loop(
                         message = f"foot {i + 1} slid {slip:.3f} m"
                 else:
                     anchor[i] = np.nan
+            if free and not fell:
+                fell, reason, message = rolled.check(row, col, out)
             at_limit = np.abs(row[force_cols]) >= 0.999 * fmax
             t = row[col["t"]]
             sat_since = np.where(at_limit, np.where(np.isnan(sat_since), t, sat_since), np.nan)
@@ -274,6 +292,37 @@ class _TrunkUzmp:
         return float(self.uip.uzmp(x, xd, xdd, v_fluid))
 
 
+class _BalanceWatch:
+    """The free mount's falls by physics: ``"tipped"`` and ``"foot_rolled"`` (see the module docstring)."""
+
+    def __init__(self, threshold_n: float) -> None:
+        self.threshold = threshold_n
+        self.since = [math.nan, math.nan]
+
+    def check(self, row: FloatArray, col: dict[str, int], out: Any) -> tuple[bool, str | None, str | None]:
+        t = float(row[col["t"]])
+        pitch, lean = float(row[col["pitch"]]), float(row[col["lean"]])
+        if abs(pitch) > out.pitch_limit_rad:
+            return True, "tipped", f"trunk pitch {pitch:.3f} rad, past {out.pitch_limit_rad:g} rad"
+        if abs(lean) > out.pitch_limit_rad:
+            return True, "tipped", f"robot lean {lean:.3f} rad over its soles, past {out.pitch_limit_rad:g} rad"
+        for k in range(2):
+            load = float(row[col[f"touch_{k + 1}_heel"]] + row[col[f"touch_{k + 1}_toe"]])
+            tilt = float(row[col[f"sole_{k + 1}_tilt"]])
+            if load > self.threshold and abs(tilt) > out.foot_roll_rad:
+                if math.isnan(self.since[k]):
+                    self.since[k] = t
+                if t - self.since[k] >= out.foot_roll_s:
+                    return (
+                        True,
+                        "foot_rolled",
+                        f"sole {k + 1} tilted {tilt:.3f} rad under load for {out.foot_roll_s:g} s",
+                    )
+            else:
+                self.since[k] = math.nan
+        return False, None, None
+
+
 class _TruthRecorder:
     """Fills the experimenter's columns (:data:`TRUTH_COLUMNS`) of a log row from the plant.
 
@@ -297,10 +346,18 @@ class _TruthRecorder:
 
         self.touch = tuple((adr(f"leg{i}_heel_touch"), adr(f"leg{i}_toe_touch")) for i in (1, 2))
         self.force = tuple(adr(f"{n}_force") for n in ACTUATOR_NAMES)
-        j = {n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in JOINTS}
+        j = {n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names}
         self.leg_joints = ((j["Q1"], j["L1"]), (j["Q2"], j["L2"]))
         self.joint_cols = tuple(self.col[n] for n in ACTUATOR_NAMES)
         self.joint_adr = tuple(j[n] for n in ACTUATOR_NAMES)
+        names = sim.joint_names
+        self.pitch_adr = names.index("pitch") if "pitch" in names else -1
+        self.pitch_dof = self.pitch_adr
+        self.ankle_adr = tuple(names.index(f"ankle{i}") if f"ankle{i}" in names else -1 for i in (1, 2))
+        site = {n: int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)) for n in CONTACT_SITES}
+        self.sites = tuple((site[f"leg{i}_heel"], site[f"leg{i}_toe"]) for i in (1, 2))
+        self._heel_x = np.zeros(2)
+        self._toe_x = np.zeros(2)
 
     def fill(self, row: FloatArray, readings: Readings) -> None:
         c, d = self.col, self.sim.data
@@ -315,31 +372,65 @@ class _TruthRecorder:
         )
         for col, a in zip(self.joint_cols, self.joint_adr, strict=True):
             row[col] = qp[a]
-        lo, hi = math.inf, -math.inf
-        num = den = 0.0
+        th = float(qp[self.pitch_adr]) if self.pitch_adr >= 0 else 0.0
         for k, (iq, il) in enumerate(self.leg_joints):
-            s, co = math.sin(qp[iq]), math.cos(qp[iq])
-            ankle_x = qp[0] + qp[il] * s
+            phi = qp[iq] - th  # the leg's angle in the world
+            s, co = math.sin(phi), math.cos(phi)
+            ankle_x = qp[0] + self.hip_z * math.sin(th) + qp[il] * s
             row[c[f"foot_{k + 1}_x"]] = ankle_x
-            row[c[f"foot_{k + 1}_z"]] = qp[1] + self.hip_z - qp[il] * co
-            heel_x, toe_x = ankle_x - self.heel * co, ankle_x + self.toe * co
+            row[c[f"foot_{k + 1}_z"]] = qp[1] + self.hip_z * math.cos(th) - qp[il] * co
             nh, nt = float(sd[self.touch[k][0]]), float(sd[self.touch[k][1]])
             row[c[f"touch_{k + 1}_heel"]], row[c[f"touch_{k + 1}_toe"]] = nh, nt
-            num += nh * heel_x + nt * toe_x
-            den += nh + nt
-            if nh + nt > self.threshold:
-                lo, hi = min(lo, heel_x), max(hi, toe_x)
         for n, a in zip(ACTUATOR_NAMES, self.force, strict=True):
             row[c[f"force_{n}"]] = sd[a]
+        self._fill_balance(row, readings)
         vx, vy, vz = self.sim.current.at(float(d.time))[:3]  # the plant's current (experimenter's view)
         row[c["current_x"]], row[c["current_y"]], row[c["current_z"]] = vx, vy, vz
         f = readings.fluid_velocity
         row[c["sensed_fluid_x"]], row[c["sensed_fluid_y"]], row[c["sensed_fluid_z"]] = f[0], f[1], f[2]
         row[c["uzmp_true"]] = self.uzmp(qp[0], qv[0], qa[0], vx)
-        row[c["cop_x"]] = num / den if den > 0 else math.nan
+
+    def _fill_balance(self, row: FloatArray, readings: Readings) -> None:
+        """Measured centre of pressure, the soles really in contact, pitch, ankles, lean, boom moment.
+
+        ``cop_x`` is measured: the heel and toe load cells (:attr:`Readings.foot_force`, with their
+        noise) at the heel and toe contact points; ``cop_contact_x`` the same from MuJoCo's contact
+        forces (the experimenter's check). The support is the span of the heel and toe points
+        whose normal force exceeds the contact threshold: a sole rolled onto its toe supports
+        only at its toe.
+        """
+        c, d, sd = self.col, self.sim.data, self.sim.data.sensordata
+        sx = d.site_xpos
+        lo, hi = math.inf, -math.inf
+        heel_x, toe_x = self._heel_x, self._toe_x
+        mid = n_loaded = 0.0
+        for k in range(2):
+            heel_x[k], toe_x[k] = float(sx[self.sites[k][0], 0]), float(sx[self.sites[k][1], 0])
+            nh, nt = float(sd[self.touch[k][0]]), float(sd[self.touch[k][1]])
+            if nh > self.threshold:
+                lo, hi = min(lo, heel_x[k]), max(hi, heel_x[k])
+            if nt > self.threshold:
+                lo, hi = min(lo, toe_x[k]), max(hi, toe_x[k])
+            if nh + nt > self.threshold:
+                mid += 0.5 * (heel_x[k] + toe_x[k])
+                n_loaded += 1.0
+        cop, _load = measured_cop_x(readings, heel_x, toe_x)
+        row[c["cop_x"]] = cop
         row[c["support_true_lower"]], row[c["support_true_upper"]] = (
-            (lo, hi) if den > 0 else (math.nan, math.nan)
+            (lo, hi) if math.isfinite(lo) else (math.nan, math.nan)
         )
+        qp = d.qpos
+        row[c["pitch"]] = float(qp[self.pitch_adr]) if self.pitch_adr >= 0 else 0.0
+        row[c["pitch_rate"]] = float(d.qvel[self.pitch_dof]) if self.pitch_dof >= 0 else 0.0
+        for k, a in enumerate(self.ankle_adr):
+            row[c[f"ankle{k + 1}"]] = float(qp[a]) if a >= 0 else 0.0
+        tilt = self.sim.sole_tilt()
+        row[c["sole_1_tilt"]], row[c["sole_2_tilt"]] = float(tilt[0]), float(tilt[1])
+        if n_loaded == 0.0:
+            mid, n_loaded = 0.5 * float(heel_x.sum() + toe_x.sum()) / 2.0, 1.0
+        row[c["lean"]] = math.atan2(float(qp[0]) - mid / n_loaded, float(qp[1]))
+        row[c["boom_pitch_moment"]] = self.sim.boom_pitch_moment()
+        row[c["cop_contact_x"]] = self.sim.contact_cop_x()[0]
 
     def foot_load(self, row: FloatArray, k: int) -> float:
         """Normal force (N) on foot ``k`` (0 or 1) recorded in ``row``."""

@@ -58,6 +58,14 @@ class ControlParams(Section):
         low=0.0,
         high=500.0,
     )
+    encoder_filter_s: float = spec(
+        0.01,
+        unit="s",
+        doc="time constant of a first-order low-pass on the measured joint positions the PIs see "
+        "(0: none; 10 ms takes the encoders' noise out of the hips' torque: docs/control.md)",
+        low=0.0,
+        high=0.1,
+    )
     compensation_gain: float = spec(
         1.0,
         doc="dynamic compensation: multiple of F_id / (P_s A) added to the valve command",

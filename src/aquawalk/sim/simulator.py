@@ -75,6 +75,11 @@ class Readings:
     - ``joint_velocity`` (4,): ``Q1d, Q2d`` (rad/s), ``L1d, L2d`` (m/s).
     - ``contacts`` (2, 2) bool: ``[foot 1|2, heel|toe]`` switches.
     - ``fluid_velocity`` (3,): fluid velocity relative to the trunk from the Fig 11 sensor, m/s.
+    - ``pitch``, ``pitch_rate``: trunk IMU pitch (rad, about +y: positive leans the top forward) and
+      its gyro rate (rad/s); on the boom mount the rig holds it at 0 (the readings are noise).
+    - ``ankle_angle`` (2,), ``ankle_velocity`` (2,): ankle encoders (rad, rad/s; free mount, else 0).
+    - ``foot_force`` (2, 2): load cells ``[foot 1|2, heel|toe]``, normal force, N (the measured
+      centre of pressure, :func:`measured_cop_x`).
 
     The simulator's in-place readings (``copy_readings=False``) are filled lazily: a step only
     marks them stale, and the first read of any field fills all of them from that step's sensor
@@ -83,12 +88,15 @@ class Readings:
     """
 
     __slots__ = (
+        "_ankle",
         "_contacts",
+        "_foot_force",
         "_fluid_velocity",
         "_imu_accel",
         "_imu_velocity",
         "_joint_position",
         "_joint_velocity",
+        "_pitch",
         "_refresh",
         "_t",
     )
@@ -102,6 +110,9 @@ class Readings:
         joint_velocity: FloatArray,
         contacts: BoolArray,
         fluid_velocity: FloatArray,
+        pitch: FloatArray | None = None,
+        ankle: FloatArray | None = None,
+        foot_force: FloatArray | None = None,
     ) -> None:
         self._t = t
         self._imu_accel = imu_accel
@@ -110,6 +121,10 @@ class Readings:
         self._joint_velocity = joint_velocity
         self._contacts = contacts
         self._fluid_velocity = fluid_velocity
+        #: (pitch, pitch_rate); (ankle1, ankle2, ankle1d, ankle2d); load cells (2, 2)
+        self._pitch = pitch if pitch is not None else np.zeros(2)
+        self._ankle = ankle if ankle is not None else np.zeros(4)
+        self._foot_force = foot_force if foot_force is not None else np.zeros((2, 2))
         #: called (once) before the next read when the values are stale; None when up to date
         self._refresh: Callable[[], None] | None = None
 
@@ -156,6 +171,36 @@ class Readings:
         return self._fluid_velocity
 
     @property
+    def pitch(self) -> float:
+        if self._refresh is not None:
+            self._refresh()
+        return float(self._pitch[0])
+
+    @property
+    def pitch_rate(self) -> float:
+        if self._refresh is not None:
+            self._refresh()
+        return float(self._pitch[1])
+
+    @property
+    def ankle_angle(self) -> FloatArray:
+        if self._refresh is not None:
+            self._refresh()
+        return self._ankle[0:2]
+
+    @property
+    def ankle_velocity(self) -> FloatArray:
+        if self._refresh is not None:
+            self._refresh()
+        return self._ankle[2:4]
+
+    @property
+    def foot_force(self) -> FloatArray:
+        if self._refresh is not None:
+            self._refresh()
+        return self._foot_force
+
+    @property
     def leg_angle(self) -> FloatArray:
         return self.joint_position[0:2]
 
@@ -187,6 +232,9 @@ class Readings:
             joint_velocity=self._joint_velocity.copy(),
             contacts=self._contacts.copy(),
             fluid_velocity=self._fluid_velocity.copy(),
+            pitch=self._pitch.copy(),
+            ankle=self._ankle.copy(),
+            foot_force=self._foot_force.copy(),
         )
 
     def __repr__(self) -> str:
@@ -318,6 +366,7 @@ class Simulator:
         self.model.opt.timestep = self.dt
         self.data = mujoco.MjData(self.model)
         self.rng = np.random.default_rng(seed)
+        self._seed = seed
         self.current = CurrentField(params.current)
         self.fluid = make_fluid_forces(params, self.model)
         #: ``robot.mount``; the model's joints (qpos order) and actuators (ctrl order)
@@ -326,8 +375,26 @@ class Simulator:
         self.actuator_names = actuator_names(params)
         self.state_keys = self.joint_names + tuple(f"{n}d" for n in self.joint_names)
         self._jid = {n: k for k, n in enumerate(self.joint_names)}
+        self._foot_bodies = tuple(
+            int(self.model.geom_bodyid[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, f"leg{i}_heel")])
+            for i in (1, 2)
+        )
+        self._floor = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor"))
+        self._f6 = np.zeros(6)
         self.sensor = FluidVelocitySensor(params, self.dt)
         self.noise = NoiseBank(params, self.rng)
+        # the pitch IMU, ankle encoders and load cells draw from their own stream, so that adding
+        # them left the boom mount's noise (and its results) as they were
+        sp = params.robot.sensor
+        self._extra_rng = np.random.default_rng([seed, 1])
+        self._extra_sigma = np.array(
+            [sp.pitch_noise, sp.pitch_rate_noise]
+            + [sp.ankle_angle_noise] * 2
+            + [sp.joint_velocity_noise] * 2
+            + [sp.load_cell_noise] * 4
+        )
+        self._extra_noise = np.zeros((1024, self._extra_sigma.size))
+        self._extra_k = self._extra_noise.shape[0]
         self.copy_readings = copy_readings
         self.log_every = log_every
         self.log = SimLog(n_steps // max(log_every, 1) + 2 if log_every else 1)
@@ -420,6 +487,8 @@ class Simulator:
                 state[key] = float(value)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        self._extra_rng = np.random.default_rng([self._seed, 1])
+        self._extra_k = self._extra_noise.shape[0]
         for k, name in enumerate(self.joint_names):
             d.qpos[k] = state[name]
             d.qvel[k] = state[name + "d"]
@@ -601,6 +670,20 @@ class Simulator:
             c[i] = sd[15 + i] > thr
         f = self._mv_fluid
         f[0], f[1], f[2] = self.sensor.estimate_floats()
+        # the free mount's IMU pitch, ankle encoders and every foot's load cells (own noise stream)
+        k = self._extra_k
+        if k >= self._extra_noise.shape[0]:
+            self._extra_noise = self._extra_rng.standard_normal(self._extra_noise.shape) * self._extra_sigma
+            k = 0
+        self._extra_k = k + 1
+        ne = self._extra_noise[k].tolist()
+        pt, an, ff = r._pitch, r._ankle, r._foot_force
+        if self.mount == "free":
+            pt[0], pt[1] = sd[19] + ne[0], sd[21] + ne[1]
+            an[0], an[1], an[2], an[3] = sd[23] + ne[2], sd[24] + ne[3], sd[25] + ne[4], sd[26] + ne[5]
+        else:
+            pt[0], pt[1] = ne[0], ne[1]
+        ff[0, 0], ff[0, 1], ff[1, 0], ff[1, 1] = sd[15] + ne[6], sd[16] + ne[7], sd[17] + ne[8], sd[18] + ne[9]
 
     def _log_row(self) -> None:
         row = self.log.next_row()
@@ -657,8 +740,7 @@ class Simulator:
 
     def foot_body(self, foot: int) -> int:
         """MuJoCo id of the body that carries foot ``foot``'s (0 or 1) sole and contacts."""
-        gid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, f"leg{foot + 1}_heel")
-        return int(self.model.geom_bodyid[gid])
+        return self._foot_bodies[foot]
 
     def contact_cop_x(self) -> tuple[float, float]:
         """Centre of pressure on the floor from MuJoCo's contact forces: ``(x, total normal force)``.
@@ -667,20 +749,25 @@ class Simulator:
         the contact point (m, world); NaN when nothing touches.
         """
         m, d = self.model, self.data
-        floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
-        feet = {self.foot_body(0), self.foot_body(1)}
-        f6 = np.zeros(6)
+        floor = self._floor
+        feet = self._foot_bodies
+        f6 = self._f6
         num = den = 0.0
+        g1, g2, pos = d.contact.geom1.tolist(), d.contact.geom2.tolist(), d.contact.pos
+        bodies = m.geom_bodyid
         for i in range(d.ncon):
-            c = d.contact[i]
-            if floor not in (c.geom1, c.geom2):
+            if g1[i] == floor:
+                other = g2[i]
+            elif g2[i] == floor:
+                other = g1[i]
+            else:
                 continue
-            other = c.geom2 if c.geom1 == floor else c.geom1
-            if int(m.geom_bodyid[other]) not in feet:
+            if int(bodies[other]) not in feet:
                 continue
             mujoco.mj_contactForce(m, d, i, f6)
-            num += f6[0] * float(c.pos[0])
-            den += f6[0]
+            fn = float(f6[0])
+            num += fn * float(pos[i, 0])
+            den += fn
         return (num / den if den > 0 else math.nan), den
 
     def sole_tilt(self) -> FloatArray:
@@ -754,3 +841,16 @@ class Simulator:
             sensor_deflection=self.sensor.s,
             mechanical_energy_j=self.mechanical_energy(),
         )
+
+
+def measured_cop_x(readings: Readings, heel_x: FloatArray, toe_x: FloatArray) -> tuple[float, float]:
+    """Centre of pressure (m) from the load cells and where they are, and the total normal force (N).
+
+    ``heel_x``, ``toe_x`` (2,): x of each foot's heel and toe load cell (the contact points) in the
+    world; the load cells read the normal force under each. ``x = sum(f_i x_i) / sum(f_i)``;
+    NaN when the feet carry less than the contact threshold in all.
+    """
+    f = readings.foot_force
+    num = float(f[0, 0] * heel_x[0] + f[0, 1] * toe_x[0] + f[1, 0] * heel_x[1] + f[1, 1] * toe_x[1])
+    den = float(f.sum())
+    return (num / den if den > 0.5 else math.nan), den
