@@ -19,8 +19,21 @@ def add_params_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_mount_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--mount",
+        choices=("boom", "free"),
+        help="boom: the prototype's rig holds the pitch; free: pitch free, ankles, flat soles "
+        "(default: [robot] mount, boom)",
+    )
+
+
 def params_from_args(args: argparse.Namespace) -> Params:
-    return load_params(getattr(args, "params", None))
+    params = load_params(getattr(args, "params", None))
+    mount = getattr(args, "mount", None)
+    if mount is not None:
+        params = params.with_overrides(robot={"mount": mount})
+    return params
 
 
 def ensure_out_dir(path: str | Path) -> Path:
@@ -47,6 +60,7 @@ def seed_argument(text: str) -> int:
 
 
 __all__ = [
+    "add_mount_argument",
     "add_params_argument",
     "dumps",
     "ensure_out_dir",

@@ -22,7 +22,7 @@ from ..planning.pipeline import plan_reaction, plan_walk
 from ..planning.plot import plot_plan
 from ..report import Report
 from ..sim.current import CurrentField, paper_pushes
-from .common import add_params_argument, ensure_out_dir, params_from_args, write_json
+from .common import add_mount_argument, add_params_argument, ensure_out_dir, params_from_args, write_json
 from .demo_experiments import ablation_step, recover_step, walk_step
 
 
@@ -284,6 +284,7 @@ DEMO_STEPS: list[tuple[str, Callable[[DemoContext], None]]] = [
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("demo", help="run the main jobs with the defaults and write an HTML report")
     add_params_argument(p)
+    add_mount_argument(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (index.html, summary.json)")
     p.add_argument("--no-video", action="store_true", help="skip rendering videos")
     p.set_defaults(func=run)

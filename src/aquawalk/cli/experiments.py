@@ -10,7 +10,7 @@ from typing import Any
 
 from ..errors import ParameterError
 from ..params import Params
-from .common import add_params_argument, dumps, ensure_out_dir, params_from_args, seed_argument, write_json
+from .common import add_mount_argument, add_params_argument, dumps, ensure_out_dir, params_from_args, seed_argument, write_json
 
 PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
 PLANNER_MODELS = ("full", "damping-only", "terrestrial")
@@ -28,6 +28,7 @@ def _positive(name: str, value: float) -> float:
 
 def _common(p: argparse.ArgumentParser) -> None:
     add_params_argument(p)
+    add_mount_argument(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (log, figures, summary.json)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument(
@@ -56,6 +57,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.set_defaults(func=run_recover_cmd)
     a = sub.add_parser("ablation", help="walk and recover with each planner model; reaction on and off")
     add_params_argument(a)
+    add_mount_argument(a)
     a.add_argument("--out", required=True, metavar="DIR")
     a.add_argument("--json", action="store_true")
     a.add_argument("--walk-duration", type=float, default=20.0, help="s (default 20)")

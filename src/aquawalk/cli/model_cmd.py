@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..sim.model import compile_model, write_model
-from .common import add_params_argument, ensure_out_dir, params_from_args
+from .common import add_mount_argument, add_params_argument, ensure_out_dir, params_from_args
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -13,6 +13,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "model", help="write DIR/robot.xml and DIR/scene.xml (open scene.xml in MuJoCo's viewer)"
     )
     add_params_argument(p)
+    add_mount_argument(p)
     p.add_argument("--out", metavar="DIR", required=True, help="folder to write robot.xml and scene.xml into")
     p.set_defaults(func=run)
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 
 from ..sim.checks import SimCheck, run_checks
-from .common import add_params_argument, dumps, params_from_args
+from .common import add_mount_argument, add_params_argument, dumps, params_from_args
 
 RELATIVE_TOLERANCE = 0.02
 ENERGY_TOLERANCE_J = 1e-6
@@ -39,6 +39,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "sim-check", help="physics checks of the MuJoCo model (weight, drag, added mass, energy)"
     )
     add_params_argument(p)
+    add_mount_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 

@@ -62,3 +62,49 @@ def run_summary(run: RunResult) -> dict[str, object]:
         "max_foot_slip_m": run.max_foot_slip_m,
         "real_time_factor": run.real_time_factor,
     }
+
+
+#: the measured centre of pressure counts as inside the soles only this far from their edges, m
+COP_EDGE_MARGIN_M = 0.005
+
+
+def cop_margin(log: RunLog) -> np.ndarray:
+    """Per sample: distance (m) of the measured CoP inside the span of the loaded heel and toe
+    points (negative outside); NaN where no point is loaded."""
+    lo, hi, c = log["support_true_lower"], log["support_true_upper"], log["cop_x"]
+    with np.errstate(invalid="ignore"):
+        return np.asarray(np.minimum(c - lo, hi - c))
+
+
+def cop_inside_support_fraction(log: RunLog) -> float:
+    """Share of loaded samples whose measured centre of pressure (the load cells) lies inside the
+    soles in contact, at least :data:`COP_EDGE_MARGIN_M` from their edges."""
+    m = cop_margin(log)
+    m = m[np.isfinite(m)]
+    return float(np.mean(m >= COP_EDGE_MARGIN_M)) if m.size else math.nan
+
+
+def min_cop_margin_m(log: RunLog) -> float:
+    """Smallest distance of the measured CoP inside the loaded soles over the run, m (negative: outside)."""
+    m = cop_margin(log)
+    m = m[np.isfinite(m)]
+    return float(m.min()) if m.size else math.nan
+
+
+def balance_metrics(log: RunLog, mount: str) -> dict[str, object]:
+    """The centre-of-pressure, pitch and (boom mount) boom-moment measures of a run."""
+    pitch = log["pitch"]
+    pitch = pitch[np.isfinite(pitch)]
+    out: dict[str, object] = {
+        "mount": mount,
+        "cop_inside_support_fraction": cop_inside_support_fraction(log),
+        "min_cop_margin_m": min_cop_margin_m(log),
+        "pitch_rms_rad": float(np.sqrt(np.mean(pitch**2))) if pitch.size else math.nan,
+        "max_abs_pitch_rad": float(np.abs(pitch).max()) if pitch.size else math.nan,
+    }
+    if mount == "boom":
+        b = log["boom_pitch_moment"]
+        b = b[np.isfinite(b)]
+        out["boom_pitch_moment_rms_nm"] = float(np.sqrt(np.mean(b**2))) if b.size else math.nan
+        out["boom_pitch_moment_max_nm"] = float(np.abs(b).max()) if b.size else math.nan
+    return out

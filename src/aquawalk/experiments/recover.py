@@ -32,7 +32,7 @@ from ..planning.gait import Gait
 from ..planning.planner import planner_pendulum
 from ..planning.reaction import Disturbance, detect
 from ..sim.current import paper_pushes
-from .metrics import smoothed, uzmp_rms_error
+from .metrics import balance_metrics, smoothed, uzmp_rms_error
 from .runner import RunLog, RunResult, run_closed_loop
 from .walk import gait_start_x
 
@@ -84,6 +84,7 @@ class RecoverResult:
             "real_time_factor": self.run.real_time_factor,
             "fall_message": self.run.fall_message,
             "interrupted": self.run.interrupted,
+            **balance_metrics(log, self.run.mount),
         }
 
 

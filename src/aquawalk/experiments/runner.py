@@ -140,6 +140,8 @@ class RunResult:
     controller: WalkingController
     #: the run was stopped by Ctrl-C; the log holds what was simulated until then
     interrupted: bool = False
+    #: ``robot.mount`` of the twin
+    mount: str = "boom"
 
     @property
     def real_time_factor(self) -> float:
@@ -247,6 +249,7 @@ def run_closed_loop(
             log=RunLog(LOG_COLUMNS, data),
             controller=ctrl,
             interrupted=interrupted,
+            mount=true_params.robot.mount,
         )
     _smooth_uzmp(data, uip, true_params.control.period_s)
     return RunResult(
@@ -260,6 +263,7 @@ def run_closed_loop(
         log=RunLog(LOG_COLUMNS, data),
         controller=ctrl,
         interrupted=interrupted,
+        mount=true_params.robot.mount,
     )
 
 

@@ -10,7 +10,7 @@ from ..control.controller import ControllerConfig
 from ..errors import ParameterError
 from ..params import GaitParams, Params
 from ..planning.gait import Gait
-from .metrics import joint_rms_error, run_summary, touchdowns, uzmp_inside_support_fraction, uzmp_rms_error
+from .metrics import balance_metrics, joint_rms_error, run_summary, touchdowns, uzmp_inside_support_fraction, uzmp_rms_error
 from .runner import RunResult, run_closed_loop
 
 
@@ -66,6 +66,7 @@ class WalkResult:
             "planner_model": self.config.planner_model,
             "fall_message": self.run.fall_message,
             "interrupted": self.run.interrupted,
+            **balance_metrics(log, self.run.mount),
         }
 
 
