@@ -16,9 +16,9 @@ Every period (``[control] period_s``) the controller
    distributing the ground force inside the friction cone (Eq 16-18);
 6. closes the PI + dynamic-compensation loop of each actuator (Fig 6).
 
-It reads only :class:`~aquawalk.sim.simulator.Readings` — the prototype's sensors — so the same
-object could drive the real robot's loop. Its model of the robot comes from the parameters it
-is given (the *believed* parameters), never from the plant.
+It reads only :class:`~aquawalk.interface.Readings` — the prototype's sensors — so the same
+object can be driven by the twin, by the network bridge or by a real robot's loop. Its model
+of the robot comes from the parameters it is given (the *believed* parameters), never from the plant.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ..interface import Readings
 from ..params import Params
 from ..planning.factory import make_planner, method_dt
 from ..planning.gait import Gait
@@ -37,7 +38,6 @@ from ..planning.planner import planner_pendulum
 from ..planning.reaction import ReactionDetector, reaction_steps
 from ..robot import actuator_constants, standing_leg_length
 from ..sim.model import actuator_names, joint_names
-from ..sim.simulator import Readings
 from .inverse_dynamics import InverseDynamics
 from .legs import LegKinematics
 from .pi import PiCompensator
@@ -334,7 +334,10 @@ class WalkingController:
             vc[i] = self._hip_arm * math.cos(self._q_ref[i]) * self._qd_ref[i]
             vc[2 + i] = self._qd_ref[2 + i]
         qm = self._q_meas
-        a_enc = self._alpha_encoder
+        # the encoders' low-pass only while standing still with the feet side by side: holding a
+        # pose needs no bandwidth, and the filter halves the encoder noise the hips turn into torque
+        # (measured: walking with it made the CoM lag its plan by 5 %, so walking runs without)
+        a_enc = self._alpha_encoder if self._standing[k_ref] else 1.0
         if self._q_meas_init:
             qm[0:4] += a_enc * (r.joint_position - qm[0:4])
         else:
@@ -399,10 +402,27 @@ class WalkingController:
         and the rigid feet roll anyway; moving the reference there made the Uzmp tracking worse
         (26 against 14 mm RMS over 20 s), so only standing phases are shifted.
         """
-        if self.free:
-            return np.zeros_like(grid.uzmp_ref)
         side_by_side = np.abs(grid.foot_x[0] - grid.foot_x[1]) < 1e-3
-        out: FloatArray = np.where(side_by_side, -self.ankle_offset, 0.0)
+        # ramped within each standing phase over one double-support time (after the feet meet and
+        # before they part; the run starts standing), so that walking itself is not shifted
+        ramp = max(1, round(self.params.gait.double_support_s / grid.dt))
+        n = side_by_side.size
+        since = np.zeros(n)
+        count = float(ramp)  # the run starts standing, long since the feet met
+        for k in range(n):
+            count = count + 1.0 if side_by_side[k] else 0.0
+            since[k] = count
+        until = np.zeros(n)
+        count = float(ramp)  # the plan's end holds: standing on
+        for k in range(n - 1, -1, -1):
+            count = count + 1.0 if side_by_side[k] else 0.0
+            until[k] = count
+        factor = np.clip(np.minimum(since, until) / ramp, 0.0, 1.0)
+        if self.free:
+            self._standing = factor >= 1.0
+            return np.zeros_like(grid.uzmp_ref)
+        self._standing = factor >= 1.0
+        out: FloatArray = -self.ankle_offset * factor
         return out
 
     def _light(self, i: int) -> bool:
