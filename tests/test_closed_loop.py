@@ -132,9 +132,10 @@ def test_a_push_past_what_a_step_can_answer_fails_at_the_feet_not_the_reach() ->
 
 
 def test_a_leg_asked_out_of_reach_is_a_workspace_failure() -> None:
-    # without the clip the reference drives the CoM far behind the feet
+    # without the clip the reference drives the CoM far behind the feet (Eq 14 at -0.4 m/s: 0.9 m);
+    # a push the feet can hold (drag 29 N against 32 N of friction), so that the reach fails first
     cfg = ControllerConfig(clip_reference=False)
-    res = run_recover(_one_push(-0.8, duration_s=3.0), duration_s=5.0, config=cfg)
+    res = run_recover(_one_push(-0.4, duration_s=3.0), duration_s=5.0, config=cfg)
     assert res.run.fell and res.run.fall_reason == "workspace"
     assert res.run.fall_message and "leg" in res.run.fall_message
 

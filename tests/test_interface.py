@@ -121,6 +121,11 @@ def test_layout_table_describes_readings() -> None:
         "joint_velocity",
         "contacts",
         "fluid_velocity",
+        "pitch",
+        "pitch_rate",
+        "ankle_angle",
+        "ankle_velocity",
+        "foot_force",
     )
     for f in READINGS_LAYOUT:
         value = getattr(r, f.name)
@@ -152,7 +157,7 @@ def test_readings_keyword_positional_copy_and_repr() -> None:
     with pytest.raises(TypeError, match="missing field 'contacts'"):
         Readings(**{k: v for k, v in values.items() if k != "contacts"})
     with pytest.raises(TypeError, match="unknown field"):
-        Readings(**values, pitch=0.0)
+        Readings(**values, yaw=0.0)
 
 
 def test_readings_lazy_fill_runs_once_before_the_next_read() -> None:
@@ -176,11 +181,11 @@ def test_a_field_added_to_a_table_reaches_its_layout() -> None:
 
     class More(Readings):
         __slots__ = ()
-        pitch = vector(1, "rad", -math.pi, math.pi, "trunk pitch")
+        yaw = vector(1, "rad", -math.pi, math.pi, "trunk yaw")
 
-    lay = Layout("more", [*READINGS_LAYOUT, More.__dict__["pitch"]])
-    assert lay.names[-1] == "pitch" and lay["pitch"].elements == ("pitch[0]",)
-    assert [e.element for e in lay.elements()][-1] == "pitch[0]"
+    lay = Layout("more", [*READINGS_LAYOUT, More.__dict__["yaw"]])
+    assert lay.names[-1] == "yaw" and lay["yaw"].elements == ("yaw[0]",)
+    assert [e.element for e in lay.elements()][-1] == "yaw[0]"
     assert sum(f.size for f in lay) == sum(f.size for f in READINGS_LAYOUT) + 1
 
 

@@ -10,7 +10,15 @@ from typing import Any
 
 from ..errors import ParameterError
 from ..params import Params
-from .common import add_mount_argument, add_params_argument, dumps, ensure_out_dir, params_from_args, seed_argument, write_json
+from .common import (
+    add_mount_argument,
+    add_params_argument,
+    dumps,
+    ensure_out_dir,
+    params_from_args,
+    seed_argument,
+    write_json,
+)
 
 PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
 PLANNER_MODELS = ("full", "damping-only", "terrestrial")

@@ -135,7 +135,9 @@ class WalkingController:
         a = params.robot.actuator
         ankle = [a.ankle_max_torque] * 2 if self.free else []
         self._max_force = np.array([act[n].max_force_n for n in names] + ankle)
-        self._max_speed = np.array([act[n].max_speed_mps for n in names] + ([a.ankle_max_speed] * 2 if self.free else []))
+        self._max_speed = np.array(
+            [act[n].max_speed_mps for n in names] + ([a.ankle_max_speed] * 2 if self.free else [])
+        )
         self._hip_arm = params.robot.actuator.hip_lever_arm
         n_act = len(self.actuator_names)
         self.pi = PiCompensator(

@@ -92,7 +92,9 @@ class InverseDynamics:
         self._zero3 = np.zeros(3)
         self._f3 = np.zeros(3)
         self._t3 = np.zeros(3)
-        dof = {n: int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in self.joint_names}
+        dof = {
+            n: int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in self.joint_names
+        }
         self._pitch_dof = dof.get("pitch", -1)
         self._actuated = np.array(
             [dof[n] for n in ("Q1", "Q2", "L1", "L2", "ankle1", "ankle2") if n in self.actuator_names]
@@ -135,7 +137,11 @@ class InverseDynamics:
             ax = float(d.xpos[self._foot_body[i], 0])
             self._ankles[i, 0] = ax
             self._ankles[i, 1] = float(d.xpos[self._foot_body[i], 2])
-            xs = [float(d.site_xpos[self._sites[2 * i + k], 0]) - ax for k in (0, 1) if contact_active[2 * i + k]]
+            xs = [
+                float(d.site_xpos[self._sites[2 * i + k], 0]) - ax
+                for k in (0, 1)
+                if contact_active[2 * i + k]
+            ]
             feet[i] = bool(xs)
             self._extent[i] = (min(xs), max(xs)) if xs else (0.0, 0.0)
         return feet

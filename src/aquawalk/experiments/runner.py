@@ -33,12 +33,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingController
+from ..control.inverse_dynamics import CONTACT_SITES
 from ..errors import ParameterError, SimulationError, WorkspaceError
 from ..interface import Readings
 from ..params import Params
 from ..planning.gait import Gait
 from ..robot import ACTUATOR_NAMES, actuator_constants
-from ..control.inverse_dynamics import CONTACT_SITES
 from ..sim.simulator import Simulator, measured_cop_x
 from .smoothing import smoothed
 
@@ -183,6 +183,7 @@ def run_closed_loop(
     col = rec.col
     force_cols = slice(col["force_Q1"], col["force_L2"] + 1)
     foot_x_cols = (col["foot_1_x"], col["foot_2_x"])
+    stance_cols = tuple(len(TRUTH_COLUMNS) + REFERENCE_COLUMNS.index(f"foot_{i}_stance") for i in (1, 2))
     fell, reason, message = False, None, None
     free = true_params.robot.mount == "free"
     rolled = _BalanceWatch(thr)
@@ -206,7 +207,10 @@ def run_closed_loop(
                 fell, reason = True, "sank"
                 message = f"trunk at z = {row[col['z']]:.3f} m, below {z_min:.3f} m"
             for i in range(2):
-                if rec.foot_load(row, i) > thr:
+                loaded = rec.foot_load(row, i) > thr
+                # a stance foot keeps its anchor while it is briefly unloaded: a foot dragged over
+                # the floor with the load passing from one foot to the other is still sliding
+                if loaded or (row[stance_cols[i]] > 0.5 and not math.isnan(anchor[i])):
                     if math.isnan(anchor[i]):
                         anchor[i] = row[foot_x_cols[i]]
                     slip = abs(row[foot_x_cols[i]] - anchor[i])
@@ -309,7 +313,11 @@ class _BalanceWatch:
         if abs(pitch) > out.pitch_limit_rad:
             return True, "tipped", f"trunk pitch {pitch:.3f} rad, past {out.pitch_limit_rad:g} rad"
         if abs(lean) > out.pitch_limit_rad:
-            return True, "tipped", f"robot lean {lean:.3f} rad over its soles, past {out.pitch_limit_rad:g} rad"
+            return (
+                True,
+                "tipped",
+                f"robot lean {lean:.3f} rad over its soles, past {out.pitch_limit_rad:g} rad",
+            )
         for k in range(2):
             load = float(row[col[f"touch_{k + 1}_heel"]] + row[col[f"touch_{k + 1}_toe"]])
             tilt = float(row[col[f"sole_{k + 1}_tilt"]])
@@ -350,7 +358,9 @@ class _TruthRecorder:
 
         self.touch = tuple((adr(f"leg{i}_heel_touch"), adr(f"leg{i}_toe_touch")) for i in (1, 2))
         self.force = tuple(adr(f"{n}_force") for n in ACTUATOR_NAMES)
-        j = {n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names}
+        j = {
+            n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names
+        }
         self.leg_joints = ((j["Q1"], j["L1"]), (j["Q2"], j["L2"]))
         self.joint_cols = tuple(self.col[n] for n in ACTUATOR_NAMES)
         self.joint_adr = tuple(j[n] for n in ACTUATOR_NAMES)

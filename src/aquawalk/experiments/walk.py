@@ -10,7 +10,14 @@ from ..control.controller import ControllerConfig
 from ..errors import ParameterError
 from ..params import GaitParams, Params
 from ..planning.gait import Gait
-from .metrics import balance_metrics, joint_rms_error, run_summary, touchdowns, uzmp_inside_support_fraction, uzmp_rms_error
+from .metrics import (
+    balance_metrics,
+    joint_rms_error,
+    run_summary,
+    touchdowns,
+    uzmp_inside_support_fraction,
+    uzmp_rms_error,
+)
 from .runner import RunResult, run_closed_loop
 
 

@@ -142,5 +142,10 @@ class OutcomeParams(Section):
         high=1.0,
     )
     foot_roll_s: float = spec(
-        0.2, unit="s", doc="fell (foot_rolled): how long a loaded sole may stay tilted past foot_roll_rad", low=0.0, high=5.0, low_open=True
+        0.2,
+        unit="s",
+        doc="fell (foot_rolled): how long a loaded sole may stay tilted past foot_roll_rad",
+        low=0.0,
+        high=5.0,
+        low_open=True,
     )

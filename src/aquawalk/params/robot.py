@@ -215,7 +215,9 @@ class SensorParams(Section):
         0.1, unit="s", doc="low-pass time constant of the drag-force estimate", low=0.0, low_open=True
     )
     pitch_noise: float = spec(0.002, unit="rad", doc="trunk IMU pitch angle noise", low=0.0, high=0.5)
-    pitch_rate_noise: float = spec(0.005, unit="rad/s", doc="trunk IMU pitch rate (gyro) noise", low=0.0, high=1.0)
+    pitch_rate_noise: float = spec(
+        0.005, unit="rad/s", doc="trunk IMU pitch rate (gyro) noise", low=0.0, high=1.0
+    )
     load_cell_noise: float = spec(
         0.05, unit="N", doc="heel and toe load cell noise (each foot has one under each)", low=0.0, high=10.0
     )

@@ -359,7 +359,7 @@ class FreeFluidForces(FluidForces):
 
 
 def make_fluid_forces(params: Params, model: mujoco.MjModel) -> FluidForces:
-    """The hydrodynamic forces for ``robot.mount`` (boom: :class:`FluidForces`; free: :class:`FreeFluidForces`)."""
+    """The hydrodynamic forces for ``robot.mount``: :class:`FluidForces` or :class:`FreeFluidForces`."""
     if params.robot.mount == "free":
         return FreeFluidForces(params, model)
     return FluidForces(params, model)

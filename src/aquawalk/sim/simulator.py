@@ -87,7 +87,11 @@ class Simulator:
         self.state_keys = self.joint_names + tuple(f"{n}d" for n in self.joint_names)
         self._jid = {n: k for k, n in enumerate(self.joint_names)}
         self._foot_bodies = tuple(
-            int(self.model.geom_bodyid[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, f"leg{i}_heel")])
+            int(
+                self.model.geom_bodyid[
+                    mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, f"leg{i}_heel")
+                ]
+            )
             for i in (1, 2)
         )
         self._floor = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor"))
