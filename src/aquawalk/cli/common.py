@@ -28,6 +28,17 @@ def add_mount_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_figure_format_argument(parser: argparse.ArgumentParser) -> None:
+    from ..figures import FIGURE_FORMATS
+
+    parser.add_argument(
+        "--figure-format",
+        choices=FIGURE_FORMATS,
+        default="png",
+        help="file format of the figures (default: %(default)s)",
+    )
+
+
 def params_from_args(args: argparse.Namespace) -> Params:
     params = load_params(getattr(args, "params", None))
     mount = getattr(args, "mount", None)
@@ -38,6 +49,8 @@ def params_from_args(args: argparse.Namespace) -> Params:
 
 def ensure_out_dir(path: str | Path) -> Path:
     """Create the output folder ``path`` (and its parents); a clear error if that is impossible."""
+    if not str(path).strip():
+        raise DataError(repr(str(path)), "--out must name a folder (use --out . for this one)")
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise DataError(str(p), "--out must be a folder, and this is a file")
@@ -60,6 +73,7 @@ def seed_argument(text: str) -> int:
 
 
 __all__ = [
+    "add_figure_format_argument",
     "add_mount_argument",
     "add_params_argument",
     "dumps",

@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,7 @@ from numpy.typing import NDArray
 from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingController
 from ..control.inverse_dynamics import CONTACT_SITES
 from ..errors import ParameterError, SimulationError, WorkspaceError
+from ..files import write_frame_csv, write_frame_parquet
 from ..interface import Readings
 from ..params import Params
 from ..planning.gait import Gait
@@ -113,18 +115,10 @@ class RunLog:
         return pd.DataFrame(self.data, columns=list(self.columns))
 
     def to_csv(self, path: str | Path) -> Path:
-        p = Path(path)
-        tmp = p.with_suffix(p.suffix + ".tmp")
-        self.to_frame().to_csv(tmp, index=False, float_format="%.7g")
-        tmp.replace(p)
-        return p
+        return write_frame_csv(path, self.to_frame(), float_format="%.7g")
 
     def to_parquet(self, path: str | Path) -> Path:
-        p = Path(path)
-        tmp = p.with_suffix(p.suffix + ".tmp")
-        self.to_frame().to_parquet(tmp, index=False)
-        tmp.replace(p)
-        return p
+        return write_frame_parquet(path, self.to_frame())
 
 
 @dataclasses.dataclass(frozen=True)
@@ -158,8 +152,11 @@ def run_closed_loop(
     config: ControllerConfig | None = None,
     *,
     seed: int = 0,
+    progress: Callable[[float], None] | None = None,
 ) -> RunResult:
-    """Run the controller (built on ``believed_params``) on the twin (``true_params``)."""
+    """Run the controller (built on ``believed_params``) on the twin (``true_params``).
+
+    ``progress``, if given, is called with the simulated time (s) about every simulated second."""
     if not (math.isfinite(duration_s) and 0.0 < duration_s <= MAX_RUN_S):
         raise ParameterError("duration_s", duration_s, f"must be in (0, {MAX_RUN_S:g}] s")
     sim = Simulator(true_params, seed=seed, n_steps=1, log_every=0, copy_readings=False)
@@ -187,6 +184,7 @@ def run_closed_loop(
     fell, reason, message = False, None, None
     free = true_params.robot.mount == "free"
     rolled = _BalanceWatch(thr)
+    progress_every = max(1, round(1.0 / (decim * sim.dt)))
     t0 = time.perf_counter()
     steps = 0
     n_rows = 0
@@ -231,6 +229,8 @@ def run_closed_loop(
                 message = f"actuator {ACTUATOR_NAMES[j]} at its force limit for {out.saturation_s} s"
             if fell or tick == n_ticks - 1:
                 break
+            if progress is not None and tick % progress_every == 0:
+                progress(float(t))
             try:
                 # one controller period: the hydrodynamic forces and the fluid sensor are held over it
                 # (multi-rate stepping, docs/simulation.md); contacts and actuators run every 1 ms

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..files import write_frame_csv, write_frame_parquet
 from ..interface import ACTUATOR_NAMES
 
 FloatArray = NDArray[np.float64]
@@ -80,13 +81,7 @@ class SimLog:
         return pd.DataFrame(self.data.copy(), columns=list(self.columns))
 
     def to_csv(self, path: str | Path) -> Path:
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        self.to_frame().to_csv(p, index=False)
-        return p
+        return write_frame_csv(path, self.to_frame())
 
     def to_parquet(self, path: str | Path) -> Path:
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        self.to_frame().to_parquet(p, index=False)
-        return p
+        return write_frame_parquet(path, self.to_frame())
