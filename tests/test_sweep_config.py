@@ -155,3 +155,31 @@ def test_case_id_is_the_same_in_another_process() -> None:
         c.case_id for c in build_cases(config_from_mapping({"sweep": {"scenario": "pendulum", "seeds": 2}}))
     ]
     assert out == here
+
+
+def test_mount_and_planner_model_axes() -> None:
+    cfg = config_from_mapping(
+        {
+            "sweep": {
+                "peak_velocity_mps": [-0.1],
+                "duration_s": [1.0],
+                "mount": ["boom", "free"],
+                "planner_model": ["full", "terrestrial"],
+            }
+        }
+    )
+    assert cfg.n_cases == 4 and len(build_cases(cfg)) == 4
+    assert {(c.mount, c.planner_model) for c in build_cases(cfg)} == {
+        ("boom", "full"),
+        ("boom", "terrestrial"),
+        ("free", "full"),
+        ("free", "terrestrial"),
+    }
+    assert len({c.case_id for c in build_cases(cfg)}) == 4
+    # unnamed, the mount is the parameters' own
+    assert config_from_mapping({"sweep": {}}).mount == ("boom",)
+    with pytest.raises(ParameterError) as info:
+        config_from_mapping({"sweep": {"mount": ["rig"]}})
+    assert info.value.name == "sweep.mount[0]"
+    with pytest.raises(ParameterError):
+        config_from_mapping({"sweep": {"planner_model": []}})

@@ -351,11 +351,18 @@ class WalkingController:
             else:
                 qm[4:6] = r.ankle_angle
         self._q_meas_init = True
+        if self.free:
+            # the pitch loop: a stance hip servos the trunk upright whatever its leg does (its
+            # reference is the leg's measured angle in the world plus the pitch reference 0), the
+            # ankles place the legs (the CoM); a swing hip places its leg in the world
+            th = float(r.pitch)
+            for i in range(2):
+                if ref[20 + i] > 0.5:
+                    self._q_ref[i] = float(qm[i]) - th
         u = self.pi(self._q_ref, qm, vc / self._max_speed, sol.actuator_force_n)
         if self.free:
-            # the pitch loop through the stance hips: a hip's torque on its leg reacts on the trunk
-            # (a positive Q torque pitches the trunk forward); the hips' PIs see the pitch in their
-            # error already (Q = leg angle in the world + pitch), this adds rate damping
+            # the pitch loop's rate damping through the stance hips: a hip's torque on its leg reacts
+            # on the trunk (a positive Q torque pitches the trunk forward)
             corr = -(self._kd_pitch * r.pitch_rate + self._kp_pitch * r.pitch)
             ff = r.foot_force
             av = r.ankle_velocity

@@ -271,12 +271,17 @@ def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
         pulse_peak_z=(0.0,),
     )
     true = dataclasses.replace(params, current=current)
+    mount = str(getattr(case, "mount", params.robot.mount))
+    if mount != true.robot.mount:
+        true = true.with_overrides(robot={"mount": mount})
     belief = believed_params(true, case.added_mass_scale, case.damping_scale, case.buoyancy_scale)
     res = run_recover(
         true,
         believed=belief,
         duration_s=SWEEP_PUSH_START_S + case.duration_s + case.duration_after_s,
-        config=ControllerConfig(reaction=bool(case.reaction)),
+        config=ControllerConfig(
+            reaction=bool(case.reaction), planner_model=str(getattr(case, "planner_model", "full"))
+        ),
         seed=int(case.seed),
     )
     rec = [d.recovered_at_s for d in res.disturbances]

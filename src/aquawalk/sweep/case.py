@@ -23,6 +23,8 @@ INPUT_COLUMNS: tuple[str, ...] = (
     "damping_scale",
     "buoyancy_scale",
     "reaction",
+    "mount",
+    "planner_model",
     "seed",
     "duration_after_s",
     "params_digest",
@@ -49,6 +51,9 @@ class Case:
     seed: int
     duration_after_s: float
     params_digest: str
+    #: ``robot.mount`` of the twin and the planner's model (``"full"``, ``"damping-only"``, ``"terrestrial"``)
+    mount: str = "boom"
+    planner_model: str = "full"
 
     def inputs(self) -> dict[str, Any]:
         """The inputs as a plain dict in :data:`INPUT_COLUMNS` order."""

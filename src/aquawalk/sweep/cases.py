@@ -21,6 +21,8 @@ def build_cases(config: SweepConfig) -> list[Case]:
         config.damping_scale,
         config.buoyancy_scale,
         config.reaction,
+        config.mount,
+        config.planner_model,
         range(config.seeds),
     )
     return [
@@ -32,9 +34,11 @@ def build_cases(config: SweepConfig) -> list[Case]:
             damping_scale=ds,
             buoyancy_scale=bs,
             reaction=reaction,
+            mount=mount,
+            planner_model=model,
             seed=seed,
             duration_after_s=config.duration_after_s,
             params_digest=digest,
         )
-        for peak, dur, ms, ds, bs, reaction, seed in grid
+        for peak, dur, ms, ds, bs, reaction, mount, model, seed in grid
     ]

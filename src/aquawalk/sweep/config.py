@@ -12,6 +12,8 @@ Every key is optional; the defaults are those of :data:`DEFAULTS`::
     damping_scale = [1.0]                 # controller's believed X_u, X_u|u| / true ones
     buoyancy_scale = [1.0]                # controller's believed lambda / true lambda
     reaction = [true]                     # reaction step (Eq 14) on or off
+    mount = ["boom"]                      # "boom" and/or "free" (default: the parameters' mount)
+    planner_model = ["full"]              # "full", "damping-only", "terrestrial"
     seeds = 1                             # repetitions with different sensor-noise seeds
     duration_after_s = 8.0                # simulated time after the push ends, s
 
@@ -43,6 +45,12 @@ FLOAT_AXES: dict[str, tuple[float, bool] | None] = {
     "buoyancy_scale": (0.0, True),
 }
 
+#: String axes of the grid with their valid values.
+STR_AXES: dict[str, tuple[str, ...]] = {
+    "mount": ("boom", "free"),
+    "planner_model": ("full", "damping-only", "terrestrial"),
+}
+
 #: Default value of every key of ``[sweep]`` (the example grid of the sweep specification).
 DEFAULTS: dict[str, Any] = {
     "scenario": "recover",
@@ -53,6 +61,8 @@ DEFAULTS: dict[str, Any] = {
     "damping_scale": [1.0],
     "buoyancy_scale": [1.0],
     "reaction": [True],
+    "mount": None,
+    "planner_model": ["full"],
     "seeds": 1,
     "duration_after_s": 8.0,
 }
@@ -85,6 +95,8 @@ class SweepConfig:
     damping_scale: tuple[float, ...] = (1.0,)
     buoyancy_scale: tuple[float, ...] = (1.0,)
     reaction: tuple[bool, ...] = (True,)
+    mount: tuple[str, ...] = ("boom",)
+    planner_model: tuple[str, ...] = ("full",)
     seeds: int = 1
     duration_after_s: float = 8.0
     params: Params = dataclasses.field(default_factory=Params)
@@ -94,7 +106,7 @@ class SweepConfig:
     def n_cases(self) -> int:
         """Number of cases of the grid (product of the axis lengths times ``seeds``)."""
         n = self.seeds
-        for name in (*FLOAT_AXES, "reaction"):
+        for name in (*FLOAT_AXES, "reaction", *STR_AXES):
             n *= len(getattr(self, name))
         return n
 
@@ -107,7 +119,7 @@ class SweepConfig:
     def to_dict(self) -> dict[str, Any]:
         """The sweep as plain JSON types (axes, scenario, parameter digest and values)."""
         out: dict[str, Any] = {"scenario": self.scenario}
-        for name in (*FLOAT_AXES, "reaction"):
+        for name in (*FLOAT_AXES, "reaction", *STR_AXES):
             out[name] = list(getattr(self, name))
         out["seeds"] = self.seeds
         out["duration_after_s"] = self.duration_after_s
@@ -152,6 +164,20 @@ def _bool_axis(key: str, value: Any) -> tuple[bool, ...]:
     for i, item in enumerate(value):
         if not isinstance(item, bool):
             raise ParameterError(f"sweep.{key}[{i}]", item, "must be true or false")
+    if len(set(value)) != len(value):
+        raise ParameterError(f"sweep.{key}", value, "values must be distinct")
+    return tuple(value)
+
+
+def _str_axis(key: str, value: Any) -> tuple[str, ...]:
+    valid = STR_AXES[key]
+    if not isinstance(value, list) or not value:
+        raise ParameterError(
+            f"sweep.{key}", value, "must be a non-empty list of " + ", ".join(map(repr, valid))
+        )
+    for i, item in enumerate(value):
+        if item not in valid:
+            raise ParameterError(f"sweep.{key}[{i}]", item, "must be one of " + ", ".join(map(repr, valid)))
     if len(set(value)) != len(value):
         raise ParameterError(f"sweep.{key}", value, "values must be distinct")
     return tuple(value)
@@ -217,7 +243,11 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: str | Path | None = N
                 scale,
                 f"must be <= {1.0 / lam:.4g}: the believed buoyancy factor (true {lam:g}) cannot exceed 1",
             )
-    n_cases = seeds
+    strs = {
+        "mount": _str_axis("mount", [params.robot.mount] if merged["mount"] is None else merged["mount"]),
+        "planner_model": _str_axis("planner_model", merged["planner_model"]),
+    }
+    n_cases = seeds * len(strs["mount"]) * len(strs["planner_model"])
     for key in (*FLOAT_AXES, "reaction"):
         n_cases *= len(axes[key]) if key in axes else len(merged["reaction"])
     if n_cases > MAX_CASES:
@@ -229,6 +259,7 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: str | Path | None = N
         duration_after_s=float(after),
         params=params,
         params_path=resolved,
+        **strs,
         **axes,
     )
 
@@ -240,4 +271,4 @@ def load_sweep_config(path: str | Path) -> SweepConfig:
 
 def axis_values(config: SweepConfig) -> dict[str, Sequence[Any]]:
     """The axes of the grid in their fixed order (the order of the case table's columns)."""
-    return {name: getattr(config, name) for name in (*FLOAT_AXES, "reaction")}
+    return {name: getattr(config, name) for name in (*FLOAT_AXES, "reaction", *STR_AXES)}

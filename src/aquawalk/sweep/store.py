@@ -51,6 +51,8 @@ ROW_SCHEMA = pa.schema(
         ("damping_scale", pa.float64()),
         ("buoyancy_scale", pa.float64()),
         ("reaction", pa.bool_()),
+        ("mount", pa.string()),
+        ("planner_model", pa.string()),
         ("seed", pa.int64()),
         ("duration_after_s", pa.float64()),
         ("params_digest", pa.string()),

@@ -27,7 +27,14 @@ from .cases import Case
 from .config import SweepConfig
 from .store import RowStore
 
-MODEL_AXES: tuple[str, ...] = ("added_mass_scale", "damping_scale", "buoyancy_scale", "reaction")
+MODEL_AXES: tuple[str, ...] = (
+    "added_mass_scale",
+    "damping_scale",
+    "buoyancy_scale",
+    "reaction",
+    "planner_model",
+    "mount",
+)
 
 _AXIS_LABELS = {
     "duration_s": "push duration (s)",
@@ -35,6 +42,8 @@ _AXIS_LABELS = {
     "damping_scale": "believed / true damping",
     "buoyancy_scale": "believed / true buoyancy factor",
     "reaction": "reaction step",
+    "planner_model": "planner model",
+    "mount": "mount",
 }
 
 
@@ -131,7 +140,7 @@ def plot_robustness(rows: pd.DataFrame, config: SweepConfig) -> Figure:
                 ax.text(j, i, text[i][j] or "—", ha="center", va="center", fontsize=8)
         ax.set_xticks(range(len(pushes)), [f"{p:g}" for p in pushes])
         ax.set_yticks(
-            range(len(values)), [str(v).lower() if isinstance(v, bool) else f"{v:g}" for v in values]
+            range(len(values)), [str(v).lower() if isinstance(v, bool) else (v if isinstance(v, str) else f"{v:g}") for v in values]
         )
         ax.set_xlabel("peak fluid velocity of the push (m/s)")
         ax.set_ylabel(_AXIS_LABELS[axis])
