@@ -100,6 +100,12 @@ def summarize(rows: pd.DataFrame, config: SweepConfig, cases: Sequence[Case]) ->
     }
 
 
+def _tick(value: Any) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    return value if isinstance(value, str) else f"{value:g}"
+
+
 def _success_grid(
     rows: pd.DataFrame, pushes: Sequence[float], axis: str, values: Sequence[Any]
 ) -> tuple[np.ndarray[Any, np.dtype[np.float64]], list[list[str]]]:
@@ -139,9 +145,7 @@ def plot_robustness(rows: pd.DataFrame, config: SweepConfig) -> Figure:
             for j in range(len(pushes)):
                 ax.text(j, i, text[i][j] or "—", ha="center", va="center", fontsize=8)
         ax.set_xticks(range(len(pushes)), [f"{p:g}" for p in pushes])
-        ax.set_yticks(
-            range(len(values)), [str(v).lower() if isinstance(v, bool) else (v if isinstance(v, str) else f"{v:g}") for v in values]
-        )
+        ax.set_yticks(range(len(values)), [_tick(v) for v in values])
         ax.set_xlabel("peak fluid velocity of the push (m/s)")
         ax.set_ylabel(_AXIS_LABELS[axis])
         ax.set_title(f"push × {_AXIS_LABELS[axis].split(' (')[0]}", fontsize=9)
