@@ -259,7 +259,8 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: str | Path | None = N
         duration_after_s=float(after),
         params=params,
         params_path=resolved,
-        **strs,
+        mount=strs["mount"],
+        planner_model=strs["planner_model"],
         **axes,
     )
 
