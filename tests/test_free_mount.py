@@ -175,3 +175,10 @@ def test_a_push_past_what_the_soles_can_carry_tips_the_free_robot() -> None:
     )
     res = run_recover(params, duration_s=5.0, config=ControllerConfig(reaction=False))
     assert res.run.fell and res.run.fall_reason in {"tipped", "foot_rolled"}
+
+
+def test_sim_check_passes_on_the_free_mount() -> None:
+    from aquawalk.cli.sim_check import failures
+    from aquawalk.sim.checks import run_checks
+
+    assert failures(run_checks(FREE)) == []

@@ -42,6 +42,8 @@ from .inverse_dynamics import InverseDynamics
 from .legs import LegKinematics
 from .pi import PiCompensator
 from .reference import GaitGrid
+from .strategies import make_strategy
+from .thrust import ThrustControl, make_thrust_control
 
 FloatArray = NDArray[np.float64]
 
@@ -100,6 +102,9 @@ class ControllerConfig:
     #: keep the Uzmp reference inside the planned support region (heel of the rearmost to toe of
     #: the foremost foot in contact); the paper adds Uzmp_aux unbounded
     clip_reference: bool = True
+    #: how a push is answered (:mod:`aquawalk.control.strategies`): ``paper`` (Eq 13-14, the
+    #: default), ``flow-mpc``, ``footstep-mpc``, ``upstream`` or ``oracle``
+    strategy: str = "paper"
 
 
 class WalkingController:
@@ -117,6 +122,13 @@ class WalkingController:
             raise ParameterError(
                 "control.period_s", c.period_s, f"must be <= the planner's sample time ({self.plan_dt:g} s)"
             )
+        #: thrusters (``[thrust] enabled``): the planner becomes the thrust MPC (control/thrust.py)
+        self.thrust: ThrustControl | None = None
+        #: thrust commands (N per thruster) of the last step; None without thrusters
+        self.thrust_command: FloatArray | None = None
+        if params.thrust.enabled:
+            replan = c.period_s if c.mpc_every_period else self.plan_dt
+            self.planner, self.thrust = make_thrust_control(params, cfg.method, cfg.planner_model, replan)
         self.base_gait = gait
         margin = self.planner.window_length * self.plan_dt + 1.0
         self._margin = margin
@@ -191,6 +203,8 @@ class WalkingController:
         self._heel, self._toe = leg.heel, leg.toe
         self._n_disturbances = 0
         self.reaction_steps_taken: list[tuple[float, int, float, float]] = []
+        #: the balance strategy, chosen once here (it may replace :attr:`planner` with its own)
+        self.strategy = make_strategy(self)
 
     # ------------------------------------------------------------------------------------------
     def reset(self, readings: Readings, com_x: float = 0.0) -> None:
@@ -213,6 +227,9 @@ class WalkingController:
         self._n_disturbances = 0
         self._v_trunk_lp[:] = 0.0
         self.reaction_steps_taken.clear()
+        if self.thrust is not None:
+            self.thrust.reset()
+        self.strategy.reset()
 
     def step(self, r: Readings) -> FloatArray:
         """Valve commands ``(Q1, Q2, L1, L2)`` in [-1, 1] for the readings ``r``."""
@@ -225,17 +242,10 @@ class WalkingController:
         vt += self._alpha_sensor * (r.imu_velocity - vt)
         v_world_x = float(r.fluid_velocity[0] + vt[0])
         ref[24] = v_world_x
-        offset = self.detector.update(t, v_world_x) if self.config.reaction else 0.0
-        if self.config.reaction and len(self.detector.disturbances) > self._n_disturbances:
-            self._plan_reaction_steps(t)
-        # 2. pattern generator at its own sample time
-        if t >= self._next_plan_t - 1e-9:
-            shift = offset
-            if self.config.fluid_feedforward:
-                # the planner's Uzmp has no fluid term: ask it for the reference less the shift the
-                # sensed flow gives the true Uzmp now (Eq 13-14), held over the horizon
-                shift -= float(self.detector.aux(v_world_x))
-            self._plan(t, shift)
+        if self.thrust is not None:
+            self.thrust.planner.fluid_velocity_mps = v_world_x  # the slip rows' current (thrust MPC)
+        # 1-2. the strategy: reaction offset and steps, pattern generator at its own sample time
+        offset = self.strategy.tick(t, v_world_x, r)
         tau = t - self._seg_t0
         s0, j = self._seg_state, self._seg_jerk
         cx = s0[0] + s0[1] * tau + 0.5 * s0[2] * tau * tau + j * tau**3 / 6.0
@@ -249,6 +259,11 @@ class WalkingController:
         ref[3] = (
             float(cp[0] * cx + cp[1] * cxd + cp[2] * cxdd) + self.planner.model.offset_m
         )  # planner.output
+        if self.thrust is not None:
+            self.thrust_command = self.thrust.step()
+            ext = self.inverse.fluid.external_trunk_force  # the thrust is an external force (Eq 15)
+            ext[0], ext[2] = self.thrust.force_xz
+        ref[3] += self.strategy.fluid_share_m  # the planned Uzmp's fluid term (0 for the paper's model)
         ref[4] = self.ref_grid.uzmp_ref[k_ref] + offset + self._shift_grid[k_ref]
         ref[5] = offset
         ref[6], ref[7] = fg.support_lower[k], fg.support_upper[k]
@@ -381,6 +396,12 @@ class WalkingController:
 
     # ------------------------------------------------------------------------------------------
     def _plan(self, t: float, offset: float) -> None:
+        self._reference_window(t, offset)
+        jerk = self.planner.update(self.state, self._window, self._lower, self._upper)
+        self._advance(t, jerk)
+
+    def _reference_window(self, t: float, offset: float) -> None:
+        """The Uzmp reference window plus ``offset`` and the support bounds, into the work arrays."""
         n = self.planner.window_length
         self.ref_grid.window(t, self.plan_dt, n, self._window)
         self._window += offset
@@ -393,7 +414,9 @@ class WalkingController:
             # a reference the feet cannot support (a push stronger than a step can answer) is held
             # at the edge of the support the plan will have at that time
             np.clip(self._window, self._lower, self._upper, out=self._window)
-        jerk = self.planner.update(self.state, self._window, self._lower, self._upper)
+
+    def _advance(self, t: float, jerk: float) -> None:
+        """Hold ``jerk`` (m/s^3) from ``t``: the CoM reference's segment and the next planning time."""
         self._seg_state[:] = self.state
         self._seg_t0 = t
         self._seg_jerk = jerk

@@ -33,6 +33,7 @@ from ..planning.gait import Gait
 from ..planning.planner import planner_pendulum
 from ..planning.reaction import Disturbance, detect
 from ..sim.current import paper_pushes
+from .energy import thrust_summary
 from .metrics import balance_metrics, smoothed, uzmp_rms_error
 from .runner import RunLog, RunResult, run_closed_loop
 from .walk import gait_start_x
@@ -67,9 +68,12 @@ class RecoverResult:
     run: RunResult
     config: ControllerConfig
     disturbances: tuple[DisturbanceOutcome, ...]
+    #: the true parameters of the run (for the thrust and energy numbers)
+    params: Params | None = None
 
     def to_json_dict(self) -> dict[str, Any]:
         log = self.run.log
+        extra = {} if self.params is None else thrust_summary(self.run, self.params)
         return {
             "fell": self.run.fell,
             "fall_reason": self.run.fall_reason,
@@ -78,6 +82,7 @@ class RecoverResult:
             "reaction": self.config.reaction,
             "planner_model": self.config.planner_model,
             "planner_method": self.config.method,
+            "strategy": self.config.strategy,
             "max_foot_slip_m": self.run.max_foot_slip_m,
             "max_uzmp_error_m": max_uzmp_error(log),
             "uzmp_rms_error_m": uzmp_rms_error(log),
@@ -85,6 +90,7 @@ class RecoverResult:
             "real_time_factor": self.run.real_time_factor,
             "fall_message": self.run.fall_message,
             "interrupted": self.run.interrupted,
+            **extra,
             **balance_metrics(log, self.run.mount),
         }
 
@@ -180,7 +186,7 @@ def run_recover(
                 recovered_at_s=None if run.fell else recovered_time(run.log, true, d.t_decided_s, t_next),
             )
         )
-    return RecoverResult(run=run, config=cfg, disturbances=tuple(outcomes))
+    return RecoverResult(run=run, config=cfg, disturbances=tuple(outcomes), params=true)
 
 
 #: when a sweep case's push starts, s (the robot settles first)
@@ -280,7 +286,9 @@ def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
         believed=belief,
         duration_s=SWEEP_PUSH_START_S + case.duration_s + case.duration_after_s,
         config=ControllerConfig(
-            reaction=bool(case.reaction), planner_model=str(getattr(case, "planner_model", "full"))
+            reaction=bool(case.reaction),
+            strategy=str(case.strategy),
+            planner_model=str(getattr(case, "planner_model", "full")),
         ),
         seed=int(case.seed),
     )

@@ -33,6 +33,9 @@ class Readings:
     - ``joint_velocity`` (4,): ``Q1d, Q2d`` (rad/s), ``L1d, L2d`` (m/s).
     - ``contacts`` (2, 2) bool: ``[foot 1|2, heel|toe]`` switches.
     - ``fluid_velocity`` (3,): fluid velocity relative to the trunk from the Fig 11 sensor, m/s.
+    - ``upstream_time``, ``upstream_velocity``: the newest sample of the upstream flow sensor
+      (:mod:`aquawalk.sim.upstream`; beyond the prototype): when it was measured (s; -1 before
+      the first) and the world flow along x it read (m/s).
     - ``pitch``, ``pitch_rate``: trunk IMU pitch (rad, about +y: positive leans the top forward) and
       its gyro rate (rad/s); on the boom mount the rig holds the pitch at 0 (they read noise).
     - ``ankle_angle`` (2,), ``ankle_velocity`` (2,): ankle encoders (free mount; noise on the boom).
@@ -87,6 +90,15 @@ class Readings:
         50.0,
         "fluid velocity relative to the trunk (Fig 11 sensor), world axes",
         elements=("fluid_velocity_x", "fluid_velocity_y", "fluid_velocity_z"),
+    )
+    upstream_time = scalar(
+        "s",
+        -1.0,
+        MAX_TIME_S,
+        "upstream flow sensor (beyond the prototype): when its newest sample was measured (-1: none yet)",
+    )
+    upstream_velocity = scalar(
+        "m/s", -50.0, 50.0, "upstream flow sensor: the world flow along x its newest sample read"
     )
     pitch = scalar(
         "rad", -math.pi, math.pi, "trunk IMU pitch about +y (positive: top forward); 0 + noise on the boom"

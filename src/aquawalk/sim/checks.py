@@ -53,6 +53,8 @@ def _locked_sim(params: Params, dt: float) -> Simulator:
     lo = params.robot.leg.min_length
     z0 = params.body.com_height
     locked = {"z": z0, "Q1": 0.0, "Q2": 0.0, "L1": lo, "L2": lo}
+    if params.robot.mount == "free":  # the pitch and the ankles too: the robot is towed rigid
+        locked.update(pitch=0.0, ankle1=0.0, ankle2=0.0)
     sim = Simulator(params, dt=dt, n_steps=1, log_every=0, copy_readings=False, locked=locked)
     sim.reset({"L1": lo, "L2": lo}, hold=False)
     return sim
@@ -76,7 +78,7 @@ def check_tow_drag(
     n = round(4.0 / dt)
     n_avg = round(0.5 / dt)
     total = 0.0
-    zero = np.zeros(4)
+    zero = np.zeros(len(sim.actuator_names))
     for k in range(n):
         err = speed - float(sim.data.qvel[0])
         integral += err * dt
@@ -93,7 +95,7 @@ def check_apparent_mass(
 ) -> tuple[float, list[str]]:
     sim = _locked_sim(params, dt)
     sim.set_external_force((force, 0.0, 0.0))
-    sim.step(np.zeros(4))
+    sim.step(np.zeros(len(sim.actuator_names)))
     return force / float(sim.data.qacc[0]), sim.warnings()
 
 
@@ -118,7 +120,7 @@ def check_energy(
         },
         hold=False,
     )
-    zero = np.zeros(4)
+    zero = np.zeros(len(sim.actuator_names))
     running_min = sim.mechanical_energy()
     gain = 0.0
     for _ in range(round(duration / dt) // substeps):

@@ -48,6 +48,7 @@ from ..robot import (
     standing_leg_length,
     trunk_pitch_hydrodynamics,
 )
+from . import thrusters
 
 #: Integrator: the cylinders are stiff velocity sources (damping A^2/K_c), handled implicitly.
 INTEGRATOR = "implicitfast"
@@ -191,6 +192,7 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
         f'size="{_v(r.trunk_length / 2, r.width / 2, trunk_h / 2)}" rgba="0.9 0.9 0.9 1"/>'
     )
     add('      <site name="imu" pos="0 0 0" size="0.01"/>')
+    lines.extend(thrusters.site_lines(params))  # none unless [thrust] enabled
     boom_y = r.width / 2 + boom_len / 2
     add(f'      <body name="boom" pos="0 {_f(boom_y)} 0" gravcomp="{_f(gc_boom)}">')
     add(f'        <inertial pos="0 0 0" mass="{_f(max(r.boom.mass, 1e-6))}" diaginertia="{boom_inertia}"/>')
@@ -306,6 +308,7 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
                 f'    <general name="ankle{i}" class="cylinder" joint="ankle{i}" gainprm="{_f(t_max)}" '
                 f'biasprm="0 0 {_f(-t_max / w_max)}" forcerange="{_v(-t_max, t_max)}"/>'
             )
+    lines.extend(thrusters.actuator_lines(params))  # none unless [thrust] enabled
     add("  </actuator>")
     add("  <sensor>")
     add('    <accelerometer name="imu_accel" site="imu"/>')

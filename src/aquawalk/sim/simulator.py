@@ -25,7 +25,9 @@ from .hydrodynamics import make_fluid_forces
 from .log import LOG_COLUMNS, SimLog
 from .model import JOINT_NAMES, actuator_names, compile_model, joint_names
 from .sensors import FluidVelocitySensor, NoiseBank
+from .thrusters import ThrusterBank, thrusters_enabled
 from .truth import Truth
+from .upstream import UpstreamFlowSensor
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -97,6 +99,8 @@ class Simulator:
         self._floor = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor"))
         self._f6 = np.zeros(6)
         self.sensor = FluidVelocitySensor(params, self.dt)
+        # its own generator (seeded from the run's seed), so the other sensors' noise is unchanged
+        self.upstream = UpstreamFlowSensor(params, self.current, np.random.default_rng([seed, 1]))
         self.noise = NoiseBank(params, self.rng)
         # the pitch IMU, ankle encoders and load cells draw from their own stream, so that adding
         # them left the boom mount's noise (and its results) as they were
@@ -133,8 +137,12 @@ class Simulator:
         self._qpos = self.data.qpos
         self._qvel = self.data.qvel
         self._qacc = self.data.qacc
-        self._ctrl = self.data.ctrl
-        self._act = self.data.act
+        # the four cylinders (thrusters, when enabled, follow them: sim/thrusters.py)
+        # (the free mount's two ankles come after the cylinders, before any thruster)
+        n_valves = len(self.actuator_names)
+        self._ctrl = self.data.ctrl[:n_valves]
+        self._act = self.data.act[:n_valves]
+        self.thrusters = ThrusterBank(params, self.model, self.data) if thrusters_enabled(params) else None
         self._warning_number = self.data.warning.number  # a view into MjData
         assert np.shares_memory(self._warning_number, self.data.warning.number)
         self._vf = np.zeros(3)
@@ -146,6 +154,7 @@ class Simulator:
         lay = r.layout
         self._r_values = vals = r.storage()
         self._r_t = lay["t"].index
+        self._r_up_t, self._r_up_v = lay["upstream_time"].index, lay["upstream_velocity"].index
         self._mv_accel = float_view(vals[lay["imu_accel"].index])
         self._mv_velocity = float_view(vals[lay["imu_velocity"].index])
         self._mv_position = float_view(vals[lay["joint_position"].index])
@@ -215,8 +224,8 @@ class Simulator:
             d.qpos[k] = state[name]
             d.qvel[k] = state[name + "d"]
         if hold:
-            d.act[:] = self.holding_command()
-            d.ctrl[:] = d.act
+            self._act[:] = self.holding_command()
+            self._ctrl[:] = self._act
         self.fluid.external_trunk_force[:] = 0.0
         self._set_current(0.0)
         mujoco.mj_forward(m, d)
@@ -224,6 +233,7 @@ class Simulator:
         rel[0] -= d.qvel[0]
         rel[2] -= d.qvel[1]
         self.sensor.reset(rel)
+        self.upstream.reset()
         self._step_count = 0
         self.log.clear()
         self._noise_k = self.noise.draw()
@@ -391,6 +401,8 @@ class Simulator:
             c[i] = sd[15 + i] > thr
         f = self._mv_fluid
         f[0], f[1], f[2] = self.sensor.estimate_floats()
+        vals = self._r_values
+        vals[self._r_up_t], vals[self._r_up_v] = self.upstream.latest(vals[self._r_t])
         # the free mount's IMU pitch, ankle encoders and every foot's load cells (own noise stream)
         k = self._extra_k
         if k >= self._extra_noise.shape[0]:
@@ -419,8 +431,8 @@ class Simulator:
             qv[0],
             qv[1],
             *self._sd_tail.tolist(),
-            *self._ctrl.tolist(),
-            *self._act.tolist(),
+            *self._ctrl.tolist()[:4],
+            *self._act.tolist()[:4],
             *self._current_floats[0:3],
             *self.sensor.estimate_floats(),
             tf[0],
@@ -558,7 +570,7 @@ class Simulator:
             current_velocity=self._vf.copy(),
             current_acceleration=self._af.copy(),
             actuator_force=self._sd_force.copy(),
-            valve_spool=d.act.copy(),
+            valve_spool=self._act.copy(),
             trunk_fluid_force=self.fluid.trunk_force.copy(),
             sensor_deflection=self.sensor.s,
             mechanical_energy_j=self.mechanical_energy(),

@@ -28,6 +28,7 @@ INPUT_COLUMNS: tuple[str, ...] = (
     "seed",
     "duration_after_s",
     "params_digest",
+    "strategy",
 )
 
 
@@ -38,7 +39,8 @@ class Case:
     ``peak_velocity_mps`` is the signed peak fluid velocity along x (negative: water along -x),
     ``duration_s`` the length of the push, the three ``*_scale`` the controller's believed
     parameter over the true one, ``reaction`` whether the reaction step (Eq 14) is on,
-    ``seed`` the sensor-noise seed and ``duration_after_s`` the time simulated after the push.
+    ``seed`` the sensor-noise seed, ``duration_after_s`` the time simulated after the push and
+    ``strategy`` the balance strategy (:mod:`aquawalk.control.strategies`).
     """
 
     scenario: str
@@ -51,6 +53,7 @@ class Case:
     seed: int
     duration_after_s: float
     params_digest: str
+    strategy: str = "paper"
     #: ``robot.mount`` of the twin and the planner's model (``"full"``, ``"damping-only"``, ``"terrestrial"``)
     mount: str = "boom"
     planner_model: str = "full"

@@ -24,6 +24,7 @@ def build_cases(config: SweepConfig) -> list[Case]:
         config.mount,
         config.planner_model,
         range(config.seeds),
+        config.strategy,
     )
     return [
         Case(
@@ -39,6 +40,7 @@ def build_cases(config: SweepConfig) -> list[Case]:
             seed=seed,
             duration_after_s=config.duration_after_s,
             params_digest=digest,
+            strategy=strategy,
         )
-        for peak, dur, ms, ds, bs, reaction, mount, model, seed in grid
+        for peak, dur, ms, ds, bs, reaction, mount, model, seed, strategy in grid
     ]

@@ -32,6 +32,7 @@ MODEL_AXES: tuple[str, ...] = (
     "damping_scale",
     "buoyancy_scale",
     "reaction",
+    "strategy",
     "planner_model",
     "mount",
 )
@@ -42,6 +43,7 @@ _AXIS_LABELS = {
     "damping_scale": "believed / true damping",
     "buoyancy_scale": "believed / true buoyancy factor",
     "reaction": "reaction step",
+    "strategy": "balance strategy",
     "planner_model": "planner model",
     "mount": "mount",
 }
