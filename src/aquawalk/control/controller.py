@@ -160,6 +160,7 @@ class WalkingController:
             dt=self.period,
         )
         self._kd_pitch, self._kp_pitch = c.kd_pitch, c.kp_pitch
+        self._pitch_servo = c.stance_hip_pitch_servo
         self._q_meas = np.zeros(n_act)
         self._q_meas_init = False
         self._alpha_encoder = self.period / (c.encoder_filter_s + self.period)
@@ -366,7 +367,7 @@ class WalkingController:
             else:
                 qm[4:6] = r.ankle_angle
         self._q_meas_init = True
-        if self.free:
+        if self.free and self._pitch_servo:
             # the pitch loop: a stance hip servos the trunk upright whatever its leg does (its
             # reference is the leg's measured angle in the world plus the pitch reference 0), the
             # ankles place the legs (the CoM); a swing hip places its leg in the world

@@ -51,6 +51,11 @@ class ControlParams(Section):
         low=0.0,
         high=50.0,
     )
+    stance_hip_pitch_servo: bool = spec(
+        False,
+        doc="free mount: stance hips servo the trunk's pitch to 0 (their reference: the leg's measured "
+        "angle in the world) instead of holding the leg's planned angle (docs/control.md)",
+    )
     kp_pitch: float = spec(
         0.0,
         unit="1/rad",
