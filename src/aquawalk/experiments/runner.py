@@ -49,6 +49,9 @@ FloatArray = NDArray[np.float64]
 #: the twin's joints (positions of qpos are looked up by these names)
 JOINTS: tuple[str, ...] = ("x", "z", "Q1", "L1", "Q2", "L2")
 
+#: a planned stance foot whose ankle point is this close to the floor keeps its slip anchor while unloaded, m
+SLIP_FOOT_DOWN_M = 0.002
+
 #: longest closed-loop run, s (its log is preallocated: a row every controller period)
 MAX_RUN_S = 24 * 3600.0
 
@@ -187,6 +190,7 @@ def run_closed_loop(
     col = rec.col
     force_cols = slice(col["force_Q1"], col["force_L2"] + 1)
     foot_x_cols = (col["foot_1_x"], col["foot_2_x"])
+    foot_z_cols = (col["foot_1_z"], col["foot_2_z"])
     stance_cols = tuple(len(TRUTH_COLUMNS) + REFERENCE_COLUMNS.index(f"foot_{i}_stance") for i in (1, 2))
     fell, reason, message = False, None, None
     free = true_params.robot.mount == "free"
@@ -218,7 +222,9 @@ def run_closed_loop(
                 loaded = rec.foot_load(row, i) > thr
                 # a stance foot keeps its anchor while it is briefly unloaded: a foot dragged over
                 # the floor with the load passing from one foot to the other is still sliding
-                if loaded or (row[stance_cols[i]] > 0.5 and not math.isnan(anchor[i])):
+                # (down: its sole within SLIP_FOOT_DOWN_M of the floor; a foot lifted is re-anchored)
+                down = row[foot_z_cols[i]] < SLIP_FOOT_DOWN_M
+                if loaded or (row[stance_cols[i]] > 0.5 and down and not math.isnan(anchor[i])):
                     if math.isnan(anchor[i]):
                         anchor[i] = row[foot_x_cols[i]]
                     slip = abs(row[foot_x_cols[i]] - anchor[i])
