@@ -25,6 +25,7 @@ from ..sim.current import CurrentField, paper_pushes
 from . import signals
 from .common import (
     add_figure_format_argument,
+    add_mount_argument,
     add_params_argument,
     ensure_out_dir,
     params_from_args,
@@ -339,6 +340,7 @@ DEMO_STEPS: list[tuple[str, Callable[[DemoContext], None]]] = [
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("demo", help="run the main jobs with the defaults and write an HTML report")
     add_params_argument(p)
+    add_mount_argument(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (index.html, summary.json)")
     p.add_argument("--no-video", action="store_true", help="skip rendering videos (default: render them)")
     add_figure_format_argument(p)

@@ -14,6 +14,7 @@ from ..params import Params
 from . import signals
 from .common import (
     add_figure_format_argument,
+    add_mount_argument,
     add_params_argument,
     dumps,
     ensure_out_dir,
@@ -43,6 +44,7 @@ def _positive(name: str, value: float) -> float:
 
 def _common(p: argparse.ArgumentParser) -> None:
     add_params_argument(p)
+    add_mount_argument(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (log, figures, summary.json)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     p.add_argument(
@@ -105,6 +107,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.set_defaults(func=run_recover_cmd)
     a = sub.add_parser("ablation", help="walk and recover with each planner model; reaction on and off")
     add_params_argument(a)
+    add_mount_argument(a)
     a.add_argument("--out", required=True, metavar="DIR", help="output folder (summary.json)")
     a.add_argument("--json", action="store_true", help="print the table as one JSON object on stdout")
     a.add_argument(

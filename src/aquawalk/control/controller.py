@@ -37,6 +37,7 @@ from ..planning.gait import Gait
 from ..planning.planner import planner_pendulum
 from ..planning.reaction import ReactionDetector, reaction_steps
 from ..robot import actuator_constants, standing_leg_length
+from ..sim.model import actuator_names, joint_names
 from .inverse_dynamics import InverseDynamics
 from .legs import LegKinematics
 from .pi import PiCompensator
@@ -73,9 +74,15 @@ REFERENCE_COLUMNS: tuple[str, ...] = (
     "wrench_error_x",
     "wrench_error_z",
     "fluid_world_est_x",
+    "cop_target",
+    "pitch_residual",
+    "ankle1_ref",
+    "ankle2_ref",
 )
 
 
+#: share of a sole's extent the ankle may use for its centre of pressure (free mount)
+SOLE_MARGIN = 0.9
 #: a stance foot planned to carry less than this share of the load is "light" (see step 6)
 LIGHT_FOOT_SHARE = 0.15
 #: leak rate (1/s) of the hip integrator of such a light stance foot
@@ -130,21 +137,37 @@ class WalkingController:
         self.detector = ReactionDetector(planner_pendulum(params, cfg.planner_model), params.reaction)
         self.legs = (LegKinematics(params, "1"), LegKinematics(params, "2"))
         self.inverse = InverseDynamics(params, moment_weight=c.cop_moment_weight)
+        #: ``robot.mount`` of the robot the controller believes it drives
+        self.free = params.robot.mount == "free"
+        self.actuator_names = actuator_names(params)
+        jn = joint_names(params)
+        self._j = {n: k for k, n in enumerate(jn)}
         act = actuator_constants(params)
         names = ("Q1", "Q2", "L1", "L2")
-        self._max_force = np.array([act[n].max_force_n for n in names])
-        self._max_speed = np.array([act[n].max_speed_mps for n in names])
+        a = params.robot.actuator
+        ankle = [a.ankle_max_torque] * 2 if self.free else []
+        self._max_force = np.array([act[n].max_force_n for n in names] + ankle)
+        self._max_speed = np.array(
+            [act[n].max_speed_mps for n in names] + ([a.ankle_max_speed] * 2 if self.free else [])
+        )
         self._hip_arm = params.robot.actuator.hip_lever_arm
+        n_act = len(self.actuator_names)
         self.pi = PiCompensator(
-            kp=[c.kp_hip, c.kp_hip, c.kp_leg, c.kp_leg],
-            ki=[c.ki_hip, c.ki_hip, c.ki_leg, c.ki_leg],
+            kp=[c.kp_hip, c.kp_hip, c.kp_leg, c.kp_leg] + [c.kp_ankle] * (n_act - 4),
+            ki=[c.ki_hip, c.ki_hip, c.ki_leg, c.ki_leg] + [c.ki_ankle] * (n_act - 4),
             kc=c.compensation_gain / self._max_force,
-            kv=np.full(4, c.velocity_feedforward),
+            kv=np.full(n_act, c.velocity_feedforward),
             dt=self.period,
         )
+        self._kd_pitch, self._kp_pitch = c.kd_pitch, c.kp_pitch
+        self._pitch_servo = c.stance_hip_pitch_servo
+        self._q_meas = np.zeros(n_act)
+        self._q_meas_init = False
+        self._alpha_encoder = self.period / (c.encoder_filter_s + self.period)
         leg = params.robot.leg
         #: the gait's foot positions are sole centres; the ankle is this far behind the centre
         self.ankle_offset = 0.5 * (leg.toe - leg.heel)
+        self._shift_grid = self._standing_shift(self.ref_grid)
         self.com_height = params.body.com_height
         self.hip_offset_z = params.robot.hip_offset_z
         self.stand_length = standing_leg_length(params)
@@ -160,12 +183,13 @@ class WalkingController:
         self._seg_t0 = 0.0
         self._seg_jerk = 0.0
         self._next_plan_t = 0.0
-        self._qpos = np.zeros(6)
-        self._qvel = np.zeros(6)
-        self._qacc = np.zeros(6)
-        self._q_ref = np.zeros(4)
-        self._qd_ref = np.zeros(4)
-        self._v_cyl = np.zeros(4)
+        nq = len(jn)
+        self._qpos = np.zeros(nq)
+        self._qvel = np.zeros(nq)
+        self._qacc = np.zeros(nq)
+        self._q_ref = np.zeros(n_act)
+        self._qd_ref = np.zeros(n_act)
+        self._v_cyl = np.zeros(n_act)
         self._contact_active = np.zeros(4, dtype=bool)
         self._v_fluid = np.zeros(3)
         self._touched = [False, False]
@@ -193,8 +217,10 @@ class WalkingController:
         self._next_plan_t = readings.t
         self.planner.reset(self.state)
         self.pi.reset()
+        self._q_meas_init = False
         self.detector.reset()
         self.feet_grid = self.ref_grid  # the base gait's grid: reaction steps change only a copy
+        self._shift_grid = self._standing_shift(self.ref_grid)
         self._touched = [False, False]
         self._descent = [0.0, 0.0]
         self._was_stance = [True, True]
@@ -239,7 +265,7 @@ class WalkingController:
             ext = self.inverse.fluid.external_trunk_force  # the thrust is an external force (Eq 15)
             ext[0], ext[2] = self.thrust.force_xz
         ref[3] += self.strategy.fluid_share_m  # the planned Uzmp's fluid term (0 for the paper's model)
-        ref[4] = self.ref_grid.uzmp_ref[k_ref] + offset
+        ref[4] = self.ref_grid.uzmp_ref[k_ref] + offset + self._shift_grid[k_ref]
         ref[5] = offset
         ref[6], ref[7] = fg.support_lower[k], fg.support_upper[k]
         if self.config.clip_reference:
@@ -250,6 +276,7 @@ class WalkingController:
         qpos[0], qpos[1] = cx, self.com_height
         qvel[0], qvel[1] = cxd, 0.0
         qacc[0], qacc[1] = cxdd, 0.0
+        jx = self._j
         for i in range(2):
             stance = self._foot_state(i, k, r)
             if stance and not self._was_stance[i]:
@@ -265,20 +292,32 @@ class WalkingController:
             if stance:
                 fz = min(fz, 0.0)
                 vx = vz = ax = az = 0.0
-            # the foot is rigid with the leg: tilted by Q, its heel (Q > 0) or toe (Q < 0) is the
-            # lowest point; lift the ankle so that point, not the ankle, is at the planned height
-            lift = self._lift[i]
-            for _ in range(2):
+            if self.free:
+                # the ankle keeps the sole flat: the leg's angle in the world is the IK's, the
+                # trunk upright (pitch reference 0), the ankle at minus the leg's angle
                 q, ell, qd, ld, qdd, ldd = self.legs[i].solve(
-                    fx - hip_x, fz + lift - hip_z, vx - cxd, vz, ax - cxdd, az
+                    fx - hip_x, fz - hip_z, vx - cxd, vz, ax - cxdd, az
                 )
-                sq = math.sin(q)
-                lift = max(self._heel * sq, -self._toe * sq, 0.0)
-            self._lift[i] = lift
-            fz += lift
-            qpos[2 + 2 * i], qpos[3 + 2 * i] = q, ell
-            qvel[2 + 2 * i], qvel[3 + 2 * i] = qd, ld
-            qacc[2 + 2 * i], qacc[3 + 2 * i] = qdd, ldd
+                ia = jx[f"ankle{i + 1}"]
+                qpos[ia], qvel[ia], qacc[ia] = -q, -qd, -qdd
+                self._q_ref[4 + i], self._qd_ref[4 + i] = -q, -qd
+                ref[27 + i] = -q
+            else:
+                # the foot is rigid with the leg: tilted by Q, its heel (Q > 0) or toe (Q < 0) is the
+                # lowest point; lift the ankle so that point, not the ankle, is at the planned height
+                lift = self._lift[i]
+                for _ in range(2):
+                    q, ell, qd, ld, qdd, ldd = self.legs[i].solve(
+                        fx - hip_x, fz + lift - hip_z, vx - cxd, vz, ax - cxdd, az
+                    )
+                    sq = math.sin(q)
+                    lift = max(self._heel * sq, -self._toe * sq, 0.0)
+                self._lift[i] = lift
+                fz += lift
+            iq, il = jx[f"Q{i + 1}"], jx[f"L{i + 1}"]
+            qpos[iq], qpos[il] = q, ell
+            qvel[iq], qvel[il] = qd, ld
+            qacc[iq], qacc[il] = qdd, ldd
             self._q_ref[i], self._q_ref[2 + i] = q, ell
             self._qd_ref[i], self._qd_ref[2 + i] = qd, ld
             ref[12 + 2 * i], ref[13 + 2 * i] = fx + self.ankle_offset, fz
@@ -290,7 +329,7 @@ class WalkingController:
                 heel_on = toe_on = True
             self._contact_active[2 * i] = stance and heel_on
             self._contact_active[2 * i + 1] = stance and toe_on
-        ref[8:12] = self._q_ref
+        ref[8:12] = self._q_ref[:4]
         # 5. inverse dynamics with the fluid velocity in the world: the sensor's reading (relative
         # to the trunk) plus the trunk velocity as measured. (Measured on the 54 s walk: with the
         # low-passed trunk velocity of step 1 here the Uzmp RMS error grew from 14 to 23 mm; while
@@ -301,17 +340,60 @@ class WalkingController:
         v[1] = r.fluid_velocity[1]
         v[2] = r.fluid_velocity[2] + r.imu_velocity[1]
         sol = self.inverse.solve(qpos, qvel, qacc, v, self._contact_active, ref[3])
-        ref[16:20] = sol.actuator_force_n
-        f = sol.contact.forces
+        ref[16:20] = sol.actuator_force_n[:4]
+        f = sol.forces
         self._foot_load[0] = f[0, 1] + f[1, 1]
         self._foot_load[1] = f[2, 1] + f[3, 1]
         ref[22], ref[23] = sol.contact.wrench_error[0], sol.contact.wrench_error[1]
-        # 6. PI + dynamic compensation; cylinder speeds: hip r cos(Q) Qd, leg Ld
+        ref[25], ref[26] = sol.cop_target_x, sol.pitch_residual_nm
+        # 6. PI + dynamic compensation; cylinder speeds: hip r cos(Q) Qd, leg Ld (ankle: its rate)
         vc = self._v_cyl
         for i in range(2):
             vc[i] = self._hip_arm * math.cos(self._q_ref[i]) * self._qd_ref[i]
             vc[2 + i] = self._qd_ref[2 + i]
-        return self.pi(self._q_ref, r.joint_position, vc / self._max_speed, sol.actuator_force_n)
+        qm = self._q_meas
+        # the encoders' low-pass only while standing still with the feet side by side: holding a
+        # pose needs no bandwidth, and the filter halves the encoder noise the hips turn into torque
+        # (measured: walking with it made the CoM lag its plan by 5 %, so walking runs without)
+        a_enc = self._alpha_encoder if self._standing[k_ref] else 1.0
+        if self._q_meas_init:
+            qm[0:4] += a_enc * (r.joint_position - qm[0:4])
+        else:
+            qm[0:4] = r.joint_position
+        if self.free:
+            vc[4:6] = self._qd_ref[4:6]
+            if self._q_meas_init:
+                qm[4:6] += a_enc * (r.ankle_angle - qm[4:6])
+            else:
+                qm[4:6] = r.ankle_angle
+        self._q_meas_init = True
+        if self.free and self._pitch_servo:
+            # the pitch loop: a stance hip servos the trunk upright whatever its leg does (its
+            # reference is the leg's measured angle in the world plus the pitch reference 0), the
+            # ankles place the legs (the CoM); a swing hip places its leg in the world
+            th = float(r.pitch)
+            for i in range(2):
+                if ref[20 + i] > 0.5:
+                    self._q_ref[i] = float(qm[i]) - th
+        u = self.pi(self._q_ref, qm, vc / self._max_speed, sol.actuator_force_n)
+        if self.free:
+            # the pitch loop's rate damping through the stance hips: a hip's torque on its leg reacts
+            # on the trunk (a positive Q torque pitches the trunk forward)
+            corr = -(self._kd_pitch * r.pitch_rate + self._kp_pitch * r.pitch)
+            ff = r.foot_force
+            av = r.ankle_velocity
+            for i in range(2):
+                if ref[20 + i] > 0.5:
+                    u[i] = min(max(u[i] + corr, -1.0), 1.0)
+                    # the ankle never asks more of a sole than it can carry: its torque t_A puts the
+                    # sole's centre of pressure at -t_A / F (F: the load cells' normal force), kept
+                    # inside the sole's extent less a margin, so the ankle alone cannot roll the foot
+                    load = max(float(ff[i, 0] + ff[i, 1]), 0.0) * SOLE_MARGIN
+                    lo = -self._toe * load / self._max_force[4 + i]
+                    hi = self._heel * load / self._max_force[4 + i]
+                    spin = float(av[i]) / self._max_speed[4 + i]
+                    u[4 + i] = min(max(u[4 + i], lo + spin), hi + spin)
+        return u
 
     # ------------------------------------------------------------------------------------------
     def _plan(self, t: float, offset: float) -> None:
@@ -324,6 +406,7 @@ class WalkingController:
         n = self.planner.window_length
         self.ref_grid.window(t, self.plan_dt, n, self._window)
         self._window += offset
+        self._window += np.take(self._shift_grid, self.ref_grid.window_indices(t, self.plan_dt, n))
         g = self.feet_grid
         idx = g.window_indices(t, self.plan_dt, n)
         np.take(g.support_lower, idx, out=self._lower)
@@ -342,6 +425,39 @@ class WalkingController:
         self.planner.propagate(self.state, jerk, self.state, dt=step)
         self._next_plan_t = t + step
 
+    def _standing_shift(self, grid: GaitGrid) -> FloatArray:
+        """Shift of the Uzmp reference per grid sample: to the ankles while the feet stand side by
+        side on the boom mount, else 0.
+
+        A rigid foot is flat only with its leg vertical, i.e. with the CoM above its ankle. With the
+        reference at the sole centres (2 cm ahead of the ankles) the standing robot leaned its legs,
+        its feet rolled onto their toes and the boom carried 2.1 N m. While walking the legs tilt
+        and the rigid feet roll anyway; moving the reference there made the Uzmp tracking worse
+        (26 against 14 mm RMS over 20 s), so only standing phases are shifted.
+        """
+        side_by_side = np.abs(grid.foot_x[0] - grid.foot_x[1]) < 1e-3
+        # ramped within each standing phase over one double-support time (after the feet meet and
+        # before they part; the run starts standing), so that walking itself is not shifted
+        ramp = max(1, round(self.params.gait.double_support_s / grid.dt))
+        n = side_by_side.size
+        since = np.zeros(n)
+        count = float(ramp)  # the run starts standing, long since the feet met
+        for k in range(n):
+            count = count + 1.0 if side_by_side[k] else 0.0
+            since[k] = count
+        until = np.zeros(n)
+        count = float(ramp)  # the plan's end holds: standing on
+        for k in range(n - 1, -1, -1):
+            count = count + 1.0 if side_by_side[k] else 0.0
+            until[k] = count
+        factor = np.clip(np.minimum(since, until) / ramp, 0.0, 1.0)
+        if self.free:
+            self._standing = factor >= 1.0
+            return np.zeros_like(grid.uzmp_ref)
+        self._standing = factor >= 1.0
+        out: FloatArray = -self.ankle_offset * factor
+        return out
+
     def _light(self, i: int) -> bool:
         """Foot ``i`` bore under :data:`LIGHT_FOOT_SHARE` of the planned load at the last period
         while the other foot is a stance foot too."""
@@ -358,7 +474,8 @@ class WalkingController:
         """
         j = 1 - i
         q, ell = r.joint_position[0:2], r.joint_position[2:4]
-        measured = ell[i] * math.sin(q[i]) - ell[j] * math.sin(q[j])
+        th = float(r.pitch) if self.free else 0.0  # legs in the world: Q - pitch
+        measured = ell[i] * math.sin(q[i] - th) - ell[j] * math.sin(q[j] - th)
         g = self.feet_grid
         planned = g.foot_x[i, k] - (g.foot_x[j, k] + self._landing_correction[j])
         self._landing_correction[i] = measured - planned
@@ -388,7 +505,8 @@ class WalkingController:
         new = tuple(self.detector.disturbances[self._n_disturbances :])
         self._n_disturbances = len(self.detector.disturbances)
         k = self.feet_grid.index(t)
-        base = float(self.ref_grid.uzmp_ref[self.ref_grid.index(t)])
+        k_ref = self.ref_grid.index(t)
+        base = float(self.ref_grid.uzmp_ref[k_ref] + self._shift_grid[k_ref])
         feet = (float(self.feet_grid.foot_x[0, k]), float(self.feet_grid.foot_x[1, k]))
         steps = reaction_steps(new, base, feet, self.feet_grid.gait.foot_length, self.params.reaction)
         steps = tuple(dataclasses.replace(s, t_lift_s=max(s.t_lift_s, t)) for s in steps)

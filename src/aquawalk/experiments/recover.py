@@ -34,7 +34,7 @@ from ..planning.planner import planner_pendulum
 from ..planning.reaction import Disturbance, detect
 from ..sim.current import paper_pushes
 from .energy import thrust_summary
-from .metrics import smoothed, uzmp_rms_error
+from .metrics import balance_metrics, smoothed, uzmp_rms_error
 from .runner import RunLog, RunResult, run_closed_loop
 from .walk import gait_start_x
 
@@ -91,6 +91,7 @@ class RecoverResult:
             "fall_message": self.run.fall_message,
             "interrupted": self.run.interrupted,
             **extra,
+            **balance_metrics(log, self.run.mount),
         }
 
 
@@ -276,12 +277,19 @@ def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
         pulse_peak_z=(0.0,),
     )
     true = dataclasses.replace(params, current=current)
+    mount = str(getattr(case, "mount", params.robot.mount))
+    if mount != true.robot.mount:
+        true = true.with_overrides(robot={"mount": mount})
     belief = believed_params(true, case.added_mass_scale, case.damping_scale, case.buoyancy_scale)
     res = run_recover(
         true,
         believed=belief,
         duration_s=SWEEP_PUSH_START_S + case.duration_s + case.duration_after_s,
-        config=ControllerConfig(reaction=bool(case.reaction), strategy=str(case.strategy)),
+        config=ControllerConfig(
+            reaction=bool(case.reaction),
+            strategy=str(case.strategy),
+            planner_model=str(getattr(case, "planner_model", "full")),
+        ),
         seed=int(case.seed),
     )
     rec = [d.recovered_at_s for d in res.disturbances]

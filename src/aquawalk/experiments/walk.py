@@ -14,7 +14,14 @@ from ..errors import ParameterError
 from ..params import GaitParams, Params
 from ..planning.gait import Gait
 from .energy import energy_summary
-from .metrics import joint_rms_error, run_summary, touchdowns, uzmp_inside_support_fraction, uzmp_rms_error
+from .metrics import (
+    balance_metrics,
+    joint_rms_error,
+    run_summary,
+    touchdowns,
+    uzmp_inside_support_fraction,
+    uzmp_rms_error,
+)
 from .runner import LoopRun, RunLog, run_closed_loop
 from .speed import stepping_speed_mps
 
@@ -99,6 +106,7 @@ class WalkResult:
             "fall_message": self.run.fall_message,
             "interrupted": self.run.interrupted,
             **extra,
+            **balance_metrics(log, self.run.mount),
         }
 
 

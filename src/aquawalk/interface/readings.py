@@ -36,6 +36,10 @@ class Readings:
     - ``upstream_time``, ``upstream_velocity``: the newest sample of the upstream flow sensor
       (:mod:`aquawalk.sim.upstream`; beyond the prototype): when it was measured (s; -1 before
       the first) and the world flow along x it read (m/s).
+    - ``pitch``, ``pitch_rate``: trunk IMU pitch (rad, about +y: positive leans the top forward) and
+      its gyro rate (rad/s); on the boom mount the rig holds the pitch at 0 (they read noise).
+    - ``ankle_angle`` (2,), ``ankle_velocity`` (2,): ankle encoders (free mount; noise on the boom).
+    - ``foot_force`` (2, 2): heel and toe load cells ``[foot 1|2, heel|toe]``, normal force, N.
 
     Construct with every field by keyword (or positionally in table order). A producer that
     fills readings in place (the simulator) sets :attr:`stale` to a callable: the first read of
@@ -95,6 +99,29 @@ class Readings:
     )
     upstream_velocity = scalar(
         "m/s", -50.0, 50.0, "upstream flow sensor: the world flow along x its newest sample read"
+    )
+    pitch = scalar(
+        "rad", -math.pi, math.pi, "trunk IMU pitch about +y (positive: top forward); 0 + noise on the boom"
+    )
+    pitch_rate = scalar("rad/s", -100.0, 100.0, "trunk gyro pitch rate about +y")
+    ankle_angle = vector(
+        2,
+        "rad",
+        -math.pi,
+        math.pi,
+        "ankle encoders (free mount; 0 + noise on the boom): positive lifts the toe relative to the leg",
+        elements=("ankle1", "ankle2"),
+    )
+    ankle_velocity = vector(
+        2, "rad/s", -100.0, 100.0, "ankle encoder rates (free mount)", elements=("ankle1d", "ankle2d")
+    )
+    foot_force = vector(
+        (2, 2),
+        "N",
+        -1.0e4,
+        1.0e4,
+        "load cells under each sole [foot 1|2, heel|toe]: normal force (the measured centre of pressure)",
+        elements=("load_1_heel", "load_1_toe", "load_2_heel", "load_2_toe"),
     )
     # ---- end of the table
 

@@ -21,9 +21,9 @@ from ..params import Params
 from ..robot import actuator_constants, check_robot, mass_properties, standing_leg_length
 from ._buffers import bool_view, float_view
 from .current import CurrentField
-from .hydrodynamics import FluidForces
+from .hydrodynamics import make_fluid_forces
 from .log import LOG_COLUMNS, SimLog
-from .model import JOINT_NAMES, compile_model
+from .model import JOINT_NAMES, actuator_names, compile_model, joint_names
 from .sensors import FluidVelocitySensor, NoiseBank
 from .thrusters import ThrusterBank, thrusters_enabled
 from .truth import Truth
@@ -79,24 +79,54 @@ class Simulator:
         self.model.opt.timestep = self.dt
         self.data = mujoco.MjData(self.model)
         self.rng = np.random.default_rng(seed)
+        self._seed = seed
         self.current = CurrentField(params.current)
-        self.fluid = FluidForces(params, self.model)
+        self.fluid = make_fluid_forces(params, self.model)
+        #: ``robot.mount``; the model's joints (qpos order) and actuators (ctrl order)
+        self.mount = params.robot.mount
+        self.joint_names = joint_names(params)
+        self.actuator_names = actuator_names(params)
+        self.state_keys = self.joint_names + tuple(f"{n}d" for n in self.joint_names)
+        self._jid = {n: k for k, n in enumerate(self.joint_names)}
+        self._foot_bodies = tuple(
+            int(
+                self.model.geom_bodyid[
+                    mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, f"leg{i}_heel")
+                ]
+            )
+            for i in (1, 2)
+        )
+        self._floor = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor"))
+        self._f6 = np.zeros(6)
         self.sensor = FluidVelocitySensor(params, self.dt)
         # its own generator (seeded from the run's seed, stream 2), so the other sensors' noise is unchanged
         self.upstream = UpstreamFlowSensor(params, self.current, np.random.default_rng([seed, 2]))
         self.noise = NoiseBank(params, self.rng)
+        # the pitch IMU, ankle encoders and load cells draw from their own stream, so that adding
+        # them left the boom mount's noise (and its results) as they were
+        sp = params.robot.sensor
+        self._extra_rng = np.random.default_rng([seed, 1])
+        self._extra_sigma = np.array(
+            [sp.pitch_noise, sp.pitch_rate_noise]
+            + [sp.ankle_angle_noise] * 2
+            + [sp.joint_velocity_noise] * 2
+            + [sp.load_cell_noise] * 4
+        )
+        self._extra_noise = np.zeros((1024, self._extra_sigma.size))
+        self._extra_k = self._extra_noise.shape[0]
         self.copy_readings = copy_readings
         self.log_every = log_every
         self.log = SimLog(n_steps // max(log_every, 1) + 2 if log_every else 1)
         self.actuators = actuator_constants(params)
         self._contact_threshold = params.robot.sensor.contact_threshold
         m = self.model
-        for k, name in enumerate(JOINT_NAMES):
+        for k, name in enumerate(self.joint_names):
             jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
             assert m.jnt_qposadr[jid] == k and m.jnt_dofadr[jid] == k, "joint layout changed"
         sd = self.data.sensordata
         adr = int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "imu_accel")])
-        assert adr == 0 and sd.size == 3 + 4 * 4
+        # the free mount appends pitch (1), gyro (3) and the ankles' position, velocity, torque (6)
+        assert adr == 0 and sd.size == 3 + 4 * 4 + (10 if self.mount == "free" else 0)
         self._sd = sd
         self._sd_accel = sd[0:3]
         self._sd_pos = sd[3:7]
@@ -108,8 +138,10 @@ class Simulator:
         self._qvel = self.data.qvel
         self._qacc = self.data.qacc
         # the four cylinders (thrusters, when enabled, follow them: sim/thrusters.py)
-        self._ctrl = self.data.ctrl[:4]
-        self._act = self.data.act[:4]
+        # (the free mount's two ankles come after the cylinders, before any thruster)
+        n_valves = len(self.actuator_names)
+        self._ctrl = self.data.ctrl[:n_valves]
+        self._act = self.data.act[:n_valves]
         self.thrusters = ThrusterBank(params, self.model, self.data) if thrusters_enabled(params) else None
         self._warning_number = self.data.warning.number  # a view into MjData
         assert np.shares_memory(self._warning_number, self.data.warning.number)
@@ -129,6 +161,10 @@ class Simulator:
         self._mv_joint_velocity = float_view(vals[lay["joint_velocity"].index])
         self._mv_contacts = bool_view(vals[lay["contacts"].index])
         self._mv_fluid = float_view(vals[lay["fluid_velocity"].index])
+        self._r_pitch, self._r_pitch_rate = lay["pitch"].index, lay["pitch_rate"].index
+        self._mv_ankle = float_view(vals[lay["ankle_angle"].index])
+        self._mv_ankle_rate = float_view(vals[lay["ankle_velocity"].index])
+        self._mv_load = float_view(vals[lay["foot_force"].index])
         self._fill = self._fill_readings  # bound once
         self._noise_k = 0
         assert (
@@ -143,7 +179,7 @@ class Simulator:
     def standing_state(self) -> dict[str, float]:
         """The default pose: both feet flat under the hips, trunk at ``body.com_height``, at rest."""
         lo = standing_leg_length(self.params)
-        state = dict.fromkeys(STATE_KEYS, 0.0)
+        state = dict.fromkeys(self.state_keys, 0.0)
         state.update(z=self.params.body.com_height, L1=lo, L2=lo)
         return state
 
@@ -162,7 +198,7 @@ class Simulator:
             + 2.0 * mp.upper_leg_mass_kg * lam_leg
         ) * g
         u_leg = 0.5 * above / self.actuators["L1"].max_force_n
-        return np.array([0.0, 0.0, u_leg, u_leg])
+        return np.array([0.0, 0.0, u_leg, u_leg] + [0.0] * (len(self.actuator_names) - 4))
 
     def reset(self, q_init: Mapping[str, float] | None = None, *, hold: bool = True) -> Readings:
         """Reset to the standing pose, overridden by ``q_init`` (keys :data:`STATE_KEYS`).
@@ -175,14 +211,16 @@ class Simulator:
             for key, value in q_init.items():
                 if key not in state:
                     raise ParameterError(
-                        f"q_init.{key}", value, f"unknown key (known: {', '.join(STATE_KEYS)})"
+                        f"q_init.{key}", value, f"unknown key (known: {', '.join(self.state_keys)})"
                     )
                 if not isinstance(value, (int, float)) or not math.isfinite(value):
                     raise ParameterError(f"q_init.{key}", value, "must be a finite number")
                 state[key] = float(value)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        for k, name in enumerate(JOINT_NAMES):
+        self._extra_rng = np.random.default_rng([self._seed, 1])
+        self._extra_k = self._extra_noise.shape[0]
+        for k, name in enumerate(self.joint_names):
             d.qpos[k] = state[name]
             d.qvel[k] = state[name + "d"]
         if hold:
@@ -249,11 +287,16 @@ class Simulator:
             ctrl[:] = valve_command
         except (ValueError, TypeError) as err:
             raise ParameterError(
-                "valve_command", valve_command, "must be 4 numbers (Q1, Q2, L1, L2)"
+                "valve_command",
+                valve_command,
+                f"must be {len(self.actuator_names)} numbers ({', '.join(self.actuator_names)})",
             ) from err
-        c0, c1, c2, c3 = ctrl.tolist()
-        if not math.isfinite(c0 + c1 + c2 + c3):
-            raise ParameterError("valve_command", ctrl.tolist(), "must be 4 finite numbers in [-1, 1]")
+        if not math.isfinite(sum(ctrl.tolist())):
+            raise ParameterError(
+                "valve_command",
+                ctrl.tolist(),
+                f"must be {len(self.actuator_names)} finite numbers in [-1, 1]",
+            )
         t0 = d.time
         cur = self._current_floats if self.current.is_constant else self._set_current(t0)
         qpos0 = self._qpos.tolist()
@@ -283,7 +326,7 @@ class Simulator:
                 f"|x|, |z| <= {DIVERGENCE_POSITION_M} m, |v| <= {DIVERGENCE_SPEED_MPS} m/s)",
                 float(t0),
                 {
-                    "joint_names": list(JOINT_NAMES),
+                    "joint_names": list(self.joint_names),
                     "qpos_before": qpos0,
                     "qvel_before": qvel0,
                     "spool_before": act0,
@@ -360,6 +403,21 @@ class Simulator:
         f[0], f[1], f[2] = self.sensor.estimate_floats()
         vals = self._r_values
         vals[self._r_up_t], vals[self._r_up_v] = self.upstream.latest(vals[self._r_t])
+        # the free mount's IMU pitch, ankle encoders and every foot's load cells (own noise stream)
+        k = self._extra_k
+        if k >= self._extra_noise.shape[0]:
+            self._extra_noise = self._extra_rng.standard_normal(self._extra_noise.shape) * self._extra_sigma
+            k = 0
+        self._extra_k = k + 1
+        ne = self._extra_noise[k].tolist()
+        vals, an, ar, ff = self._r_values, self._mv_ankle, self._mv_ankle_rate, self._mv_load
+        if self.mount == "free":
+            vals[self._r_pitch], vals[self._r_pitch_rate] = sd[19] + ne[0], sd[21] + ne[1]
+            an[0], an[1], ar[0], ar[1] = sd[23] + ne[2], sd[24] + ne[3], sd[25] + ne[4], sd[26] + ne[5]
+        else:
+            vals[self._r_pitch], vals[self._r_pitch_rate] = ne[0], ne[1]
+            an[0], an[1], ar[0], ar[1] = ne[2], ne[3], ne[4], ne[5]
+        ff[0], ff[1], ff[2], ff[3] = sd[15] + ne[6], sd[16] + ne[7], sd[17] + ne[8], sd[18] + ne[9]
 
     def _log_row(self) -> None:
         row = self.log.next_row()
@@ -373,8 +431,8 @@ class Simulator:
             qv[0],
             qv[1],
             *self._sd_tail.tolist(),
-            *self._ctrl.tolist(),
-            *self._act.tolist(),
+            *self._ctrl.tolist()[:4],
+            *self._act.tolist()[:4],
             *self._current_floats[0:3],
             *self.sensor.estimate_floats(),
             tf[0],
@@ -397,10 +455,7 @@ class Simulator:
         out = np.zeros((2, 2))
         f6 = np.zeros(6)
         floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
-        feet = {
-            int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "leg1_lower")): 0,
-            int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "leg2_lower")): 1,
-        }
+        feet = {self.foot_body(0): 0, self.foot_body(1): 1}
         for i in range(d.ncon):
             c = d.contact[i]
             if floor not in (c.geom1, c.geom2):
@@ -416,6 +471,66 @@ class Simulator:
             out[foot, 0] += world[0]
             out[foot, 1] += world[2]
         return out
+
+    def foot_body(self, foot: int) -> int:
+        """MuJoCo id of the body that carries foot ``foot``'s (0 or 1) sole and contacts."""
+        return self._foot_bodies[foot]
+
+    def contact_cop_x(self) -> tuple[float, float]:
+        """Centre of pressure on the floor from MuJoCo's contact forces: ``(x, total normal force)``.
+
+        ``x = sum(f_n,i x_i) / sum(f_n,i)`` over the floor's contacts with either foot, ``x_i``
+        the contact point (m, world); NaN when nothing touches.
+        """
+        m, d = self.model, self.data
+        floor = self._floor
+        feet = self._foot_bodies
+        f6 = self._f6
+        num = den = 0.0
+        g1, g2, pos = d.contact.geom1.tolist(), d.contact.geom2.tolist(), d.contact.pos
+        bodies = m.geom_bodyid
+        for i in range(d.ncon):
+            if g1[i] == floor:
+                other = g2[i]
+            elif g2[i] == floor:
+                other = g1[i]
+            else:
+                continue
+            if int(bodies[other]) not in feet:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            fn = float(f6[0])
+            num += fn * float(pos[i, 0])
+            den += fn
+        return (num / den if den > 0 else math.nan), den
+
+    def sole_tilt(self) -> FloatArray:
+        """Tilt of each sole (rad, about -y like Q: positive lifts the toe), world frame."""
+        out = np.zeros(2)
+        for k in range(2):
+            xm = self.data.xmat[self.foot_body(k)]
+            out[k] = math.atan2(float(xm[6]), float(xm[0]))  # the body's x axis: (xm[0], xm[6])
+        return out
+
+    def boom_pitch_moment(self) -> float:
+        """Pitch moment (N m, about +y at the trunk's centre of mass) that the boom supplies.
+
+        On the boom mount the trunk has no pitch joint: the rig holds it. The moment is the y
+        torque of the trunk's interaction wrench with the world (``cfrc_int`` from
+        ``mj_rnePostConstraint``, expressed about the subtree's centre of mass), moved to the trunk's
+        centre of mass, where the x and z slide forces (added mass, water) act with no arm. Zero
+        on the free mount (nothing holds the pitch).
+        """
+        if self.mount == "free":
+            return 0.0
+        m, d = self.model, self.data
+        mujoco.mj_rnePostConstraint(m, d)
+        trunk = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "trunk"))
+        tau = d.cfrc_int[trunk, 0:3]
+        force = d.cfrc_int[trunk, 3:6]
+        p = d.subtree_com[int(m.body_rootid[trunk])]
+        r = p - d.xipos[trunk]  # torque about the trunk's CoM = tau_P + (P - C) x F
+        return float(tau[1] + r[2] * force[0] - r[0] * force[2])
 
     def mechanical_energy(self) -> float:
         """Kinetic energy (added mass included) + potential energy of the net weights, J."""
@@ -433,11 +548,16 @@ class Simulator:
         d = self.data
         qp, qv = d.qpos, d.qvel
         hz = self.params.robot.hip_offset_z
+        j = self._jid
+        pitch = float(qp[j["pitch"]]) if "pitch" in j else 0.0
         feet = np.zeros((2, 2))
-        for k, (iq, il) in enumerate(((2, 3), (4, 5))):
-            feet[k, 0] = qp[0] + qp[il] * math.sin(qp[iq])
-            feet[k, 1] = qp[1] + hz - qp[il] * math.cos(qp[iq])
-        idx = [2, 4, 3, 5]
+        for k in range(2):
+            iq, il = j[f"Q{k + 1}"], j[f"L{k + 1}"]
+            phi = qp[iq] - pitch  # the leg's angle in the world
+            hx = qp[0] + hz * math.sin(pitch)
+            feet[k, 0] = hx + qp[il] * math.sin(phi)
+            feet[k, 1] = qp[1] + hz * math.cos(pitch) - qp[il] * math.cos(phi)
+        idx = [j["Q1"], j["Q2"], j["L1"], j["L2"]]
         return Truth(
             t=float(d.time),
             trunk_position=qp[0:2].copy(),
@@ -457,6 +577,19 @@ class Simulator:
         )
 
 
+def measured_cop_x(readings: Readings, heel_x: FloatArray, toe_x: FloatArray) -> tuple[float, float]:
+    """Centre of pressure (m) from the load cells and where they are, and the total normal force (N).
+
+    ``heel_x``, ``toe_x`` (2,): x of each foot's heel and toe load cell (the contact points) in the
+    world; the load cells read the normal force under each. ``x = sum(f_i x_i) / sum(f_i)``;
+    NaN when the feet carry less than the contact threshold in all.
+    """
+    f = readings.foot_force
+    num = float(f[0, 0] * heel_x[0] + f[0, 1] * toe_x[0] + f[1, 0] * heel_x[1] + f[1, 1] * toe_x[1])
+    den = float(f.sum())
+    return (num / den if den > 0.5 else math.nan), den
+
+
 __all__ = [
     "DIVERGENCE_POSITION_M",
     "DIVERGENCE_SPEED_MPS",
@@ -466,4 +599,5 @@ __all__ = [
     "SimLog",
     "Simulator",
     "Truth",
+    "measured_cop_x",
 ]

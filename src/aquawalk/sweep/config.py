@@ -52,7 +52,15 @@ AXES: tuple[str, ...] = (
     "buoyancy_scale",
     "reaction",
     "strategy",
+    "mount",
+    "planner_model",
 )
+
+#: Valid values of the string axes other than ``strategy``.
+STR_AXES: dict[str, tuple[str, ...]] = {
+    "mount": ("boom", "free"),
+    "planner_model": ("full", "damping-only", "terrestrial"),
+}
 
 
 @section
@@ -91,6 +99,12 @@ class SweepTable(Section):
     )
     reaction: tuple[bool, ...] = spec((True,), doc="reaction step (Eq 14) on or off")
     strategy: tuple[str, ...] = spec(("paper",), doc="balance strategies (aquawalk.control.strategies)")
+    mount: tuple[str, ...] = spec(
+        (), doc="mounts of the twin, 'boom' and/or 'free' (empty: the parameters' [robot] mount)"
+    )
+    planner_model: tuple[str, ...] = spec(
+        ("full",), doc="the planner's model: 'full', 'damping-only' and/or 'terrestrial'"
+    )
     seeds: int = spec(1, doc="repetitions with different sensor-noise seeds", low=1, high=MAX_SEEDS)
     duration_after_s: float = spec(
         8.0, unit="s", doc="simulated time after the push ends", low=0.0, high=MAX_DURATION_AFTER_S
@@ -110,11 +124,19 @@ class SweepTable(Section):
                 raise ParameterError(
                     f"sweep.strategy[{i}]", name, "must be one of " + ", ".join(map(repr, STRATEGIES))
                 )
+        for axis, valid in STR_AXES.items():
+            for i, name in enumerate(getattr(self, axis)):
+                if name not in valid:
+                    raise ParameterError(
+                        f"sweep.{axis}[{i}]", name, "must be one of " + ", ".join(map(repr, valid))
+                    )
         if self.params == "":
             raise ParameterError("sweep.params", self.params, "must be the path of a TOML parameter file")
         n_cases = self.seeds
         for name in AXES:
             values = getattr(self, name)
+            if name == "mount" and not values:
+                continue  # the parameters' mount: one value
             if not values:
                 raise ParameterError(
                     f"sweep.{name}", [], "must be a non-empty list (an empty axis has no case)"
@@ -154,6 +176,8 @@ class SweepConfig:
     buoyancy_scale: tuple[float, ...] = (1.0,)
     reaction: tuple[bool, ...] = (True,)
     strategy: tuple[str, ...] = ("paper",)
+    mount: tuple[str, ...] = ("boom",)
+    planner_model: tuple[str, ...] = ("full",)
     seeds: int = 1
     duration_after_s: float = 8.0
     params: Params = dataclasses.field(default_factory=Params)
@@ -214,6 +238,8 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: str | Path | None = N
                 f"must be <= {1.0 / lam:.4g}: the believed buoyancy factor (true {lam:g}) cannot exceed 1",
             )
     axes = {name: getattr(table, name) for name in AXES}
+    if not axes["mount"]:
+        axes["mount"] = (params.robot.mount,)
     return SweepConfig(
         scenario=table.scenario,
         seeds=table.seeds,

@@ -27,7 +27,15 @@ from .cases import Case
 from .config import SweepConfig
 from .store import RowStore
 
-MODEL_AXES: tuple[str, ...] = ("added_mass_scale", "damping_scale", "buoyancy_scale", "reaction", "strategy")
+MODEL_AXES: tuple[str, ...] = (
+    "added_mass_scale",
+    "damping_scale",
+    "buoyancy_scale",
+    "reaction",
+    "strategy",
+    "planner_model",
+    "mount",
+)
 
 _AXIS_LABELS = {
     "duration_s": "push duration (s)",
@@ -36,6 +44,8 @@ _AXIS_LABELS = {
     "buoyancy_scale": "believed / true buoyancy factor",
     "reaction": "reaction step",
     "strategy": "balance strategy",
+    "planner_model": "planner model",
+    "mount": "mount",
 }
 
 
@@ -92,6 +102,12 @@ def summarize(rows: pd.DataFrame, config: SweepConfig, cases: Sequence[Case]) ->
     }
 
 
+def _tick(value: Any) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    return value if isinstance(value, str) else f"{value:g}"
+
+
 def _success_grid(
     rows: pd.DataFrame, pushes: Sequence[float], axis: str, values: Sequence[Any]
 ) -> tuple[np.ndarray[Any, np.dtype[np.float64]], list[list[str]]]:
@@ -131,13 +147,7 @@ def plot_robustness(rows: pd.DataFrame, config: SweepConfig) -> Figure:
             for j in range(len(pushes)):
                 ax.text(j, i, text[i][j] or "—", ha="center", va="center", fontsize=8)
         ax.set_xticks(range(len(pushes)), [f"{p:g}" for p in pushes])
-        ax.set_yticks(
-            range(len(values)),
-            [
-                str(v).lower() if isinstance(v, bool) else (v if isinstance(v, str) else f"{v:g}")
-                for v in values
-            ],
-        )
+        ax.set_yticks(range(len(values)), [_tick(v) for v in values])
         ax.set_xlabel("peak fluid velocity of the push (m/s)")
         ax.set_ylabel(_AXIS_LABELS[axis])
         ax.set_title(f"push × {_AXIS_LABELS[axis].split(' (')[0]}", fontsize=9)
