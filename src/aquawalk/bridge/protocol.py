@@ -43,8 +43,9 @@ FloatArray = NDArray[np.float64]
 
 MAGIC = b"AQWK"
 #: the version of the layouts; bump it whenever a layout table changes (a test checks
-#: :data:`LAYOUT_DIGESTS`): 1, the prototype's sensors; 2, with the upstream flow sensor
-PROTOCOL_VERSION = 2
+#: :data:`LAYOUT_DIGESTS`): 1, the prototype's sensors; 2, with the upstream flow sensor;
+#: 3, with the free mount's trunk pitch IMU, ankle encoders and heel/toe load cells
+PROTOCOL_VERSION = 3
 
 HEADER = struct.Struct("<4sHHIIIIQ")
 TRAILER = struct.Struct("<I")
@@ -66,7 +67,7 @@ def layout_digest() -> str:
 
 
 #: :func:`layout_digest` of each protocol version's layouts
-LAYOUT_DIGESTS: dict[int, str] = {1: "f1d3adb6d38a7407", 2: "4c6a8bb6f1cb160b"}
+LAYOUT_DIGESTS: dict[int, str] = {1: "f1d3adb6d38a7407", 2: "4c6a8bb6f1cb160b", 3: "7b675a69b609f946"}
 
 
 class Kind(enum.IntEnum):
