@@ -226,6 +226,8 @@ def run_loop(
     u = sim.holding_command()
     interrupted = False
     finite = np.array([c not in MAY_BE_UNDEFINED for c in LOG_COLUMNS])
+    if not getattr(ctrl, "references_known", True):  # a remote controller: its references are NaN
+        finite[len(TRUTH_COLUMNS) :] = False
     unloaded_since = math.nan
     # a numerical error anywhere in the loop is a documented fall ("diverged"), never a warning
     old_err = np.seterr(over="raise", divide="raise", invalid="raise")
@@ -245,8 +247,8 @@ def run_loop(
             if not fell and not np.isfinite(row[finite]).all():
                 bad = [
                     c
-                    for c, x in zip(LOG_COLUMNS, row, strict=True)
-                    if c not in MAY_BE_UNDEFINED and not math.isfinite(x)
+                    for c, x, checked in zip(LOG_COLUMNS, row, finite, strict=True)
+                    if checked and not math.isfinite(x)
                 ]
                 fell, reason = True, "diverged"
                 message = f"non-finite {', '.join(bad[:3])} at t = {row[0]:.4f} s"

@@ -74,6 +74,8 @@ class RemoteController:
         self.notify = notify or (lambda _msg: None)
         #: the controller's references are not sent over the link: NaN in the log
         self.reference = np.full(len(REFERENCE_COLUMNS), np.nan)
+        #: so the run loop does not take those NaN references for a diverged controller
+        self.references_known = False
         #: thruster commands are not carried by the protocol (yet): the remote robot has none
         self.thrust_command: FloatArray | None = None
         self.applied = np.full((max(max_ticks, 1), len(ROBOT_COLUMNS)), np.nan)
