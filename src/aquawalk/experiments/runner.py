@@ -60,7 +60,9 @@ SLIP_FOOT_DOWN_M = 0.002
 MAX_RUN_S = 24 * 3600.0
 
 #: log columns that are NaN by design where they are undefined (no foot on the floor)
-MAY_BE_UNDEFINED: frozenset[str] = frozenset({"cop_x", "support_true_lower", "support_true_upper"})
+MAY_BE_UNDEFINED: frozenset[str] = frozenset(
+    {"cop_x", "cop_contact_x", "support_true_lower", "support_true_upper"}
+)
 #: a run in which no foot carries more than the contact threshold for this long has left the
 #: floor (or its threshold is above every load): fall_reason "no_contact", s
 NO_CONTACT_S = 1.0
@@ -270,6 +272,8 @@ def run_loop(
     uip = rec.uzmp
     col = rec.col
     force_cols = slice(col["force_Q1"], col["force_L2"] + 1)
+    foot_z_cols = (col["foot_1_z"], col["foot_2_z"])
+    stance_cols = tuple(len(TRUTH_COLUMNS) + REFERENCE_COLUMNS.index(f"foot_{i}_stance") for i in (1, 2))
     foot_x_cols = (col["foot_1_x"], col["foot_2_x"])
     fell, reason, message = False, None, None
     free = true_params.robot.mount == "free"
@@ -313,8 +317,13 @@ def run_loop(
                 message = f"trunk at z = {row[col['z']]:.3f} m, below {z_min:.3f} m"
             loaded = False
             for i in range(2):
-                if rec.foot_load(row, i) > thr:
-                    loaded = True
+                loaded_i = rec.foot_load(row, i) > thr
+                loaded = loaded or loaded_i
+                # a stance foot keeps its anchor while it is briefly unloaded: a foot dragged over
+                # the floor with the load passing from one foot to the other is still sliding
+                # (down: its sole within SLIP_FOOT_DOWN_M of the floor; a foot lifted is re-anchored)
+                down = row[foot_z_cols[i]] < SLIP_FOOT_DOWN_M
+                if loaded_i or (row[stance_cols[i]] > 0.5 and down and not math.isnan(anchor[i])):
                     if math.isnan(anchor[i]):
                         anchor[i] = row[foot_x_cols[i]]
                     slip = abs(row[foot_x_cols[i]] - anchor[i])
