@@ -19,7 +19,7 @@ SLOW, FAST = 0.3, 0.5  # m/s, either side of Eq 24's limit (0.341 m/s) and the t
     strict=True,
     reason="known regression, not yet understood: since the free mount's controller changes (the boom's "
     "standing reference at the ankles, the force QP with sole moments) the fast gait without thrust ends "
-    "in 'workspace' before its feet slide, so the bracket is not shown; strict: this fails once it holds again",
+    "in 'workspace' before its feet slide, so the bracket is not shown; strict: fails once it holds again",
 )
 def test_slip_limit_bracketed_by_two_walks_and_thrust_holds_the_fast_one() -> None:
     limit = UnderwaterPendulum.from_params(Params()).slip_velocity_limit()
