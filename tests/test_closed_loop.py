@@ -3,35 +3,19 @@ fall detection, and the experiment commands' outputs."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from _pushes import one_push
 from aquawalk.cli.main import main
 from aquawalk.control.controller import ControllerConfig
 from aquawalk.experiments.recover import run_recover, run_recover_case
 from aquawalk.experiments.walk import run_walk, steps_for_duration
 from aquawalk.params import Params
 from aquawalk.sweep.cases import Case
-
-
-def _one_push(peak_mps: float, start_s: float = 0.5, duration_s: float = 1.5) -> Params:
-    p = Params()
-    return dataclasses.replace(
-        p,
-        current=dataclasses.replace(
-            p.current,
-            pulse_start=(start_s,),
-            pulse_rise=(0.3,),
-            pulse_duration=(duration_s,),
-            pulse_peak_x=(peak_mps,),
-            pulse_peak_y=(0.0,),
-            pulse_peak_z=(0.0,),
-        ),
-    )
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +70,7 @@ def test_walk_fills_the_duration() -> None:
 
 
 def test_a_push_against_the_robot_is_recovered_with_a_step_back() -> None:
-    res = run_recover(_one_push(-0.15), duration_s=6.0)
+    res = run_recover(one_push(-0.15), duration_s=6.0)
     assert not res.run.fell
     assert len(res.disturbances) == 1
     d = res.disturbances[0]
@@ -99,22 +83,20 @@ def test_a_push_against_the_robot_is_recovered_with_a_step_back() -> None:
 
 
 def test_a_push_from_behind_steps_forward() -> None:
-    res = run_recover(_one_push(+0.15), duration_s=6.0)
+    res = run_recover(one_push(+0.15), duration_s=6.0)
     assert not res.run.fell
     assert res.disturbances[0].step_back_m > 0.1
 
 
 def test_without_reaction_there_is_no_step() -> None:
-    res = run_recover(_one_push(-0.15), duration_s=5.0, config=ControllerConfig(reaction=False))
+    res = run_recover(one_push(-0.15), duration_s=5.0, config=ControllerConfig(reaction=False))
     assert res.disturbances and res.disturbances[0].step_back_m == 0.0
     assert np.all(res.run.log["uzmp_aux_offset"] == 0.0)
 
 
 def test_a_push_far_past_the_limit_makes_the_feet_slide() -> None:
     # drag at 0.8 m/s: 18.6*0.8 + 134.4*0.64 = 101 N against a friction capacity of 0.8 * 40 N
-    res = run_recover(
-        _one_push(-0.8, duration_s=3.0), duration_s=5.0, config=ControllerConfig(reaction=False)
-    )
+    res = run_recover(one_push(-0.8, duration_s=3.0), duration_s=5.0, config=ControllerConfig(reaction=False))
     assert res.run.fell
     assert res.run.fall_reason == "slip"
     assert res.run.duration_s < 5.0  # the run stopped at the failure
@@ -124,7 +106,7 @@ def test_a_push_past_what_a_step_can_answer_fails_at_the_feet_not_the_reach() ->
     # Eq 14 at -0.8 m/s asks for a Uzmp 1.8 m behind the feet: the reference is held at the edge of
     # the support the reaction step gives; the drag (101 N) is then more than the feet can hold
     # (0.8 x 40 N): they slide (Eq 24) or a cylinder pushing against it reaches P_s A first
-    res = run_recover(_one_push(-0.8, duration_s=3.0), duration_s=5.0)
+    res = run_recover(one_push(-0.8, duration_s=3.0), duration_s=5.0)
     assert res.run.fell
     assert res.run.fall_reason in {"slip", "force"}
     assert res.run.log["uzmp_aux_offset"].min() < -0.5  # the running Eq 14 of the window
@@ -135,7 +117,7 @@ def test_a_leg_asked_out_of_reach_is_a_workspace_failure() -> None:
     # without the clip the reference drives the CoM far behind the feet (Eq 14 at -0.4 m/s: 0.9 m);
     # a push the feet can hold (drag 29 N against 32 N of friction), so that the reach fails first
     cfg = ControllerConfig(clip_reference=False)
-    res = run_recover(_one_push(-0.4, duration_s=3.0), duration_s=5.0, config=cfg)
+    res = run_recover(one_push(-0.4, duration_s=3.0), duration_s=5.0, config=cfg)
     assert res.run.fell and res.run.fall_reason == "workspace"
     assert res.run.fall_message and "leg" in res.run.fall_message
 
