@@ -68,3 +68,24 @@ def test_simulator_readings_carry_the_upstream_sample_and_the_forecast_advects_i
     vdd = max(abs(pk) * (math.pi / tr) ** 2 / 2 for pk, tr in zip(c.pulse_peak_x, c.pulse_rise, strict=True))
     np.testing.assert_allclose(out[known], truth[known], atol=h * h / 8 * vdd + 1e-9)
     assert np.ptp(truth[known]) > 0.1  # a push passes inside that window
+
+
+def test_the_forecast_holds_the_flow_at_the_robot_where_the_sensor_has_not_read_yet() -> None:
+    # a run starts with a push already between the sensor and the robot: the sensor's first reading
+    # (the water that arrives lead seconds later) says nothing of the flow before then
+    from types import SimpleNamespace
+
+    params = _params()
+    lead = params.sensor.upstream.distance / params.current.advection_speed
+    fc = UpstreamForecast(params, 91, 0.05)
+    out = np.zeros(91)
+    fc.observe(0.0, -0.15, SimpleNamespace(upstream_time=-1.0, upstream_velocity=0.0))  # no sample yet
+    assert np.all(fc.window(0.0, out) == -0.15)
+    fc.observe(0.1, -0.15, SimpleNamespace(upstream_time=0.0, upstream_velocity=0.0))
+    fc.observe(0.2, -0.14, SimpleNamespace(upstream_time=0.1, upstream_velocity=0.0))
+    fc.window(0.2, out)
+    tau = 0.2 + np.arange(91) * 0.05
+    before = tau < lead - 1e-9  # water that passed the sensor before its first reading
+    assert before.sum() > 30
+    np.testing.assert_allclose(out[before], -0.14)
+    np.testing.assert_allclose(out[tau >= lead + 0.1 + 1e-9], 0.0)  # the readings, advected

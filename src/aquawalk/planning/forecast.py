@@ -8,7 +8,10 @@ A forecast fills a window of the world flow along x (m/s) at the planner's sampl
   :mod:`aquawalk.sim.upstream`) shifted by the advection time ``distance / c``: the push is a
   frozen pattern travelling with the water, ``v(x, t) = v_push(t - (x_sensor - x) / c)``, so the
   flow at the robot at ``tau`` is what the sensor read at ``tau - distance / c``. Where the
-  horizon reaches past the latest reading, that reading is held;
+  horizon reaches past the latest reading, that reading is held; where it asks for water that
+  passed the sensor before its first reading (the first ``distance / c`` of a run), the flow
+  sensed at the robot now is held (before, the first reading was: a push already between the
+  sensor and the robot at the start was never seen, one read at the start was placed too early);
 - :class:`OracleFlow`: the true current of ``[current]`` (an upper bound: no real sensor).
 """
 
@@ -92,14 +95,18 @@ class UpstreamForecast(FlowForecast):
         self._v = np.zeros(capacity)
         self._n = 0
         self._last_t = -math.inf
+        #: the world flow sensed at the robot (m/s): the horizon's flow before the first reading
+        self._local = 0.0
         self._offsets = np.arange(length) * dt - self.lead_s
         self._query = np.zeros(length)
 
     def reset(self) -> None:
         self._n = 0
         self._last_t = -math.inf
+        self._local = 0.0
 
     def observe(self, t: float, v_world_x: float, readings: Any) -> None:
+        self._local = v_world_x
         tm = float(readings.upstream_time)
         if not (tm >= 0.0 and tm > self._last_t):  # none yet (-1), or no new sample
             return
@@ -116,9 +123,9 @@ class UpstreamForecast(FlowForecast):
 
     def window(self, t: float, out: FloatArray) -> FloatArray:
         if self._n == 0:
-            out[:] = 0.0
+            out[:] = self._local
             return out
         np.add(self._offsets, t, out=self._query)
         n = self._n
-        out[:] = np.interp(self._query, self._t[:n], self._v[:n])
+        out[:] = np.interp(self._query, self._t[:n], self._v[:n], left=self._local)
         return out
