@@ -183,3 +183,23 @@ def test_mount_and_planner_model_axes() -> None:
     assert info.value.name == "sweep.mount[0]"
     with pytest.raises(ParameterError):
         config_from_mapping({"sweep": {"planner_model": []}})
+
+
+def test_the_push_start_is_a_sweep_key_that_changes_the_case_ids_only_when_set() -> None:
+    from aquawalk.experiments.recover import SWEEP_PUSH_START_S
+
+    base = config_from_mapping({"sweep": {"peak_velocity_mps": [-0.1], "duration_s": [0.5]}})
+    same = config_from_mapping(
+        {"sweep": {"peak_velocity_mps": [-0.1], "duration_s": [0.5], "push_start_s": 1.0}}
+    )
+    later = config_from_mapping(
+        {"sweep": {"peak_velocity_mps": [-0.1], "duration_s": [0.5], "push_start_s": 2.5}}
+    )
+    assert base.push_start_s == SWEEP_PUSH_START_S == 1.0
+    assert [c.case_id for c in build_cases(base)] == [c.case_id for c in build_cases(same)]
+    (case,) = build_cases(later)
+    assert case.push_start_s == 2.5
+    assert case.case_id != build_cases(base)[0].case_id
+    assert "push_start_s" not in base.to_dict() and later.to_dict()["push_start_s"] == 2.5
+    with pytest.raises(ParameterError, match=r"sweep\.push_start_s"):
+        config_from_mapping({"sweep": {"push_start_s": -1.0}})

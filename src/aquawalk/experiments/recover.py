@@ -262,14 +262,16 @@ def check_recover_sweep(config: Any) -> None:
 def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
     """Sweep scenario ``recover``: one push of ``case`` on the closed loop (see :mod:`aquawalk.sweep`).
 
-    The push starts at :data:`SWEEP_PUSH_START_S` along x with the case's signed peak and
-    duration (rise ``min(0.3 s, duration/2)``); ``recovered_at_s`` is counted from the push start.
+    The push starts at ``case.push_start_s`` (default :data:`SWEEP_PUSH_START_S`) along x with the
+    case's signed peak and duration (rise ``min(0.3 s, duration/2)``); ``recovered_at_s`` is
+    counted from the push start.
     """
     start = time.perf_counter()
+    t_push = float(getattr(case, "push_start_s", SWEEP_PUSH_START_S))
     rise = min(0.3, 0.5 * case.duration_s)
     current = dataclasses.replace(
         params.current,
-        pulse_start=(SWEEP_PUSH_START_S,),
+        pulse_start=(t_push,),
         pulse_rise=(rise,),
         pulse_duration=(case.duration_s,),
         pulse_peak_x=(case.peak_velocity_mps,),
@@ -284,7 +286,7 @@ def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
     res = run_recover(
         true,
         believed=belief,
-        duration_s=SWEEP_PUSH_START_S + case.duration_s + case.duration_after_s,
+        duration_s=t_push + case.duration_s + case.duration_after_s,
         config=ControllerConfig(
             reaction=bool(case.reaction),
             strategy=str(case.strategy),
@@ -295,11 +297,11 @@ def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
     rec = [d.recovered_at_s for d in res.disturbances]
     recovered = None
     if not res.run.fell and rec and all(r is not None for r in rec):
-        recovered = max(r for r in rec if r is not None) - SWEEP_PUSH_START_S
+        recovered = max(r for r in rec if r is not None) - t_push
     elif not res.run.fell and not rec:
         # the push stayed under the detection threshold: recovered if the end state is calm
-        recovered_abs = recovered_time(res.run.log, true, SWEEP_PUSH_START_S, res.run.duration_s + 1e-9)
-        recovered = None if recovered_abs is None else recovered_abs - SWEEP_PUSH_START_S
+        recovered_abs = recovered_time(res.run.log, true, t_push, res.run.duration_s + 1e-9)
+        recovered = None if recovered_abs is None else recovered_abs - t_push
     log = res.run.log
     return {
         "fell": res.run.fell,

@@ -57,6 +57,9 @@ class Case:
     #: ``robot.mount`` of the twin and the planner's model (``"full"``, ``"damping-only"``, ``"terrestrial"``)
     mount: str = "boom"
     planner_model: str = "full"
+    #: when the push reaches the robot (s; scenario ``recover``); in the case id through the
+    #: parameter digest when it is not the default
+    push_start_s: float = 1.0
 
     def inputs(self) -> dict[str, Any]:
         """The inputs as a plain dict in :data:`INPUT_COLUMNS` order."""

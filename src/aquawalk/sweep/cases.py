@@ -41,6 +41,7 @@ def build_cases(config: SweepConfig) -> list[Case]:
             duration_after_s=config.duration_after_s,
             params_digest=digest,
             strategy=strategy,
+            push_start_s=config.push_start_s,
         )
         for peak, dur, ms, ds, bs, reaction, mount, model, seed, strategy in grid
     ]

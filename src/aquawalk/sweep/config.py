@@ -15,6 +15,7 @@ Every key is optional; the defaults are those of :data:`DEFAULTS`::
     strategy = ["paper"]                  # balance strategies (aquawalk.control.strategies)
     seeds = 1                             # repetitions with different sensor-noise seeds
     duration_after_s = 8.0                # simulated time after the push ends, s
+    push_start_s = 1.0                    # when the push reaches the robot (scenario recover), s
 
 Each axis is a non-empty list of distinct values within the range of its field in
 :class:`SweepTable` (validated by pydantic, as the parameter files are); ``seeds`` is an integer
@@ -109,6 +110,14 @@ class SweepTable(Section):
     duration_after_s: float = spec(
         8.0, unit="s", doc="simulated time after the push ends", low=0.0, high=MAX_DURATION_AFTER_S
     )
+    push_start_s: float = spec(
+        1.0,
+        unit="s",
+        doc="when the push reaches the robot, from the start of the run (scenario 'recover'; later than "
+        "the upstream sensor's lead distance / c, so that the sensor sees the whole push)",
+        low=0.0,
+        high=60.0,
+    )
 
     def check(self) -> None:
         from .scenarios import scenario_names  # the registry imports this module
@@ -180,6 +189,7 @@ class SweepConfig:
     planner_model: tuple[str, ...] = ("full",)
     seeds: int = 1
     duration_after_s: float = 8.0
+    push_start_s: float = 1.0
     params: Params = dataclasses.field(default_factory=Params)
     params_path: str | None = None
 
@@ -193,8 +203,12 @@ class SweepConfig:
 
     @property
     def params_digest(self) -> str:
-        """A short hash of the full parameter set, stored with every case."""
-        text = json.dumps(self.params.to_dict(), sort_keys=True, separators=(",", ":"))
+        """A short hash of the full parameter set, stored with every case (with the push's start
+        when it is not the default 1 s, so that the default's case ids are those of before)."""
+        data: dict[str, Any] = self.params.to_dict()
+        if self.push_start_s != 1.0:
+            data = {**data, "sweep_push_start_s": self.push_start_s}
+        text = json.dumps(data, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def to_dict(self) -> dict[str, Any]:
@@ -204,6 +218,8 @@ class SweepConfig:
             out[name] = list(getattr(self, name))
         out["seeds"] = self.seeds
         out["duration_after_s"] = self.duration_after_s
+        if self.push_start_s != 1.0:  # (absent at the default: sweeps stored before it resume)
+            out["push_start_s"] = self.push_start_s
         out["params_path"] = self.params_path
         out["params_digest"] = self.params_digest
         out["params"] = self.params.to_dict()
@@ -244,6 +260,7 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: str | Path | None = N
         scenario=table.scenario,
         seeds=table.seeds,
         duration_after_s=table.duration_after_s,
+        push_start_s=table.push_start_s,
         params=params,
         params_path=resolved,
         **axes,
