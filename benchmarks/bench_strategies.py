@@ -1,7 +1,9 @@
-"""Step time of the balance strategies' planners in the closed loop (the paper's two pushes, boom).
+"""Step time of the balance strategies' planners in the closed loop, on both mounts.
 
 For ``footstep-mpc`` and ``upstream`` (Np 90, Nc 20, two free footholds: 22 variables, DAQP hot
-started) the recovery experiment (12 s, the paper's pushes) is run once each; every solve of the
+started) the recovery experiment is run once each on the boom mount (12 s, the paper's pushes)
+and once each on the free mount (keys ``free_*``: one push of -0.1 m/s for 1.5 s from 2.5 s, 10 s;
+the free robot falls in the paper's first push); every solve of the
 footstep MPC is timed with ``perf_counter_ns``, and so is the strategy's whole tick (forecast,
 schedule, solve, step commits). In the same run the constrained MPC without footholds
 (``mpc-constrained``, 20 variables) is timed on the same recovery for the ratio. Median and 99th
@@ -13,6 +15,7 @@ run are the meaningful numbers.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -49,10 +52,26 @@ def _stats(prefix: str, samples: list[float]) -> dict[str, float]:
     }
 
 
+def _free_mount_push() -> Params:
+    """The free mount with one push it survives: -0.1 m/s for 1.5 s from 2.5 s (after the upstream lead)."""
+    p = Params().with_overrides(robot={"mount": "free"})
+    c = dataclasses.replace(
+        p.current,
+        pulse_start=(2.5,),
+        pulse_rise=(0.3,),
+        pulse_duration=(1.5,),
+        pulse_peak_x=(-0.1,),
+        pulse_peak_y=(0.0,),
+        pulse_peak_z=(0.0,),
+    )
+    return dataclasses.replace(p, current=c)
+
+
 def run() -> dict[str, Any]:
     params = Params()
     out: dict[str, Any] = {
-        "method": "closed-loop recovery (paper's pushes, 12 s, boom): wall time per call, µs",
+        "method": "closed-loop recovery (paper's pushes, 12 s, boom; free_*: one push, 10 s, free mount): "
+        "time per call, µs",
         "prediction_horizon": params.mpc.prediction_horizon,
         "control_horizon": params.mpc.control_horizon,
         "free_footsteps": 2,
@@ -60,7 +79,9 @@ def run() -> dict[str, Any]:
     from aquawalk.control import controller as controller_module
 
     original = controller_module.make_strategy
-    for strategy in ("footstep-mpc", "upstream"):
+    runs = [(s, "", params, 12.0) for s in ("footstep-mpc", "upstream")]
+    runs += [(s, "free_", _free_mount_push(), 10.0) for s in ("footstep-mpc", "upstream")]
+    for strategy, prefix, run_params, duration in runs:
         solves: list[float] = []
         solves_cpu: list[float] = []
         ticks: list[float] = []
@@ -81,10 +102,10 @@ def run() -> dict[str, Any]:
 
         controller_module.make_strategy = instrumented  # type: ignore[assignment]
         try:
-            run_recover(params, config=ControllerConfig(strategy=strategy))
+            run_recover(run_params, duration_s=duration, config=ControllerConfig(strategy=strategy))
         finally:
             controller_module.make_strategy = original
-        key = strategy.replace("-", "_")
+        key = prefix + strategy.replace("-", "_")
         out.update(_stats(f"{key}_solve", solves))
         out.update(_stats(f"{key}_solve_cpu", solves_cpu))
         out.update(_stats(f"{key}_tick", ticks))

@@ -109,13 +109,15 @@ def test_demo_summary_and_page(demo: Path) -> None:
     summary = json.loads((demo / "summary.json").read_text())
     assert summary["analysis"]["slip_velocity_limit_mps"] == pytest.approx(0.3408, abs=1e-4)
     assert "Balance strategies" in page
-    assert [r["strategy"] for r in summary["strategies"]] == [
-        "paper",
-        "flow-mpc",
-        "footstep-mpc",
-        "upstream",
-        "oracle",
-    ]
+    names = ["paper", "flow-mpc", "footstep-mpc", "upstream", "oracle"]
+    for mount in ("boom", "free"):
+        assert [r["strategy"] for r in summary["strategies"][mount]] == names
+    # the small grid: every strategy on both mounts, its strongest pushes among the grid's
+    grid = summary["strategies"]["grid"]
+    assert [(r["mount"], r["strategy"]) for r in grid] == [(m, n) for m in ("boom", "free") for n in names]
+    for r in grid:
+        for v in r["max_survived_push_mps"].values():
+            assert v is None or v < 0.0
     assert "<meta name='viewport'" in page
     # the summary table comes before the contents, the contents before the first section
     assert page.index("id='summary'") < page.index("id='contents'") < page.index("<section")

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 
+from _pushes import one_push
 from aquawalk.cli.experiments import STRATEGIES as CLI_STRATEGIES
 from aquawalk.cli.main import main
 from aquawalk.control.controller import ControllerConfig
@@ -20,28 +22,12 @@ from aquawalk.sweep.cases import build_cases
 from aquawalk.sweep.config import config_from_mapping
 
 
-def _one_push(peak_mps: float, start_s: float = 0.5, duration_s: float = 1.5) -> Params:
-    p = Params()
-    return dataclasses.replace(
-        p,
-        current=dataclasses.replace(
-            p.current,
-            pulse_start=(start_s,),
-            pulse_rise=(0.3,),
-            pulse_duration=(duration_s,),
-            pulse_peak_x=(peak_mps,),
-            pulse_peak_y=(0.0,),
-            pulse_peak_z=(0.0,),
-        ),
-    )
-
-
 def test_the_command_line_offers_exactly_the_strategies() -> None:
     assert CLI_STRATEGIES == STRATEGIES == ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle")
 
 
 def test_footstep_mpc_steps_with_the_flow_inside_its_limits_in_closed_loop() -> None:
-    params = _one_push(-0.2)
+    params = one_push(-0.2)
     res = run_recover(params, duration_s=5.0, config=ControllerConfig(strategy="footstep-mpc"))
     assert not res.run.fell
     ctrl = res.run.controller
@@ -109,3 +95,99 @@ def test_ablation_strategies_command(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert main(bad) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--sweep" in err[0]
+
+
+def _rows(cells: list[tuple[str, str, float, float, int, bool, float | None, str | None]]) -> pd.DataFrame:
+    """Sweep rows: (mount, strategy, push, duration, seed, fell, recovered_at_s, fall_reason)."""
+    return pd.DataFrame(
+        [
+            {
+                "mount": m,
+                "strategy": s,
+                "peak_velocity_mps": v,
+                "duration_s": d,
+                "seed": k,
+                "fell": fell,
+                "recovered_at_s": rec,
+                "fall_reason": why,
+                "max_slip_m": 0.001 * (k + 1),
+                "error": None,
+            }
+            for m, s, v, d, k, fell, rec, why in cells
+        ]
+    )
+
+
+def test_the_sweep_strategy_table_takes_the_strongest_push_with_every_weaker_one_in_every_seed() -> None:
+    from aquawalk.experiments.strategies import sweep_strategy_table, sweep_table_markdown
+
+    rows = _rows(
+        [
+            # paper, free, 1.5 s: -0.05 recovered in both seeds, -0.1 survived but one seed not
+            # recovered, -0.2 recovered (beyond a failure: does not count), -0.3 fell
+            ("free", "paper", -0.05, 1.5, 0, False, 2.0, None),
+            ("free", "paper", -0.05, 1.5, 1, False, 3.0, None),
+            ("free", "paper", -0.1, 1.5, 0, False, 4.0, None),
+            ("free", "paper", -0.1, 1.5, 1, False, None, None),
+            ("free", "paper", -0.2, 1.5, 0, False, 5.0, None),
+            ("free", "paper", -0.2, 1.5, 1, False, 5.0, None),
+            ("free", "paper", -0.3, 1.5, 0, True, None, "tipped"),
+            ("free", "paper", -0.3, 1.5, 1, True, None, "slip"),
+            # upstream on the boom: even the weakest push fell in one seed
+            ("boom", "upstream", -0.05, 1.5, 0, True, None, "slip"),
+            ("boom", "upstream", -0.05, 1.5, 1, False, 1.0, None),
+        ]
+    )
+    table = sweep_strategy_table(rows)
+    assert [(r.mount, r.strategy) for r in table] == [("boom", "upstream"), ("free", "paper")]
+    up, paper = table
+    assert paper.max_recoverable_push_mps == {1.5: -0.05}
+    assert paper.max_survived_push_mps == {1.5: -0.2}
+    assert paper.falls == {"tipped": 1, "slip": 1}
+    assert paper.not_recovered_not_fallen == 1
+    assert paper.recovery_time_median_s == pytest.approx(4.0)  # of 2, 3, 4, 5, 5
+    assert paper.max_slip_m == pytest.approx(0.002)  # of the cases that did not fall
+    assert up.max_recoverable_push_mps == {1.5: None} and up.max_survived_push_mps == {1.5: None}
+    md = sweep_table_markdown(table).splitlines()
+    assert len(md) == 4 and "-0.05 / -0.2" in md[3] and "none / none" in md[2]
+
+
+def test_the_recoverable_push_figure_has_a_panel_per_mount_and_a_line_per_strategy() -> None:
+    from aquawalk.experiments.strategies import recoverable_push_figure
+
+    def entry(mount: str, strategy: str, d: float, v: float | None) -> dict[str, object]:
+        return {"mount": mount, "strategy": strategy, "duration_s": d, "max_recoverable_push_mps": v}
+
+    boom = {"max_recoverable_push_by_model": [entry("boom", "paper", d, -0.3) for d in (0.5, 2.0)]}
+    free = {
+        "max_recoverable_push_by_model": [
+            entry("free", s, d, v) for s, v in (("paper", None), ("oracle", -0.1)) for d in (0.5, 2.0)
+        ]
+    }
+    fig = recoverable_push_figure([boom, free])
+    axes = fig.get_axes()
+    assert [a.get_title() for a in axes] == ["boom mount", "free mount"]
+    labels = [
+        [line.get_label() for line in a.get_lines() if not line.get_label().startswith("_")] for a in axes
+    ]
+    assert labels == [["paper"], ["paper", "oracle"]]
+    paper_free = axes[1].get_lines()[0]
+    assert list(paper_free.get_ydata()) == [0.0, 0.0]  # none recovered: drawn at 0 (with an x)
+    assert list(axes[1].get_lines()[-1].get_ydata()) == [0.1, 0.1]
+
+
+def test_upstream_leans_into_a_push_before_it_reaches_the_free_robot() -> None:
+    """Free mount, a push of -0.1 m/s from 2.5 s (after the sensor's 2 s lead): the upstream sensor's
+    forecast moves the CoM upstream before the push arrives; footstep-mpc (the flow held) cannot."""
+    params = one_push(
+        -0.1, start_s=2.5, duration_s=1.5, params=Params().with_overrides(robot={"mount": "free"})
+    )
+    ref = {}
+    for strategy in ("footstep-mpc", "upstream"):
+        res = run_recover(params, duration_s=2.6, config=ControllerConfig(strategy=strategy))
+        assert not res.run.fell
+        log = res.run.log
+        k = int(np.searchsorted(log["t"], 2.45))
+        ref[strategy] = float(log["com_ref_x"][k])
+        assert abs(float(log["current_x"][k])) < 1e-9  # the push has not arrived
+    assert ref["upstream"] - ref["footstep-mpc"] > 0.02

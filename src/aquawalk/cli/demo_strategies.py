@@ -1,77 +1,174 @@
-"""The demo's "strategies" section: the paper's two pushes answered by each balance strategy."""
+"""The demo's "strategies" section: the paper's two pushes answered by each balance strategy on both
+mounts, and a small push size x duration grid per strategy and mount (the big one is a sweep)."""
 
 from __future__ import annotations
 
-from ..experiments.strategies import cop_figure, run_strategy_comparison, second_push_window
+from typing import Any
+
+from ..experiments.strategies import (
+    StrategyRow,
+    cop_figure,
+    cop_window,
+    recoverable_push_figure,
+    run_strategy_comparison,
+    run_strategy_grid,
+    sweep_strategy_table,
+)
+from ..params import Params
+from . import signals
 from .demo_context import DemoContext
-from .progress import simulated_time_bar
+from .progress import progress_bar, simulated_time_bar
 
 #: length of each recovery run, s (the paper's second push is recovered at 7 s)
 STRATEGY_RUN_S = 12.0
+MOUNTS = ("boom", "free")
+#: the demo's small grid per mount (the free robot falls at about -0.1 m/s for 1.5 s): pushes, m/s
+GRID_PUSHES_MPS = {"boom": (-0.3,), "free": (-0.05, -0.1)}
+GRID_DURATIONS_S = (0.5, 1.5)
+#: the grid's push reaches the robot after the upstream sensor's lead (1 m / 0.5 m/s); time after, s
+GRID_PUSH_START_S = 2.5
+GRID_AFTER_S = 4.0
+
+
+def _fmt_push(v: float | None) -> str:
+    return "none" if v is None else f"{v:g}"
+
+
+def _push_rows(rows: list[StrategyRow]) -> list[list[Any]]:
+    return [
+        [
+            r.strategy,
+            r.fell if not r.fell else f"{r.fall_reason} at {r.fell_at_s:.2f} s",
+            ", ".join("-" if x is None else f"{x:.2f}" for x in r.recovery_times_s),
+            r.max_foot_slip_m,
+            r.steps,
+            r.uzmp_in_soles_during_pushes,
+            r.cop_in_soles_during_pushes,
+            r.max_uzmp_outside_m,
+        ]
+        for r in rows
+    ]
+
+
+def _tick(bar: Any) -> None:
+    bar.update(1)
 
 
 def strategies_step(ctx: DemoContext) -> None:
     out = ctx.out_dir / "strategies"
     out.mkdir(parents=True, exist_ok=True)
-    with simulated_time_bar(5 * STRATEGY_RUN_S, "demo: strategies") as progress:
-        rows, results = run_strategy_comparison(ctx.params, duration_s=STRATEGY_RUN_S, progress=progress)
     s = ctx.report.section("Balance strategies beyond the paper")
     s.paragraph(
         "The paper's two pushes, answered five ways (docs/planner.md): paper (Eq 13-14, the reaction "
         "step; the baseline), flow-mpc (the fluid term in the MPC's Uzmp, the sensed flow held), "
         "footstep-mpc (flow-mpc choosing its next two footholds), upstream (footstep-mpc fed by an upstream "
-        "flow sensor 1 m ahead) and oracle (footstep-mpc told the true future flow: an upper bound). "
-        "During the pushes means the samples where the current is stronger than 0.01 m/s. The strongest "
-        "push each strategy survives, per push duration, comes from a sweep "
-        "(examples/sweep_strategies.toml; the table in docs/control.md)."
+        "flow sensor 1 m ahead) and oracle (footstep-mpc told the true future flow: an upper bound), on "
+        "the boom mount (the rig holds the pitch) and on the free mount (the robot can fall). During the "
+        "pushes means the samples where the current is stronger than 0.01 m/s. Then a small grid of "
+        "pushes per strategy and mount; the full sweep (several seeds, more pushes and durations) is in "
+        "docs/control.md with its command."
     )
-    s.add_table(
-        "The paper's pushes per strategy",
-        [
-            "strategy",
-            "fell",
-            "recovered at (s)",
-            "largest slip (m)",
-            "steps",
-            "Uzmp in the soles during the pushes",
-            "measured CoP in the soles during the pushes",
-            "Uzmp past the soles at worst (m)",
-        ],
-        [
+    summary: dict[str, Any] = {}
+    for mount in MOUNTS:
+        params: Params = ctx.params.with_overrides(robot={"mount": mount})
+        with simulated_time_bar(5 * STRATEGY_RUN_S, f"demo: strategies ({mount})") as progress:
+            rows, results = run_strategy_comparison(params, duration_s=STRATEGY_RUN_S, progress=progress)
+        s.add_table(
+            f"The paper's pushes per strategy, {mount} mount",
             [
-                r.strategy,
-                r.fell,
-                ", ".join("-" if x is None else f"{x:.2f}" for x in r.recovery_times_s),
-                r.max_foot_slip_m,
-                r.steps,
-                r.uzmp_in_soles_during_pushes,
-                r.cop_in_soles_during_pushes,
-                r.max_uzmp_outside_m,
+                "strategy",
+                "fell",
+                "recovered at (s)",
+                "largest slip (m)",
+                "steps",
+                "Uzmp in the soles during the pushes",
+                "measured CoP in the soles during the pushes",
+                "Uzmp past the soles at worst (m)",
+            ],
+            _push_rows(rows),
+        )
+        window, title = cop_window(params)
+        if mount == "boom":
+            look = "how far and how long the Uzmp leaves the grey band; where the band widens, a step."
+        else:
+            look = (
+                "the measured CoP (red) pinned at an edge of the band while the CoM (dashed) moves on: the "
+                "soles saturate; the red line marks a fall."
+            )
+        fig = cop_figure(results, window, title=title)
+        s.figure(
+            fig,
+            f"strategies/strategies_cop_{mount}",
+            f"{mount} mount, the paper's pushes (-0.15 m/s from 0 s, -0.2 m/s from 5 s): the measured Uzmp "
+            "(Eq 8), the measured CoP and the CoM against the soles on the floor (grey), one panel per "
+            "strategy.",
+            look_for=look,
+        )
+        summary[mount] = [r.to_json_dict() for r in rows]
+        if signals.received() is not None:
+            ctx.summary["strategies"] = summary
+            return
+    n_cases = sum(len(GRID_PUSHES_MPS[m]) for m in MOUNTS) * len(GRID_DURATIONS_S) * 5
+    grids = []
+    table = []
+    with progress_bar(n_cases, "demo: strategy grid", unit="case") as bar:
+        for mount in MOUNTS:
+            rows_df, grid_summary = run_strategy_grid(
+                ctx.params,
+                mounts=(mount,),
+                pushes_mps=GRID_PUSHES_MPS[mount],
+                durations_s=GRID_DURATIONS_S,
+                push_start_s=GRID_PUSH_START_S,
+                duration_after_s=GRID_AFTER_S,
+                progress=lambda _n: _tick(bar),
+                stop=lambda: signals.received() is not None,
+            )
+            grids.append(grid_summary)
+            table += sweep_strategy_table(rows_df)
+    durations = GRID_DURATIONS_S
+    s.add_table(
+        "A small grid per strategy and mount (one seed; pushes from 2.5 s, 4 s after): the strongest "
+        "push recovered / survived with every weaker one of the grid",
+        ["mount", "strategy"]
+        + [f"{d:g} s push: recovered / survived (m/s)" for d in durations]
+        + ["recovery time, median (s)", "largest slip, not fallen (m)", "fell"],
+        [
+            [r.mount, r.strategy]
+            + [
+                _fmt_push(r.max_recoverable_push_mps.get(d))
+                + " / "
+                + _fmt_push(r.max_survived_push_mps.get(d))
+                for d in durations
             ]
-            for r in rows
+            + [
+                r.recovery_time_median_s,
+                r.max_slip_m,
+                ", ".join(f"{n} {k}" for k, n in r.falls.items()) or "0",
+            ]
+            for r in table
         ],
     )
-    by = {r.strategy: r for r in rows}
-    paper = by.get("paper")
-    best = max(rows, key=lambda r: r.uzmp_in_soles_during_pushes)
-    s.outcome(
-        f"The Uzmp stayed inside the soles during the pushes {100 * best.uzmp_in_soles_during_pushes:.0f} % "
-        f"of the time with {best.strategy}"
-        + (
-            f", against {100 * paper.uzmp_in_soles_during_pushes:.0f} % with the paper's reaction. "
-            if paper is not None and best is not paper
-            else ". "
-        )
-        + "On the boom mount the measured CoP is the contact-force-weighted point of the loaded heels and "
-        "toes, inside the soles by construction, and the boom carries the moment a Uzmp outside them asks "
-        "for: the Uzmp columns are the ones that tell the strategies apart here."
-    )
-    fig = cop_figure(results, second_push_window(ctx.params))
+    pushes = ", ".join(f"{m}: {', '.join(f'{v:g}' for v in GRID_PUSHES_MPS[m])} m/s" for m in MOUNTS)
     s.figure(
-        fig,
-        "strategies/strategies_cop",
-        "The second push (-0.2 m/s from 5 s): the measured Uzmp (Eq 8), the measured CoP and the CoM "
-        "against the soles on the floor (grey), one panel per strategy.",
-        look_for="how far and how long the Uzmp leaves the grey band; where the band widens, a step.",
+        recoverable_push_figure(grids, title="The demo's small grid: recoverable push against duration"),
+        "strategies/recoverable_push",
+        f"The strongest push of the demo's grid ({pushes}) recovered, with every weaker one, per push "
+        "duration: one line per strategy, one panel per mount. A coarse grid (the full sweep is in "
+        "docs/control.md): a line at the grid's strongest push may recover more.",
+        look_for="which strategy's line lies highest on the free mount; an x at 0: not even the weakest "
+        "push of the grid was recovered.",
     )
-    ctx.summary["strategies"] = [r.to_json_dict() for r in rows]
+    free = [r for r in table if r.mount == "free"]
+    if free:
+        best = max(
+            free,
+            key=lambda r: sum(abs(v or 0.0) for v in r.max_survived_push_mps.values()),
+        )
+        s.outcome(
+            f"On the free mount {best.strategy} survived the strongest pushes of this grid "
+            + ", ".join(f"{_fmt_push(best.max_survived_push_mps.get(d))} m/s for {d:g} s" for d in durations)
+            + ". The boom holds the pitch, so there a Uzmp outside the soles tips nothing and the measured "
+            "CoP is inside the soles by construction: the free mount is where the strategies are told apart."
+        )
+    summary["grid"] = [r.to_json_dict() for r in table]
+    ctx.summary["strategies"] = summary

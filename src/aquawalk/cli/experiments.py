@@ -132,7 +132,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     a.add_argument(
         "--sweep",
         metavar="DIR",
-        help="with --strategies: a finished sweep with a strategy axis (drawn: recoverable push vs duration)",
+        action="append",
+        help="with --strategies: a finished sweep with a strategy axis (drawn: recoverable push vs duration; "
+        "its strategy table in strategy_table.md); repeat for several sweeps (e.g. one per mount)",
     )
     a.set_defaults(func=run_ablation_cmd)
 
@@ -339,21 +341,27 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
     """``ablation --strategies``: the recovery experiment per strategy, its table and figures."""
     import json
 
+    from ..errors import AquawalkError
     from ..experiments.strategies import (
         cop_figure,
+        cop_window,
         recoverable_push_figure,
         run_strategy_comparison,
-        second_push_window,
+        sweep_strategy_table,
+        sweep_table_markdown,
     )
+    from ..sweep.store import RowStore
 
-    sweep_summary = None
-    if args.sweep is not None:
-        path = Path(args.sweep) / "summary.json"
+    sweep_summaries: list[dict[str, Any]] = []
+    sweep_rows = []
+    for folder in args.sweep or []:
+        path = Path(folder) / "summary.json"
         try:
-            sweep_summary = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as err:
+            sweep_summaries.append(json.loads(path.read_text(encoding="utf-8")))
+            sweep_rows.append(RowStore(folder).read_rows())
+        except (OSError, ValueError, AquawalkError) as err:
             raise ParameterError(
-                "--sweep", args.sweep, f"must be a sweep folder with a summary.json ({err})"
+                "--sweep", folder, f"must be a finished sweep's folder with a summary.json ({err})"
             ) from err
     recover_s = _positive("--recover-duration", args.recover_duration)
     with simulated_time_bar(5 * recover_s, "ablation --strategies") as progress:
@@ -362,13 +370,22 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
         )
     from ..figures import save_figures
 
-    figs = {"strategies_cop": cop_figure(results, second_push_window(params))}
-    if sweep_summary is not None:
-        figs["recoverable_push"] = recoverable_push_figure(sweep_summary)
+    window, title = cop_window(params)
+    figs = {"strategies_cop": cop_figure(results, window, title=title)}
+    table = None
+    if sweep_summaries:
+        import pandas as pd
+
+        figs["recoverable_push"] = recoverable_push_figure(sweep_summaries)
+        table = sweep_strategy_table(pd.concat(sweep_rows, ignore_index=True))
+        (out / "strategy_table.md").write_text(sweep_table_markdown(table) + "\n", encoding="utf-8")
     figures = [str(p) for p in save_figures(figs, out, args.figure_format).values()]
     summary: dict[str, Any] = {"rows": [r.to_json_dict() for r in rows], "figures": figures}
-    if sweep_summary is not None:
-        summary["max_recoverable_push_by_strategy"] = sweep_summary.get("max_recoverable_push_by_model")
+    if table is not None:
+        summary["max_recoverable_push_by_strategy"] = [
+            e for sm in sweep_summaries for e in (sm.get("max_recoverable_push_by_model") or [])
+        ]
+        summary["strategy_table"] = [r.to_json_dict() for r in table]
     write_summary(out / "summary.json", summary)
     if args.json:
         print(dumps(summary))
@@ -384,6 +401,8 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
                 f"{r.uzmp_in_soles_during_pushes:13.3f} {r.cop_in_soles_during_pushes:12.3f} "
                 f"{r.max_uzmp_outside_m:12.3f}  {rec}"
             )
+        if table is not None:
+            print(sweep_table_markdown(table))
         print(f"results in {out}")
     return 0
 

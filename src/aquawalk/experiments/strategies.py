@@ -48,6 +48,8 @@ class StrategyRow:
     strategy: str
     fell: bool
     fall_reason: str | None
+    #: when the run stopped on the fall (s), None when it did not fall
+    fell_at_s: float | None
     recovery_times_s: tuple[float | None, ...]
     max_foot_slip_m: float
     steps: int
@@ -82,6 +84,7 @@ def strategy_row(strategy: str, res: RecoverResult) -> StrategyRow:
         strategy=strategy,
         fell=res.run.fell,
         fall_reason=res.run.fall_reason,
+        fell_at_s=float(res.run.duration_s) if res.run.fell else None,
         recovery_times_s=tuple(d.recovered_at_s for d in res.disturbances),
         max_foot_slip_m=res.run.max_foot_slip_m,
         steps=len(res.run.controller.reaction_steps_taken),
@@ -123,9 +126,29 @@ def second_push_window(params: Params) -> tuple[float, float]:
     return c.pulse_start[k] - 0.2, c.pulse_start[k] + c.pulse_duration[k] + 1.5
 
 
-def cop_figure(results: dict[str, RecoverResult], window: tuple[float, float]) -> Figure:
-    """Uzmp and measured CoP against the soles during a push: one panel per strategy."""
+def cop_window(params: Params) -> tuple[tuple[float, float], str]:
+    """The CoP figure's time window and title: the paper's second push on the boom mount; on the
+    free mount, where a strategy may fall in the first push, both pushes (each panel to its fall)."""
+    second = second_push_window(params)
+    if params.robot.mount == "free":
+        return (
+            -0.2,
+            second[1],
+        ), "The paper's pushes: Uzmp and measured CoP against the soles, per strategy (free)"
+    return second, "The second push: Uzmp and measured CoP against the soles, per strategy (boom)"
+
+
+def cop_figure(
+    results: dict[str, RecoverResult],
+    window: tuple[float, float],
+    title: str = "The second push: Uzmp and measured CoP against the soles, per strategy",
+) -> Figure:
+    """Uzmp and measured CoP against the soles during a push: one panel per strategy.
+
+    A panel whose run fell marks the fall with a red line (its log ends there)."""
     names = list(results)
+    # every run stopped before the window's end (falls): up to the last one
+    end = min(window[1], max(float(results[n].run.log["t"][-1]) for n in names) + 0.5) if names else window[1]
     fig = new_figure(11, 2.0 * len(names) + 0.8)
     axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
     for ax, name in zip(axes, names, strict=True):
@@ -146,34 +169,234 @@ def cop_figure(results: dict[str, RecoverResult], window: tuple[float, float]) -
         ax.plot(t[m], log["uzmp_true"][m], color="C4", lw=1, label="Uzmp (Eq 8, measured)")
         ax.plot(t[m], log["cop_x"][m], color="C3", lw=1, label="CoP (measured)")
         ax.plot(t[m], log["x"][m], color="k", lw=1, ls="--", label="CoM x (measured)")
+        run = results[name].run
+        if run.fell and m.any():
+            ax.axvline(run.duration_s, color="r", lw=1.5, label="fell")
+            ax.text(
+                run.duration_s,
+                0.02,
+                f" {run.fall_reason}",
+                color="r",
+                fontsize=8,
+                transform=ax.get_xaxis_transform(),
+            )
+        push = np.asarray(np.abs(log["current_x"][m]) > PUSH_THRESHOLD_MPS)
+        if push.any():
+            tm = t[m]
+            edges = np.flatnonzero(np.diff(np.r_[0, push.astype(int), 0]))
+            for a, b in zip(edges[::2], edges[1::2], strict=True):
+                ax.axvspan(
+                    tm[a], tm[b - 1], color="C0", alpha=0.08, lw=0, label="push (|current| > 0.01 m/s)"
+                )
+        ax.set_xlim(window[0], end)
         ax.set_ylabel(f"{name}\nx (m)")
         ax.grid(True, alpha=0.3)
     legend_outside(axes[0])
-    axes[0].set_title("The second push: Uzmp and measured CoP against the soles, per strategy")
+    axes[0].set_title(title)
     axes[-1].set_xlabel("time (s)")
     return fig
 
 
-def recoverable_push_figure(summary: dict[str, Any], title: str = "") -> Figure:
-    """``max_recoverable_push_mps`` (magnitude) against push duration, one line per strategy.
+def recoverable_push_figure(summary: dict[str, Any] | Sequence[dict[str, Any]], title: str = "") -> Figure:
+    """``max_recoverable_push_mps`` (magnitude) against push duration, one line per strategy and
+    one panel per mount.
 
-    ``summary`` is a sweep's ``summary.json`` with ``strategy`` among its axes.
+    ``summary``: one or several sweeps' ``summary.json`` with ``strategy`` among their axes. A
+    duration where even the weakest push of the grid was not recovered is drawn at 0 with an x.
     """
-    entries = summary.get("max_recoverable_push_by_model") or []
-    by: dict[str, list[tuple[float, float]]] = {}
+    summaries = [summary] if isinstance(summary, dict) else list(summary)
+    entries = [e for s in summaries for e in (s.get("max_recoverable_push_by_model") or [])]
+    by: dict[str, dict[str, list[tuple[float, float]]]] = {}
     for e in entries:
         v = e.get("max_recoverable_push_mps")
-        by.setdefault(str(e.get("strategy", "paper")), []).append(
-            (float(e["duration_s"]), math.nan if v is None else abs(float(v)))
+        mount = str(e.get("mount", "boom"))
+        by.setdefault(mount, {}).setdefault(str(e.get("strategy", "paper")), []).append(
+            (float(e["duration_s"]), 0.0 if v is None else abs(float(v)))
         )
-    fig = new_figure(8, 4.5)
-    ax = fig.subplots()
-    for k, name in enumerate(s for s in STRATEGIES if s in by):
-        pts = sorted(by[name])
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=f"C{k}", label=name)
-    ax.set_xlabel("push duration (s)")
-    ax.set_ylabel("largest recovered push |v| (m/s)")
-    ax.set_title(title or "Recoverable push against duration, per strategy")
-    ax.grid(True, alpha=0.3)
-    legend_outside(ax)
+    mounts = [m for m in ("boom", "free") if m in by] + [m for m in by if m not in ("boom", "free")]
+    fig = new_figure(8, 0.6 + 3.4 * max(len(mounts), 1))
+    axes = fig.subplots(max(len(mounts), 1), 1, squeeze=False)[:, 0]
+    for ax, mount in zip(axes, mounts, strict=False):
+        for k, name in enumerate(STRATEGIES):
+            if name not in by[mount]:
+                continue
+            pts = sorted(by[mount][name])
+            d = [p[0] for p in pts]
+            v = [p[1] for p in pts]
+            ax.plot(d, v, marker="o", color=f"C{k}", label=name, lw=1.5, alpha=0.85)
+            none = [(x, y) for x, y in zip(d, v, strict=True) if y == 0.0]
+            if none:
+                ax.plot([x for x, _ in none], [0.0] * len(none), "x", color=f"C{k}", ms=9, mew=2)
+        ax.set_ylabel("largest recovered push |v| (m/s)")
+        ax.set_title(f"{mount} mount", fontsize=10)
+        ax.set_ylim(bottom=-0.01)
+        ax.grid(True, alpha=0.3)
+        legend_outside(ax)
+    axes[-1].set_xlabel("push duration (s)")
+    fig.suptitle(title or "Recoverable push against duration, per strategy (x: none of the grid recovered)")
     return fig
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepStrategyRow:
+    """One strategy on one mount over a sweep's push size x duration grid (SI units).
+
+    ``max_recoverable_push_mps`` per duration (key: the duration in s): the strongest push such
+    that it and every weaker push of the grid were recovered in every seed (the sweep summary's
+    definition; None when even the weakest was not). ``max_survived_push_mps``: the same with
+    "did not fall" instead of "recovered". ``recovery_time_median_s``: median over the recovered
+    cases, counted from the push's start. ``max_slip_m``: the largest stance-foot slip of the
+    cases that did not fall. ``falls``: fall reason -> number of cases.
+    """
+
+    mount: str
+    strategy: str
+    cases: int
+    max_recoverable_push_mps: dict[float, float | None]
+    max_survived_push_mps: dict[float, float | None]
+    recovery_time_median_s: float | None
+    max_slip_m: float | None
+    not_recovered_not_fallen: int
+    falls: dict[str, int]
+
+    def to_json_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["max_recoverable_push_mps"] = {repr(k): v for k, v in self.max_recoverable_push_mps.items()}
+        d["max_survived_push_mps"] = {repr(k): v for k, v in self.max_survived_push_mps.items()}
+        return d
+
+
+def _strongest(cells: Any, ok: Any, pushes: Sequence[float]) -> float | None:
+    best: float | None = None
+    for push in sorted(pushes, key=abs):
+        at = ok[cells["peak_velocity_mps"] == push]
+        if at.empty or not bool(at.all()):
+            break
+        best = float(push)
+    return best
+
+
+def sweep_strategy_table(rows: Any) -> list[SweepStrategyRow]:
+    """The strategy table of a sweep's rows (a DataFrame of ``RowStore.read_rows``; several sweeps'
+    rows may be concatenated), one row per (mount, strategy) in the order of :data:`STRATEGIES`."""
+    from ..sweep.summary import success_mask
+
+    out: list[SweepStrategyRow] = []
+    if rows is None or len(rows) == 0:
+        return out
+    ran = rows[rows["error"].isna()]
+    mounts = sorted(set(ran["mount"]), key=lambda m: (m != "boom", m))
+    pushes = sorted(set(float(v) for v in ran["peak_velocity_mps"]), key=abs)
+    durations = sorted(set(float(v) for v in ran["duration_s"]))
+    for mount in mounts:
+        for strategy in (s for s in STRATEGIES if s in set(ran["strategy"])):
+            g = ran[(ran["mount"] == mount) & (ran["strategy"] == strategy)]
+            if g.empty:
+                continue
+            ok = success_mask(g)
+            alive = g["fell"] == False  # noqa: E712
+            rec: dict[float, float | None] = {}
+            surv: dict[float, float | None] = {}
+            for d in durations:
+                at = g["duration_s"] == d
+                if not bool(at.any()):
+                    continue
+                rec[d] = _strongest(g[at], ok[at], pushes)
+                surv[d] = _strongest(g[at], alive[at], pushes)
+            times = g.loc[ok, "recovered_at_s"]
+            slips = g.loc[alive, "max_slip_m"]
+            falls: dict[str, int] = {}
+            for reason in g.loc[~alive, "fall_reason"]:
+                falls[str(reason)] = falls.get(str(reason), 0) + 1
+            out.append(
+                SweepStrategyRow(
+                    mount=str(mount),
+                    strategy=strategy,
+                    cases=len(g),
+                    max_recoverable_push_mps=rec,
+                    max_survived_push_mps=surv,
+                    recovery_time_median_s=float(np.median(times)) if len(times) else None,
+                    max_slip_m=float(np.max(slips)) if len(slips) else None,
+                    not_recovered_not_fallen=int((alive & ~ok).sum()),
+                    falls=falls,
+                )
+            )
+    return out
+
+
+def sweep_table_markdown(table: Sequence[SweepStrategyRow]) -> str:
+    """The strategy table as Markdown (for the docs): per mount and strategy, the strongest push
+    recovered / survived per duration, the recovery time, the slip and the falls."""
+    durations = sorted({d for r in table for d in r.max_recoverable_push_mps})
+
+    def push(v: float | None) -> str:
+        return "none" if v is None else f"{v:g}"
+
+    head = ["mount", "strategy"] + [f"{d:g} s: recovered / survived (m/s)" for d in durations]
+    head += ["recovery time, median (s)", "largest slip, not fallen (mm)", "not recovered in time", "fell"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in table:
+        cells = [r.mount, r.strategy]
+        for d in durations:
+            cells.append(
+                f"{push(r.max_recoverable_push_mps.get(d))} / {push(r.max_survived_push_mps.get(d))}"
+            )
+        cells.append("–" if r.recovery_time_median_s is None else f"{r.recovery_time_median_s:.2f}")
+        cells.append("–" if r.max_slip_m is None else f"{1000 * r.max_slip_m:.1f}")
+        cells.append(str(r.not_recovered_not_fallen))
+        n_fell = sum(r.falls.values())
+        why = ", ".join(f"{n} {k}" for k, n in sorted(r.falls.items(), key=lambda kv: -kv[1]))
+        cells.append(f"{n_fell} of {r.cases}" + (f" ({why})" if why else ""))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def run_strategy_grid(
+    params: Params,
+    *,
+    mounts: Sequence[str],
+    pushes_mps: Sequence[float],
+    durations_s: Sequence[float],
+    strategies: Sequence[str] = STRATEGIES,
+    seeds: int = 1,
+    push_start_s: float = 2.5,
+    duration_after_s: float = 4.0,
+    progress: Callable[[int], None] | None = None,
+    stop: Callable[[], bool] | None = None,
+) -> tuple[Any, dict[str, Any]]:
+    """A small push size x duration x strategy x mount grid, run in this process (the sweep's
+    ``recover`` scenario, case by case): its rows (a DataFrame of the sweep's row columns) and its
+    summary (:func:`aquawalk.sweep.summary.summarize`). ``progress(n)``: cases done so far;
+    ``stop()`` true: no further case is started (the rows so far are kept).
+
+    The big grid is a sweep (``examples/sweep_strategies*.toml``); this is for the demo.
+    """
+    import pandas as pd
+
+    from ..sweep.cases import build_cases
+    from ..sweep.config import SweepConfig
+    from ..sweep.summary import summarize
+    from .recover import run_recover_case
+
+    config = SweepConfig(
+        scenario="recover",
+        peak_velocity_mps=tuple(pushes_mps),
+        duration_s=tuple(durations_s),
+        strategy=tuple(strategies),
+        mount=tuple(mounts),
+        seeds=seeds,
+        duration_after_s=duration_after_s,
+        push_start_s=push_start_s,
+        params=params,
+    )
+    cases = build_cases(config)
+    records: list[dict[str, Any]] = []
+    for k, case in enumerate(cases):
+        out = run_recover_case(case, params)
+        records.append({"case_id": case.case_id, **case.inputs(), **out, "error": None})
+        if progress is not None:
+            progress(k + 1)
+        if stop is not None and stop():
+            break
+    rows = pd.DataFrame.from_records(records)
+    return rows, summarize(rows, config, cases)
