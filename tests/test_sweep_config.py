@@ -203,3 +203,13 @@ def test_the_push_start_is_a_sweep_key_that_changes_the_case_ids_only_when_set()
     assert "push_start_s" not in base.to_dict() and later.to_dict()["push_start_s"] == 2.5
     with pytest.raises(ParameterError, match=r"sweep\.push_start_s"):
         config_from_mapping({"sweep": {"push_start_s": -1.0}})
+
+
+def test_the_example_sweep_files_load() -> None:
+    files = sorted((Path(__file__).parents[1] / "examples").glob("sweep*.toml"))
+    assert len(files) >= 5
+    for f in files:
+        cfg = load_sweep_config(f)
+        assert cfg.n_cases == len(build_cases(cfg)) > 0
+    free = load_sweep_config(Path(__file__).parents[1] / "examples" / "sweep_strategies_free.toml")
+    assert free.mount == ("free",) and free.push_start_s == 2.5
