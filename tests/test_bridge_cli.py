@@ -50,13 +50,15 @@ def _csv(path: Path) -> pd.DataFrame:
     return pd.read_csv(path, dtype=str, keep_default_na=False)
 
 
-def test_lockstep_processes_give_the_walk_and_the_report(tmp_path: Path) -> None:
+@pytest.mark.parametrize("mount", ["boom", "free"])
+def test_lockstep_processes_give_the_walk_and_the_report(tmp_path: Path, mount: str) -> None:
     duration = "0.5"
-    assert main(["walk", "--duration", duration, "--out", str(tmp_path / "walk")]) == 0
+    m = ["--mount", mount]
+    assert main(["walk", *m, "--duration", duration, "--out", str(tmp_path / "walk")]) == 0
     dest = ["--out", str(tmp_path / "robot"), "--json"]
-    with control("--duration", duration, "--log", str(tmp_path / "ctl"), "--json") as (proc, addr):
+    with control(*m, "--duration", duration, "--log", str(tmp_path / "ctl"), "--json") as (proc, addr):
         r = subprocess.run(
-            [*CLI, "sim-robot", "--connect", addr, "--lockstep", "--duration", duration, *dest],
+            [*CLI, "sim-robot", "--connect", addr, *m, "--lockstep", "--duration", duration, *dest],
             capture_output=True,
             text=True,
             timeout=300,
@@ -79,6 +81,11 @@ def test_lockstep_processes_give_the_walk_and_the_report(tmp_path: Path) -> None
     assert list(rob.columns[: len(w.columns)]) == list(w.columns)
     assert rob[list(TRUTH_COLUMNS)].equals(w[list(TRUTH_COLUMNS)])  # the plant moved as in `walk`
     assert ctl[list(REFERENCE_COLUMNS)].equals(w[list(REFERENCE_COLUMNS)])  # the controller planned so
+    valves = [
+        f"valve_{n}" for n in ("Q1", "Q2", "L1", "L2", *(("ankle1", "ankle2") if mount == "free" else ()))
+    ]
+    assert [c for c in rob.columns if c.startswith("valve_")] == valves
+    assert rob[valves].equals(ctl[valves])  # the robot applied every command sent, the ankles' too
     assert {p.name for p in (tmp_path / "robot").iterdir()} >= {"log.csv", "summary.json"}
     assert len(summary["figures"]) == 3
 

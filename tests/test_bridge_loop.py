@@ -8,6 +8,7 @@ import math
 import threading
 import time
 from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ from aquawalk.bridge import Codec, CommandStatus, Faults, FaultyEndpoint, Kind, 
 from aquawalk.bridge.link import ControllerLink
 from aquawalk.bridge.transport import UdpEndpoint
 from aquawalk.control.controller import ControllerConfig
+from aquawalk.errors import ParameterError
 from aquawalk.experiments.runner import TRUTH_COLUMNS
 from aquawalk.experiments.walk import run_walk, walking_gait
 from aquawalk.hil.control_node import ControllerNode
@@ -52,13 +54,19 @@ def _truth(log: object) -> np.ndarray:
     return np.asarray(data[:, : len(TRUTH_COLUMNS)])
 
 
+FAULTY = Faults(drop=0.2, duplicate=0.1, reorder=0.1, corrupt=0.1, reorder_hold_ms=4.0, seed=5)
+
+
 @pytest.mark.parametrize(
-    "faults",
-    [None, Faults(drop=0.2, duplicate=0.1, reorder=0.1, corrupt=0.1, reorder_hold_ms=4.0, seed=5)],
-    ids=["clean", "faulty-link"],
+    ("mount", "thrust", "faults"),
+    [("boom", False, None), ("boom", False, FAULTY), ("free", False, None), ("free", True, FAULTY)],
+    ids=["boom-clean", "boom-faulty-link", "free-clean", "free-thrust-faulty-link"],
 )
-def test_lockstep_equals_the_in_process_walk(params: Params, faults: Faults | None) -> None:
+def test_lockstep_equals_the_in_process_walk(
+    params: Params, mount: str, thrust: bool, faults: Faults | None
+) -> None:
     duration = 0.6
+    params = params.with_overrides(robot={"mount": mount}, thrust={"enabled": thrust})
     expected = run_walk(params, duration_s=duration).run
     fast = params.with_overrides(bridge={"retransmit_s": 0.005})  # resend quickly: a short test
     with controller(params, duration) as (node, addr):
@@ -78,6 +86,15 @@ def test_lockstep_equals_the_in_process_walk(params: Params, faults: Faults | No
     assert log is not None
     ref = log.data[: want.shape[0], n : n + expected.log.data.shape[1] - n]
     assert ref.tobytes() == expected.log.data[:, n:].tobytes()
+    assert run.energy is not None and expected.energy is not None
+    assert run.energy.tobytes() == expected.energy.tobytes()  # thrust and power too
+    # the robot applied every command the controller sent: the valves (the ankles' on the free
+    # mount) and, with thrust, the thrust commands
+    cols = [c for c in remote.columns if c.startswith(("valve_", "thrust_"))]
+    assert len(cols) == (6 if mount == "free" else 4) + (2 if thrust else 0)
+    sent = log.data[: want.shape[0], [log.columns.index(c) for c in cols]]
+    applied = remote.applied[: want.shape[0], [remote.columns.index(c) for c in cols]]
+    assert sent.tobytes() == applied.tobytes()
     stats = remote.stats()
     assert stats["commands_missing"] == 0  # every period was answered (after resends)
     if not faults:  # nothing was malformed (resends, if the machine is slow, are duplicates)
@@ -230,3 +247,25 @@ def test_realtime_walk_through_a_lossy_link(
     assert st["commands_missing"] + st["commands_late"] > 0  # the faults were felt
     assert node.report.ticks > 0.5 * remote.ticks
     assert math.isfinite(run.log.data[-1, 1])
+
+
+@pytest.mark.parametrize(
+    ("controller_side", "robot_side", "field"),
+    [
+        ({"robot": {"mount": "boom"}}, {"robot": {"mount": "free"}}, "robot.mount"),
+        ({"robot": {"mount": "free"}}, {"robot": {"mount": "boom"}}, "robot.mount"),
+        ({"thrust": {"enabled": True}}, {}, "thrust.enabled"),
+    ],
+    ids=["boom-controller-free-robot", "free-controller-boom-robot", "thrust-controller-robot-without"],
+)
+def test_a_command_for_another_robot_stops_the_run_naming_the_parameter(
+    params: Params, controller_side: dict[str, Any], robot_side: dict[str, Any], field: str
+) -> None:
+    with controller(params.with_overrides(**controller_side), 0.5) as (_node, addr):
+        link = RobotLink(addr)
+        try:
+            with pytest.raises(ParameterError) as info:
+                run_sim_robot(params.with_overrides(**robot_side), link, 0.5, mode="lockstep")
+        finally:
+            link.close()
+    assert info.value.name == field

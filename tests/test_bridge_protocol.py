@@ -19,11 +19,15 @@ from aquawalk.bridge.protocol import (
     PROTOCOL_VERSION,
     READINGS_MESSAGE,
     Codec,
+    CommandStatus,
     Kind,
     Rejected,
     layout_digest,
 )
-from aquawalk.interface import READINGS_LAYOUT, Readings
+from aquawalk.errors import ParameterError
+from aquawalk.interface import COMMAND_LAYOUT, READINGS_LAYOUT, THRUST_LIMIT_N, THRUST_SLOTS, Readings
+from aquawalk.params import Params
+from aquawalk.params.thrust import MAX_THRUSTERS
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "protocol.md"
 
@@ -70,7 +74,40 @@ def test_command_round_trip_and_sizes() -> None:
     msg = codec.decode(codec.encode_command(u, 3, ack=9, status=2))
     assert (msg.kind, msg.sequence, msg.ack, msg.status) == (Kind.COMMAND, 3, 9, 2)
     assert codec.command_values(msg).tobytes() == u.tobytes()
-    assert COMMAND_MESSAGE.size == 32 + 32 + 4 == 68
+    assert codec.thrust_values(msg) is None  # no THRUST bit: no thrusters commanded
+    # the valves, the ankles' 2 and THRUST_SLOTS thrust commands
+    assert COMMAND_MESSAGE.size == 32 + 8 * (4 + 2 + THRUST_SLOTS) + 4 == 212
+
+
+def test_ankle_and_thrust_commands_round_trip_with_their_status_bits() -> None:
+    codec = Codec()
+    u = np.array([0.5, -1.0, 1.0, 1e-300, -0.25, 0.75])
+    thrust = np.array([12.5, -29.0, 1e-9])
+    msg = codec.decode(codec.encode_command(u, 4, ack=4, thrust=thrust, status=CommandStatus.REPEAT))
+    assert msg.status == CommandStatus.REPEAT | CommandStatus.ANKLES | CommandStatus.THRUST
+    assert codec.command_values(msg).tobytes() == u.tobytes()
+    t = codec.thrust_values(msg)
+    assert t is not None and t.shape == (THRUST_SLOTS,)
+    assert t[:3].tobytes() == thrust.tobytes() and not t[3:].any()
+    # four valves only: no ANKLES bit, and the ankle slots carry zeros
+    msg4 = codec.decode(codec.encode_command(u[:4], 5, ack=5))
+    assert msg4.status == 0 and codec.command_values(msg4).shape == (4,)
+    for bad in (u[:5], np.zeros(7)):
+        with pytest.raises(ValueError):
+            codec.encode_command(bad, 6, ack=6)
+    with pytest.raises(ValueError):
+        codec.encode_command(u, 6, ack=6, thrust=np.zeros(THRUST_SLOTS + 1))
+
+
+def test_thrust_slots_and_range_hold_every_thruster_the_parameters_allow() -> None:
+    assert THRUST_SLOTS == MAX_THRUSTERS
+    field = COMMAND_LAYOUT["thrust_command"]
+    assert set(field.low) == {-THRUST_LIMIT_N} and set(field.high) == {THRUST_LIMIT_N}
+    # the thrusters' limits (which clamp the controller's commands) stop at THRUST_LIMIT_N
+    for key in ("max_forward_n", "max_reverse_n"):
+        Params().with_overrides(robot={"thrusters": {key: (THRUST_LIMIT_N, THRUST_LIMIT_N)}})
+        with pytest.raises(ParameterError):
+            Params().with_overrides(robot={"thrusters": {key: (1.001 * THRUST_LIMIT_N,) * 2}})
 
 
 def test_every_float_sits_on_an_8_byte_boundary() -> None:

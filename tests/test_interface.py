@@ -143,8 +143,11 @@ def test_layout_table_describes_readings() -> None:
     assert READINGS_LAYOUT["joint_position"].units == ("rad", "rad", "m", "m")
     assert READINGS_LAYOUT["joint_position"].high[0] == pytest.approx(math.pi)
     assert set(LAYOUTS) == {"readings", "command"}
-    (valve,) = COMMAND_LAYOUT.fields
+    valve, ankle, thrust = COMMAND_LAYOUT.fields
     assert valve.shape == (4,) and valve.low == (-1.0,) * 4 and valve.high == (1.0,) * 4
+    # the free mount's ankles: the same valve law, after the four valves
+    assert ankle.shape == (2,) and ankle.low == (-1.0,) * 2 and ankle.high == (1.0,) * 2
+    assert thrust.units == ("N",) * thrust.size
 
 
 def test_readings_keyword_positional_copy_and_repr() -> None:

@@ -102,6 +102,10 @@ _FLAG_DOCS: dict[str, dict[str, str]] = {
         "CONTROLLER_SAFE": "the controller's watchdog tripped: this command is the safe state",
         "FAULT": "the controller could not compute a command: the safe state; the run should stop",
         "REPEAT": "the answer to readings already answered (the same command again)",
+        "ANKLES": "`ankle_command` holds the ankles' commands (the free mount); without it the "
+        "controller commands no ankles (0 there) and a robot with ankles stops with an error",
+        "THRUST": "`thrust_command` holds the thrusters' commands (`[thrust] enabled`); without it "
+        "the controller commands no thrust (0 there) and a robot with thrusters stops with an error",
     },
 }
 

@@ -13,7 +13,8 @@ can use them directly::
     link = RobotLink(("127.0.0.1", 9870))
     link.send_readings(readings, status=ReadingsStatus.START)
     for msg in link.receive(time.monotonic() + 0.004):
-        valves = link.codec.command_values(msg)
+        valves = link.codec.command_values(msg)     # 4 valves (6 with the ankles)
+        thrust = link.codec.thrust_values(msg)      # None without thrusters
 """
 
 from __future__ import annotations
@@ -110,11 +111,19 @@ class ControllerLink(Link):
         return got
 
     def send_command(
-        self, command: Iterable[float], ack: int, status: int = 0, to: Address | None = None
+        self,
+        command: Iterable[float],
+        ack: int,
+        status: int = 0,
+        to: Address | None = None,
+        *,
+        thrust: Iterable[float] | None = None,
     ) -> None:
-        """Send a command answering readings ``ack`` to ``to`` (default: the last robot heard)."""
+        """Send a command answering readings ``ack`` to ``to`` (default: the last robot heard):
+        ``command`` the 4 valves (6 with the free mount's ankles), ``thrust`` the thrust commands
+        (N per thruster; None: no thrusters)."""
         data = self.codec.encode_command(
-            command, self._cmd_seq, ack, status=int(status), timestamp_ns=time.monotonic_ns()
+            command, self._cmd_seq, ack, thrust=thrust, status=int(status), timestamp_ns=time.monotonic_ns()
         )
         self._cmd_seq += 1
         self.sent += 1

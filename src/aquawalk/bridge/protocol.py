@@ -37,15 +37,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..interface import COMMAND_LAYOUT, READINGS_LAYOUT, Layout, Readings
+from ..interface import COMMAND_LAYOUT, READINGS_LAYOUT, THRUST_SLOTS, Layout, Readings
 
 FloatArray = NDArray[np.float64]
 
 MAGIC = b"AQWK"
 #: the version of the layouts; bump it whenever a layout table changes (a test checks
 #: :data:`LAYOUT_DIGESTS`): 1, the prototype's sensors; 2, with the upstream flow sensor;
-#: 3, with the free mount's trunk pitch IMU, ankle encoders and heel/toe load cells
-PROTOCOL_VERSION = 3
+#: 3, with the free mount's trunk pitch IMU, ankle encoders and heel/toe load cells; 4, the
+#: command with the free mount's ankle commands and the thrust commands
+PROTOCOL_VERSION = 4
 
 HEADER = struct.Struct("<4sHHIIIIQ")
 TRAILER = struct.Struct("<I")
@@ -67,7 +68,12 @@ def layout_digest() -> str:
 
 
 #: :func:`layout_digest` of each protocol version's layouts
-LAYOUT_DIGESTS: dict[int, str] = {1: "f1d3adb6d38a7407", 2: "4c6a8bb6f1cb160b", 3: "7b675a69b609f946"}
+LAYOUT_DIGESTS: dict[int, str] = {
+    1: "f1d3adb6d38a7407",
+    2: "4c6a8bb6f1cb160b",
+    3: "7b675a69b609f946",
+    4: "33fde4154c0fa06b",
+}
 
 
 class Kind(enum.IntEnum):
@@ -98,6 +104,10 @@ class CommandStatus(enum.IntFlag):
     FAULT = 0x2
     #: the answer to readings already answered (the same command again)
     REPEAT = 0x4
+    #: ``ankle_command`` holds the ankles' commands (a controller of a free-mount robot)
+    ANKLES = 0x8
+    #: ``thrust_command`` holds thrust commands (a controller with ``[thrust] enabled``)
+    THRUST = 0x10
 
 
 #: every reason a datagram is rejected, in the order they are checked; then the sequence
@@ -256,15 +266,35 @@ class Codec:
         return self.encode(Kind.READINGS, sequence, r.as_dict(), status=status, timestamp_ns=timestamp_ns)
 
     def encode_command(
-        self, command: Iterable[float], sequence: int, ack: int, *, status: int = 0, timestamp_ns: int = 0
+        self,
+        command: Iterable[float],
+        sequence: int,
+        ack: int,
+        *,
+        thrust: Iterable[float] | None = None,
+        status: int = 0,
+        timestamp_ns: int = 0,
     ) -> bytes:
+        """A command message: ``command`` is the 4 valve commands, or 6 with the ankles' (then
+        the status has ANKLES); ``thrust`` the thrust commands, N, one per thruster (then the
+        status has THRUST; the other slots are 0)."""
+        u = np.asarray(list(command), dtype=float)
+        if u.shape not in ((4,), (6,)):
+            raise ValueError(f"a command has 4 valve commands, or 6 with the ankles (got {u.shape})")
+        ankles = np.zeros(2)
+        if u.size == 6:
+            ankles = u[4:6]
+            status |= CommandStatus.ANKLES
+        slots = np.zeros(THRUST_SLOTS)
+        if thrust is not None:
+            t = np.asarray(list(thrust), dtype=float)
+            if not 1 <= t.size <= THRUST_SLOTS:
+                raise ValueError(f"1 to {THRUST_SLOTS} thrust commands (got {t.size})")
+            slots[: t.size] = t
+            status |= CommandStatus.THRUST
+        values = {"valve_command": u[:4], "ankle_command": ankles, "thrust_command": slots}
         return self.encode(
-            Kind.COMMAND,
-            sequence,
-            {"valve_command": np.asarray(list(command), dtype=float)},
-            ack=ack,
-            status=status,
-            timestamp_ns=timestamp_ns,
+            Kind.COMMAND, sequence, values, ack=ack, status=int(status), timestamp_ns=timestamp_ns
         )
 
     # ------------------------------------------------------------------ decoding
@@ -321,12 +351,27 @@ class Codec:
                 target.reshape(-1)[:] = block[sl]
         return into
 
-    def command_values(self, msg: Message) -> FloatArray:
-        """The valve commands of a command message, shape (4,)."""
+    def _command_field(self, msg: Message, name: str) -> FloatArray:
         for f, _is_float, sl in self._slices[Kind.COMMAND]:
-            if f.name == "valve_command":
-                return msg.floats[sl].copy()
-        raise KeyError("valve_command")
+            if f.name == name:
+                out: FloatArray = msg.floats[sl].copy()
+                return out
+        raise KeyError(name)
+
+    def command_values(self, msg: Message) -> FloatArray:
+        """The actuator commands of a command message: the valves ``Q1, Q2, L1, L2``, shape (4,),
+        followed by the ankles' (shape (6,)) when its status has ANKLES."""
+        valves = self._command_field(msg, "valve_command")
+        if msg.status & CommandStatus.ANKLES:
+            return np.concatenate([valves, self._command_field(msg, "ankle_command")])
+        return valves
+
+    def thrust_values(self, msg: Message) -> FloatArray | None:
+        """The thrust commands of a command message (N, all :data:`THRUST_SLOTS` slots, in the
+        order of ``[robot.thrusters]``), or None when its status has no THRUST."""
+        if not msg.status & CommandStatus.THRUST:
+            return None
+        return self._command_field(msg, "thrust_command")
 
 
 __all__ = [

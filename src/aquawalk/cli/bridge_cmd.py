@@ -15,14 +15,24 @@ from typing import Any
 from ..errors import ParameterError
 from .common import (
     add_figure_format_argument,
+    add_mount_argument,
     add_params_argument,
     dumps,
     ensure_out_dir,
-    params_from_args,
     seed_argument,
     write_json,
 )
-from .experiments import LOG_FORMATS, MAX_DURATION_S, PLANNER_METHODS, PLANNER_MODELS, STRATEGIES
+from .experiments import (
+    LOG_FORMATS,
+    MAX_DURATION_S,
+    add_method_argument,
+    add_reaction_arguments,
+    add_speed_thrust_arguments,
+    add_walk_arguments,
+    controller_config,
+    walk_params,
+    walk_steps,
+)
 
 #: the walk's summary keys that need the controller's references, which the robot does not see
 REMOTE_UNKNOWN_KEYS = (
@@ -85,34 +95,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     c.add_argument("--log", metavar="DIR", help="write DIR/log.csv (received and sent) and DIR/summary.json")
     c.add_argument("--json", action="store_true", help="print the report as one JSON object on stdout")
     c.add_argument("--max-ticks", type=_positive_int, help="stop after N commands (default: until a signal)")
-    c.add_argument(
-        "--duration",
-        type=float,
-        default=54.0,
-        help="length of the walk the gait is planned for, s (default: %(default)s)",
-    )
-    c.add_argument("--steps", type=_positive_int, help="number of swings (default: as many as fit)")
-    c.add_argument(
-        "--method", choices=PLANNER_METHODS, default="mpc", help="pattern generator (default: %(default)s)"
-    )
-    c.add_argument(
-        "--planner-model",
-        choices=PLANNER_MODELS,
-        default="full",
-        help="the planner's model (default: %(default)s)",
-    )
-    c.add_argument("--no-reaction", action="store_true", help="switch the reaction step (Eq 13-14) off")
-    c.add_argument(
-        "--strategy",
-        choices=STRATEGIES,
-        default="paper",
-        help="how a push is answered (default: %(default)s)",
-    )
-    c.add_argument(
-        "--fluid-feedforward",
-        action="store_true",
-        help="beyond the paper: feed the sensed flow's Uzmp shift forward into the planner's reference",
-    )
+    add_mount_argument(c)
+    add_walk_arguments(c, "length of the walk the gait is planned for, s (default: %(default)g)")
+    add_method_argument(c)
+    add_reaction_arguments(c)
     c.set_defaults(func=run_control_cmd)
 
     r = sub.add_parser("sim-robot", help="run the twin as a stand-in robot for `aquawalk control` over UDP")
@@ -133,7 +119,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="wait for each command before stepping (deterministic: the in-process walk; default: realtime)",
     )
     add_params_argument(r)
-    r.add_argument("--duration", type=float, default=54.0, help="simulated time, s (default: 54)")
+    add_mount_argument(r)
+    r.add_argument("--duration", type=float, default=54.0, help="simulated time, s (default: %(default)g)")
+    add_speed_thrust_arguments(r)
     r.add_argument("--out", required=True, metavar="DIR", help="output folder (log, figures, summary.json)")
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     r.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default: 0)")
@@ -218,22 +206,15 @@ def _say(command: str) -> Any:
 def run_control_cmd(args: argparse.Namespace) -> int:
     from ..bridge.link import ControllerLink
     from ..bridge.transport import parse_address
-    from ..control.controller import ControllerConfig
     from ..experiments.walk import walking_gait
     from ..hil.control_node import ControllerNode
 
-    params = params_from_args(args)
+    params = walk_params(args)
     address = parse_address(args.listen, "--listen")
     duration = _duration("--duration", args.duration)
     log_dir = ensure_out_dir(args.log) if args.log else None
-    gait = walking_gait(params, duration, args.steps)
-    config = ControllerConfig(
-        method=args.method,
-        planner_model=args.planner_model,
-        reaction=not args.no_reaction,
-        fluid_feedforward=args.fluid_feedforward,
-        strategy=args.strategy,
-    )
+    gait = walking_gait(params, duration, walk_steps(args))
+    config = controller_config(args)
     link = ControllerLink(address)
     say = _say("control")
     try:
@@ -269,12 +250,12 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
     from ..experiments.plots import walk_figures
     from ..experiments.runner import RunLog
     from ..experiments.walk import WalkResult, walking_gait
-    from ..hil.sim_robot import ROBOT_COLUMNS, run_sim_robot
+    from ..hil.sim_robot import run_sim_robot
     from ..provenance import provenance
     from .experiments import _write_outputs, write_log
     from .outputs import interrupted_before_run
 
-    params = params_from_args(args)
+    params = walk_params(args)
     peer = parse_address(args.connect, "--connect")
     duration = _duration("--duration", args.duration)
     faults = Faults(
@@ -298,10 +279,10 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
     finally:
         link.close()
     n = run.log.data.shape[0]
-    extra = np.full((n, len(ROBOT_COLUMNS)), np.nan)
+    extra = np.full((n, len(remote.columns)), np.nan)
     m = min(n, remote.ticks)
     extra[:m] = remote.applied[:m]
-    log = RunLog(run.log.columns + ROBOT_COLUMNS, np.hstack([run.log.data, extra]))
+    log = RunLog(run.log.columns + remote.columns, np.hstack([run.log.data, extra]))
     summary: dict[str, Any] = WalkResult(
         run=run, gait=walking_gait(params, duration), config=ControllerConfig()
     ).to_json_dict()

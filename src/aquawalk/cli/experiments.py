@@ -53,9 +53,7 @@ def _common(p: argparse.ArgumentParser) -> None:
         help="also write video.mp4 rendered offscreen (needs EGL or OSMesa; default: no video)",
     )
     p.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default: 0)")
-    p.add_argument(
-        "--method", choices=PLANNER_METHODS, default="mpc", help="pattern generator (default: %(default)s)"
-    )
+    add_method_argument(p)
     p.add_argument(
         "--log-format",
         choices=LOG_FORMATS,
@@ -65,45 +63,101 @@ def _common(p: argparse.ArgumentParser) -> None:
     add_figure_format_argument(p)
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    w = sub.add_parser("walk", help="experiment 1: walk the twin (default 54 s at about 0.02 m/s)")
-    _common(w)
-    w.add_argument("--duration", type=float, default=54.0, help="simulated time, s (default: %(default)g)")
-    w.add_argument("--steps", type=int, help="number of swings (default: as many as fit in --duration)")
-    w.add_argument(
+# ---- the options of walk and recover, shared with `aquawalk control` and `aquawalk sim-robot`
+def add_method_argument(p: argparse.ArgumentParser) -> None:
+    """``--method``: the pattern generator."""
+    p.add_argument(
+        "--method", choices=PLANNER_METHODS, default="mpc", help="pattern generator (default: %(default)s)"
+    )
+
+
+def add_speed_thrust_arguments(p: argparse.ArgumentParser) -> None:
+    """``--speed V`` and ``--thrust on|off`` of ``walk`` (read by :func:`walk_params`)."""
+    p.add_argument(
         "--speed",
         type=float,
         metavar="V",
         help="a gait of mean speed V (m/s) while stepping (default: [gait])",
     )
-    w.add_argument(
+    p.add_argument(
         "--thrust", choices=("on", "off"), help="use the thrusters of [robot.thrusters] (default: [thrust])"
     )
-    w.set_defaults(func=run_walk_cmd)
-    r = sub.add_parser("recover", help="experiment 2: balance recovery from pushes of water")
-    _common(r)
-    r.add_argument(
+
+
+def add_walk_arguments(
+    p: argparse.ArgumentParser, duration_help: str = "simulated time, s (default: %(default)g)"
+) -> None:
+    """The walk's ``--duration``, ``--steps``, ``--speed`` and ``--thrust``."""
+    p.add_argument("--duration", type=float, default=54.0, help=duration_help)
+    p.add_argument("--steps", type=int, help="number of swings (default: as many as fit in --duration)")
+    add_speed_thrust_arguments(p)
+
+
+def add_reaction_arguments(p: argparse.ArgumentParser) -> None:
+    """The recovery's ``--no-reaction``, ``--planner-model``, ``--fluid-feedforward``, ``--strategy``
+    (read by :func:`controller_config`)."""
+    p.add_argument(
         "--no-reaction", action="store_true", help="switch the reaction step (Eq 13-14) off (default: on)"
     )
-    r.add_argument(
+    p.add_argument(
         "--planner-model",
         choices=PLANNER_MODELS,
         default="full",
         help="the model the planner believes (default: %(default)s)",
     )
-    r.add_argument("--duration", type=float, default=12.0, help="simulated time, s (default: %(default)g)")
-    r.add_argument(
+    p.add_argument(
         "--fluid-feedforward",
         action="store_true",
         help="beyond the paper: feed the sensed flow's Uzmp shift forward into the planner's reference "
         "(default: off)",
     )
-    r.add_argument(
+    p.add_argument(
         "--strategy",
         choices=STRATEGIES,
         default="paper",
         help="how a push is answered: paper (Eq 13-14, default), flow-mpc, footstep-mpc, upstream, oracle",
     )
+
+
+def walk_params(args: argparse.Namespace) -> Params:
+    """The parameters of ``--params``, ``--mount``, and (where the command has them) ``--speed``
+    and ``--thrust``."""
+    from ..experiments.speed import walk_options
+
+    return walk_options(params_from_args(args), getattr(args, "speed", None), getattr(args, "thrust", None))
+
+
+def walk_steps(args: argparse.Namespace) -> int | None:
+    """``--steps``, checked (>= 1), or None."""
+    if args.steps is not None and args.steps < 1:
+        raise ParameterError("--steps", args.steps, "must be >= 1")
+    n: int | None = args.steps
+    return n
+
+
+def controller_config(args: argparse.Namespace) -> Any:
+    """The :class:`~aquawalk.control.controller.ControllerConfig` of the options above (those a
+    command lacks at their defaults)."""
+    from ..control.controller import ControllerConfig
+
+    return ControllerConfig(
+        method=args.method,
+        planner_model=getattr(args, "planner_model", "full"),
+        reaction=not getattr(args, "no_reaction", False),
+        fluid_feedforward=getattr(args, "fluid_feedforward", False),
+        strategy=getattr(args, "strategy", "paper"),
+    )
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    w = sub.add_parser("walk", help="experiment 1: walk the twin (default 54 s at about 0.02 m/s)")
+    _common(w)
+    add_walk_arguments(w)
+    w.set_defaults(func=run_walk_cmd)
+    r = sub.add_parser("recover", help="experiment 2: balance recovery from pushes of water")
+    _common(r)
+    add_reaction_arguments(r)
+    r.add_argument("--duration", type=float, default=12.0, help="simulated time, s (default: %(default)g)")
     r.set_defaults(func=run_recover_cmd)
     a = sub.add_parser("ablation", help="walk and recover with each planner model; reaction on and off")
     add_params_argument(a)
@@ -264,20 +318,18 @@ def recover_lines(summary: dict[str, Any]) -> list[str]:
 def run_walk_cmd(args: argparse.Namespace) -> int:
     from ..control.controller import ControllerConfig
     from ..experiments.plots import walk_figures
-    from ..experiments.speed import walk_options
     from ..experiments.walk import run_walk
     from ..provenance import provenance
 
-    params = walk_options(params_from_args(args), args.speed, args.thrust)
+    params = walk_params(args)
     duration = _positive("--duration", args.duration)
-    if args.steps is not None and args.steps < 1:
-        raise ParameterError("--steps", args.steps, "must be >= 1")
+    steps = walk_steps(args)
     out = ensure_out_dir(args.out)
     with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "walk") as progress:
         res = run_walk(
             params,
             duration_s=duration,
-            n_steps=args.steps,
+            n_steps=steps,
             config=ControllerConfig(method=args.method),
             seed=args.seed,
             progress=progress,
@@ -300,7 +352,6 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
 
 
 def run_recover_cmd(args: argparse.Namespace) -> int:
-    from ..control.controller import ControllerConfig
     from ..experiments.plots import recover_figures
     from ..experiments.recover import run_recover, with_default_pushes
     from ..provenance import provenance
@@ -308,13 +359,7 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     duration = _positive("--duration", args.duration)
     out = ensure_out_dir(args.out)
-    cfg = ControllerConfig(
-        method=args.method,
-        planner_model=args.planner_model,
-        reaction=not args.no_reaction,
-        fluid_feedforward=args.fluid_feedforward,
-        strategy=args.strategy,
-    )
+    cfg = controller_config(args)
     with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "recover") as progress:
         res = run_recover(params, duration_s=duration, config=cfg, seed=args.seed, progress=progress)
     log = res.run.log

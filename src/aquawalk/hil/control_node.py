@@ -28,13 +28,14 @@ from ..bridge.protocol import CommandStatus, ReadingsStatus
 from ..control.controller import ControllerConfig, WalkingController
 from ..errors import WorkspaceError
 from ..experiments.runner import LOG_COLUMNS, TRUTH_COLUMNS, RunLog
-from ..interface import ACTUATOR_NAMES, SAFE_COMMAND, Readings
+from ..interface import ACTUATOR_NAMES, ANKLE_NAMES, Readings, safe_command
 from ..params import Params
 from ..planning.gait import Gait
 
 FloatArray = NDArray[np.float64]
 
-#: columns the controller's log adds after those of ``walk``'s log
+#: columns the controller's log adds after those of ``walk``'s log (the boom mount, no thrust;
+#: :func:`node_columns` gives them for any robot)
 NODE_COLUMNS: tuple[str, ...] = (
     *(f"valve_{n}" for n in ACTUATOR_NAMES),
     "command_status",
@@ -42,6 +43,20 @@ NODE_COLUMNS: tuple[str, ...] = (
     "compute_us",
 )
 CONTROL_LOG_COLUMNS: tuple[str, ...] = LOG_COLUMNS + NODE_COLUMNS
+
+
+def command_columns(params: Params) -> tuple[str, ...]:
+    """Log columns of a command sent or applied: ``valve_*`` of every actuator (the ankles' on the
+    free mount), then ``thrust_*`` (N) of every thruster with ``[thrust] enabled``."""
+    names = ACTUATOR_NAMES + (ANKLE_NAMES if params.robot.mount == "free" else ())
+    thrust = params.robot.thrusters.count if params.thrust.enabled else 0
+    return (*(f"valve_{n}" for n in names), *(f"thrust_{i + 1}" for i in range(thrust)))
+
+
+def node_columns(params: Params) -> tuple[str, ...]:
+    """The columns the controller's log adds after those of ``walk``'s log, for ``params``."""
+    return (*command_columns(params), "command_status", "readings_sequence", "compute_us")
+
 
 #: how often (s) an idle node looks at its stop flag
 IDLE_POLL_S = 0.05
@@ -90,12 +105,13 @@ class ControlReport:
 
 
 class _GrowingLog:
-    """Rows of :data:`CONTROL_LOG_COLUMNS`, preallocated and grown in chunks."""
+    """Rows of ``columns``, preallocated and grown in chunks."""
 
-    def __init__(self, capacity: int = 16_384) -> None:
-        self.data = np.full((capacity, len(CONTROL_LOG_COLUMNS)), np.nan)
+    def __init__(self, columns: tuple[str, ...], capacity: int = 16_384) -> None:
+        self.columns = columns
+        self.data = np.full((capacity, len(columns)), np.nan)
         self.n = 0
-        self.col = {c: k for k, c in enumerate(CONTROL_LOG_COLUMNS)}
+        self.col = {c: k for k, c in enumerate(columns)}
 
     def next_row(self) -> FloatArray:
         if self.n >= self.data.shape[0]:
@@ -107,7 +123,7 @@ class _GrowingLog:
         return row
 
     def run_log(self) -> RunLog:
-        return RunLog(CONTROL_LOG_COLUMNS, self.data[: self.n].copy())
+        return RunLog(self.columns, self.data[: self.n].copy())
 
 
 class ControllerNode:
@@ -137,7 +153,10 @@ class ControllerNode:
         self.period = params.control.period_s
         self.watchdog_s = params.bridge.watchdog_s
         self.report = ControlReport(period_s=self.period)
-        self.log = _GrowingLog() if log else None
+        #: actuators commanded (4 valves; 6 with the free mount's ankles) and thrusters (0: none)
+        self.n_actuators = 6 if params.robot.mount == "free" else 4
+        self.n_thrusters = params.robot.thrusters.count if params.thrust.enabled else 0
+        self.log = _GrowingLog(LOG_COLUMNS + node_columns(params)) if log else None
         self._spare: WalkingController | None = self._make()
         self.ctrl: WalkingController | None = None
         self.readings = Readings.empty()
@@ -157,8 +176,11 @@ class ControllerNode:
         last_valid = time.monotonic()
         next_safe = 0.0
         last_ack = 0
-        cached: tuple[int, FloatArray, int] | None = None  # (readings sequence, command, status)
-        safe = np.array(SAFE_COMMAND)
+        # (readings sequence, command, thrust command, status)
+        cached: tuple[int, FloatArray, FloatArray | None, int] | None = None
+        safe = safe_command(self.n_actuators)
+        #: the thrusters' safe state: off (None without thrusters)
+        safe_thrust = np.zeros(self.n_thrusters) if self.n_thrusters else None
         try:
             while not stop() and not (self.max_ticks is not None and rep.ticks >= self.max_ticks):
                 now = time.monotonic()
@@ -176,7 +198,8 @@ class ControllerNode:
                             and cached[0] == msg.sequence
                             and not (msg.status & ReadingsStatus.END)
                         ):
-                            link.send_command(cached[1], msg.sequence, cached[2] | CommandStatus.REPEAT, addr)
+                            again = cached[3] | int(CommandStatus.REPEAT)
+                            link.send_command(cached[1], msg.sequence, again, addr, thrust=cached[2])
                             rep.repeats += 1
                         continue
                     if msg.status & ReadingsStatus.END:
@@ -206,12 +229,16 @@ class ControllerNode:
                     status = 0
                     try:
                         u = self.ctrl.step(r)
+                        thrust = self.ctrl.thrust_command if safe_thrust is not None else None
                     except WorkspaceError as err:
-                        u, status = safe, int(CommandStatus.FAULT)
+                        u, thrust, status = safe, safe_thrust, int(CommandStatus.FAULT)
                         rep.faults += 1
                         self.notify(f"fault at t = {r.t:.3f} s: {err}; commanding the safe state")
                     c1 = time.perf_counter_ns()
-                    link.send_command(u, msg.sequence, status, addr)
+                    # within the protocol's range (the plant clips to it as well): the free mount's
+                    # ankle limit may ask a little beyond a spool's end
+                    u = np.clip(u, -1.0, 1.0)
+                    link.send_command(u, msg.sequence, status, addr, thrust=thrust)
                     t_sent = time.perf_counter_ns()
                     us = (c1 - c0) / 1000.0
                     rep.compute_us.append(us)
@@ -219,9 +246,10 @@ class ControllerNode:
                     rep.ticks += 1
                     if us * 1e-6 > self.period:
                         rep.late_ticks += 1
-                    cached = (msg.sequence, np.array(u, dtype=float), status)
+                    kept = None if thrust is None else thrust.copy()
+                    cached = (msg.sequence, np.array(u, dtype=float), kept, status)
                     if self.log is not None:
-                        self._log_row(r, u, status, msg.sequence, us)
+                        self._log_row(r, u, thrust, status, msg.sequence, us)
                     if self.max_ticks is not None and rep.ticks >= self.max_ticks:
                         break
                 now = time.monotonic()
@@ -234,7 +262,7 @@ class ControllerNode:
                     )
                     next_safe = now
                 if tripped and now >= next_safe:
-                    link.send_command(safe, last_ack, int(CommandStatus.CONTROLLER_SAFE))
+                    link.send_command(safe, last_ack, int(CommandStatus.CONTROLLER_SAFE), thrust=safe_thrust)
                     rep.safe_commands += 1
                     next_safe = now + self.period
         finally:
@@ -242,7 +270,9 @@ class ControllerNode:
             rep.sequence_gaps = link.sequence_gaps
         return rep
 
-    def _log_row(self, r: Readings, u: FloatArray, status: int, seq: int, us: float) -> None:
+    def _log_row(
+        self, r: Readings, u: FloatArray, thrust: FloatArray | None, status: int, seq: int, us: float
+    ) -> None:
         assert self.log is not None and self.ctrl is not None
         row = self.log.next_row()
         c = self.log.col
@@ -250,7 +280,11 @@ class ControllerNode:
         jp, fv = r.joint_position, r.fluid_velocity
         for k, n in enumerate(ACTUATOR_NAMES):
             row[c[n]] = jp[k]
-            row[c[f"valve_{n}"]] = u[k]
+        k0 = c["valve_Q1"]
+        row[k0 : k0 + len(u)] = u
+        if thrust is not None:
+            k1 = c["thrust_1"]
+            row[k1 : k1 + len(thrust)] = thrust
         row[c["sensed_fluid_x"]], row[c["sensed_fluid_y"]], row[c["sensed_fluid_z"]] = fv[0], fv[1], fv[2]
         n_truth = len(TRUTH_COLUMNS)
         row[n_truth : len(LOG_COLUMNS)] = self.ctrl.reference
@@ -262,4 +296,11 @@ class ControllerNode:
         return None if self.log is None else self.log.run_log()
 
 
-__all__ = ["CONTROL_LOG_COLUMNS", "NODE_COLUMNS", "ControlReport", "ControllerNode"]
+__all__ = [
+    "CONTROL_LOG_COLUMNS",
+    "NODE_COLUMNS",
+    "ControlReport",
+    "ControllerNode",
+    "command_columns",
+    "node_columns",
+]

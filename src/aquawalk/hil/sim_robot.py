@@ -33,16 +33,26 @@ from numpy.typing import NDArray
 from ..bridge.link import RobotLink
 from ..bridge.protocol import CommandStatus, ReadingsStatus
 from ..control.controller import REFERENCE_COLUMNS
-from ..errors import AquawalkError, WorkspaceError
+from ..errors import AquawalkError, ParameterError, WorkspaceError
 from ..experiments.runner import LoopRun, run_loop
-from ..interface import ACTUATOR_NAMES, SAFE_COMMAND, Readings
+from ..interface import ACTUATOR_NAMES, Readings, safe_command
 from ..params import Params
+from .control_node import command_columns
 
 FloatArray = NDArray[np.float64]
 
 MODES = ("lockstep", "realtime")
-#: columns the robot's log adds after those of ``walk``'s log
+#: columns the robot's log adds after those of ``walk``'s log (the boom mount without thrust;
+#: :func:`robot_columns` gives them for any robot)
 ROBOT_COLUMNS: tuple[str, ...] = (*(f"valve_{n}" for n in ACTUATOR_NAMES), "robot_safe", "command_ack")
+
+
+def robot_columns(params: Params) -> tuple[str, ...]:
+    """The columns the robot's log adds after those of ``walk``'s log: the command applied
+    (``valve_*`` of every actuator, ``thrust_*`` of every thruster), ``robot_safe``, ``command_ack``."""
+    return (*command_columns(params), "robot_safe", "command_ack")
+
+
 #: how many times the END message is sent (a datagram may be lost)
 END_COPIES = 3
 
@@ -76,9 +86,14 @@ class RemoteController:
         self.reference = np.full(len(REFERENCE_COLUMNS), np.nan)
         #: so the run loop does not take those NaN references for a diverged controller
         self.references_known = False
-        #: thruster commands are not carried by the protocol (yet): the remote robot has none
-        self.thrust_command: FloatArray | None = None
-        self.applied = np.full((max(max_ticks, 1), len(ROBOT_COLUMNS)), np.nan)
+        #: the robot's actuators (4 valves; 6 with the free mount's ankles) and thrusters (0: none)
+        self.n_actuators = 6 if params.robot.mount == "free" else 4
+        self.n_thrusters = params.robot.thrusters.count if params.thrust.enabled else 0
+        self.mount = params.robot.mount
+        #: the thrust commands applied over the next period (None without thrusters)
+        self.thrust_command: FloatArray | None = np.zeros(self.n_thrusters) if self.n_thrusters else None
+        self.columns = robot_columns(params)
+        self.applied = np.full((max(max_ticks, 1), len(self.columns)), np.nan)
         self.ticks = 0
         self.commands_late = 0
         self.commands_on_time = 0
@@ -87,8 +102,10 @@ class RemoteController:
         self.safe_ticks = 0
         self.overruns = 0
         self.resends = 0
-        self._safe_cmd = np.array(SAFE_COMMAND)
+        self._safe_cmd = safe_command(self.n_actuators)
         self._held = self._safe_cmd.copy()
+        self._safe_thrust = np.zeros(self.n_thrusters)
+        self._held_thrust = self._safe_thrust.copy()
         self._held_ack = -1
         self._safe = False
         self._last_valid = time.monotonic()
@@ -106,6 +123,7 @@ class RemoteController:
         self.link.restart()
         self._first = True
         self._held = self._safe_cmd.copy()
+        self._held_thrust = self._safe_thrust.copy()
         self._held_ack = -1
         self._last_valid = time.monotonic()
 
@@ -133,16 +151,46 @@ class RemoteController:
             grown[:k] = self.applied[:k]
             self.applied = grown
         row = self.applied[k]
-        row[0:4] = u
+        na, nt = self.n_actuators, self.n_thrusters
+        row[0:na] = u
+        if self.thrust_command is not None:
+            row[na : na + nt] = self.thrust_command
         safe = self._safe and (self.mode == "realtime" or self._lost)
-        row[4] = 1.0 if safe else 0.0
-        row[5] = self._held_ack
+        row[na + nt] = 1.0 if safe else 0.0
+        row[na + nt + 1] = self._held_ack
         self.ticks += 1
         if safe:
             self.safe_ticks += 1
         return u
 
     # ------------------------------------------------------------------ waiting
+    def _check_matches(self, status: int) -> None:
+        """A command for another robot (ankles or thrusters the robot lacks, or not commanding
+        those it has) stops the run: the two ends were started with different parameters."""
+        ankles = bool(status & CommandStatus.ANKLES)
+        if ankles != (self.n_actuators == 6):
+            has = "has ankle commands" if ankles else "has no ankle commands"
+            raise ParameterError(
+                "robot.mount",
+                self.mount,
+                f"must be the controller's: its command {has} (start both with the same --mount)",
+            )
+        thrust = bool(status & CommandStatus.THRUST)
+        if thrust != (self.n_thrusters > 0):
+            has = "has thrust commands" if thrust else "has no thrust commands"
+            raise ParameterError(
+                "thrust.enabled",
+                self.n_thrusters > 0,
+                f"must be the controller's: its command {has} (start both with the same [thrust])",
+            )
+
+    def _values(self, msg: Any) -> None:
+        """Hold the commands of ``msg``."""
+        self._held = self.link.codec.command_values(msg)
+        t = self.link.codec.thrust_values(msg)
+        if t is not None:
+            self._held_thrust = t[: self.n_thrusters]
+
     def _take(self, got: list[Any], seq: int, late_from: int) -> bool:
         """Apply the newest valid commands of ``got``; True if one answers ``seq``."""
         answered = False
@@ -152,6 +200,7 @@ class RemoteController:
             if msg.ack > seq:  # answers readings not sent yet: not ours
                 self.link.rejected.add("stale")
                 continue
+            self._check_matches(msg.status)
             self._last_valid = time.monotonic()
             if self._safe:
                 self._safe = False
@@ -161,14 +210,14 @@ class RemoteController:
                 # one); in real time the valves go to the safe state it sends
                 self.controller_safe += 1
                 if self.mode == "realtime" and msg.ack >= self._held_ack:
-                    self._held = self.link.codec.command_values(msg)
+                    self._values(msg)
                 continue
             if msg.status & CommandStatus.FAULT:
                 self._fault = "the controller reported a fault (status FAULT) and commanded the safe state"
             if msg.ack > self._held_ack:
                 if msg.ack < late_from:
                     self.commands_late += 1
-                self._held = self.link.codec.command_values(msg)
+                self._values(msg)
                 self._held_ack = msg.ack
             if msg.ack == seq:
                 answered = True
@@ -192,7 +241,21 @@ class RemoteController:
             )
 
     def _command(self) -> FloatArray:
+        """The valve commands to apply (the thrust commands to :attr:`thrust_command`)."""
+        if self.thrust_command is not None:
+            self.thrust_command[:] = self._safe_thrust if self._safe else self._held_thrust
         return self._safe_cmd.copy() if self._safe else self._held.copy()
+
+    def _answered(self) -> FloatArray:
+        """Lockstep: the commands answering the readings."""
+        if self.thrust_command is not None:
+            self.thrust_command[:] = self._held_thrust
+        return self._held.copy()
+
+    def _safe_state(self) -> FloatArray:
+        if self.thrust_command is not None:
+            self.thrust_command[:] = self._safe_thrust
+        return self._safe_cmd.copy()
 
     def _wait_for(self, seq: int, r: Readings, status: ReadingsStatus) -> FloatArray:
         """Lockstep: wait for the answer to ``seq``, resending the readings every
@@ -216,7 +279,7 @@ class RemoteController:
             if self._take(got, seq, seq):
                 self.commands_on_time += 1
                 self._lost = False
-                return self._held.copy()
+                return self._answered()
             now = time.monotonic()
             if not self._first:
                 self._check_watchdog()
@@ -231,7 +294,7 @@ class RemoteController:
                         f"(bridge.connect_timeout_s = {self.connect_timeout_s:g}): controller lost, "
                         "the run goes on in the safe state"
                     )
-                return self._safe_cmd.copy()
+                return self._safe_state()
             if now >= resend_at:
                 self.link.send_readings(r, status, resend=True)
                 self.resends += 1
@@ -303,4 +366,4 @@ def run_sim_robot(
     return run, remote
 
 
-__all__ = ["MODES", "ROBOT_COLUMNS", "BridgeError", "RemoteController", "run_sim_robot"]
+__all__ = ["MODES", "ROBOT_COLUMNS", "BridgeError", "RemoteController", "robot_columns", "run_sim_robot"]
