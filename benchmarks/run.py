@@ -1,6 +1,7 @@
 """Run every benchmark of the project and write the numbers with the machine's description.
 
-Usage: ``python benchmarks/run.py --out benchmarks/results.json [--readme README.md]``.
+Usage: ``python benchmarks/run.py --out benchmarks/results.json [--readme README.md]``
+(``--only NAME --merge``: run one benchmark and keep the others' numbers in the file).
 
 Imports every ``benchmarks/bench_*.py``, calls its ``run() -> dict`` and records the numbers;
 a bench that raises is recorded with its error and the others go on. ``--readme`` rewrites the
@@ -136,9 +137,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=HERE / "results.json")
     parser.add_argument("--readme", type=Path, help="README whose benchmarks block is refreshed")
     parser.add_argument("--only", default="*", help="run only bench_<ONLY>.py (a glob)")
+    parser.add_argument(
+        "--merge",
+        action="store_true",
+        help="keep the other benchmarks of an existing --out file (the machine of those run now goes "
+        "to machine_by_benchmark)",
+    )
     args = parser.parse_args(argv)
     sys.path.insert(0, str(HERE))
-    doc = {"machine": machine(), "benchmarks": run_benches(f"bench_{args.only}.py")}
+    results = run_benches(f"bench_{args.only}.py")
+    doc: dict[str, Any] = {"machine": machine(), "benchmarks": results}
+    if args.merge and args.out.exists():
+        old = json.loads(args.out.read_text(encoding="utf-8"))
+        now = doc["machine"]
+        doc = {**old, "benchmarks": {**old.get("benchmarks", {}), **results}}
+        doc["machine_by_benchmark"] = {**old.get("machine_by_benchmark", {}), **dict.fromkeys(results, now)}
     for key, value in _flat("", doc["benchmarks"]):
         print(f"{key}: {value}")
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -97,6 +97,8 @@ def test_lockstep_equals_the_in_process_walk(
     assert sent.tobytes() == applied.tobytes()
     stats = remote.stats()
     assert stats["commands_missing"] == 0  # every period was answered (after resends)
+    assert len(remote.round_trip_s) == remote.ticks  # one round trip timed per period
+    assert 0 < stats["round_trip_us_p50"] <= stats["round_trip_us_p99"] <= stats["round_trip_us_max"]
     if not faults:  # nothing was malformed (resends, if the machine is slow, are duplicates)
         counts = {**node.report.rejected, **{k: 0 for k in ("duplicate", "stale")}}
         assert sum(counts.values()) == 0 and sum(stats["rejected"].values()) == 0
@@ -197,6 +199,10 @@ def test_controller_watchdog_trips_then_resumes(params: Params) -> None:
                 got = [codec.decode(d) for d, _ in ep.receive(end)]
                 got = [m for m in got if m.ack == 3]
             assert got and got[0].status == 0
+            # the node counts a tick just after sending its command: wait for the count
+            end = time.monotonic() + 1.0
+            while node.report.ticks < 4 and time.monotonic() < end:
+                time.sleep(0.001)
             assert node.report.watchdog_trips == 1 and node.report.ticks == 4
         finally:
             ep.close()

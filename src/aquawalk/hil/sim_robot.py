@@ -116,11 +116,17 @@ class RemoteController:
         self.controller_safe = 0
         #: time the first readings waited for the controller to answer, s
         self.connect_wait_s = 0.0
+        #: per answered readings (lockstep: every period; real time: those answered within their
+        #: period), the time from first sending them to receiving their answer, s
+        self.round_trip_s: list[float] = []
+        self._sent_at = 0.0
+        self._timed_seq = -1
 
     # ------------------------------------------------------------------ LoopController
     def reset(self, readings: Readings, com_x: float = 0.0) -> None:
         """A new run: the next readings go out flagged START (the controller resets on them)."""
         self.link.restart()
+        self._timed_seq = -1
         self._first = True
         self._held = self._safe_cmd.copy()
         self._held_thrust = self._safe_thrust.copy()
@@ -132,6 +138,7 @@ class RemoteController:
         if self._safe or self._lost:
             status |= ReadingsStatus.ROBOT_SAFE
         seq = self.link.send_readings(r, status)
+        self._sent_at = time.perf_counter()
         if self._first:
             self._last_valid = time.monotonic()
         if self.mode == "lockstep" or self._first:
@@ -221,6 +228,9 @@ class RemoteController:
                 self._held_ack = msg.ack
             if msg.ack == seq:
                 answered = True
+                if self._timed_seq != seq:  # the first answer (a repeat may follow)
+                    self._timed_seq = seq
+                    self.round_trip_s.append(time.perf_counter() - self._sent_at)
         return answered
 
     def _check_watchdog(self) -> None:
@@ -343,7 +353,14 @@ class RemoteController:
             "controller_safe_commands": self.controller_safe,
             "connect_wait_s": self.connect_wait_s,
             "overruns": self.overruns,
+            "round_trip_us_p50": _percentile_us(self.round_trip_s[1:], 50),
+            "round_trip_us_p99": _percentile_us(self.round_trip_s[1:], 99),
+            "round_trip_us_max": 1e6 * max(self.round_trip_s[1:]) if len(self.round_trip_s) > 1 else None,
         }
+
+
+def _percentile_us(values: list[float], q: float) -> float | None:
+    return 1e6 * float(np.percentile(values, q)) if values else None
 
 
 def run_sim_robot(
