@@ -261,18 +261,9 @@ class ThrustPendulum:
         hi_force, lo_force = thrust_x + cap, thrust_x - cap
         if hi_force < 0.0:
             return (0.0, 0.0)
-        high = self._speed_for_drag(hi_force)
-        low = self._speed_for_drag(lo_force) if lo_force > 0.0 else 0.0
+        high = self.uip.speed_for_drag(hi_force)
+        low = self.uip.speed_for_drag(lo_force) if lo_force > 0.0 else 0.0
         return (low, high)
-
-    def _speed_for_drag(self, force: float) -> float:
-        """The speed ``v >= 0`` at which the still-water drag ``X_u v + X_u|u| v^2`` equals ``force >= 0``."""
-        a, b = self.uip.quadratic_damping, self.uip.linear_damping
-        if a > 0:
-            return float((-b + math.sqrt(b * b + 4 * a * force)) / (2 * a))
-        if b > 0:
-            return float(force / b)
-        return math.inf
 
     def min_thrust_for_walk(self, speed: float) -> MinimumThrust:
         """The least thrust magnitude (N) with which the feet do not slide at the steady ``speed`` (m/s).

@@ -320,11 +320,16 @@ class UnderwaterPendulum:
 
         Infinite when there is no damping at all.
         """
-        a, b, c = self.quadratic_damping, self.linear_damping, self.friction * self.net_weight_n
+        return self.speed_for_drag(self.friction * self.net_weight_n)
+
+    def speed_for_drag(self, force: float) -> float:
+        """The speed ``v >= 0`` (m/s) at which the still-water drag ``X_u v + X_u|u| v^2`` equals
+        ``force >= 0`` (N): the root of Eq 24's quadratic (infinite with no damping at all)."""
+        a, b = self.quadratic_damping, self.linear_damping
         if a > 0:
-            return float((-b + math.sqrt(b * b + 4 * a * c)) / (2 * a))
+            return float((-b + math.sqrt(b * b + 4 * a * force)) / (2 * a))
         if b > 0:
-            return float(c / b)
+            return float(force / b)
         return math.inf
 
     @property
