@@ -62,7 +62,7 @@ def test_grid_is_cartesian_with_seeds() -> None:
         ({"duration_s": [0.0]}, "sweep.duration_s[0]"),
         ({"damping_scale": [1.0, True]}, "sweep.damping_scale[1]"),
         ({"added_mass_scale": [1.0, 1.0]}, "sweep.added_mass_scale"),  # duplicate
-        ({"scenario": "walk"}, "sweep.scenario"),
+        ({"scenario": "swim"}, "sweep.scenario"),
         ({"buoyancy_scale": [1.0, 2.0]}, "sweep.buoyancy_scale[1]"),  # believed lambda 1.4 > 1
         ({"duration_s": [1e9]}, "sweep.duration_s[0]"),  # no run of 30 years
         ({"peak_velocity_mps": [1e300]}, "sweep.peak_velocity_mps[0]"),

@@ -243,6 +243,17 @@ def check_recover_sweep(config: Any) -> None:
     parameters and, for every added-mass, damping and buoyancy scale swept, the believed
     parameters and the controller on them (its planner, inverse-dynamics model and legs).
     """
+    if any(v != 0.0 for v in getattr(config, "walk_speed_mps", (0.0,))):
+        raise ParameterError(
+            "sweep.walk_speed_mps",
+            list(config.walk_speed_mps),
+            "must be [0.0] for scenario 'recover' (the robot stands); walks are scenario 'walk'",
+        )
+    check_believed_models(config)
+
+
+def check_believed_models(config: Any) -> None:
+    """Build the twin on the sweep's parameters and the controller on every believed model swept."""
     from ..sim.simulator import Simulator
 
     params: Params = config.params
@@ -259,13 +270,10 @@ def check_recover_sweep(config: Any) -> None:
                     raise AquawalkError(f"sweep ({setting}): every case would fail: {err}") from err
 
 
-def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
-    """Sweep scenario ``recover``: one push of ``case`` on the closed loop (see :mod:`aquawalk.sweep`).
-
-    The push starts at :data:`SWEEP_PUSH_START_S` along x with the case's signed peak and
-    duration (rise ``min(0.3 s, duration/2)``); ``recovered_at_s`` is counted from the push start.
-    """
-    start = time.perf_counter()
+def sweep_case_params(case: Any, params: Params) -> Params:
+    """The twin's parameters of a sweep case: ``params`` with the case's push (from
+    :data:`SWEEP_PUSH_START_S` along x, its signed peak and duration, rise ``min(0.3 s, duration/2)``),
+    its mount and its ``[thrust] enabled``."""
     rise = min(0.3, 0.5 * case.duration_s)
     current = dataclasses.replace(
         params.current,
@@ -280,6 +288,20 @@ def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
     mount = str(getattr(case, "mount", params.robot.mount))
     if mount != true.robot.mount:
         true = true.with_overrides(robot={"mount": mount})
+    thrust = bool(getattr(case, "thrust", params.thrust.enabled))
+    if thrust != true.thrust.enabled:
+        true = true.with_overrides(thrust={"enabled": thrust})
+    return true
+
+
+def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
+    """Sweep scenario ``recover``: one push of ``case`` on the closed loop (see :mod:`aquawalk.sweep`).
+
+    The push starts at :data:`SWEEP_PUSH_START_S` along x with the case's signed peak and
+    duration (rise ``min(0.3 s, duration/2)``); ``recovered_at_s`` is counted from the push start.
+    """
+    start = time.perf_counter()
+    true = sweep_case_params(case, params)
     belief = believed_params(true, case.added_mass_scale, case.damping_scale, case.buoyancy_scale)
     res = run_recover(
         true,

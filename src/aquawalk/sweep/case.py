@@ -29,6 +29,8 @@ INPUT_COLUMNS: tuple[str, ...] = (
     "duration_after_s",
     "params_digest",
     "strategy",
+    "walk_speed_mps",
+    "thrust",
 )
 
 
@@ -57,6 +59,9 @@ class Case:
     #: ``robot.mount`` of the twin and the planner's model (``"full"``, ``"damping-only"``, ``"terrestrial"``)
     mount: str = "boom"
     planner_model: str = "full"
+    #: the ``walk`` scenario's gait speed (m/s, 0: standing) and ``[thrust] enabled``
+    walk_speed_mps: float = 0.0
+    thrust: bool = False
 
     def inputs(self) -> dict[str, Any]:
         """The inputs as a plain dict in :data:`INPUT_COLUMNS` order."""

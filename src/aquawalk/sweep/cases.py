@@ -14,18 +14,26 @@ __all__ = ["INPUT_COLUMNS", "Case", "build_cases"]
 def build_cases(config: SweepConfig) -> list[Case]:
     """Every case of the grid, in a fixed order (push, duration, scales, reaction, seed)."""
     digest = config.params_digest
-    grid = itertools.product(
+    # two products (typed: itertools.product's overloads stop at 10 axes), in the same order
+    head = itertools.product(
         config.peak_velocity_mps,
         config.duration_s,
         config.added_mass_scale,
         config.damping_scale,
         config.buoyancy_scale,
         config.reaction,
-        config.mount,
-        config.planner_model,
-        range(config.seeds),
-        config.strategy,
     )
+    tail = list(
+        itertools.product(
+            config.mount,
+            config.planner_model,
+            range(config.seeds),
+            config.strategy,
+            config.walk_speed_mps,
+            config.thrust,
+        )
+    )
+    grid = ((*h, *t) for h in head for t in tail)
     return [
         Case(
             scenario=config.scenario,
@@ -41,6 +49,8 @@ def build_cases(config: SweepConfig) -> list[Case]:
             duration_after_s=config.duration_after_s,
             params_digest=digest,
             strategy=strategy,
+            walk_speed_mps=speed,
+            thrust=thrust,
         )
-        for peak, dur, ms, ds, bs, reaction, mount, model, seed, strategy in grid
+        for peak, dur, ms, ds, bs, reaction, mount, model, seed, strategy, speed, thrust in grid
     ]

@@ -13,6 +13,8 @@ Every key is optional; the defaults are those of :data:`DEFAULTS`::
     buoyancy_scale = [1.0]                # controller's believed lambda / true lambda
     reaction = [true]                     # reaction step (Eq 14) on or off
     strategy = ["paper"]                  # balance strategies (aquawalk.control.strategies)
+    walk_speed_mps = [0.0]                # the "walk" scenario's gait speed, m/s (0: standing)
+    thrust = [false]                      # [thrust] enabled (default: the parameters' own)
     seeds = 1                             # repetitions with different sensor-noise seeds
     duration_after_s = 8.0                # simulated time after the push ends, s
 
@@ -35,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ParameterError
+from ..experiments.speed import MAX_WALK_SPEED_MPS
 from ..params import Params, load_params, read_toml
 from ..params.base import Section, section, spec
 
@@ -54,6 +57,8 @@ AXES: tuple[str, ...] = (
     "strategy",
     "mount",
     "planner_model",
+    "walk_speed_mps",
+    "thrust",
 )
 
 #: Valid values of the string axes other than ``strategy``.
@@ -105,6 +110,16 @@ class SweepTable(Section):
     planner_model: tuple[str, ...] = spec(
         ("full",), doc="the planner's model: 'full', 'damping-only' and/or 'terrestrial'"
     )
+    walk_speed_mps: tuple[float, ...] = spec(
+        (0.0,),
+        unit="m/s",
+        doc="mean speed of the walk --speed V gait ('walk' scenario; 0: standing, the other scenarios)",
+        low=0.0,
+        high=MAX_WALK_SPEED_MPS,
+    )
+    thrust: tuple[bool, ...] = spec(
+        (), doc="[thrust] enabled: false and/or true (empty: the parameters' [thrust] enabled)"
+    )
     seeds: int = spec(1, doc="repetitions with different sensor-noise seeds", low=1, high=MAX_SEEDS)
     duration_after_s: float = spec(
         8.0, unit="s", doc="simulated time after the push ends", low=0.0, high=MAX_DURATION_AFTER_S
@@ -135,8 +150,8 @@ class SweepTable(Section):
         n_cases = self.seeds
         for name in AXES:
             values = getattr(self, name)
-            if name == "mount" and not values:
-                continue  # the parameters' mount: one value
+            if name in ("mount", "thrust") and not values:
+                continue  # the parameters' mount or [thrust] enabled: one value
             if not values:
                 raise ParameterError(
                     f"sweep.{name}", [], "must be a non-empty list (an empty axis has no case)"
@@ -178,6 +193,8 @@ class SweepConfig:
     strategy: tuple[str, ...] = ("paper",)
     mount: tuple[str, ...] = ("boom",)
     planner_model: tuple[str, ...] = ("full",)
+    walk_speed_mps: tuple[float, ...] = (0.0,)
+    thrust: tuple[bool, ...] = (False,)
     seeds: int = 1
     duration_after_s: float = 8.0
     params: Params = dataclasses.field(default_factory=Params)
@@ -240,6 +257,8 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: str | Path | None = N
     axes = {name: getattr(table, name) for name in AXES}
     if not axes["mount"]:
         axes["mount"] = (params.robot.mount,)
+    if not axes["thrust"]:
+        axes["thrust"] = (params.thrust.enabled,)
     return SweepConfig(
         scenario=table.scenario,
         seeds=table.seeds,

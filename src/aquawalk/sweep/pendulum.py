@@ -276,6 +276,14 @@ def check_pendulum_sweep(config: Any) -> None:
     The true pendulum and each believed one (every added-mass, damping and buoyancy scale swept)
     are built as :func:`simulate_push` builds them.
     """
+    if any(v != 0.0 for v in config.walk_speed_mps):
+        raise ParameterError(
+            "sweep.walk_speed_mps", list(config.walk_speed_mps), "must be [0.0] for scenario 'pendulum'"
+        )
+    if any(config.thrust):
+        raise ParameterError(
+            "sweep.thrust", list(config.thrust), "must be [false] for scenario 'pendulum' (no thrusters)"
+        )
     true = UnderwaterPendulum.from_params(config.params)
     template = Case("pendulum", 0.0, 1.0, 1.0, 1.0, 1.0, False, 0, 0.0, "")
     for ms in config.added_mass_scale:

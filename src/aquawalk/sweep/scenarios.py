@@ -20,7 +20,8 @@ The contract of a scenario function ``fn(case: Case, params: Params) -> dict``:
 
 ``"pendulum"`` is the reduced model of :mod:`aquawalk.sweep.pendulum`; ``"recover"`` calls
 ``aquawalk.experiments.recover.run_recover_case(case, params)``, the closed loop on the MuJoCo twin,
-imported when a case runs.
+imported when a case runs; ``"walk"`` walks the ``walk --speed`` gait at the case's
+``walk_speed_mps`` with its ``thrust`` (:mod:`aquawalk.experiments.walk_sweep`).
 
 A scenario may come with a rough cost (``seconds_per_case``: the runner sends cheap cases to the
 workers in chunks of about :data:`~aquawalk.sweep.runner.CHUNK_TARGET_S` of work) and a ``check``
@@ -73,6 +74,21 @@ def check_recover(config: Any) -> None:
     check_recover_sweep(config)
 
 
+def run_walk(case: Case, params: Params) -> dict[str, Any]:
+    """The ``walk`` scenario: one walk of the ``walk --speed`` gait at the case's ``walk_speed_mps``
+    with its ``thrust`` (:mod:`aquawalk.experiments.walk_sweep`), imported when a case runs."""
+    from ..experiments.walk_sweep import run_walk_case
+
+    return run_walk_case(case, params)
+
+
+def check_walk(config: Any) -> None:
+    """The ``walk`` scenario's checks (:func:`aquawalk.experiments.walk_sweep.check_walk_sweep`)."""
+    from ..experiments.walk_sweep import check_walk_sweep
+
+    check_walk_sweep(config)
+
+
 @dataclasses.dataclass(frozen=True)
 class Scenario:
     """A registered scenario: its function, rough cost per case (s) and optional sweep check."""
@@ -90,6 +106,7 @@ def preflight(name: str) -> None:
 _REGISTRY: dict[str, Scenario] = {
     "recover": Scenario(run_recover, seconds_per_case=1.0, check=check_recover),
     "pendulum": Scenario(run_pendulum_case, seconds_per_case=0.005, check=check_pendulum_sweep),
+    "walk": Scenario(run_walk, seconds_per_case=10.0, check=check_walk),
 }
 
 

@@ -57,6 +57,8 @@ ROW_SCHEMA = pa.schema(
         ("duration_after_s", pa.float64()),
         ("params_digest", pa.string()),
         ("strategy", pa.string()),
+        ("walk_speed_mps", pa.float64()),
+        ("thrust", pa.bool_()),
         ("fell", pa.bool_()),
         ("fall_reason", pa.string()),
         ("recovered_at_s", pa.float64()),

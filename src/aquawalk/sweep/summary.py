@@ -10,6 +10,11 @@ Definitions (every count over the cases of the grid):
   strongest push (signed peak fluid velocity, m/s) such that it and every weaker push of the grid
   succeeded in every seed and every model-error and reaction setting swept; null when even the
   weakest failed or is not done. ``max_recoverable_push_by_model`` gives the same per setting.
+* scenario ``walk``: a case succeeds when it ran and did not fall (a walk does not "recover");
+  ``fastest_walk_without_slide_mps``: for each ``thrust`` setting (key ``"false"``/``"true"``),
+  the fastest ``walk_speed_mps`` such that it and every slower speed of the grid succeeded in
+  every seed, push and other setting swept; null when even the slowest failed or is not done.
+  ``walk_falls`` counts the fall reasons per thrust setting and speed.
 """
 
 from __future__ import annotations
@@ -35,6 +40,8 @@ MODEL_AXES: tuple[str, ...] = (
     "strategy",
     "planner_model",
     "mount",
+    "walk_speed_mps",
+    "thrust",
 )
 
 _AXIS_LABELS = {
@@ -46,13 +53,39 @@ _AXIS_LABELS = {
     "strategy": "balance strategy",
     "planner_model": "planner model",
     "mount": "mount",
+    "walk_speed_mps": "walk speed (m/s)",
+    "thrust": "thrust",
 }
 
 
 def success_mask(rows: pd.DataFrame) -> pd.Series:
-    """True for the rows that ran, did not fall and recovered."""
-    ok = rows["error"].isna() & (rows["fell"] == False) & rows["recovered_at_s"].notna()  # noqa: E712
+    """True for the rows that ran, did not fall and recovered (a walk: ran and did not fall)."""
+    walk = rows["scenario"] == "walk" if "scenario" in rows else False
+    ok = rows["error"].isna() & (rows["fell"] == False) & (rows["recovered_at_s"].notna() | walk)  # noqa: E712
     return ok.astype(bool)
+
+
+def _fastest_walks(
+    cases: Sequence[Case], ok_by_id: dict[str, bool], rows: pd.DataFrame, config: SweepConfig
+) -> tuple[dict[str, float | None], dict[str, dict[str, dict[str, int]]]]:
+    """``fastest_walk_without_slide_mps`` and ``walk_falls`` of the summary (module docstring)."""
+    fastest: dict[str, float | None] = {}
+    falls: dict[str, dict[str, dict[str, int]]] = {}
+    for thrust in config.thrust:
+        key = _tick(thrust)
+        best: float | None = None
+        for speed in sorted(config.walk_speed_mps):
+            at = [c for c in cases if c.thrust == thrust and c.walk_speed_mps == speed]
+            if not at or not all(ok_by_id.get(c.case_id, False) for c in at):
+                break
+            best = speed
+        fastest[key] = best
+        sel = rows[(rows["thrust"] == thrust) & rows["fell"].fillna(False).astype(bool)]
+        falls[key] = {
+            f"{speed:g}": {str(r): int(n) for r, n in group["fall_reason"].value_counts().items()}
+            for speed, group in sel.groupby("walk_speed_mps")
+        }
+    return fastest, falls
 
 
 def _max_recoverable(
@@ -88,7 +121,7 @@ def summarize(rows: pd.DataFrame, config: SweepConfig, cases: Sequence[Case]) ->
             entry: dict[str, Any] = {"duration_s": dur, **dict(zip(MODEL_AXES, key, strict=True))}
             entry["max_recoverable_push_mps"] = _max_recoverable(group, ok_by_id, config.peak_velocity_mps)
             by_model.append(entry)
-    return {
+    out: dict[str, Any] = {
         "scenario": config.scenario,
         "cases_total": len(cases),
         "cases_done": done,
@@ -100,6 +133,10 @@ def summarize(rows: pd.DataFrame, config: SweepConfig, cases: Sequence[Case]) ->
         "max_recoverable_push_by_model": by_model,
         "wall_time_s_total": float(rows["wall_time_s"].sum()) if done else 0.0,
     }
+    if config.scenario == "walk":
+        fastest, falls = _fastest_walks(cases, ok_by_id, rows, config)
+        out["fastest_walk_without_slide_mps"], out["walk_falls"] = fastest, falls
+    return out
 
 
 def _tick(value: Any) -> str:
