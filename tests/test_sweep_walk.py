@@ -83,6 +83,7 @@ def _row(case: Case, fell: bool, reason: str | None = None) -> dict[str, Any]:
         "max_uzmp_error_m": 0.0,
         "max_slip_m": 0.0,
         "wall_time_s": 0.01,
+        "trunk_speed_mps": None if fell else 0.9 * case.walk_speed_mps,
         "error": None,
     }
 
@@ -106,13 +107,15 @@ def test_fastest_walk_without_slide_by_hand() -> None:
         "true": {"0.4": {"workspace": 2}},
     }
     assert s["success_rate"] == pytest.approx(7 / 12)  # a walk succeeds by not falling
+    assert s["fastest_trunk_speed_mps"] == pytest.approx({"false": 0.27, "true": 0.27})
 
 
 def test_a_walk_case_on_the_twin_has_the_contract_columns() -> None:
     base = Params().with_overrides(body={"friction": 0.3})
-    cfg = config_from_mapping(_walks(walk_speed_mps=[0.12], thrust=[False], duration_after_s=0.5))
+    cfg = config_from_mapping(_walks(walk_speed_mps=[0.12], thrust=[False], duration_after_s=4.0))
     (case,) = build_cases(cfg)
     out = run_walk_case(case, base)
-    assert set(out) == set(OUTCOME_COLUMNS)
+    assert set(out) == set(OUTCOME_COLUMNS) | {"trunk_speed_mps"}
+    assert 0.0 < out["trunk_speed_mps"] <= 0.12
     assert out["fell"] is False and out["recovered_at_s"] is None
     assert 0.0 <= out["max_slip_m"] < 0.25 * base.outcome.slip_m

@@ -261,7 +261,7 @@ class WalkingController:
             float(cp[0] * cx + cp[1] * cxd + cp[2] * cxdd) + self.planner.model.offset_m
         )  # planner.output
         if self.thrust is not None:
-            self.thrust_command = self.thrust.step()
+            self.thrust_command = self.thrust.step(float(r.pitch) if self.free else 0.0)
             ext = self.inverse.fluid.external_trunk_force  # the thrust is an external force (Eq 15)
             ext[0], ext[2] = self.thrust.force_xz
         ref[3] += self.strategy.fluid_share_m  # the planned Uzmp's fluid term (0 for the paper's model)

@@ -17,12 +17,15 @@ With ``[thrust] enabled`` the walking controller plans with the thrust MPC of
 The centre of pressure the force QP asks for stays the planner's Uzmp, which leaves out the
 thrust's moment as it leaves out most of the drag's (see :mod:`aquawalk.planning.thrust_mpc`).
 
-Thrust commands are in N per thruster, in the order of ``[robot.thrusters]``.
+Thrust commands are in N per thruster, in the order of ``[robot.thrusters]``. On the free mount
+the thrusters pitch with the trunk: the plan's world thrust is turned into the trunk's frame with
+the measured pitch (:meth:`ThrustControl.step`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,16 +60,28 @@ class ThrustControl:
         self.estimate[:] = 0.0
         self.force_xz[:] = 0.0
 
-    def step(self) -> FloatArray:
-        """Commands (N per thruster) for the planner's current thrust; updates the estimate."""
+    def step(self, pitch_rad: float = 0.0) -> FloatArray:
+        """Commands (N per thruster) for the planner's current thrust; updates the estimate.
+
+        The plan's thrust is in world axes, the thrusters are fixed to the trunk: with the trunk
+        pitched by ``pitch_rad`` (rad, > 0 leaning its top forward; 0 on the boom mount) the plan
+        is turned into the trunk's frame before the allocation, and the estimate back into the
+        world's, ``world = R(pitch) trunk`` with ``x_w = cos x_t + sin z_t``, ``z_w = -sin x_t + cos z_t``.
+        """
         p = self.planner
         dt = p.dt
         now, nxt = p.thrust_xz, p.thrust_next_xz
         lead = float(np.mean(self.tau))
         want = now + lead * (nxt - now) / dt
+        if pitch_rad != 0.0:
+            c, s = math.cos(pitch_rad), math.sin(pitch_rad)
+            want = np.array([c * want[0] - s * want[1], s * want[0] + c * want[1]])
         self.command[:] = allocate(self.params, want)
         self.estimate += self._alpha * (self.command - self.estimate)
         np.dot(self.estimate, self.directions, out=self.force_xz)
+        if pitch_rad != 0.0:
+            fx, fz = float(self.force_xz[0]), float(self.force_xz[1])
+            self.force_xz[0], self.force_xz[1] = c * fx + s * fz, -s * fx + c * fz
         return self.command
 
     def power_w(self) -> float:

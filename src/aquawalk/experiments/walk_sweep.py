@@ -12,7 +12,10 @@ Outcome columns (:data:`~aquawalk.sweep.scenarios.OUTCOME_COLUMNS`): ``fell`` an
 ``fall_reason`` as for every closed-loop run (``"slip"``: a foot slid more than
 ``[outcome] slip_m``; ``"workspace"``: a leg could not reach); ``recovered_at_s`` is null (a walk
 does not come back to rest); ``step_back_m`` 0; ``max_uzmp_error_m`` and ``max_slip_m`` as in
-``recover``. A walk *succeeds* when it ran to its end without a fall; the summary's
+``recover``; and ``trunk_speed_mps``, the trunk's mean speed over the full steps (the
+``steady_stepping_speed_mps`` of ``walk --json``; null when the walk stopped before one).
+
+A walk *succeeds* when it ran to its end without a fall; the summary's
 ``fastest_walk_without_slide_mps`` gives, per thrust setting, the fastest speed of the grid such
 that it and every slower one succeeded in every other setting swept.
 """
@@ -33,7 +36,7 @@ from .recover import (
     sweep_case_params,
 )
 from .speed import speed_gait
-from .walk import run_walk
+from .walk import mean_stepping_speed, run_walk
 
 
 def check_walk_sweep(config: Any) -> None:
@@ -72,6 +75,7 @@ def run_walk_case(case: Any, params: Params) -> dict[str, Any]:
         "max_uzmp_error_m": max_uzmp_error(res.run.log),
         "max_slip_m": res.run.max_foot_slip_m,
         "wall_time_s": time.perf_counter() - start,
+        "trunk_speed_mps": mean_stepping_speed(res.run.log, res.gait, steady=True),
     }
 
 

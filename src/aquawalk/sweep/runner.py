@@ -32,7 +32,7 @@ from .cases import Case, build_cases
 from .config import SweepConfig
 from .engines import Chunk, Engine, Rows
 from .lock import SweepLock
-from .scenarios import OUTCOME_COLUMNS, ScenarioFn, scenario_info
+from .scenarios import OPTIONAL_OUTCOME_COLUMNS, OUTCOME_COLUMNS, ScenarioFn, scenario_info
 from .store import RowStore
 from .summary import write_summary
 
@@ -50,8 +50,9 @@ def check_outcome(result: Any) -> dict[str, Any]:
         raise DataError("scenario result", f"must be a dict of outcome columns, got {type(result).__name__}")
     keys = set(result)
     required = set(OUTCOME_COLUMNS) - {"wall_time_s"}
-    if not required <= keys or not keys <= set(OUTCOME_COLUMNS):
-        unknown = sorted(keys - set(OUTCOME_COLUMNS))
+    known = set(OUTCOME_COLUMNS) | set(OPTIONAL_OUTCOME_COLUMNS)
+    if not required <= keys or not keys <= known:
+        unknown = sorted(keys - known)
         raise DataError(
             "scenario result", f"missing columns {sorted(required - keys)}, unknown columns {unknown}"
         )
@@ -64,9 +65,9 @@ def check_outcome(result: Any) -> dict[str, Any]:
     if reason is not None and not isinstance(reason, str):
         raise DataError("scenario result", f"fall_reason = {reason!r} must be a string or None")
     out["fall_reason"] = reason
-    for name in ("recovered_at_s", "wall_time_s", *_FLOAT_OUTCOMES):
+    for name in ("recovered_at_s", "wall_time_s", *_FLOAT_OUTCOMES, *OPTIONAL_OUTCOME_COLUMNS):
         value = result.get(name)
-        if value is None and name in ("recovered_at_s", "wall_time_s"):
+        if value is None and name in ("recovered_at_s", "wall_time_s", *OPTIONAL_OUTCOME_COLUMNS):
             out[name] = None
             continue
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
@@ -86,7 +87,7 @@ def execute_case(scenario: ScenarioFn, params: Params, case: Case) -> dict[str, 
         row.update(outcome)
         row["error"] = None
     except Exception as err:
-        row.update(dict.fromkeys(OUTCOME_COLUMNS))
+        row.update(dict.fromkeys(OUTCOME_COLUMNS + OPTIONAL_OUTCOME_COLUMNS))
         row["wall_time_s"] = time.perf_counter() - start
         row["error"] = f"{type(err).__name__}: {err}"
     return row

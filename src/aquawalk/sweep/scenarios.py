@@ -15,6 +15,7 @@ The contract of a scenario function ``fn(case: Case, params: Params) -> dict``:
       max_slip_m        float        largest stance-foot slide (m)
       wall_time_s       float        wall-clock time of the case (s)
 
+* it may add the keys of :data:`OPTIONAL_OUTCOME_COLUMNS` (each a finite number or None);
 * it raises an exception for a case it cannot run (an :class:`~aquawalk.errors.AquawalkError`
   where the cause is known); the runner turns that into an error row and goes on.
 
@@ -54,6 +55,9 @@ OUTCOME_COLUMNS: tuple[str, ...] = (
     "max_slip_m",
     "wall_time_s",
 )
+#: Outcome columns a scenario may return (null in the rows of those that do not):
+#: ``trunk_speed_mps``, the trunk's mean speed over a walk's full steps (m/s; the ``walk`` scenario)
+OPTIONAL_OUTCOME_COLUMNS: tuple[str, ...] = ("trunk_speed_mps",)
 
 
 def run_recover(case: Case, params: Params) -> dict[str, Any]:

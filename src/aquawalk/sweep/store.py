@@ -66,6 +66,7 @@ ROW_SCHEMA = pa.schema(
         ("max_uzmp_error_m", pa.float64()),
         ("max_slip_m", pa.float64()),
         ("wall_time_s", pa.float64()),
+        ("trunk_speed_mps", pa.float64()),
         ("error", pa.string()),
     ]
 )

@@ -14,7 +14,9 @@ Definitions (every count over the cases of the grid):
   ``fastest_walk_without_slide_mps``: for each ``thrust`` setting (key ``"false"``/``"true"``),
   the fastest ``walk_speed_mps`` such that it and every slower speed of the grid succeeded in
   every seed, push and other setting swept; null when even the slowest failed or is not done.
-  ``walk_falls`` counts the fall reasons per thrust setting and speed.
+  ``walk_falls`` counts the fall reasons per thrust setting and speed; ``fastest_trunk_speed_mps``
+  the highest ``trunk_speed_mps`` (the trunk's mean speed over the full steps) of a walk that did
+  not fall, per thrust setting (a gait the legs do not follow walks slower than its speed).
 """
 
 from __future__ import annotations
@@ -88,6 +90,15 @@ def _fastest_walks(
     return fastest, falls
 
 
+def _fastest_trunk(rows: pd.DataFrame, config: SweepConfig) -> dict[str, float | None]:
+    out: dict[str, float | None] = {}
+    ok = rows[success_mask(rows)]
+    for thrust in config.thrust:
+        speeds = ok.loc[ok["thrust"] == thrust, "trunk_speed_mps"].dropna()
+        out[_tick(thrust)] = float(speeds.max()) if len(speeds) else None
+    return out
+
+
 def _max_recoverable(
     cases: Sequence[Case], ok_by_id: dict[str, bool], pushes: Sequence[float]
 ) -> float | None:
@@ -136,6 +147,7 @@ def summarize(rows: pd.DataFrame, config: SweepConfig, cases: Sequence[Case]) ->
     if config.scenario == "walk":
         fastest, falls = _fastest_walks(cases, ok_by_id, rows, config)
         out["fastest_walk_without_slide_mps"], out["walk_falls"] = fastest, falls
+        out["fastest_trunk_speed_mps"] = _fastest_trunk(rows, config)
     return out
 
 
