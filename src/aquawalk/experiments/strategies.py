@@ -223,7 +223,18 @@ def recoverable_push_figure(summary: dict[str, Any] | Sequence[dict[str, Any]], 
             pts = sorted(by[mount][name])
             d = [p[0] for p in pts]
             v = [p[1] for p in pts]
-            ax.plot(d, v, marker="o", color=f"C{k}", label=name, lw=1.5, alpha=0.85)
+            # nested markers, largest first, so that strategies on the same point stay visible
+            ax.plot(
+                d,
+                v,
+                marker="osD^v"[k % 5],
+                ms=13 - 2 * k,
+                mfc="none",
+                mew=1.8,
+                color=f"C{k}",
+                label=name,
+                lw=1.5,
+            )
             none = [(x, y) for x, y in zip(d, v, strict=True) if y == 0.0]
             if none:
                 ax.plot([x for x, _ in none], [0.0] * len(none), "x", color=f"C{k}", ms=9, mew=2)
