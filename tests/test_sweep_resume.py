@@ -19,7 +19,7 @@ import pytest
 
 from aquawalk.sweep import RowStore, build_cases, load_sweep_config
 
-# 120 cases of about 30 ms each (32 s simulated): a few seconds on two workers.
+# 120 cases of about 30 ms each (the compiled pendulum, 600 s simulated): a few seconds on two workers.
 SWEEP = """\
 [sweep]
 scenario = "pendulum"
@@ -28,7 +28,7 @@ duration_s = [0.5, 1.0, 2.0]
 damping_scale = [1.0, 0.5]
 reaction = [true, false]
 seeds = 2
-duration_after_s = 30.0
+duration_after_s = 600.0
 """
 
 

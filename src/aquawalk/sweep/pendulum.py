@@ -62,6 +62,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..compiled import kernel
 from ..errors import ParameterError, SimulationError
 from ..files import write_columns_csv
 from ..hydro import UnderwaterPendulum
@@ -152,78 +153,32 @@ def simulate_push(case: Case, params: Params) -> PushTrajectory:
     noise = rng.normal(0.0, FLUID_SENSOR_NOISE_MPS, size=n)
 
     t_log = np.arange(n, dtype=np.float64) * CONTROL_DT_S
-    x_log, xd_log, p_log, ref_log, lo_log, hi_log, v_log, vm_log = (np.zeros(n) for _ in range(8))
-
-    def aux_b(v: float) -> float:
-        return z * (xu_b + xuu_b * abs(v)) * v / w_b
-
-    x, xd, ref = 0.0, 0.0, 0.0
-    sin, pi = math.sin, math.pi
-    h2, h6, zm = h / 2, h / 6, z * m_t
-    lo, hi = -FOOT_HALF_LENGTH_M, FOOT_HALF_LENGTH_M
-    detected_at: float | None = None
-    v_extreme = 0.0
-    stepped = False
-    step_back = 0.0
-    fell, fall_time = False, None
-    last = n - 1
-    for k in range(n):
-        t = k * CONTROL_DT_S
-        v_true = push_velocity(t, peak, dur)
-        v_meas = v_true + float(noise[k])
-        v_seen = 0.0
-        x_target = 0.0
-        if case.reaction:
-            if detected_at is None and abs(v_meas) > DETECTION_THRESHOLD_MPS:
-                detected_at = t
-            if detected_at is not None and t <= detected_at + REACTION_WINDOW_S + 1e-12:
-                if abs(v_meas) > abs(v_extreme):
-                    v_extreme = v_meas
-                ref = aux_b(v_extreme)
-            if detected_at is not None and not stepped and t >= detected_at + REACTION_WINDOW_S - 1e-12:
-                step_back = max(-MAX_STEP_M, min(MAX_STEP_M, ref))
-                lo, hi = min(lo, step_back - FOOT_HALF_LENGTH_M), max(hi, step_back + FOOT_HALF_LENGTH_M)
-                stepped = True
-            v_seen = v_meas
-            x_target = ref - aux_b(v_seen)
-        a_star = -KP_PER_S2 * (x - x_target) - KD_PER_S * xd
-        vr_b = v_seen - xd
-        p_des = x - z * m_b * a_star / w_b + z * (xu_b + xuu_b * abs(vr_b)) * vr_b / w_b
-        p = max(lo, min(hi, p_des))
-
-        x_log[k], xd_log[k], p_log[k], ref_log[k] = x, xd, p, ref
-        lo_log[k], hi_log[k], v_log[k], vm_log[k] = lo, hi, v_true, v_meas
-        if not (math.isfinite(x) and math.isfinite(xd)):
-            raise SimulationError("pendulum state is not finite", t, {"x": x, "xd": xd, "p": p})
-        if x < lo - CAPTURE_MARGIN_M or x > hi + CAPTURE_MARGIN_M:
-            fell, fall_time, last = True, t, k
-            break
-        if k == n - 1:
-            break
-        # RK4 on the true plant (Eq 5-6), ground point held; its acceleration
-        #   xdd = (W (x - p) + z (X_u + X_u|u| |v - xd|) (v - xd)) / (z (m + m'))
-        # and push_velocity() are written inline (the same arithmetic, in the same order)
-        for j in range(sub):
-            tj = t + j * h
-            tb, tc = tj + h2, tj + h
-            va = peak * sin(pi * tj / dur) ** 2 if 0.0 <= tj <= dur else 0.0
-            vb = peak * sin(pi * tb / dur) ** 2 if 0.0 <= tb <= dur else 0.0
-            vc = peak * sin(pi * tc / dur) ** 2 if 0.0 <= tc <= dur else 0.0
-            k1x = xd
-            vr = va - xd
-            k1v = (w_t * (x - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
-            k2x = xd + h2 * k1v
-            vr = vb - k2x
-            k2v = (w_t * ((x + h2 * k1x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
-            k3x = xd + h2 * k2v
-            vr = vb - k3x
-            k3v = (w_t * ((x + h2 * k2x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
-            k4x = xd + h * k3v
-            vr = vc - k4x
-            k4v = (w_t * ((x + h * k3x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
-            x += h6 * (k1x + 2 * k2x + 2 * k3x + k4x)
-            xd += h6 * (k1v + 2 * k2v + 2 * k3v + k4v)
-
+    logs = np.zeros((8, n))
+    f = float
+    status, last, fall_k, step_back, bad = _push_loop(
+        f(z),
+        f(m_t),
+        f(w_t),
+        f(xu_t),
+        f(xuu_t),
+        f(m_b),
+        f(w_b),
+        f(xu_b),
+        f(xuu_b),
+        f(peak),
+        f(dur),
+        bool(case.reaction),
+        int(sub),
+        f(h),
+        noise,
+        logs,
+    )
+    if status == _NOT_FINITE:
+        x, xd, p = (float(v) for v in bad)
+        raise SimulationError("pendulum state is not finite", last * CONTROL_DT_S, {"x": x, "xd": xd, "p": p})
+    fell = status == _FELL
+    fall_time = fall_k * CONTROL_DT_S if fell else None
+    x_log, xd_log, p_log, ref_log, lo_log, hi_log, v_log, vm_log = logs
     s = slice(0, last + 1)
     return PushTrajectory(
         t=t_log[s],
@@ -239,6 +194,104 @@ def simulate_push(case: Case, params: Params) -> PushTrajectory:
         fall_time_s=fall_time,
         step_back_m=step_back,
     )
+
+
+_RUNNING, _FELL, _NOT_FINITE = 0, 1, 2
+
+
+@kernel
+def _push_loop(
+    z: float,
+    m_t: float,
+    w_t: float,
+    xu_t: float,
+    xuu_t: float,
+    m_b: float,
+    w_b: float,
+    xu_b: float,
+    xuu_b: float,
+    peak: float,
+    dur: float,
+    reaction: bool,
+    sub: int,
+    h: float,
+    noise: FloatArray,
+    logs: FloatArray,
+) -> tuple[int, int, int, float, tuple[float, float, float]]:
+    """The control loop of :func:`simulate_push` (module docstring), compiled (:mod:`aquawalk.compiled`).
+
+    ``m_*`` apparent masses (kg), ``w_*`` net weights (N), ``xu_*``/``xuu_*`` the damping of Eq 5
+    (kg/s, kg/m), ``_t`` the true plant's, ``_b`` the believed model's; ``z`` the CoM height (m); the
+    push ``peak`` (m/s) over ``dur`` (s); ``sub`` RK4 steps of ``h`` (s) a control period; ``noise`` the
+    fluid sensor's noise per period (m/s). Fills ``logs`` (x, xd, Uzmp, its reference, support min
+    and max, true and measured fluid velocity, one column per period) and returns ``(status, last
+    period, fall period, step back (m), (x, xd, p) at a non-finite state)``.
+    """
+    n = noise.shape[0]
+    x, xd, ref = 0.0, 0.0, 0.0
+    h2, h6, zm = h / 2, h / 6, z * m_t
+    lo, hi = -FOOT_HALF_LENGTH_M, FOOT_HALF_LENGTH_M
+    detected = False
+    detected_at = 0.0
+    v_extreme = 0.0
+    stepped = False
+    step_back = 0.0
+    for k in range(n):
+        t = k * CONTROL_DT_S
+        v_true = peak * math.sin(math.pi * t / dur) ** 2 if 0.0 <= t <= dur else 0.0  # push_velocity()
+        v_meas = v_true + noise[k]
+        v_seen = 0.0
+        x_target = 0.0
+        if reaction:
+            if not detected and abs(v_meas) > DETECTION_THRESHOLD_MPS:
+                detected, detected_at = True, t
+            if detected and t <= detected_at + REACTION_WINDOW_S + 1e-12:
+                if abs(v_meas) > abs(v_extreme):
+                    v_extreme = v_meas
+                ref = z * (xu_b + xuu_b * abs(v_extreme)) * v_extreme / w_b  # Uzmp_aux, Eq 14
+            if detected and not stepped and t >= detected_at + REACTION_WINDOW_S - 1e-12:
+                step_back = max(-MAX_STEP_M, min(MAX_STEP_M, ref))
+                lo, hi = min(lo, step_back - FOOT_HALF_LENGTH_M), max(hi, step_back + FOOT_HALF_LENGTH_M)
+                stepped = True
+            v_seen = v_meas
+            x_target = ref - z * (xu_b + xuu_b * abs(v_seen)) * v_seen / w_b
+        a_star = -KP_PER_S2 * (x - x_target) - KD_PER_S * xd
+        vr_b = v_seen - xd
+        p_des = x - z * m_b * a_star / w_b + z * (xu_b + xuu_b * abs(vr_b)) * vr_b / w_b
+        p = max(lo, min(hi, p_des))
+
+        logs[0, k], logs[1, k], logs[2, k], logs[3, k] = x, xd, p, ref
+        logs[4, k], logs[5, k], logs[6, k], logs[7, k] = lo, hi, v_true, v_meas
+        if not (math.isfinite(x) and math.isfinite(xd)):
+            return _NOT_FINITE, k, k, step_back, (x, xd, p)
+        if x < lo - CAPTURE_MARGIN_M or x > hi + CAPTURE_MARGIN_M:
+            return _FELL, k, k, step_back, (x, xd, p)
+        if k == n - 1:
+            break
+        # RK4 on the true plant (Eq 5-6), ground point held; its acceleration
+        #   xdd = (W (x - p) + z (X_u + X_u|u| |v - xd|) (v - xd)) / (z (m + m'))
+        # and push_velocity() are written inline (the same arithmetic, in the same order)
+        for j in range(sub):
+            tj = t + j * h
+            tb, tc = tj + h2, tj + h
+            va = peak * math.sin(math.pi * tj / dur) ** 2 if 0.0 <= tj <= dur else 0.0
+            vb = peak * math.sin(math.pi * tb / dur) ** 2 if 0.0 <= tb <= dur else 0.0
+            vc = peak * math.sin(math.pi * tc / dur) ** 2 if 0.0 <= tc <= dur else 0.0
+            k1x = xd
+            vr = va - xd
+            k1v = (w_t * (x - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            k2x = xd + h2 * k1v
+            vr = vb - k2x
+            k2v = (w_t * ((x + h2 * k1x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            k3x = xd + h2 * k2v
+            vr = vb - k3x
+            k3v = (w_t * ((x + h2 * k2x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            k4x = xd + h * k3v
+            vr = vc - k4x
+            k4v = (w_t * ((x + h * k3x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            x += h6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+            xd += h6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    return _RUNNING, n - 1, -1, step_back, (x, xd, 0.0)
 
 
 def recovered_time(traj: PushTrajectory) -> float | None:

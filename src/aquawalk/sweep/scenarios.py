@@ -89,7 +89,7 @@ def preflight(name: str) -> None:
 
 _REGISTRY: dict[str, Scenario] = {
     "recover": Scenario(run_recover, seconds_per_case=1.0, check=check_recover),
-    "pendulum": Scenario(run_pendulum_case, seconds_per_case=0.005, check=check_pendulum_sweep),
+    "pendulum": Scenario(run_pendulum_case, seconds_per_case=0.001, check=check_pendulum_sweep),
 }
 
 

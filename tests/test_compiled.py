@@ -1,0 +1,46 @@
+"""The compiled kernels against their own Python source, the oracle (:mod:`aquawalk.compiled`)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from aquawalk.compiled import compile_seconds
+from aquawalk.params import Params
+from aquawalk.sweep import Case, pendulum, simulate_push
+
+
+def _case(peak: float, duration: float, reaction: bool, damping_scale: float = 1.0) -> Case:
+    return Case("pendulum", peak, duration, 1.0, damping_scale, 1.0, reaction, 7, 6.0, "x")
+
+
+CASES = [
+    _case(-0.15, 1.0, True),  # recovered with a step back
+    _case(-0.15, 1.0, False),
+    _case(-0.6, 2.0, True),  # falls: the early return
+    _case(0.2, 0.5, True, damping_scale=0.5),
+    _case(0.0, 0.5, False),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c.peak_velocity_mps}-{c.duration_s}-{c.reaction}")
+def test_compiled_pendulum_loop_equals_its_python_source(case: Case, monkeypatch: pytest.MonkeyPatch) -> None:
+    compiled = simulate_push(case, Params())
+    assert "_push_loop" in compile_seconds()  # the machine code ran, not the Python function
+    monkeypatch.setattr(pendulum, "_push_loop", pendulum._push_loop.py_func)  # type: ignore[attr-defined]
+    python = simulate_push(case, Params())
+    for f in dataclasses.fields(compiled):
+        a, b = getattr(compiled, f.name), getattr(python, f.name)
+        if isinstance(a, np.ndarray):
+            assert a.shape == b.shape and a.size > 0
+            np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-12, err_msg=f.name)
+        else:
+            assert a == b, f.name
+
+
+def test_the_falling_case_falls_and_the_gentle_one_does_not() -> None:
+    # the oracle comparison above is only worth something if the cases take both branches
+    assert simulate_push(CASES[2], Params()).fell
+    assert not simulate_push(CASES[0], Params()).fell
