@@ -478,6 +478,29 @@ class _BalanceWatch:
         return False, None, None
 
 
+class _TruthColumns:
+    """Positions of :data:`TRUTH_COLUMNS` in a log row, as attributes (looked up once, not per row)."""
+
+    def __init__(self, col: dict[str, int]) -> None:
+        self.t, self.x, self.z, self.xd, self.zd, self.xdd = (
+            col[n] for n in ("t", "x", "z", "xd", "zd", "xdd")
+        )
+        self.foot_x = (col["foot_1_x"], col["foot_2_x"])
+        self.foot_z = (col["foot_1_z"], col["foot_2_z"])
+        self.touch_heel = (col["touch_1_heel"], col["touch_2_heel"])
+        self.touch_toe = (col["touch_1_toe"], col["touch_2_toe"])
+        self.force = tuple(col[f"force_{n}"] for n in ACTUATOR_NAMES)
+        self.current_x, self.current_y, self.current_z = col["current_x"], col["current_y"], col["current_z"]
+        self.sensed_x, self.sensed_y = col["sensed_fluid_x"], col["sensed_fluid_y"]
+        self.sensed_z, self.uzmp_true, self.cop_x = col["sensed_fluid_z"], col["uzmp_true"], col["cop_x"]
+        self.support_lower, self.support_upper = col["support_true_lower"], col["support_true_upper"]
+        self.pitch, self.pitch_rate = col["pitch"], col["pitch_rate"]
+        self.ankle = (col["ankle1"], col["ankle2"])
+        self.sole_tilt = (col["sole_1_tilt"], col["sole_2_tilt"])
+        self.lean, self.boom_pitch_moment = col["lean"], col["boom_pitch_moment"]
+        self.cop_contact_x = col["cop_contact_x"]
+
+
 class _TruthRecorder:
     """Fills the experimenter's columns (:data:`TRUTH_COLUMNS`) of a log row from the plant.
 
@@ -515,18 +538,13 @@ class _TruthRecorder:
         self.sites = tuple((site[f"leg{i}_heel"], site[f"leg{i}_toe"]) for i in (1, 2))
         self._heel_x = np.zeros(2)
         self._toe_x = np.zeros(2)
+        self._c = _TruthColumns(self.col)
 
     def fill(self, row: FloatArray, readings: Readings) -> None:
-        c, d = self.col, self.sim.data
+        c, d = self._c, self.sim.data
         qp, qv, qa, sd = d.qpos, d.qvel, d.qacc, d.sensordata
-        row[c["t"]] = d.time
-        row[c["x"]], row[c["z"]], row[c["xd"]], row[c["zd"]], row[c["xdd"]] = (
-            qp[0],
-            qp[1],
-            qv[0],
-            qv[1],
-            qa[0],
-        )
+        row[c.t] = d.time
+        row[c.x], row[c.z], row[c.xd], row[c.zd], row[c.xdd] = qp[0], qp[1], qv[0], qv[1], qa[0]
         for col, a in zip(self.joint_cols, self.joint_adr, strict=True):
             row[col] = qp[a]
         th = float(qp[self.pitch_adr]) if self.pitch_adr >= 0 else 0.0
@@ -534,18 +552,18 @@ class _TruthRecorder:
             phi = qp[iq] - th  # the leg's angle in the world
             s, co = math.sin(phi), math.cos(phi)
             ankle_x = qp[0] + self.hip_z * math.sin(th) + qp[il] * s
-            row[c[f"foot_{k + 1}_x"]] = ankle_x
-            row[c[f"foot_{k + 1}_z"]] = qp[1] + self.hip_z * math.cos(th) - qp[il] * co
+            row[c.foot_x[k]] = ankle_x
+            row[c.foot_z[k]] = qp[1] + self.hip_z * math.cos(th) - qp[il] * co
             nh, nt = float(sd[self.touch[k][0]]), float(sd[self.touch[k][1]])
-            row[c[f"touch_{k + 1}_heel"]], row[c[f"touch_{k + 1}_toe"]] = nh, nt
-        for n, a in zip(ACTUATOR_NAMES, self.force, strict=True):
-            row[c[f"force_{n}"]] = sd[a]
+            row[c.touch_heel[k]], row[c.touch_toe[k]] = nh, nt
+        for col, a in zip(c.force, self.force, strict=True):
+            row[col] = sd[a]
         self._fill_balance(row, readings)
         vx, vy, vz = self.sim.current.at(float(d.time))[:3]  # the plant's current (experimenter's view)
-        row[c["current_x"]], row[c["current_y"]], row[c["current_z"]] = vx, vy, vz
+        row[c.current_x], row[c.current_y], row[c.current_z] = vx, vy, vz
         f = readings.fluid_velocity
-        row[c["sensed_fluid_x"]], row[c["sensed_fluid_y"]], row[c["sensed_fluid_z"]] = f[0], f[1], f[2]
-        row[c["uzmp_true"]] = self.uzmp(qp[0], qv[0], qa[0], vx)
+        row[c.sensed_x], row[c.sensed_y], row[c.sensed_z] = f[0], f[1], f[2]
+        row[c.uzmp_true] = self.uzmp(qp[0], qv[0], qa[0], vx)
 
     def _fill_balance(self, row: FloatArray, readings: Readings) -> None:
         """Measured centre of pressure, the soles really in contact, pitch, ankles, lean, boom moment.
@@ -556,7 +574,7 @@ class _TruthRecorder:
         whose normal force exceeds the contact threshold: a sole rolled onto its toe supports
         only at its toe.
         """
-        c, d, sd = self.col, self.sim.data, self.sim.data.sensordata
+        c, d, sd = self._c, self.sim.data, self.sim.data.sensordata
         sx = d.site_xpos
         lo, hi = math.inf, -math.inf
         heel_x, toe_x = self._heel_x, self._toe_x
@@ -572,23 +590,22 @@ class _TruthRecorder:
                 mid += 0.5 * (heel_x[k] + toe_x[k])
                 n_loaded += 1.0
         cop, _load = measured_cop_x(readings, heel_x, toe_x)
-        row[c["cop_x"]] = cop
-        row[c["support_true_lower"]], row[c["support_true_upper"]] = (
-            (lo, hi) if math.isfinite(lo) else (math.nan, math.nan)
-        )
+        row[c.cop_x] = cop
+        row[c.support_lower], row[c.support_upper] = (lo, hi) if math.isfinite(lo) else (math.nan, math.nan)
         qp = d.qpos
-        row[c["pitch"]] = float(qp[self.pitch_adr]) if self.pitch_adr >= 0 else 0.0
-        row[c["pitch_rate"]] = float(d.qvel[self.pitch_dof]) if self.pitch_dof >= 0 else 0.0
-        for k, a in enumerate(self.ankle_adr):
-            row[c[f"ankle{k + 1}"]] = float(qp[a]) if a >= 0 else 0.0
+        row[c.pitch] = float(qp[self.pitch_adr]) if self.pitch_adr >= 0 else 0.0
+        row[c.pitch_rate] = float(d.qvel[self.pitch_dof]) if self.pitch_dof >= 0 else 0.0
+        for col, a in zip(c.ankle, self.ankle_adr, strict=True):
+            row[col] = float(qp[a]) if a >= 0 else 0.0
         tilt = self.sim.sole_tilt()
-        row[c["sole_1_tilt"]], row[c["sole_2_tilt"]] = float(tilt[0]), float(tilt[1])
+        row[c.sole_tilt[0]], row[c.sole_tilt[1]] = tilt
         if n_loaded == 0.0:
             mid, n_loaded = 0.5 * float(heel_x.sum() + toe_x.sum()) / 2.0, 1.0
-        row[c["lean"]] = math.atan2(float(qp[0]) - mid / n_loaded, float(qp[1]))
-        row[c["boom_pitch_moment"]] = self.sim.boom_pitch_moment()
-        row[c["cop_contact_x"]] = self.sim.contact_cop_x()[0]
+        row[c.lean] = math.atan2(float(qp[0]) - mid / n_loaded, float(qp[1]))
+        row[c.boom_pitch_moment] = self.sim.boom_pitch_moment()
+        row[c.cop_contact_x] = self.sim.contact_cop_x()[0]
 
     def foot_load(self, row: FloatArray, k: int) -> float:
         """Normal force (N) on foot ``k`` (0 or 1) recorded in ``row``."""
-        return float(row[self.col[f"touch_{k + 1}_heel"]] + row[self.col[f"touch_{k + 1}_toe"]])
+        c = self._c
+        return float(row[c.touch_heel[k]] + row[c.touch_toe[k]])

@@ -97,6 +97,8 @@ class Simulator:
             for i in (1, 2)
         )
         self._floor = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor"))
+        self._trunk = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "trunk"))
+        self._trunk_root = int(self.model.body_rootid[self._trunk])
         self._f6 = np.zeros(6)
         self.sensor = FluidVelocitySensor(params, self.dt)
         # its own generator (seeded from the run's seed, stream 2), so the other sensors' noise is unchanged
@@ -504,13 +506,12 @@ class Simulator:
             den += fn
         return (num / den if den > 0 else math.nan), den
 
-    def sole_tilt(self) -> FloatArray:
+    def sole_tilt(self) -> tuple[float, float]:
         """Tilt of each sole (rad, about -y like Q: positive lifts the toe), world frame."""
-        out = np.zeros(2)
-        for k in range(2):
-            xm = self.data.xmat[self.foot_body(k)]
-            out[k] = math.atan2(float(xm[6]), float(xm[0]))  # the body's x axis: (xm[0], xm[6])
-        return out
+        xm = self.data.xmat
+        a, b = self._foot_bodies
+        # the body's x axis: (xm[0], xm[6])
+        return math.atan2(float(xm[a, 6]), float(xm[a, 0])), math.atan2(float(xm[b, 6]), float(xm[b, 0]))
 
     def boom_pitch_moment(self) -> float:
         """Pitch moment (N m, about +y at the trunk's centre of mass) that the boom supplies.
@@ -525,10 +526,10 @@ class Simulator:
             return 0.0
         m, d = self.model, self.data
         mujoco.mj_rnePostConstraint(m, d)
-        trunk = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "trunk"))
+        trunk = self._trunk
         tau = d.cfrc_int[trunk, 0:3]
         force = d.cfrc_int[trunk, 3:6]
-        p = d.subtree_com[int(m.body_rootid[trunk])]
+        p = d.subtree_com[self._trunk_root]
         r = p - d.xipos[trunk]  # torque about the trunk's CoM = tau_P + (P - C) x F
         return float(tau[1] + r[2] * force[0] - r[0] * force[2])
 
