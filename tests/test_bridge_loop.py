@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import contextlib
 import math
+import struct
 import threading
 import time
+import zlib
 from collections.abc import Iterator
 from typing import Any
 
@@ -24,6 +26,7 @@ from aquawalk.hil.control_node import ControllerNode
 from aquawalk.hil.sim_robot import run_sim_robot
 from aquawalk.interface import READINGS_LAYOUT, SAFE_COMMAND, Readings
 from aquawalk.params import Params
+from aquawalk.sim import Simulator
 
 LOCAL = ("127.0.0.1", 0)
 
@@ -228,14 +231,15 @@ def test_robot_watchdog_puts_the_valves_in_the_safe_state_when_the_controller_st
 
 
 @pytest.mark.parametrize(
-    ("drop", "delay_ms", "jitter_ms"),
-    [(0.05, 2.0, 1.0), (0.2, 0.0, 0.0)],
-    ids=["5pc-drops-2ms", "20pc-drops"],
+    ("mount", "drop", "delay_ms", "jitter_ms"),
+    [("boom", 0.05, 2.0, 1.0), ("boom", 0.2, 0.0, 0.0), ("free", 0.2, 0.0, 0.0)],
+    ids=["5pc-drops-2ms", "20pc-drops", "free-20pc-drops"],
 )
 def test_realtime_walk_through_a_lossy_link(
-    params: Params, drop: float, delay_ms: float, jitter_ms: float
+    params: Params, mount: str, drop: float, delay_ms: float, jitter_ms: float
 ) -> None:
     duration = 2.0
+    params = params.with_overrides(robot={"mount": mount})
     faults = Faults(drop=drop, delay_ms=delay_ms, jitter_ms=jitter_ms, seed=11)
     with controller(params, duration) as (node, addr):
         endpoint = FaultyEndpoint(faults, peer=addr)
@@ -249,6 +253,8 @@ def test_realtime_walk_through_a_lossy_link(
     assert lost > 0
     # the link lost datagrams, yet either the robot walked, or its watchdog stopped it safely
     assert (not run.fell) or st["watchdog_trips"] > 0, run.fall_message
+    if drop <= 0.05:  # the target: no fall with 5 % drops and 2 +- 1 ms
+        assert not run.fell, run.fall_message
     assert run.duration_s == pytest.approx(duration) or run.fell
     assert st["commands_missing"] + st["commands_late"] > 0  # the faults were felt
     assert node.report.ticks > 0.5 * remote.ticks
@@ -275,3 +281,105 @@ def test_a_command_for_another_robot_stops_the_run_naming_the_parameter(
         finally:
             link.close()
     assert info.value.name == field
+
+
+def _bad_commands(codec: Codec) -> list[tuple[bytes, str]]:
+    """A malformed command of every kind, the new parts (ankles, thrust) among the bad values."""
+    u = np.array([0.1, -0.1, 0.2, 0.2, 0.05, -0.05])
+    good = codec.encode_command(u, 1, 0, thrust=np.array([3.0, -2.0]))
+    values = {"valve_command": u[:4], "ankle_command": u[4:], "thrust_command": np.zeros(16)}
+
+    def with_value(field: str, k: int, x: float) -> bytes:
+        v = {name: a.copy() for name, a in values.items()}
+        v[field][k] = x
+        return codec.encode(Kind.COMMAND, 1, v, status=int(CommandStatus.ANKLES | CommandStatus.THRUST))
+
+    def with_crc(body: bytes) -> bytes:
+        return body[:-4] + struct.pack("<I", zlib.crc32(body[:-4]))
+
+    head = struct.unpack_from("<4sHHIIIIQ", good)
+    other_version = struct.pack("<4sHHIIIIQ", head[0], head[1] + 1, *head[2:])
+    flipped = bytearray(good)
+    flipped[40] ^= 0x01
+    return [
+        (good[:-1], "short"),
+        (good[:10], "short"),
+        (good + b"\0", "long"),
+        (with_crc(b"AQWX" + good[4:]), "bad_magic"),
+        (with_crc(other_version + good[32:]), "bad_version"),
+        (codec.encode_readings(_standing(), 1), "bad_kind"),  # readings are not for the robot
+        (bytes(flipped), "bad_checksum"),
+        (with_value("thrust_command", 1, math.nan), "nan"),
+        (with_value("ankle_command", 0, math.inf), "inf"),
+        (with_value("valve_command", 2, 1.5), "out_of_range"),
+        (with_value("ankle_command", 1, -1.01), "out_of_range"),
+        (with_value("thrust_command", 0, 1000.5), "out_of_range"),
+    ]
+
+
+def test_every_malformed_command_is_rejected_and_counted_by_the_robot() -> None:
+    codec = Codec()
+    with UdpEndpoint(bind=LOCAL) as fake_controller:
+        link = RobotLink(fake_controller.address)
+        try:
+            link.send_readings(_standing(), ReadingsStatus.START)  # the robot's port: where it sent from
+            ((_data, robot),) = fake_controller.receive(time.monotonic() + 1.0)
+            expected: dict[str, int] = {}
+            for data, reason in _bad_commands(codec):
+                fake_controller.send(data, robot)
+                expected[reason] = expected.get(reason, 0) + 1
+            got = []
+            end = time.monotonic() + 0.5
+            while link.rejected.total < sum(expected.values()) and time.monotonic() < end:
+                got += link.receive(min(end, time.monotonic() + 0.05))
+            assert got == []  # nothing reached the robot's valves
+            assert {k: v for k, v in link.rejected.to_dict().items() if v} == expected
+            # a good one is delivered, with the ankles' and the thrust commands
+            u = np.array([0.1, -0.1, 0.2, 0.2, 0.05, -0.05])
+            fake_controller.send(codec.encode_command(u, 2, 0, thrust=np.array([3.0, -2.0])), robot)
+            end = time.monotonic() + 1.0
+            while not got and time.monotonic() < end:
+                got = link.receive(end)
+            (msg, _addr, new), *_ = got
+            assert new and codec.command_values(msg).tolist() == u.tolist()
+            thrust = codec.thrust_values(msg)
+            assert thrust is not None and thrust[:2].tolist() == [3.0, -2.0]
+        finally:
+            link.close()
+
+
+def test_robot_watchdog_trips_then_resumes_when_commands_return(params: Params) -> None:
+    wd = 0.06
+    p = params.with_overrides(bridge={"robot_watchdog_s": wd})
+    hold = Simulator(p).holding_command()
+    codec = Codec()
+    stop = threading.Event()
+    with UdpEndpoint(bind=LOCAL) as fake_controller:
+
+        def serve() -> None:  # answers every readings but those of 0.3 s <= t < 0.5 s (simulated)
+            while not stop.is_set():
+                for data, addr in fake_controller.receive(time.monotonic() + 0.02):
+                    m = codec.decode(data)
+                    t = float(m.floats[0])  # the first field of the readings: t
+                    if not m.status & ReadingsStatus.END and not 0.3 <= t < 0.5:
+                        fake_controller.send(codec.encode_command(hold, m.sequence, m.sequence), addr)
+
+        th = threading.Thread(target=serve, daemon=True)
+        th.start()
+        link = RobotLink(fake_controller.address)
+        try:
+            run, remote = run_sim_robot(p, link, 1.0, mode="realtime")
+        finally:
+            link.close()
+            stop.set()
+            th.join(timeout=5)
+    st = remote.stats()
+    assert st["watchdog_trips"] == 1
+    (delay,) = st["safe_state_delays_s"]
+    assert wd <= delay < wd + 0.3
+    applied = remote.applied[: remote.ticks]
+    safe = applied[:, 4] == 1.0
+    assert safe.any() and np.all(applied[safe, 0:4] == 0.0)  # the valves in the safe state
+    t = run.log["t"][: remote.ticks]
+    assert not safe[t >= 0.7].any()  # and back under control once the commands came again
+    assert np.all(applied[t >= 0.7, 0:4] == hold)
