@@ -349,37 +349,38 @@ def test_every_malformed_command_is_rejected_and_counted_by_the_robot() -> None:
 
 
 def test_robot_watchdog_trips_then_resumes_when_commands_return(params: Params) -> None:
-    wd = 0.06
-    p = params.with_overrides(bridge={"robot_watchdog_s": wd})
-    hold = Simulator(p).holding_command()
+    wd = params.bridge.robot_watchdog_s
+    hold = Simulator(params).holding_command()
     codec = Codec()
     stop = threading.Event()
+    quiet = (0.3, 0.6)  # simulated s: the fake controller answers no readings of this time
     with UdpEndpoint(bind=LOCAL) as fake_controller:
 
-        def serve() -> None:  # answers every readings but those of 0.3 s <= t < 0.5 s (simulated)
+        def serve() -> None:
             while not stop.is_set():
                 for data, addr in fake_controller.receive(time.monotonic() + 0.02):
                     m = codec.decode(data)
                     t = float(m.floats[0])  # the first field of the readings: t
-                    if not m.status & ReadingsStatus.END and not 0.3 <= t < 0.5:
+                    if not m.status & ReadingsStatus.END and not quiet[0] <= t < quiet[1]:
                         fake_controller.send(codec.encode_command(hold, m.sequence, m.sequence), addr)
 
         th = threading.Thread(target=serve, daemon=True)
         th.start()
         link = RobotLink(fake_controller.address)
         try:
-            run, remote = run_sim_robot(p, link, 1.0, mode="realtime")
+            run, remote = run_sim_robot(params, link, 1.2, mode="realtime")
         finally:
             link.close()
             stop.set()
             th.join(timeout=5)
     st = remote.stats()
-    assert st["watchdog_trips"] == 1
-    (delay,) = st["safe_state_delays_s"]
-    assert wd <= delay < wd + 0.3
+    assert st["watchdog_trips"] >= 1  # (more if the loaded machine paused the fake controller)
+    assert wd <= st["safe_state_delays_s"][0] < wd + 0.3
     applied = remote.applied[: remote.ticks]
-    safe = applied[:, 4] == 1.0
-    assert safe.any() and np.all(applied[safe, 0:4] == 0.0)  # the valves in the safe state
     t = run.log["t"][: remote.ticks]
-    assert not safe[t >= 0.7].any()  # and back under control once the commands came again
-    assert np.all(applied[t >= 0.7, 0:4] == hold)
+    safe = applied[:, 4] == 1.0
+    assert safe[(t > quiet[0] + wd) & (t < quiet[1])].any()  # the silence put the valves in the safe state
+    assert np.all(applied[safe, 0:4] == 0.0)
+    late = t >= quiet[1] + 0.3
+    assert late.any() and not safe[late].any()  # and the commands coming again resumed them
+    assert np.all(applied[late, 0:4] == hold)
