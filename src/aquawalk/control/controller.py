@@ -33,7 +33,7 @@ from ..errors import ParameterError
 from ..interface import Readings
 from ..params import Params
 from ..planning.factory import make_planner, method_dt
-from ..planning.gait import Gait
+from ..planning.gait import Footstep, Gait
 from ..planning.planner import planner_pendulum
 from ..planning.reaction import ReactionDetector, reaction_steps
 from ..robot import actuator_constants, standing_leg_length
@@ -204,6 +204,8 @@ class WalkingController:
         self._heel, self._toe = leg.heel, leg.toe
         self._n_disturbances = 0
         self.reaction_steps_taken: list[tuple[float, int, float, float]] = []
+        #: reaction steps not taken: the walking plan had a foot in the air (lift-off, foot, from, to)
+        self.reaction_steps_skipped: list[tuple[float, int, float, float]] = []
         #: the balance strategy, chosen once here (it may replace :attr:`planner` with its own)
         self.strategy = make_strategy(self)
 
@@ -228,6 +230,7 @@ class WalkingController:
         self._n_disturbances = 0
         self._v_trunk_lp[:] = 0.0
         self.reaction_steps_taken.clear()
+        self.reaction_steps_skipped.clear()
         if self.thrust is not None:
             self.thrust.reset()
         self.strategy.reset()
@@ -458,6 +461,12 @@ class WalkingController:
         out: FloatArray = -self.ankle_offset * factor
         return out
 
+    def _both_down_for(self, step: Footstep) -> bool:
+        """The plan has ``step``'s foot down at its lift-off and the other foot down until it lands."""
+        g = self.feet_grid
+        a, b = g.index(step.t_lift_s), g.index(step.t_land_s)
+        return bool(g.contact[step.foot, a]) and bool(g.contact[1 - step.foot, a : b + 1].all())
+
     def _light(self, i: int) -> bool:
         """Foot ``i`` bore under :data:`LIGHT_FOOT_SHARE` of the planned load at the last period
         while the other foot is a stance foot too."""
@@ -513,6 +522,14 @@ class WalkingController:
         steps = tuple(
             dataclasses.replace(s, t_land_s=s.t_lift_s + self.params.reaction.swing_s) for s in steps
         )
+        # the paper's reaction step is made from standing: a step that would lift a foot the walking
+        # plan has in the air, or leave the robot with no foot planned down during its swing (the
+        # other foot swinging), is not added (the Uzmp offset of Eq 14 still applies)
+        kept = tuple(s for s in steps if self._both_down_for(s))
+        self.reaction_steps_skipped.extend(
+            (s.t_lift_s, s.foot, s.from_x, s.to_x) for s in steps if s not in kept
+        )
+        steps = kept
         if not steps:
             return
         for s in steps:
