@@ -10,7 +10,9 @@ default gait (controller every ``control.period_s``, its outcome checks and log)
 the bare controller + simulator loop (``WalkingController.step`` then ``Simulator.step(u,
 substeps=decimation)``, no outcome checks or log) over the same walk: what the runner would
 cost with the multi-rate option. ``real_time_factor`` = simulated s / wall s; ``ratio_to_bare``
-= physics steps per wall second / those of the bare ``mj_step`` loop.
+= physics steps per wall second / those of the bare ``mj_step`` loop. The ``free_*`` keys: the
+closed loop on the free mount (``[robot] mount = "free"``), against a bare ``mj_step`` loop on
+the free model.
 """
 
 from __future__ import annotations
@@ -135,7 +137,35 @@ def run() -> dict[str, Any]:
     loop["closed_loop_ratio_to_bare"] = loop["closed_loop_steps_per_s"] / bare_rate
     loop["loop_substeps_ratio_to_bare"] = loop["loop_substeps_steps_per_s"] / bare_rate
     out.update(loop)
+    out.update(_free_mount())
     return out
+
+
+def _free_mount() -> dict[str, Any]:
+    """The same closed loop on the free mount, against a bare ``mj_step`` loop on the free model."""
+    import dataclasses
+
+    base = Params()
+    params = dataclasses.replace(base, robot=dataclasses.replace(base.robot, mount="free"))
+    sim = Simulator(params, n_steps=1, log_every=0)
+    m, d = sim.model, sim.data
+
+    def bare() -> None:
+        for _ in range(N_STEPS):
+            mujoco.mj_step(m, d)
+
+    sim.reset()
+    bare()
+    bare_rate = N_STEPS / _best(lambda: (sim.reset(), bare()))
+    loop = _closed_loop(params)
+    return {
+        "free_bare_mj_step_steps_per_s": bare_rate,
+        "free_closed_loop_fell": loop["closed_loop_fell"],
+        "free_controller_us_per_tick": loop["controller_us_per_tick"],
+        "free_loop_substeps_simulator_us_per_tick": loop["loop_substeps_simulator_us_per_tick"],
+        "free_closed_loop_ratio_to_bare": loop["closed_loop_steps_per_s"] / bare_rate,
+        "free_loop_substeps_ratio_to_bare": loop["loop_substeps_steps_per_s"] / bare_rate,
+    }
 
 
 if __name__ == "__main__":
