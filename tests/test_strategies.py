@@ -136,11 +136,19 @@ def test_the_sweep_strategy_table_takes_the_strongest_push_with_every_weaker_one
             # upstream on the boom: even the weakest push fell in one seed
             ("boom", "upstream", -0.05, 1.5, 0, True, None, "slip"),
             ("boom", "upstream", -0.05, 1.5, 1, False, 1.0, None),
+            # paper on the boom, a grid of its own (no -0.05 m/s push there)
+            ("boom", "paper", -0.2, 1.5, 0, False, 2.0, None),
+            ("boom", "paper", -0.4, 1.5, 0, True, None, "slip"),
         ]
     )
     table = sweep_strategy_table(rows)
-    assert [(r.mount, r.strategy) for r in table] == [("boom", "upstream"), ("free", "paper")]
-    up, paper = table
+    assert [(r.mount, r.strategy) for r in table] == [
+        ("boom", "paper"),
+        ("boom", "upstream"),
+        ("free", "paper"),
+    ]
+    boom_paper, up, paper = table
+    assert boom_paper.max_recoverable_push_mps == {1.5: -0.2}  # the weakest of the boom's own pushes
     assert paper.max_recoverable_push_mps == {1.5: -0.05}
     assert paper.max_survived_push_mps == {1.5: -0.2}
     assert paper.falls == {"tipped": 1, "slip": 1}
@@ -149,7 +157,7 @@ def test_the_sweep_strategy_table_takes_the_strongest_push_with_every_weaker_one
     assert paper.max_slip_m == pytest.approx(0.002)  # of the cases that did not fall
     assert up.max_recoverable_push_mps == {1.5: None} and up.max_survived_push_mps == {1.5: None}
     md = sweep_table_markdown(table).splitlines()
-    assert len(md) == 4 and "-0.05 / -0.2" in md[3] and "none / none" in md[2]
+    assert len(md) == 5 and "-0.05 / -0.2" in md[4] and "none / none" in md[3]
 
 
 def test_the_recoverable_push_figure_has_a_panel_per_mount_and_a_line_per_strategy() -> None:

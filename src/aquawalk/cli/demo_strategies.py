@@ -7,6 +7,7 @@ from typing import Any
 
 from ..experiments.strategies import (
     StrategyRow,
+    SweepStrategyRow,
     cop_figure,
     cop_window,
     recoverable_push_figure,
@@ -27,7 +28,7 @@ GRID_PUSHES_MPS = {"boom": (-0.3,), "free": (-0.05, -0.1)}
 GRID_DURATIONS_S = (0.5, 1.5)
 #: the grid's push reaches the robot after the upstream sensor's lead (1 m / 0.5 m/s); time after, s
 GRID_PUSH_START_S = 2.5
-GRID_AFTER_S = 4.0
+GRID_AFTER_S = 6.0
 
 
 def _fmt_push(v: float | None) -> str:
@@ -100,8 +101,9 @@ def strategies_step(ctx: DemoContext) -> None:
             fig,
             f"strategies/strategies_cop_{mount}",
             f"{mount} mount, the paper's pushes (-0.15 m/s from 0 s, -0.2 m/s from 5 s): the measured Uzmp "
-            "(Eq 8), the measured CoP and the CoM against the soles on the floor (grey), one panel per "
-            "strategy.",
+            "(Eq 8), the measured CoP and the CoM against the soles on the floor (grey: the heel and toe "
+            "points that carry load, a line where a sole rests on its heel or toe only), the pushes "
+            "(blue), one panel per strategy.",
             look_for=look,
         )
         summary[mount] = [r.to_json_dict() for r in rows]
@@ -127,7 +129,7 @@ def strategies_step(ctx: DemoContext) -> None:
             table += sweep_strategy_table(rows_df)
     durations = GRID_DURATIONS_S
     s.add_table(
-        "A small grid per strategy and mount (one seed; pushes from 2.5 s, 4 s after): the strongest "
+        "A small grid per strategy and mount (one seed; pushes from 2.5 s, 6 s after): the strongest "
         "push recovered / survived with every weaker one of the grid",
         ["mount", "strategy"]
         + [f"{d:g} s push: recovered / survived (m/s)" for d in durations]
@@ -160,15 +162,22 @@ def strategies_step(ctx: DemoContext) -> None:
     )
     free = [r for r in table if r.mount == "free"]
     if free:
-        best = max(
-            free,
-            key=lambda r: sum(abs(v or 0.0) for v in r.max_survived_push_mps.values()),
-        )
+
+        def reach(r: SweepStrategyRow) -> float:
+            return sum(abs(v or 0.0) for v in r.max_recoverable_push_mps.values())
+
+        top = max(reach(r) for r in free)
+        best = [r.strategy for r in free if reach(r) == top]
+        lead = next(r for r in free if reach(r) == top)
         s.outcome(
-            f"On the free mount {best.strategy} survived the strongest pushes of this grid "
-            + ", ".join(f"{_fmt_push(best.max_survived_push_mps.get(d))} m/s for {d:g} s" for d in durations)
-            + ". The boom holds the pitch, so there a Uzmp outside the soles tips nothing and the measured "
-            "CoP is inside the soles by construction: the free mount is where the strategies are told apart."
+            "On the free mount the strongest pushes of this grid were recovered (with every weaker one) by "
+            + ", ".join(best)
+            + ": "
+            + ", ".join(
+                f"{_fmt_push(lead.max_recoverable_push_mps.get(d))} m/s for {d:g} s" for d in durations
+            )
+            + ". The boom holds the pitch, so there a Uzmp outside the soles tips nothing: the free mount is "
+            "where the strategies are told apart."
         )
     summary["grid"] = [r.to_json_dict() for r in table]
     ctx.summary["strategies"] = summary

@@ -297,13 +297,13 @@ def sweep_strategy_table(rows: Any) -> list[SweepStrategyRow]:
         return out
     ran = rows[rows["error"].isna()]
     mounts = sorted(set(ran["mount"]), key=lambda m: (m != "boom", m))
-    pushes = sorted(set(float(v) for v in ran["peak_velocity_mps"]), key=abs)
     durations = sorted(set(float(v) for v in ran["duration_s"]))
     for mount in mounts:
-        for strategy in (s for s in STRATEGIES if s in set(ran["strategy"])):
-            g = ran[(ran["mount"] == mount) & (ran["strategy"] == strategy)]
-            if g.empty:
-                continue
+        on = ran[ran["mount"] == mount]
+        for strategy in (s for s in STRATEGIES if s in set(on["strategy"])):
+            g = on[on["strategy"] == strategy]
+            # its own grid of pushes (the sweeps of two mounts need not share one)
+            pushes = sorted(set(float(v) for v in g["peak_velocity_mps"]), key=abs)
             ok = success_mask(g)
             alive = g["fell"] == False  # noqa: E712
             rec: dict[float, float | None] = {}
