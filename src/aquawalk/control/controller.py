@@ -126,6 +126,8 @@ class WalkingController:
         self.thrust: ThrustControl | None = None
         #: thrust commands (N per thruster) of the last step; None without thrusters
         self.thrust_command: FloatArray | None = None
+        #: ``reference`` holds the controller's own references (never NaN by design)
+        self.references_known = True
         if params.thrust.enabled:
             replan = c.period_s if c.mpc_every_period else self.plan_dt
             self.planner, self.thrust = make_thrust_control(params, cfg.method, cfg.planner_model, replan)

@@ -8,8 +8,9 @@ only a centre of pressure between its rearmost and foremost loaded points, so
     r_i f_z <= m_i <= t_i f_z,           (r_i <= 0 <= t_i: the loaded sole's extent from the ankle)
 
 and the friction cone of Eq 18 (``|f_x| <= mu f_z``, exact in the sagittal plane; see
-:mod:`~aquawalk.control.force_qp` for the paper's misprint). The feet must produce the wrench
-``w = [F_x, F_z, M_y]`` the ground exerts on the robot about the centre of mass ``c`` (Eq 16)::
+:mod:`~aquawalk.control.force_qp` for the paper's misprint; the set-up shared with it is
+:mod:`~aquawalk.control.wrench_qp`). The feet must produce the wrench ``w = [F_x, F_z, M_y]``
+the ground exerts on the robot about the centre of mass ``c`` (Eq 16)::
 
     sum f_x = F_x,    sum f_z = F_z,    sum ((a_z - c_z) f_x - (a_x - c_x) f_z - m_i) = M_y
 
@@ -28,11 +29,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import daqp
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from .wrench_qp import PlanarWrenchQP
 
 FloatArray = NDArray[np.float64]
 
@@ -58,7 +59,7 @@ class FootWrenchSolution:
         return float((fz * np.asarray(ankle_x) + self.wrenches[:, 2]).sum() / total)
 
 
-class FootWrenchQP:
+class FootWrenchQP(PlanarWrenchQP):
     """A reusable daqp workspace for ``n_feet`` flat soles."""
 
     def __init__(
@@ -70,36 +71,22 @@ class FootWrenchQP:
         moment_weight: float = 100.0,
         regularization: float = 1e-4,
     ) -> None:
-        if n_feet < 1:
-            raise ParameterError("n_feet", n_feet, "must be >= 1")
-        if not friction > 0:
-            raise ParameterError("body.friction", friction, "must be > 0")
-        self.n = n_feet
-        self.mu = friction
-        nv = 3 * n_feet
-        self._wf, self._wm = force_weight, moment_weight
-        self._eps = regularization
-        # rows per foot: f_x - mu f_z <= 0, -f_x - mu f_z <= 0, m - t f_z <= 0, -m + r f_z <= 0
-        self._A = np.zeros((4 * n_feet, nv))
+        # rows per foot: the friction cone's two, then m - t f_z <= 0 and -m + r f_z <= 0
+        super().__init__(
+            n_feet,
+            friction,
+            stride=3,
+            rows_per_contact=4,
+            bound=MAX_WRENCH,
+            force_weight=force_weight,
+            moment_weight=moment_weight,
+            regularization=regularization,
+            count_name="n_feet",
+        )
         for i in range(n_feet):
-            a = self._A[4 * i : 4 * i + 4, 3 * i : 3 * i + 3]
-            a[0, 0:2] = (1.0, -friction)
-            a[1, 0:2] = (-1.0, -friction)
-            a[2, 2] = 1.0
-            a[3, 2] = -1.0
-        self._bu = np.concatenate([np.full(nv, MAX_WRENCH), np.zeros(4 * n_feet)])
-        self._bl = np.concatenate([np.full(nv, -MAX_WRENCH), np.full(4 * n_feet, -1e30)])
-        self._G = np.zeros((3, nv))
-        self._G[0, 0::3] = 1.0
-        self._G[1, 1::3] = 1.0
-        self._G[2, 2::3] = -1.0
-        self._g2 = self._G[2]
-        g01 = self._G[:2]
-        self._H0 = force_weight * (g01.T @ g01) + regularization * np.eye(nv)
-        self._h = np.empty((nv, nv))
-        self._f = np.empty(nv)
-        self._model = daqp.Model()
-        self._setup = False
+            self._A[4 * i + 2, 3 * i + 2] = 1.0
+            self._A[4 * i + 3, 3 * i + 2] = -1.0
+        self._G[2, 2::3] = -1.0  # the sole's own moment
 
     def solve(
         self,
@@ -120,18 +107,7 @@ class FootWrenchQP:
         w = np.asarray(wrench, dtype=float).reshape(3)
         if not (math.isfinite(float(pts.sum() + ext.sum())) and math.isfinite(float(w.sum()))):
             raise ParameterError("wrench", w.tolist(), "must be finite (ankle points, soles and wrench)")
-        g = self._G
-        g2 = self._g2
-        g2[0::3] = pts[:, 1]  # r_z f_x
-        g2[1::3] = -pts[:, 0]  # - r_x f_z
-        # H = G^T W G + eps I, f = -G^T W w with W = diag(w_f, w_f, w_m); the force rows are constant
-        h = self._h
-        np.multiply.outer(g2, self._wm * g2, out=h)
-        h += self._H0
-        f = self._f
-        np.multiply(g2, -self._wm * float(w[2]), out=f)
-        f[0::3] -= self._wf * float(w[0])
-        f[1::3] -= self._wf * float(w[1])
+        h, f = self._objective(pts, w)
         a = self._A
         changed = False
         for i in range(self.n):
@@ -140,30 +116,13 @@ class FootWrenchQP:
                 a[4 * i + 2, 3 * i + 1] = -t
                 a[4 * i + 3, 3 * i + 1] = r
                 changed = True
-        nv = 3 * self.n
         bu, bl = self._bu, self._bl
         for i in range(self.n):
             big = MAX_WRENCH if act[i] else 0.0
             bu[3 * i], bu[3 * i + 1], bu[3 * i + 2] = big, big, big
             bl[3 * i], bl[3 * i + 1], bl[3 * i + 2] = -big, 0.0, -big
-        if not self._setup:
-            self._model.setup(h, f, a, bu, bl)
-            self._setup = True
-        else:
-            if changed:
-                self._model.update(H=h, f=f, A=a, bupper=bu, blower=bl)
-            else:
-                self._model.update(H=h, f=f, bupper=bu, blower=bl)
-        x, _fval, exitflag, _info = self._model.solve()
-        if exitflag < 1:
-            x = np.zeros(nv)
-        x = np.asarray(x, dtype=float).reshape(self.n, 3).copy()
-        x[~act] = 0.0
-        # remove violations at the level of the solver's tolerance
-        np.maximum(x[:, 1], 0.0, out=x[:, 1])
-        np.clip(x[:, 0], -self.mu * x[:, 1], self.mu * x[:, 1], out=x[:, 0])
+        x, exitflag, _iterations = self._solve_qp(h, f, a_changed=changed)
+        self._clean(x, act)
         np.clip(x[:, 2], ext[:, 0] * x[:, 1], ext[:, 1] * x[:, 1], out=x[:, 2])
-        achieved = g @ x.reshape(-1)
-        return FootWrenchSolution(
-            wrenches=x, wrench=achieved, wrench_error=achieved - w, exitflag=int(exitflag)
-        )
+        achieved = self._G @ x.reshape(-1)
+        return FootWrenchSolution(wrenches=x, wrench=achieved, wrench_error=achieved - w, exitflag=exitflag)

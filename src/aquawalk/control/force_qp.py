@@ -25,11 +25,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import daqp
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from .wrench_qp import PlanarWrenchQP
 
 FloatArray = NDArray[np.float64]
 
@@ -45,7 +45,7 @@ class ForceSolution:
     iterations: int
 
 
-class ContactForceQP:
+class ContactForceQP(PlanarWrenchQP):
     """A reusable daqp workspace for up to ``n_points`` planar contact points."""
 
     def __init__(
@@ -58,38 +58,21 @@ class ContactForceQP:
         regularization: float = 1e-4,
         max_normal_force_n: float = 1e4,
     ) -> None:
-        if n_points < 1:
-            raise ParameterError("n_points", n_points, "must be >= 1")
-        if not friction > 0:
-            raise ParameterError("body.friction", friction, "must be > 0")
-        self.n = n_points
-        self.mu = friction
+        super().__init__(
+            n_points,
+            friction,
+            stride=2,
+            rows_per_contact=2,
+            bound=max_normal_force_n,
+            force_weight=force_weight,
+            moment_weight=moment_weight,
+            regularization=regularization,
+            count_name="n_points",
+        )
         self.W = np.diag([force_weight, force_weight, moment_weight])
         self.eps = regularization
         self.fmax = max_normal_force_n
-        nv = 2 * n_points
-        # friction rows: f_x - mu f_z <= 0 and -f_x - mu f_z <= 0 per point
-        a = np.zeros((2 * n_points, nv))
-        for i in range(n_points):
-            a[2 * i, 2 * i : 2 * i + 2] = [1.0, -friction]
-            a[2 * i + 1, 2 * i : 2 * i + 2] = [-1.0, -friction]
-        self._A = a
-        # simple bounds first (daqp: the first nv entries of the bounds are bounds on x)
-        self._bu = np.concatenate([np.full(nv, self.fmax), np.zeros(2 * n_points)])
-        self._bl = np.concatenate([np.full(nv, -self.fmax), np.full(2 * n_points, -1e30)])
-        self._G = np.zeros((3, nv))
-        self._G[0, 0::2] = 1.0
-        self._G[1, 1::2] = 1.0
-        # the force rows of G are constant: their part of the Hessian is computed once
-        self._wf, self._wm = force_weight, moment_weight
-        g01 = self._G[:2]
-        self._H0 = force_weight * (g01.T @ g01) + regularization * np.eye(nv)
-        self._h = np.empty((nv, nv))
-        self._f = np.empty(nv)
-        self._g2 = self._G[2]
-        self._on = np.zeros(nv, dtype=bool)
-        self._model = daqp.Model()
-        self._setup = False
+        self._on = np.zeros(2 * n_points, dtype=bool)
 
     def solve(
         self, points_rel_com: FloatArray, active: NDArray[np.bool_], wrench: FloatArray
@@ -104,17 +87,7 @@ class ContactForceQP:
         w = np.asarray(wrench, dtype=float).reshape(3)
         if not (math.isfinite(float(pts.sum())) and math.isfinite(float(w.sum()))):
             raise ParameterError("wrench", w.tolist(), "must be finite (contact points and wrench)")
-        g, g2 = self._G, self._g2
-        g2[0::2] = pts[:, 1]  # r_z f_x
-        g2[1::2] = -pts[:, 0]  # - r_x f_z
-        # H = G^T W G + eps I and f = -G^T W w, with W = diag(w_f, w_f, w_m)
-        h = self._h
-        np.multiply.outer(g2, self._wm * g2, out=h)
-        h += self._H0
-        f = self._f
-        np.multiply(g2, -self._wm * float(w[2]), out=f)
-        f[0::2] -= self._wf * float(w[0])
-        f[1::2] -= self._wf * float(w[1])
+        h, f = self._objective(pts, w)
         on = self._on
         on[0::2] = act
         on[1::2] = act
@@ -123,25 +96,13 @@ class ContactForceQP:
         np.multiply(on, self.fmax, out=bu[:nv])
         bl[0:nv:2] = -bu[0:nv:2]
         bl[1:nv:2] = 0.0
-        if not self._setup:
-            self._model.setup(h, f, self._A, bu, bl)
-            self._setup = True
-        else:
-            self._model.update(H=h, f=f, bupper=bu, blower=bl)
-        x, _fval, exitflag, info = self._model.solve()
-        if exitflag < 1:
-            # keep the loop alive: no force is always feasible; report the failure
-            x = np.zeros(2 * self.n)
-        forces = np.asarray(x, dtype=float).reshape(self.n, 2).copy()
-        forces[~act] = 0.0  # bounds of zero hold to the solver's tolerance; make them exact
-        # the same for the cone: remove violations at the level of the solver's tolerance
-        np.maximum(forces[:, 1], 0.0, out=forces[:, 1])
-        np.clip(forces[:, 0], -self.mu * forces[:, 1], self.mu * forces[:, 1], out=forces[:, 0])
-        achieved = g @ forces.reshape(-1)
+        forces, exitflag, iterations = self._solve_qp(h, f)
+        self._clean(forces, act)
+        achieved = self._G @ forces.reshape(-1)
         return ForceSolution(
             forces=forces,
             wrench=achieved,
             wrench_error=achieved - w,
-            exitflag=int(exitflag),
-            iterations=int(info.get("iterations", 0)),
+            exitflag=exitflag,
+            iterations=iterations,
         )

@@ -181,6 +181,9 @@ class LoopController(Protocol):
     reference: FloatArray
     #: thruster commands for the plant's thrusters, or None (no thrust this period)
     thrust_command: FloatArray | None
+    #: False when ``reference`` is not known (NaN: a remote controller does not send it), so the
+    #: loop does not take those NaN for a diverged run
+    references_known: bool
 
     def reset(self, readings: Readings, com_x: float = 0.0) -> None: ...
 
@@ -285,7 +288,7 @@ def run_loop(
     u = sim.holding_command()
     interrupted = False
     finite = np.array([c not in MAY_BE_UNDEFINED for c in LOG_COLUMNS])
-    if not getattr(ctrl, "references_known", True):  # a remote controller: its references are NaN
+    if not ctrl.references_known:  # a remote controller: its references are NaN
         finite[len(TRUTH_COLUMNS) :] = False
     unloaded_since = math.nan
     # a numerical error anywhere in the loop is a documented fall ("diverged"), never a warning
