@@ -45,10 +45,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    result = run_checks(params_from_args(args))
+    params = params_from_args(args)
+    result = run_checks(params)
     bad = failures(result)
     if args.json:
-        print(dumps(result.to_json_dict()))
+        print(dumps(result.to_json_dict() | {"mount": params.robot.mount}))
         return 1 if bad else 0
     for key, expected_key, label, unit in _PAIRS:
         value, expected = getattr(result, key), getattr(result, expected_key)

@@ -18,7 +18,7 @@ from typing import Any
 from ..control.controller import ControllerConfig
 from ..params import Params
 from ..planning.planner import PLANNER_MODELS
-from .metrics import uzmp_inside_support_fraction, uzmp_rms_error
+from .metrics import cop_inside_support_fraction, uzmp_inside_support_fraction, uzmp_rms_error
 from .recover import max_uzmp_error, run_recover
 from .runner import LoopRun
 from .walk import run_walk
@@ -41,6 +41,10 @@ class AblationRow:
     distance_m: float | None
     #: the run was stopped by a signal (the ablation stops after it)
     interrupted: bool = False
+    #: ``[robot] mount`` of the twin, and the share of loaded samples whose measured centre of
+    #: pressure lies inside the loaded soles (:func:`~.metrics.cop_inside_support_fraction`)
+    mount: str = "boom"
+    cop_inside_support_fraction: float = float("nan")
 
     def to_json_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -70,6 +74,8 @@ def _row(
         recovery_times_s=recovery_times_s,
         distance_m=distance_m,
         interrupted=run.interrupted,
+        mount=run.mount,
+        cop_inside_support_fraction=cop_inside_support_fraction(log),
     )
 
 

@@ -23,8 +23,18 @@ from ..files import atomic_path
 from ..params import Params, load_params
 from .runner import LOG_COLUMNS, RunLog
 
-#: the log columns the replay needs: trunk position and joint positions (qpos order)
+#: the log columns the replay needs on the boom mount: trunk position and joint positions (qpos
+#: order); the free mount's also has the pitch and the ankles (:func:`replay_columns`)
 REPLAY_COLUMNS: tuple[str, ...] = ("t", "x", "z", "Q1", "L1", "Q2", "L2")
+
+
+def replay_columns(params: Params) -> tuple[str, ...]:
+    """``t`` and the twin's joint positions in its qpos order (the log names them the same)."""
+    from ..sim.model import joint_names
+
+    return ("t", *joint_names(params))
+
+
 #: columns of the overlay drawn on each frame: time, flow velocity along x (world), step count
 OVERLAY_COLUMNS: tuple[str, ...] = ("current_x", "step")
 
@@ -83,7 +93,7 @@ def render_video(params: Params, log: RunLog, path: str | Path, *, fps: int = 30
         params_file.write_text(params.to_toml(), encoding="utf-8")
         replay = Path(tmp) / "replay.npy"
         overlay = np.column_stack([log["current_x"], step_count(log)])
-        np.save(replay, np.column_stack([*(log[c] for c in REPLAY_COLUMNS), overlay]))
+        np.save(replay, np.column_stack([*(log[c] for c in replay_columns(params)), overlay]))
         env = dict(os.environ)
         env.setdefault("MUJOCO_GL", "egl")
         cmd = [sys.executable, "-m", __name__, str(params_file), str(replay), str(out), str(fps), str(speed)]
@@ -123,7 +133,7 @@ def _render(params: Params, q: np.ndarray[Any, Any], path: Path, fps: int, speed
     model.vis.global_.offheight = max(int(model.vis.global_.offheight), HEIGHT)
     data = mujoco.MjData(model)
     renderer = mujoco.Renderer(model, HEIGHT, WIDTH)
-    n_q = len(REPLAY_COLUMNS)
+    n_q = len(replay_columns(params))
     t = q[:, 0]
     centre, distance = framing(q[:, 1])
     cam = mujoco.MjvCamera()
@@ -162,10 +172,12 @@ def main(argv: list[str]) -> int:
     """``python -m aquawalk.experiments.video PARAMS.toml REPLAY.npy OUT.mp4 FPS SPEED``."""
     params_file, replay, out, fps, speed = argv
     q = np.load(replay)
-    if q.ndim != 2 or q.shape[1] != len(REPLAY_COLUMNS) + len(OVERLAY_COLUMNS):
-        print(f"{replay}: expected columns {', '.join(REPLAY_COLUMNS + OVERLAY_COLUMNS)}", file=sys.stderr)
+    params = load_params(params_file)
+    columns = replay_columns(params) + OVERLAY_COLUMNS
+    if q.ndim != 2 or q.shape[1] != len(columns):
+        print(f"{replay}: expected columns {', '.join(columns)}", file=sys.stderr)
         return 2
-    _render(load_params(params_file), q, Path(out), int(fps), float(speed))
+    _render(params, q, Path(out), int(fps), float(speed))
     return 0
 
 
