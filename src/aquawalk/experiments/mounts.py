@@ -5,6 +5,9 @@ the free mount"; the demo's "boom vs free" section).
   scaled, its step length kept: :func:`timed_gait`);
 - :func:`run_push_table`: the paper's two pushes (Fig 24) with the reaction step on and off, per
   planner model and mount;
+- :func:`run_push_grid`: a small sweep of single pushes (size x duration x reaction x planner
+  model) run in this process, and :func:`push_limits`, the strongest push survived (no fall, it
+  and every weaker one) and recovered (the sweep's ``max_recoverable_push_mps``) per setting;
 - :func:`cop_figure`: the measured centre of pressure against the loaded soles' extent.
 
 Every row is what the run showed; nothing is tuned to make a claim true.
@@ -26,7 +29,7 @@ from ..params import Params
 from ..planning.planner import PLANNER_MODELS
 from .metrics import cop_inside_support_fraction, min_cop_margin_m, uzmp_rms_error
 from .recover import RecoverResult, run_recover
-from .runner import LoopRun, RunLog
+from .runner import FloatArray, LoopRun, RunLog
 from .speed import stepping_speed_mps
 from .walk import run_walk
 
@@ -82,6 +85,8 @@ class ClaimRow:
     min_cop_margin_m: float
     max_abs_pitch_rad: float
     max_abs_lean_rad: float
+    #: the pitch moment the rig supplied at most (boom mount), N m; None on the free mount
+    boom_pitch_moment_max_nm: float | None
     #: per push: the step the reaction made (m) and when the robot was recovered (s, None: never)
     step_back_m: tuple[float, ...] = ()
     recovery_times_s: tuple[float | None, ...] = ()
@@ -110,7 +115,7 @@ def _abs_max(log: RunLog, name: str) -> float:
     return float(np.abs(v).max()) if v.size else math.nan
 
 
-def _row(
+def claim_row(
     experiment: str,
     run: LoopRun,
     model: str,
@@ -136,6 +141,7 @@ def _row(
         min_cop_margin_m=min_cop_margin_m(log),
         max_abs_pitch_rad=_abs_max(log, "pitch"),
         max_abs_lean_rad=_abs_max(log, "lean"),
+        boom_pitch_moment_max_nm=_abs_max(log, "boom_pitch_moment") if run.mount == "boom" else None,
         step_back_m=() if rec is None else tuple(d.step_back_m for d in rec.disturbances),
         recovery_times_s=() if rec is None else tuple(d.recovered_at_s for d in rec.disturbances),
         interrupted=run.interrupted,
@@ -168,7 +174,7 @@ def run_speed_table(
                 seed=seed,
                 progress=_ticker(progress, len(rows) * duration_s),
             )
-            rows.append(_row("walk", w.run, model, True, v))
+            rows.append(claim_row("walk", w.run, model, True, v))
             if w.run.interrupted:
                 return rows
     return rows
@@ -200,40 +206,152 @@ def run_push_table(
                     progress=_ticker(progress, len(rows) * duration_s),
                 )
                 results[(mount, model, reaction)] = r
-                rows.append(_row("recover", r.run, model, reaction, None, r))
+                rows.append(claim_row("recover", r.run, model, reaction, None, r))
                 if r.run.interrupted:
                     return rows, results
     return rows, results
 
 
-def cop_figure(panels: Sequence[tuple[str, LoopRun]], title: str) -> Figure:
+@dataclasses.dataclass(frozen=True)
+class _GridCase:
+    """What :func:`~.recover.run_recover_case` reads of a sweep case."""
+
+    peak_velocity_mps: float
+    duration_s: float
+    reaction: bool
+    planner_model: str
+    mount: str
+    seed: int
+    duration_after_s: float
+    added_mass_scale: float = 1.0
+    damping_scale: float = 1.0
+    buoyancy_scale: float = 1.0
+    strategy: str = "paper"
+
+
+def run_push_grid(
+    params: Params,
+    *,
+    peaks_mps: Sequence[float],
+    durations_s: Sequence[float],
+    reactions: Sequence[bool] = (True, False),
+    models: Sequence[str] = ("full",),
+    mount: str = "free",
+    duration_after_s: float = 5.0,
+    seed: int = 0,
+    progress: Callable[[float], None] | None = None,
+) -> list[dict[str, Any]]:
+    """One push per case, as the sweep's ``recover`` scenario runs it (push from 1 s, rise
+    ``min(0.3 s, duration / 2)``), serially in this process: one row per case, the case's axes and
+    :func:`~.recover.run_recover_case`'s outcome. ``progress`` gets the cases done."""
+    from .recover import run_recover_case
+
+    rows: list[dict[str, Any]] = []
+    for dur in durations_s:
+        for reaction in reactions:
+            for model in models:
+                for peak in sorted(peaks_mps, key=abs):
+                    case = _GridCase(peak, dur, reaction, model, mount, seed, duration_after_s)
+                    rows.append(dataclasses.asdict(case) | run_recover_case(case, params))
+                    if progress is not None:
+                        progress(float(len(rows)))
+    return rows
+
+
+def push_limits(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per (duration, reaction, planner model): the strongest push (signed, m/s) survived —
+    it and every weaker push of the rows did not fall, in every seed — and recovered (the same, and
+    recovered within the run: the sweep's ``max_recoverable_push_mps``); None when even the
+    weakest failed. Also the weakest push that fell, and how."""
+    groups: dict[tuple[float, bool, str], list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((float(r["duration_s"]), bool(r["reaction"]), str(r["planner_model"])), []).append(
+            r
+        )
+    out = []
+    for (dur, reaction, model), group in groups.items():
+        peaks = sorted({float(r["peak_velocity_mps"]) for r in group}, key=abs)
+        survived: float | None = None
+        recovered: float | None = None
+        first_fall: dict[str, Any] | None = None
+        still_surviving = still_recovering = True
+        for peak in peaks:
+            at = [r for r in group if float(r["peak_velocity_mps"]) == peak]
+            fell = [r for r in at if r["fell"]]
+            if fell and first_fall is None:
+                first_fall = {"peak_velocity_mps": peak, "fall_reason": fell[0]["fall_reason"]}
+            still_surviving = still_surviving and not fell
+            still_recovering = (
+                still_recovering and not fell and all(r["recovered_at_s"] is not None for r in at)
+            )
+            if still_surviving:
+                survived = peak
+            if still_recovering:
+                recovered = peak
+        out.append(
+            {
+                "duration_s": dur,
+                "reaction": reaction,
+                "planner_model": model,
+                "max_survived_push_mps": survived,
+                "max_recoverable_push_mps": recovered,
+                "first_fall": first_fall,
+            }
+        )
+    return out
+
+
+def soles_in_contact(log: RunLog, params: Params) -> tuple[FloatArray, FloatArray]:
+    """Per sample: the rear (heel) and front (toe) edge, m, of the soles in contact (heel and toe
+    load above ``robot.sensor.contact_threshold``), from the ankles' positions and
+    ``[robot.leg]`` heel and toe; NaN where no sole is loaded."""
+    leg, thr = params.robot.leg, params.robot.sensor.contact_threshold
+    lo = np.full(log["t"].size, np.inf)
+    hi = np.full(log["t"].size, -np.inf)
+    for k in (1, 2):
+        load = np.nan_to_num(log[f"touch_{k}_heel"]) + np.nan_to_num(log[f"touch_{k}_toe"])
+        on = load > thr
+        ankle = log[f"foot_{k}_x"]
+        lo = np.where(on, np.minimum(lo, ankle - leg.heel), lo)
+        hi = np.where(on, np.maximum(hi, ankle + leg.toe), hi)
+    none = ~np.isfinite(lo)
+    lo[none] = np.nan
+    hi[none] = np.nan
+    return lo, hi
+
+
+def cop_figure(panels: Sequence[tuple[str, LoopRun]], params: Params, title: str) -> Figure:
     """The measured centre of pressure (``cop_x``, the heel and toe load cells) and the CoM against
-    the extent of the loaded soles (``support_true_lower``/``upper``), one panel per run; where a
-    run fell, a red line at the fall."""
+    the soles in contact (heel to toe, :func:`soles_in_contact`) and the span of their loaded heel
+    and toe points (``support_true_lower``/``upper``), one panel per run; where a run fell, a red
+    line at the fall."""
     fig = new_figure(11, 2.2 * len(panels) + 0.8)
     axes = fig.subplots(len(panels), 1, squeeze=False)[:, 0]
     for ax, (name, run) in zip(axes, panels, strict=True):
         log = run.log
         t = log["t"]
-        support_band(
-            ax, t, log["support_true_lower"], log["support_true_upper"], "loaded soles (heel to toe)"
-        )
-        ax.plot(t, log["cop_x"], color="C3", lw=0.8, label="CoP, measured (load cells)")
+        lo, hi = soles_in_contact(log, params)
+        support_band(ax, t, lo, hi, "soles in contact (heel to toe)")
+        ax.plot(t, log["support_true_lower"], color="0.45", lw=0.6, ls=":", label="loaded heel/toe points")
+        ax.plot(t, log["support_true_upper"], color="0.45", lw=0.6, ls=":")
+        ax.plot(t, log["cop_x"], color="C3", lw=0.9, label="CoP, measured (load cells)")
         ax.plot(t, log["x"], color="k", lw=1, ls="--", label="CoM x (measured)")
+        end = float(t[-1]) if t.size else 0.0
         if run.fell:
-            ax.axvline(run.duration_s, color="red", lw=1.2, label="fall")
+            ax.axvline(run.duration_s, color="red", lw=1.5, label="fall")
             ax.text(
                 run.duration_s,
-                0.95,
-                f" {run.fall_reason}",
+                0.05,
+                f"{run.fall_reason} ",
                 color="red",
                 transform=ax.get_xaxis_transform(),
-                va="top",
+                ha="right",
+                va="bottom",
             )
+        if t.size:
+            ax.set_xlim(float(t[0]), end + 0.02 * max(end - float(t[0]), 1e-3))
         ax.set_ylabel(f"{name}\nx (m)")
         ax.grid(True, alpha=0.3)
-        if t.size:
-            ax.set_xlim(float(t[0]), float(t[-1]))
     legend_outside(axes[0])
     axes[0].set_title(title)
     axes[-1].set_xlabel("time (s)")
@@ -243,9 +361,13 @@ def cop_figure(panels: Sequence[tuple[str, LoopRun]], title: str) -> Figure:
 __all__ = [
     "CLAIM_SPEEDS_MPS",
     "ClaimRow",
+    "claim_row",
     "cop_figure",
     "on_mount",
+    "push_limits",
+    "run_push_grid",
     "run_push_table",
     "run_speed_table",
+    "soles_in_contact",
     "timed_gait",
 ]

@@ -1,0 +1,241 @@
+"""The demo's "boom vs free" section: the walk and the paper's pushes on both mounts, the measured
+centre of pressure against the soles, a small push sweep on the free mount and a video of the free
+robot taking the pushes."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from ..experiments.mounts import (
+    ClaimRow,
+    claim_row,
+    cop_figure,
+    on_mount,
+    push_limits,
+    run_push_grid,
+    run_push_table,
+)
+from ..experiments.recover import with_default_pushes
+from ..experiments.video import VideoError, render_video
+from ..experiments.walk import WalkResult, run_walk
+from .demo_context import DemoContext
+from .progress import progress_bar, simulated_time_bar
+
+#: the walk of each mount, s (the paper's 54 s)
+WALK_S = 54.0
+#: each recovery from the paper's two pushes, s
+PUSH_RUN_S = 12.0
+#: the free mount's push grid of the section (a slice of examples/sweep_free_mount.toml: the full
+#: planner model, one seed), m/s and s
+GRID_PEAKS_MPS = (-0.05, -0.1, -0.15, -0.2, -0.25, -0.3)
+GRID_DURATIONS_S = (0.5, 1.5)
+GRID_AFTER_S = 5.0
+
+
+def _offset(progress: Callable[[float], None], base: float) -> Callable[[float], None]:
+    return lambda t: progress(base + t)
+
+
+def _tick(bar: Any) -> None:
+    bar.update(1)
+
+
+def _fmt_push(v: float | None) -> str:
+    return "none" if v is None else f"{v:g} m/s"
+
+
+def _row_cells(r: ClaimRow) -> list[Any]:
+    return [
+        r.experiment,
+        r.mount,
+        "on" if r.reaction else "off",
+        r.outcome(),
+        (", ".join(f"{s:+.3f}" for s in r.step_back_m) or "—") if r.reaction else "—",
+        ", ".join("never" if x is None else f"{x:.2f}" for x in r.recovery_times_s) or "—",
+        1000 * r.max_foot_slip_m,
+        100 * r.cop_inside_support_fraction,
+        r.max_abs_pitch_rad,
+        r.max_abs_lean_rad,
+        r.boom_pitch_moment_max_nm,
+    ]
+
+
+def mounts_step(ctx: DemoContext) -> None:
+    out = ctx.out_dir / "mounts"
+    out.mkdir(parents=True, exist_ok=True)
+    params = ctx.params
+    walks: dict[str, WalkResult] = {}
+    with simulated_time_bar(2 * WALK_S + 4 * PUSH_RUN_S, "demo: boom vs free") as progress:
+        for k, mount in enumerate(("boom", "free")):
+            walks[mount] = run_walk(
+                on_mount(params, mount), duration_s=WALK_S, progress=_offset(progress, k * WALK_S)
+            )
+        rows, results = run_push_table(
+            params,
+            mounts=("boom", "free"),
+            models=("full",),
+            duration_s=PUSH_RUN_S,
+            progress=_offset(progress, 2 * WALK_S),
+        )
+    walk_rows = [claim_row("walk", walks[m].run, "full", True, None) for m in ("boom", "free")]
+    n_grid = len(GRID_PEAKS_MPS) * len(GRID_DURATIONS_S) * 2
+    with progress_bar(n_grid, "demo: free-mount pushes", unit="case") as bar:
+        grid = run_push_grid(
+            on_mount(params, "free"),
+            peaks_mps=GRID_PEAKS_MPS,
+            durations_s=GRID_DURATIONS_S,
+            duration_after_s=GRID_AFTER_S,
+            progress=lambda _n: _tick(bar),
+        )
+    limits = push_limits(grid)
+
+    s = ctx.report.section("Boom vs free: can the twin fall?")
+    s.paragraph(
+        "On the boom mount (the prototype's rig) the boom holds the trunk's pitch; on the free mount the "
+        "pitch is free, each leg has an actuated ankle and a flat sole with heel and toe load cells, and "
+        "the robot falls when it tips (trunk pitch or lean past [outcome] pitch_limit_rad) or a loaded "
+        "sole rolls (docs/control.md). The same controller, the planner believing the full Uzmp, walks "
+        f"{WALK_S:g} s and takes the paper's two pushes (Fig 24) with the reaction step on and off, on "
+        "both mounts. The measured CoP is the load cells' centre of pressure; 'CoP inside' is the share "
+        "of loaded samples where it lies inside the loaded soles at least 5 mm from their edges."
+    )
+    s.add_table(
+        "Outcomes side by side (planner model full, seed 0)",
+        [
+            "experiment",
+            "mount",
+            "reaction",
+            "outcome",
+            "steps back (m)",
+            "recovered at (s)",
+            "largest slip (mm)",
+            "CoP inside (%)",
+            "max |pitch| (rad)",
+            "max |lean| (rad)",
+            "boom moment max (N m)",
+        ],
+        [_row_cells(r) for r in walk_rows + rows],
+    )
+    by = {(r.mount, r.reaction): r for r in rows}
+    free_on, free_off = by.get(("free", True)), by.get(("free", False))
+    boom_on, boom_off = by.get(("boom", True)), by.get(("boom", False))
+    lines = []
+    for mount, w in (("boom", walk_rows[0]), ("free", walk_rows[1])):
+        lines.append(f"the {WALK_S:g} s walk on the {mount} mount: {w.outcome()}, {w.distance_m:.2f} m")
+    for name, r in (
+        ("boom, reaction on", boom_on),
+        ("boom, reaction off", boom_off),
+        ("free, reaction on", free_on),
+        ("free, reaction off", free_off),
+    ):
+        if r is not None:
+            lines.append(f"the paper's pushes, {name}: {r.outcome()}")
+    answer = ""
+    if free_on is not None and free_off is not None:
+        if free_on.fell and free_off.fell:
+            answer = (
+                "Does the reaction step prevent the fall? Not on the free mount with the paper's pushes: "
+                f"with it the robot falls ({free_on.fall_reason} at {free_on.end_s:.2f} s), without it too "
+                f"({free_off.fall_reason} at {free_off.end_s:.2f} s). "
+            )
+        elif free_off.fell and not free_on.fell:
+            answer = "Does the reaction step prevent the fall? Yes, here: without it the free robot falls. "
+        elif free_on.fell and not free_off.fell:
+            answer = (
+                "Does the reaction step prevent the fall? No: with it the free robot falls, without it not. "
+            )
+        else:
+            answer = "The free robot survives the paper's pushes with and without the reaction step. "
+    s.outcome("; ".join(lines) + ". " + answer)
+    panels = [(f"free: walk {WALK_S:g} s", walks["free"].run)]
+    for mount, reaction in (("free", True), ("free", False), ("boom", True)):
+        res = results.get((mount, "full", reaction))
+        if res is not None:
+            panels.append((f"{mount}: pushes,\nreaction {'on' if reaction else 'off'}", res.run))
+    s.figure(
+        cop_figure(panels, params, "Measured centre of pressure against the soles in contact"),
+        "mounts/cop_soles",
+        "The centre of pressure measured by the heel and toe load cells (red), the CoM (dashed), the "
+        "extent of the soles in contact, heel to toe (grey band), and the span of their heel and toe "
+        "points that carry load (dotted), on the free mount walking and taking the "
+        "paper's pushes with the reaction step on and off, and on the boom mount with the reaction on. A "
+        "red vertical line marks a fall.",
+        look_for="walking, the CoP stays inside the band and passes from sole to sole at each step; under "
+        "a push on the free mount it runs to the band's rear edge (the heels) and stays there until the "
+        "robot tips; on the boom it stays inside while the boom carries the rest of the moment.",
+    )
+    s.add_table(
+        "Single pushes on the free mount (planner model full, one seed; push from 1 s, "
+        f"{GRID_AFTER_S:g} s after it)",
+        [
+            "push duration (s)",
+            "reaction",
+            "strongest push survived",
+            "strongest push recovered",
+            "weakest push that fell",
+        ],
+        [
+            [
+                e["duration_s"],
+                "on" if e["reaction"] else "off",
+                _fmt_push(e["max_survived_push_mps"]),
+                _fmt_push(e["max_recoverable_push_mps"]),
+                "none"
+                if e["first_fall"] is None
+                else f"{e['first_fall']['peak_velocity_mps']:g} m/s ({e['first_fall']['fall_reason']})",
+            ]
+            for e in limits
+        ],
+    )
+    lim = {(e["duration_s"], e["reaction"]): e for e in limits}
+    parts = []
+    for dur in GRID_DURATIONS_S:
+        on, off = lim.get((dur, True)), lim.get((dur, False))
+        if on is None or off is None:
+            continue
+        a, b = on["max_survived_push_mps"], off["max_survived_push_mps"]
+        if a == b:
+            verdict = "the same push"
+        elif a is not None and (b is None or abs(a) > abs(b)):
+            verdict = f"{abs(a) - abs(b or 0.0):.2g} m/s more"
+        else:
+            verdict = f"{abs(b or 0.0) - abs(a or 0.0):.2g} m/s less"
+        parts.append(
+            f"pushes of {dur:g} s: survived up to {_fmt_push(a)} with the reaction, {_fmt_push(b)} without "
+            f"({verdict})"
+        )
+    s.outcome(
+        "Does the reaction step extend the pushes survived on the free mount? "
+        + "; ".join(parts)
+        + f" (grid {', '.join(f'{v:g}' for v in GRID_PEAKS_MPS)} m/s; the full sweep with the three planner "
+        "models and three seeds is examples/sweep_free_mount.toml, its table in docs/control.md)."
+    )
+    if ctx.video and free_on is not None:
+        free_res = results[("free", "full", True)]
+        try:
+            video = render_video(
+                with_default_pushes(on_mount(params, "free")), free_res.run.log, out / "free_pushes.mp4"
+            )
+            s.video(
+                video,
+                "The free robot taking the paper's pushes with the reaction step on, rendered offscreen from "
+                "the log: the camera is fixed on the scene (not on the trunk), so the step back and the "
+                "fall show; the time, the current and the steps in the corner.",
+            )
+        except VideoError as err:
+            s.paragraph(f"No video: {err}")
+    ctx.report.add_summary(
+        "free mount, paper's pushes, reaction on",
+        free_on.outcome() if free_on is not None else None,
+        "recovered",
+        "",
+        "the paper's rig held the pitch",
+        section=s,
+    )
+    ctx.summary["mounts"] = {
+        "walks": [r.to_json_dict() for r in walk_rows],
+        "pushes": [r.to_json_dict() for r in rows],
+        "push_grid": grid,
+        "push_limits": limits,
+    }
