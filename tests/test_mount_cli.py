@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -143,3 +144,47 @@ def test_video_replays_the_free_mounts_pitch(tmp_path: Path) -> None:
     a = next(iter(imageio.get_reader(out, format="FFMPEG"))).astype(float)
     b = next(iter(imageio.get_reader(out2, format="FFMPEG"))).astype(float)
     assert np.abs(a - b).mean() > 1.0  # the trunk drawn at another pitch
+
+
+def test_demo_mounts_section_reuses_the_demos_runs(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """The "boom vs free" section on short runs: both mounts' rows, the figure, the demo's own walk reused."""
+    from aquawalk.cli import demo_mounts
+    from aquawalk.cli.demo import run_demo
+    from aquawalk.cli.demo_context import DemoContext
+    from aquawalk.experiments.walk import WalkResult, run_walk
+
+    for name, value in (
+        ("WALK_S", 1.0),
+        ("PUSH_RUN_S", 1.0),
+        ("GRID_PEAKS_MPS", (-0.05,)),
+        ("GRID_DURATIONS_S", (0.5,)),
+        ("GRID_AFTER_S", 0.5),
+    ):
+        monkeypatch.setattr(demo_mounts, name, value)
+    boom_walk = run_walk(Params(), duration_s=1.0)
+    walked: list[str] = []
+
+    def counting_walk(params: Params, **kwargs: Any) -> WalkResult:
+        walked.append(params.robot.mount)
+        return run_walk(params, **kwargs)
+
+    monkeypatch.setattr(demo_mounts, "run_walk", counting_walk)
+
+    def preset(ctx: DemoContext) -> None:
+        ctx.runs["walk"] = boom_walk
+
+    ctx = run_demo(
+        tmp_path, Params(), video=False, steps=[("walk", preset), ("mounts", demo_mounts.mounts_step)]
+    )
+    assert walked == ["free"]  # the demo's own (boom) walk was reused
+    m = ctx.summary["mounts"]
+    assert [w["mount"] for w in m["walks"]] == ["boom", "free"]
+    assert [(r["mount"], r["reaction"]) for r in m["pushes"]] == [
+        ("boom", True),
+        ("boom", False),
+        ("free", True),
+        ("free", False),
+    ]
+    assert [(e["duration_s"], e["reaction"]) for e in m["push_limits"]] == [(0.5, True), (0.5, False)]
+    assert (tmp_path / "mounts" / "cop_soles.png").read_bytes().startswith(b"\x89PNG")
+    assert "Boom vs free" in (tmp_path / "index.html").read_text()

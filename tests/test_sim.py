@@ -424,6 +424,7 @@ def test_cli_model_and_sim_check(tmp_path: Path, capsys: pytest.CaptureFixture[s
         "expected_apparent_mass_x_kg",
         "max_energy_gain_j",
         "warnings",
+        "mount",
     ]
     bad = tmp_path / "bad.toml"
     bad.write_text("[robot.leg]\nmass = -1.0\n")

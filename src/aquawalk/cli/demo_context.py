@@ -17,3 +17,7 @@ class DemoContext:
     report: Report
     summary: dict[str, Any]
     video: bool = True
+    #: results later steps may reuse instead of running again (``"walk"``: the walk's
+    #: :class:`~aquawalk.experiments.walk.WalkResult`, ``"recover"``: the recovery's
+    #: :class:`~aquawalk.experiments.recover.RecoverResult`, both on the parameters' mount)
+    runs: dict[str, Any] = dataclasses.field(default_factory=dict)

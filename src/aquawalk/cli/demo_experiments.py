@@ -32,6 +32,7 @@ def walk_step(ctx: DemoContext) -> None:
     out.mkdir(parents=True, exist_ok=True)
     with simulated_time_bar(54.0, "demo: walk") as progress:
         res = run_walk(ctx.params, duration_s=54.0, progress=progress)
+    ctx.runs["walk"] = res
     log = res.run.log
     log.to_csv(out / "log.csv")
     write_mcap(log, out / "log.mcap", ctx.params, metadata=ctx.summary.get("provenance"))
@@ -147,6 +148,7 @@ def recover_step(ctx: DemoContext) -> None:
     out.mkdir(parents=True, exist_ok=True)
     with simulated_time_bar(12.0, "demo: recover") as progress:
         res = run_recover(ctx.params, progress=progress)
+    ctx.runs["recover"] = res
     log = res.run.log
     log.to_csv(out / "log.csv")
     write_mcap(log, out / "log.mcap", with_default_pushes(ctx.params), metadata=ctx.summary.get("provenance"))

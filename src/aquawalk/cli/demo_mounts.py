@@ -16,7 +16,7 @@ from ..experiments.mounts import (
     run_push_grid,
     run_push_table,
 )
-from ..experiments.recover import with_default_pushes
+from ..experiments.recover import RecoverResult, with_default_pushes
 from ..experiments.video import VideoError, render_video
 from ..experiments.walk import WalkResult, run_walk
 from .demo_context import DemoContext
@@ -28,7 +28,7 @@ WALK_S = 54.0
 PUSH_RUN_S = 12.0
 #: the free mount's push grid of the section (a slice of examples/sweep_free_mount.toml: the full
 #: planner model, one seed), m/s and s
-GRID_PEAKS_MPS = (-0.05, -0.1, -0.15, -0.2, -0.25, -0.3)
+GRID_PEAKS_MPS = (-0.05, -0.1, -0.15, -0.2, -0.25)
 GRID_DURATIONS_S = (0.5, 1.5)
 GRID_AFTER_S = 5.0
 
@@ -47,16 +47,13 @@ def _fmt_push(v: float | None) -> str:
 
 def _row_cells(r: ClaimRow) -> list[Any]:
     return [
-        r.experiment,
+        f"walk {r.end_s:g} s" if r.experiment == "walk" else "pushes",
         r.mount,
         "on" if r.reaction else "off",
         r.outcome(),
-        (", ".join(f"{s:+.3f}" for s in r.step_back_m) or "—") if r.reaction else "—",
-        ", ".join("never" if x is None else f"{x:.2f}" for x in r.recovery_times_s) or "—",
-        1000 * r.max_foot_slip_m,
+        (", ".join(f"{s:+.2f}" for s in r.step_back_m) or "—") if r.reaction else "—",
         100 * r.cop_inside_support_fraction,
-        r.max_abs_pitch_rad,
-        r.max_abs_lean_rad,
+        f"{r.max_abs_pitch_rad:.2f} / {r.max_abs_lean_rad:.2f}",
         r.boom_pitch_moment_max_nm,
     ]
 
@@ -66,18 +63,39 @@ def mounts_step(ctx: DemoContext) -> None:
     out.mkdir(parents=True, exist_ok=True)
     params = ctx.params
     walks: dict[str, WalkResult] = {}
-    with simulated_time_bar(2 * WALK_S + 4 * PUSH_RUN_S, "demo: boom vs free") as progress:
-        for k, mount in enumerate(("boom", "free")):
+    results: dict[tuple[str, str, bool], RecoverResult] = {}
+    # the walk and the recovery of the demo's own mount (full model, reaction on) are reused
+    done_walk, done_recover = ctx.runs.get("walk"), ctx.runs.get("recover")
+    if isinstance(done_walk, WalkResult) and (
+        done_walk.run.fell or abs(done_walk.run.duration_s - WALK_S) < 0.1
+    ):
+        walks[done_walk.run.mount] = done_walk
+    if isinstance(done_recover, RecoverResult) and done_recover.config.reaction:
+        results[(done_recover.run.mount, done_recover.config.planner_model, True)] = done_recover
+    todo_walks = [m for m in ("boom", "free") if m not in walks]
+    todo_pushes = [(m, r) for m in ("boom", "free") for r in (True, False) if (m, "full", r) not in results]
+    total = len(todo_walks) * WALK_S + len(todo_pushes) * PUSH_RUN_S
+    with simulated_time_bar(total, "demo: boom vs free") as progress:
+        for k, mount in enumerate(todo_walks):
             walks[mount] = run_walk(
                 on_mount(params, mount), duration_s=WALK_S, progress=_offset(progress, k * WALK_S)
             )
-        rows, results = run_push_table(
-            params,
-            mounts=("boom", "free"),
-            models=("full",),
-            duration_s=PUSH_RUN_S,
-            progress=_offset(progress, 2 * WALK_S),
-        )
+        base = len(todo_walks) * WALK_S
+        for k, (mount, reaction) in enumerate(todo_pushes):
+            _rows, more = run_push_table(
+                params,
+                mounts=(mount,),
+                models=("full",),
+                reactions=(reaction,),
+                duration_s=PUSH_RUN_S,
+                progress=_offset(progress, base + k * PUSH_RUN_S),
+            )
+            results.update(more)
+    rows = [
+        claim_row("recover", results[(m, "full", r)].run, "full", r, None, results[(m, "full", r)])
+        for m in ("boom", "free")
+        for r in (True, False)
+    ]
     walk_rows = [claim_row("walk", walks[m].run, "full", True, None) for m in ("boom", "free")]
     n_grid = len(GRID_PEAKS_MPS) * len(GRID_DURATIONS_S) * 2
     with progress_bar(n_grid, "demo: free-mount pushes", unit="case") as bar:
@@ -103,17 +121,14 @@ def mounts_step(ctx: DemoContext) -> None:
     s.add_table(
         "Outcomes side by side (planner model full, seed 0)",
         [
-            "experiment",
+            "run",
             "mount",
             "reaction",
             "outcome",
-            "steps back (m)",
-            "recovered at (s)",
-            "largest slip (mm)",
-            "CoP inside (%)",
-            "max |pitch| (rad)",
-            "max |lean| (rad)",
-            "boom moment max (N m)",
+            "steps (m)",
+            "CoP in soles (%)",
+            "max pitch / lean (rad)",
+            "boom max (N m)",
         ],
         [_row_cells(r) for r in walk_rows + rows],
     )
