@@ -19,6 +19,7 @@ from ..experiments.mounts import (
 from ..experiments.recover import RecoverResult, with_default_pushes
 from ..experiments.video import VideoError, render_video
 from ..experiments.walk import WalkResult, run_walk
+from . import signals
 from .demo_context import DemoContext
 from .progress import progress_bar, simulated_time_bar
 
@@ -39,6 +40,16 @@ def _offset(progress: Callable[[float], None], base: float) -> Callable[[float],
 
 def _tick(bar: Any) -> None:
     bar.update(1)
+
+
+def _survived(grid: list[dict[str, Any]], duration_s: float, reaction: bool) -> str:
+    """The pushes of ``grid`` at ``duration_s`` survived (not fallen) with ``reaction``, m/s."""
+    ok = [
+        r["peak_velocity_mps"]
+        for r in grid
+        if r["duration_s"] == duration_s and r["reaction"] == reaction and not r["fell"]
+    ]
+    return ", ".join(f"{v:g}" for v in sorted(ok, key=abs)) or "none"
 
 
 def _fmt_push(v: float | None) -> str:
@@ -97,6 +108,8 @@ def mounts_step(ctx: DemoContext) -> None:
         for r in (True, False)
     ]
     walk_rows = [claim_row("walk", walks[m].run, "full", True, None) for m in ("boom", "free")]
+    if signals.received() is not None:  # stopped: the demo ends after this step
+        return
     n_grid = len(GRID_PEAKS_MPS) * len(GRID_DURATIONS_S) * 2
     with progress_bar(n_grid, "demo: free-mount pushes", unit="case") as bar:
         grid = run_push_grid(
@@ -106,6 +119,8 @@ def mounts_step(ctx: DemoContext) -> None:
             duration_after_s=GRID_AFTER_S,
             progress=lambda _n: _tick(bar),
         )
+    if signals.received() is not None:
+        return
     limits = push_limits(grid)
 
     s = ctx.report.section("Boom vs free: can the twin fall?")
@@ -115,7 +130,7 @@ def mounts_step(ctx: DemoContext) -> None:
         "the robot falls when it tips (trunk pitch or lean past [outcome] pitch_limit_rad) or a loaded "
         "sole rolls (docs/control.md). The same controller, the planner believing the full Uzmp, walks "
         f"{WALK_S:g} s and takes the paper's two pushes (Fig 24) with the reaction step on and off, on "
-        "both mounts. The measured CoP is the load cells' centre of pressure; 'CoP inside' is the share "
+        "both mounts. The measured CoP is the load cells' centre of pressure; 'CoP in soles' is the share "
         "of loaded samples where it lies inside the loaded soles at least 5 mm from their edges."
     )
     s.add_table(
@@ -178,7 +193,8 @@ def mounts_step(ctx: DemoContext) -> None:
         "red vertical line marks a fall.",
         look_for="walking, the CoP stays inside the band and passes from sole to sole at each step; under "
         "a push on the free mount it runs to the band's rear edge (the heels) and stays there until the "
-        "robot tips; on the boom it stays inside while the boom carries the rest of the moment.",
+        "robot tips; on the boom it stays inside the band even with the CoM behind the soles: the boom "
+        "carries the rest of the moment.",
     )
     s.add_table(
         "Single pushes on the free mount (planner model full, one seed; push from 1 s, "
@@ -211,14 +227,15 @@ def mounts_step(ctx: DemoContext) -> None:
             continue
         a, b = on["max_survived_push_mps"], off["max_survived_push_mps"]
         if a == b:
-            verdict = "the same push"
+            verdict = "the same"
         elif a is not None and (b is None or abs(a) > abs(b)):
-            verdict = f"{abs(a) - abs(b or 0.0):.2g} m/s more"
+            verdict = f"{abs(a) - abs(b or 0.0):.2g} m/s more with the reaction"
         else:
-            verdict = f"{abs(b or 0.0) - abs(a or 0.0):.2g} m/s less"
+            verdict = f"{abs(b or 0.0) - abs(a or 0.0):.2g} m/s less with the reaction"
         parts.append(
-            f"pushes of {dur:g} s: survived up to {_fmt_push(a)} with the reaction, {_fmt_push(b)} without "
-            f"({verdict})"
+            f"pushes of {dur:g} s: the strongest survived with every weaker one {_fmt_push(a)} with the "
+            f"reaction, {_fmt_push(b)} without ({verdict}); survived with the reaction: "
+            f"{_survived(grid, dur, True)}, without: {_survived(grid, dur, False)}"
         )
     s.outcome(
         "Does the reaction step extend the pushes survived on the free mount? "
