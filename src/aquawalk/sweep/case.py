@@ -62,6 +62,9 @@ class Case:
     #: the ``walk`` scenario's gait speed (m/s, 0: standing) and ``[thrust] enabled``
     walk_speed_mps: float = 0.0
     thrust: bool = False
+    #: when the push reaches the robot (s; scenario ``recover``); in the case id through the
+    #: parameter digest when it is not the default
+    push_start_s: float = 1.0
 
     def inputs(self) -> dict[str, Any]:
         """The inputs as a plain dict in :data:`INPUT_COLUMNS` order."""
