@@ -15,7 +15,16 @@ from typing import Any
 import numpy as np
 import pytest
 
-from aquawalk.bridge import Codec, CommandStatus, Faults, FaultyEndpoint, Kind, ReadingsStatus, RobotLink
+from aquawalk.bridge import (
+    Codec,
+    CommandStatus,
+    Faults,
+    FaultyEndpoint,
+    Kind,
+    Message,
+    ReadingsStatus,
+    RobotLink,
+)
 from aquawalk.bridge.link import ControllerLink
 from aquawalk.bridge.transport import UdpEndpoint
 from aquawalk.control.controller import ControllerConfig
@@ -134,6 +143,15 @@ def _answers(ep: UdpEndpoint, codec: Codec, wait_s: float) -> list:  # type: ign
     return out
 
 
+def _answer(ep: UdpEndpoint, codec: Codec, ack: int, wait_s: float) -> list[Message]:
+    """Commands received until the one answering readings ``ack`` (at most ``wait_s``)."""
+    end = time.monotonic() + wait_s
+    out: list[Message] = []
+    while time.monotonic() < end and not any(m.ack == ack for m in out):
+        out += [codec.decode(data) for data, _ in ep.receive(end)]
+    return out
+
+
 def test_every_malformed_kind_is_rejected_counted_and_never_answered(params: Params) -> None:
     from test_bridge_protocol import KINDS, _bad
 
@@ -168,9 +186,11 @@ def test_every_malformed_kind_is_rejected_counted_and_never_answered(params: Par
     assert node.report.ticks == 1
 
 
-def test_controller_watchdog_trips_then_resumes(params: Params) -> None:
-    wd = 0.05
-    p = params.with_overrides(bridge={"watchdog_s": wd})
+@pytest.mark.parametrize(("mount", "thrust"), [("boom", False), ("free", True)], ids=["boom", "free-thrust"])
+def test_controller_watchdog_trips_then_resumes(params: Params, mount: str, thrust: bool) -> None:
+    wd = 0.2  # well above a step's compute time on a loaded machine (the first steps are the slowest)
+    p = params.with_overrides(bridge={"watchdog_s": wd}, robot={"mount": mount}, thrust={"enabled": thrust})
+    parts = (CommandStatus.ANKLES if mount == "free" else 0) | (CommandStatus.THRUST if thrust else 0)
     codec = Codec()
     r = _standing()
     with controller(p, 1.0) as (node, addr):
@@ -181,7 +201,7 @@ def test_controller_watchdog_trips_then_resumes(params: Params) -> None:
                 status = ReadingsStatus.START if k == 0 else 0
                 last_sent = time.monotonic()
                 ep.send(codec.encode_readings(r, k, status=status, timestamp_ns=5))
-                assert [m.ack for m in _answers(ep, codec, 0.02)] == [k]
+                assert [m.ack for m in _answer(ep, codec, k, 1.0)] == [k]
             safe = []
             end = last_sent + 2.0
             while not safe and time.monotonic() < end:
@@ -192,7 +212,12 @@ def test_controller_watchdog_trips_then_resumes(params: Params) -> None:
             assert safe, "no safe command within 2 s"
             t_safe, m = safe[0]
             assert wd <= t_safe - last_sent < wd + 0.5
-            assert codec.command_values(m).tolist() == list(SAFE_COMMAND)
+            # the safe state of every actuator the controller commands: valves, ankles, thrusters
+            assert m.status == CommandStatus.CONTROLLER_SAFE | parts
+            ankles = [0.0, 0.0] if mount == "free" else []
+            assert codec.command_values(m).tolist() == list(SAFE_COMMAND) + ankles
+            thrust_safe = codec.thrust_values(m)
+            assert (thrust_safe is not None and not thrust_safe.any()) if thrust else thrust_safe is None
             # readings again: control resumes with a normal command answering them
             r.storage()[READINGS_LAYOUT["t"].index] = 3 * 0.004
             ep.send(codec.encode_readings(r, 3))
@@ -201,7 +226,7 @@ def test_controller_watchdog_trips_then_resumes(params: Params) -> None:
             while not got and time.monotonic() < end:
                 got = [codec.decode(d) for d, _ in ep.receive(end)]
                 got = [m for m in got if m.ack == 3]
-            assert got and got[0].status == 0
+            assert got and got[0].status == parts
             # the node counts a tick just after sending its command: wait for the count
             end = time.monotonic() + 1.0
             while node.report.ticks < 4 and time.monotonic() < end:
