@@ -182,3 +182,55 @@ def test_sim_check_passes_on_the_free_mount() -> None:
     from aquawalk.sim.checks import run_checks
 
     assert failures(run_checks(FREE)) == []
+
+
+def test_limp_robot_falls_tipped_in_the_run_loop(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same limp robot (hips and ankles without torque, leg valves at the holding command, a
+    5 mm/s nudge forward) in the experiments' loop: it falls with ``fall_reason`` "tipped", its lean
+    growing at 0.5-0.8 of ``pendulum_rate_per_s`` (the factor of the test above), and at the time
+    that growth gives for the lean limit (within 20 %; measured 4.61 s against 4.08 s)."""
+    from aquawalk.control.controller import REFERENCE_COLUMNS
+    from aquawalk.experiments import runner
+
+    class LimpSimulator(Simulator):
+        def __init__(self, *args: object, **kwargs: object) -> None:
+            super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+            for name in ("Q1", "Q2", "ankle1", "ankle2"):
+                j = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+                self.model.actuator_gainprm[j, 0] = 0.0
+                self.model.actuator_biasprm[j, :] = 0.0
+
+        def reset(self, q_init: dict[str, float] | None = None, *, hold: bool = True) -> object:  # type: ignore[override]
+            return super().reset({"xd": 0.005, **(q_init or {})}, hold=hold)
+
+    hold = Simulator(FREE, n_steps=1, log_every=0).holding_command()
+
+    class Holding:
+        """The valves at the holding command, no feedback (a LoopController)."""
+
+        period = FREE.control.period_s
+        reference = np.full(len(REFERENCE_COLUMNS), np.nan)
+        thrust_command = None
+        references_known = False
+
+        def reset(self, readings: object, com_x: float = 0.0) -> None:
+            pass
+
+        def step(self, r: object) -> np.ndarray:
+            return hold
+
+    monkeypatch.setattr(runner, "Simulator", LimpSimulator)
+    run = runner.run_loop(FREE, Holding(), 10.0)
+    assert run.fell and run.fall_reason == "tipped", run.fall_message
+    log = run.log
+    t, x = log["t"], log["x"] - 0.5 * (log["foot_1_x"] + log["foot_2_x"])  # the CoM ahead of the ankles
+    sel = (x > 0.005) & (x < 0.05)
+    rate = float(np.polyfit(t[sel], np.log(x[sel]), 1)[0])
+    w = analyze(FREE, None).pendulum_rate_per_s
+    assert 0.5 * w < rate < 0.8 * w
+    limit = FREE.outcome.pitch_limit_rad
+    x_lim = FREE.body.com_height * math.sin(limit) + 0.5 * (FREE.robot.leg.toe - FREE.robot.leg.heel)
+    # the nudge's share of the growing mode: x = v0 (e^(s1 t) - e^(s2 t)) / (s1 - s2), with s1 s2 = -w^2
+    # (Eq 6 linearized: s^2 + (X_u / (m + m')) s - w^2 = 0) and s1 the fitted rate
+    s2 = -(w**2) / rate
+    assert run.duration_s == pytest.approx(math.log(x_lim * (rate - s2) / 0.005) / rate, rel=0.2)
