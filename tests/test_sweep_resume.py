@@ -1,7 +1,9 @@
 """Kill a real sweep process with a real signal, resume it, and find every case exactly once.
 
-The cases run in chunks (15 here: 120 cases on two workers) and each chunk's rows are one file:
-the signal comes once two batches are stored, while the workers are in the middle of others.
+The cases run in chunks (30 here: 240 cases on two workers, about 1 s of work each) and each
+chunk's rows are one file: the signal comes once two batches are stored, while the workers are in
+the middle of others, with six chunks still to run (seconds of margin for a test process that a
+loaded machine lets look only late).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import pytest
 
 from aquawalk.sweep import RowStore, build_cases, load_sweep_config
 
-# 120 cases of about 30 ms each (the compiled pendulum, 600 s simulated): a few seconds on two workers.
+# 240 cases of about 30 ms each (the compiled pendulum, 600 s simulated): a few seconds on two workers.
 SWEEP = """\
 [sweep]
 scenario = "pendulum"
@@ -27,7 +29,7 @@ peak_velocity_mps = [-0.05, -0.1, -0.15, -0.2, -0.3]
 duration_s = [0.5, 1.0, 2.0]
 damping_scale = [1.0, 0.5]
 reaction = [true, false]
-seeds = 2
+seeds = 4
 duration_after_s = 600.0
 """
 
