@@ -5,7 +5,7 @@
 # (Fig 24) with the reaction step on and off per planner model, on the free mount (and, for
 # comparison, on the boom). These are the tables of docs/control.md, "The paper's claims on the free
 # mount"; the sweep is examples/sweep_free_mount.toml. Run it as a script
-# (`python examples/free_mount_claims.py [OUT.json]`, about 2 min of CPU) or cell by cell.
+# (`python examples/free_mount_claims.py [OUT.json]`, 5.4 min of simulated time) or cell by cell.
 
 # %%
 import json
