@@ -202,14 +202,26 @@ def recover_step(ctx: DemoContext) -> None:
         + ("never recovered" if d["recovered_at_s"] is None else f"recovered at {d['recovered_at_s']:.1f} s")
         for k, d in enumerate(dist)
     )
+    if ctx.params.robot.mount == "boom":
+        why = (
+            "During each push the measured Uzmp leaves the feet's support (it reaches "
+            f"{_min_uzmp(log):.2f} m in Fig 26)"
+            + ("" if m["fell"] else " without the robot falling")
+            + ": on the boom mount of the paper's experiments the trunk's pitch is held by the boom, so a "
+            "Uzmp outside the feet cannot tip the robot over; it only loads the heels or the toes and lets "
+            "the feet slide. The step back moves the support under the shifted Uzmp, which is what keeps "
+            "the feet from sliding."
+        )
+    else:
+        why = (
+            f"The measured Uzmp reaches {_min_uzmp(log):.2f} m (Fig 26). On the free mount nothing holds "
+            "the pitch: a centre of pressure the soles cannot carry tips the robot (the section 'Boom vs "
+            "free: can the twin fall?' compares the mounts)."
+        )
     s.outcome(
         ("The twin fell (" + str(m["fall_reason"]) + "). " if m["fell"] else "The twin did not fall. ")
         + (f"{steps}. " if steps else "No push was detected. ")
-        + "During each push the measured Uzmp leaves the feet's support (it reaches "
-        f"{_min_uzmp(log):.2f} m in Fig 26) without the robot falling: on the boom mount of the paper's "
-        "experiments the trunk's pitch is held by the boom, so a Uzmp outside the feet cannot tip the robot "
-        "over; it only loads the heels or the toes and lets the feet slide. The step back moves the support "
-        "under the shifted Uzmp, which is what keeps the feet from sliding."
+        + why
     )
     true_params = with_default_pushes(ctx.params)
     push_starts = true_params.current.pulse_start
@@ -231,7 +243,8 @@ def recover_step(ctx: DemoContext) -> None:
             "The CoM, its plan, the Uzmp reference, the measured Uzmp and the ankles along x over the "
             "support region of the feet on the floor (grey); bottom, ankle heights (content of Fig 26).",
             "at each push the reference jumps back, one foot steps back and the grey band widens under it; "
-            "the measured Uzmp leaves the band during the push while the robot stays up (boom mount).",
+            "the measured Uzmp leaves the band during the push"
+            + (" while the robot stays up (boom mount)." if ctx.params.robot.mount == "boom" else "."),
         ),
         "fig27_actuators": (
             "Reference and measured position of the four actuators during the reaction (content of Fig 27).",
