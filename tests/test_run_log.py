@@ -20,6 +20,9 @@ def test_block_writers_give_the_whole_logs_files(
     rng = np.random.default_rng(3)
     data = rng.normal(size=(n_rows, len(LOG_COLUMNS))) * 10.0 ** rng.integers(-6, 6, size=(n_rows, 1))
     data[::7, 5] = np.nan
+    if n_rows > 10:  # the values a hand-written formatter could get wrong
+        data[3, :] = np.nan
+        data[4, 0], data[4, 1], data[4, 2], data[4, 3] = np.inf, -np.inf, -0.0, 1e300
     log = RunLog(LOG_COLUMNS, data)
     whole = tmp_path / "whole.csv"
     log.to_frame().to_csv(whole, index=False, float_format="%.7g")
