@@ -108,6 +108,12 @@ def test_fastest_walk_without_slide_by_hand() -> None:
     }
     assert s["success_rate"] == pytest.approx(7 / 12)  # a walk succeeds by not falling
     assert s["fastest_trunk_speed_mps"] == pytest.approx({"false": 0.27, "true": 0.27})
+    by = {e["thrust"]: e for e in s["fastest_walk_by_setting"]}
+    assert (
+        by[False]["fastest_walk_without_slide_mps"] == 0.2
+        and by[True]["fastest_walk_without_slide_mps"] == 0.3
+    )
+    assert by[True]["fastest_trunk_speed_mps"] == pytest.approx(0.27)
 
 
 def test_a_walk_case_on_the_twin_has_the_contract_columns() -> None:

@@ -1,7 +1,9 @@
 """The demo's "thrusters" section (beyond the paper: its Section 5): walking past Eq 24's limit.
 
-The same 0.5 m/s gait (``walk --speed 0.5``) with the thrusters off and on, a push of water of
--0.5 m/s for 1 s with them off and on, the thrust over a stride and the energy of each run.
+The ``walk --speed V`` gaits of :data:`WALK_SPEEDS_MPS` with the thrusters off and on (the speed
+reached, the fastest gait without a fall, the energy of each run), the thrust over a stride of the
+0.5 m/s walk, a push of water of -0.5 m/s for 1 s with them off and on, and Eq 24's slip limit
+against two walks the legs follow on a floor of friction :data:`BRACKET_FRICTION`.
 """
 
 from __future__ import annotations
@@ -27,6 +29,12 @@ if TYPE_CHECKING:
 
 #: the demo's thrust walk: planned speed (m/s), gait length and simulated time (s)
 WALK_SPEED_MPS = 0.5
+#: the gaits walked with the thrusters off and on, m/s (the last is WALK_SPEED_MPS)
+WALK_SPEEDS_MPS = (0.3, 0.4, WALK_SPEED_MPS)
+#: Eq 24 against the closed loop: a floor of this friction (limit 0.188 m/s) and a gait either side
+BRACKET_FRICTION = 0.3
+BRACKET_SPEEDS_MPS = (0.12, 0.25)
+BRACKET_RUN_S = 6.0
 WALK_GAIT_S = 20.0
 WALK_RUN_S = 6.0
 #: the push: peak fluid velocity (m/s), start and length (s), simulated time (s)
@@ -34,13 +42,22 @@ PUSH_MPS = -0.5
 PUSH_START_S, PUSH_LENGTH_S, PUSH_RUN_S = 1.0, 1.0, 4.0
 
 
-def _walk(params: Params, on: bool) -> WalkResult:
-    p = with_thrust(speed_gait(params, WALK_SPEED_MPS), on)
+def _walk(params: Params, on: bool, speed: float = WALK_SPEED_MPS, run_s: float = WALK_RUN_S) -> WalkResult:
+    p = with_thrust(speed_gait(params, speed), on)
     gait = walking_gait(p, WALK_GAIT_S)
     cfg = ControllerConfig()
-    with simulated_time_bar(WALK_RUN_S, f"demo: thrust walk {'on' if on else 'off'}") as progress:
-        run = run_closed_loop(p, p, gait, WALK_RUN_S, cfg, progress=progress)
+    label = f"demo: {speed:g} m/s walk, thrust {'on' if on else 'off'}"
+    with simulated_time_bar(run_s, label) as progress:
+        run = run_closed_loop(p, p, gait, run_s, cfg, progress=progress)
     return WalkResult(run=run, gait=gait, config=cfg, params=p)
+
+
+def _stride(result: WalkResult) -> tuple[float, float] | None:
+    """The first full stride (two swings) of a walk that the run reached: (start, end), s."""
+    steps = result.gait.steps[1:]
+    if len(steps) < 3 or steps[2].t_lift_s > result.run.duration_s:
+        return None
+    return steps[0].t_lift_s, steps[2].t_lift_s
 
 
 def _push_params(params: Params, on: bool) -> Params:
@@ -62,12 +79,17 @@ def _fate(m: dict[str, Any]) -> str:
     return f"did not fail in {m['duration_s']:.0f} s"
 
 
-def thrust_figure(run: LoopRun, period_s: float, title: str) -> Figure:
-    """Thrust (x, z) and the thrusters' electrical power over a run (a matplotlib Figure)."""
+def thrust_figure(
+    run: LoopRun, period_s: float, title: str, window: tuple[float, float] | None = None
+) -> Figure:
+    """Thrust (x, z) and the thrusters' electrical power over a run, or over ``window`` (s)."""
     from matplotlib.figure import Figure
 
     e = run.energy if run.energy is not None else np.zeros((0, 4))
     t = np.arange(e.shape[0]) * period_s
+    if window is not None:
+        keep = (t >= window[0]) & (t <= window[1])
+        e, t = e[keep], t[keep]
     fig = Figure(figsize=(9, 4.2))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     ax1.plot(t, e[:, 0], label="T_x (forward > 0)")
@@ -86,34 +108,61 @@ def thrust_figure(run: LoopRun, period_s: float, title: str) -> Figure:
     return fig
 
 
+def _fastest(w: dict[tuple[float, bool], dict[str, Any]], on: bool) -> float | None:
+    """The fastest gait of :data:`WALK_SPEEDS_MPS` such that it and every slower one did not fall."""
+    best = None
+    for v in WALK_SPEEDS_MPS:
+        if w[(v, on)]["fell"]:
+            break
+        best = v
+    return best
+
+
+def _bracket(params: Params) -> dict[str, Any]:
+    """Eq 24 against two walks on a floor of friction :data:`BRACKET_FRICTION`, thrust off (and on
+    for the fast one): the formula's limit, and each walk's outcome."""
+    base = params.with_overrides(body={"friction": BRACKET_FRICTION})
+    limit = ThrustPendulum.from_params(base).uip.slip_velocity_limit()
+    runs = [(v, False, _walk(base, False, v, BRACKET_RUN_S)) for v in BRACKET_SPEEDS_MPS]
+    runs.append((BRACKET_SPEEDS_MPS[-1], True, _walk(base, True, BRACKET_SPEEDS_MPS[-1], BRACKET_RUN_S)))
+    return {
+        "friction": BRACKET_FRICTION,
+        "slip_velocity_limit_mps": limit,
+        "walks": [{"speed_mps": v, "thrust": on, **r.to_json_dict()} for v, on, r in runs],
+    }
+
+
 def thrust_step(ctx: DemoContext) -> None:
     params = ctx.params
     tp = ThrustPendulum.from_params(params)
     need = tp.min_thrust_for_walk(WALK_SPEED_MPS)
-    walks = {on: _walk(params, on) for on in (False, True)}
+    walks = {(v, on): _walk(params, on, v) for v in WALK_SPEEDS_MPS for on in (False, True)}
     pushes: dict[bool, dict[str, Any]] = {}
     for on in (False, True):
         with simulated_time_bar(PUSH_RUN_S, f"demo: thrust push {'on' if on else 'off'}") as progress:
             pushes[on] = run_recover(
                 _push_params(params, on), duration_s=PUSH_RUN_S, progress=progress
             ).to_json_dict()
-    w = {on: walks[on].to_json_dict() for on in (False, True)}
+    bracket = _bracket(params)
+    wall = {key: r.to_json_dict() for key, r in walks.items()}
+    w = {on: wall[(WALK_SPEED_MPS, on)] for on in (False, True)}
     s = ctx.report.section("Thrusters: walking past the slip limit (the paper's Section 5)")
     s.paragraph(
         "Beyond the paper. Two thrusters on the trunk (one along x, one along z pressing down; 36 N "
         "forward, 29 N reverse, 0.15 s lag, power 0.93 |T|^1.5 W each), planned by the MPC with thrust "
-        "inputs and the slip limit of Eq 24 with thrust as a constraint. The same gait of "
-        f"{WALK_SPEED_MPS} m/s (0.3 m steps every 0.6 s, Eq 24's limit is "
-        f"{tp.uip.slip_velocity_limit():.3f} m/s) runs with the thrusters off and on for "
-        f"{WALK_RUN_S:.0f} s; then a push of {PUSH_MPS} m/s for {PUSH_LENGTH_S:.0f} s hits the standing "
-        f"robot. The least thrust that holds {WALK_SPEED_MPS} m/s in the model: {need.magnitude_n:.1f} N "
-        f"({need.x_n:.1f} N forward, {need.z_n:.1f} N vertical)."
+        "inputs and the slip limit of Eq 24 with thrust as a constraint. The gaits of "
+        + ", ".join(f"{v:g}" for v in WALK_SPEEDS_MPS)
+        + f" m/s (`walk --speed V`: steps every 0.6 s; Eq 24's limit is "
+        f"{tp.uip.slip_velocity_limit():.3f} m/s) run with the thrusters off and on for "
+        f"{WALK_RUN_S:.0f} s on the {params.robot.mount} mount; then a push of {PUSH_MPS} m/s for "
+        f"{PUSH_LENGTH_S:.0f} s hits the standing robot. The least thrust that holds {WALK_SPEED_MPS} m/s "
+        f"in the model: {need.magnitude_n:.1f} N ({need.x_n:.1f} N forward, {need.z_n:.1f} N vertical)."
     )
     rows = []
-    for on in (False, True):
-        m = w[on]
+    for (v, on), m in wall.items():
         rows.append(
             [
+                v,
                 "on" if on else "off",
                 m["fell"],
                 m["fall_reason"] or "",
@@ -127,8 +176,10 @@ def thrust_step(ctx: DemoContext) -> None:
             ]
         )
     s.add_table(
-        f"The {WALK_SPEED_MPS} m/s gait, thrusters off and on (speed: the trunk's, over the full steps)",
+        "The --speed gaits, thrusters off and on: speed reached (the trunk's, over the full steps) and "
+        "energy (cost of transport: thrust energy + cylinder work per metre per newton of net weight)",
         [
+            "gait (m/s)",
             "thrust",
             "fell",
             "reason",
@@ -142,6 +193,7 @@ def thrust_step(ctx: DemoContext) -> None:
         ],
         rows,
     )
+    fastest = {on: _fastest(wall, on) for on in (False, True)}
     s.add_table(
         f"A push of {PUSH_MPS} m/s for {PUSH_LENGTH_S:.0f} s, standing",
         [
@@ -166,18 +218,44 @@ def thrust_step(ctx: DemoContext) -> None:
             for on in (False, True)
         ],
     )
+    s.add_table(
+        f"Eq 24 against the closed loop: on a floor of friction {BRACKET_FRICTION} its limit is "
+        f"{bracket['slip_velocity_limit_mps']:.3f} m/s; gaits either side, {BRACKET_RUN_S:.0f} s",
+        ["gait (m/s)", "thrust", "fell", "reason", "time (s)", "trunk speed (m/s)", "largest slip (m)"],
+        [
+            [
+                b["speed_mps"],
+                "on" if b["thrust"] else "off",
+                b["fell"],
+                b["fall_reason"] or "",
+                b["duration_s"],
+                b["steady_stepping_speed_mps"],
+                b["max_foot_slip_m"],
+            ]
+            for b in bracket["walks"]
+        ],
+    )
     m_on, m_off = w[True], w[False]
     speed = m_on["steady_stepping_speed_mps"]
+
+    def _fast(v: float | None) -> str:
+        return "none of them" if v is None else f"{v:g} m/s"
+
     s.outcome(
         f"Without thrust the {WALK_SPEED_MPS} m/s gait {_fate(m_off)}; with thrust it {_fate(m_on)}, "
-        f"its stance feet sliding at most {1000 * m_on['max_foot_slip_m']:.1f} mm, while the trunk moved "
+        f"its feet sliding at most {1000 * m_on['max_foot_slip_m']:.1f} mm, while the trunk moved "
         + (f"at {speed:.2f} m/s" if speed is not None else "at an unmeasured speed")
         + " over the full steps (the hip and leg cylinders at their no-load speeds limit the swing; "
-        f"see docs/thrust.md). The push: without thrust it {_fate(pushes[False])}, with thrust it "
-        f"{_fate(pushes[True])}."
+        f"see docs/thrust.md). Fastest gait without a fall in {WALK_RUN_S:.0f} s: "
+        f"{_fast(fastest[False])} without thrust, {_fast(fastest[True])} with. The push: without thrust "
+        f"it {_fate(pushes[False])}, with thrust it {_fate(pushes[True])}. Eq 24 on the floor of "
+        f"friction {BRACKET_FRICTION}: the {BRACKET_SPEEDS_MPS[0]:g} m/s walk {_fate(bracket['walks'][0])}, "
+        f"the {BRACKET_SPEEDS_MPS[1]:g} m/s walk {_fate(bracket['walks'][1])} without thrust and "
+        f"{_fate(bracket['walks'][2])} with it."
     )
     period = params.control.period_s
-    run_on = walks[True].run
+    result_on = walks[(WALK_SPEED_MPS, True)]
+    run_on = result_on.run
     s.figure(
         thrust_figure(run_on, period, f"{WALK_SPEED_MPS} m/s gait with thrust"),
         "thrust/walk_thrust",
@@ -185,7 +263,23 @@ def thrust_step(ctx: DemoContext) -> None:
         "T_z (negative) presses the feet down to raise the friction limit.",
         look_for="thrust rises with each stride's speed peak and stays within the 36 N limit.",
     )
-    ctx.summary["thrust"] = {"walk": w, "push": pushes, "min_thrust_for_walk_n": need.magnitude_n}
+    stride = _stride(result_on)
+    if stride is not None:
+        s.figure(
+            thrust_figure(run_on, period, f"one stride of the {WALK_SPEED_MPS} m/s gait with thrust", stride),
+            "thrust/stride_thrust",
+            f"Thrust and power over one stride (two swings, {stride[0]:.2f}-{stride[1]:.2f} s) of the walk "
+            "with thrust.",
+            look_for="how the thrust follows the swings: the largest thrust where the trunk is fastest.",
+        )
+    ctx.summary["thrust"] = {
+        "walk": w,
+        "walks": [{"speed_mps": v, "thrust": on, **m} for (v, on), m in wall.items()],
+        "fastest_walk_without_fall_mps": {"false": fastest[False], "true": fastest[True]},
+        "push": pushes,
+        "bracket": bracket,
+        "min_thrust_for_walk_n": need.magnitude_n,
+    }
     ctx.report.add_summary(
         f"thrust walk at {WALK_SPEED_MPS} m/s: largest slip with thrust",
         m_on["max_foot_slip_m"],

@@ -98,14 +98,17 @@ def make_thrust_control(
     ``method`` ``mpc`` plans without the support constraint, ``mpc-constrained`` with it; the
     preview controller has no thrust inputs. With ``[thrust] plan_drag_compensated`` (the default)
     the planner's Uzmp is the pendulum's without damping (the thrust takes over the drag, the
-    paper's Section 5); its slip constraint keeps the real drag.
+    paper's Section 5); its slip constraint keeps the real drag. On the free mount the plan keeps
+    the drag whatever that setting: there the pitch balance needs the Uzmp the feet really carry
+    (measured: the drag-free plan tipped the free robot at 0.05-0.15 m/s with no thrust used, the
+    plan with the drag walked them; docs/thrust.md).
     """
     if method not in ("mpc", "mpc-constrained"):
         raise ParameterError(
             "thrust.enabled", True, f"needs the method 'mpc' or 'mpc-constrained' (not {method!r})"
         )
     pend = planner_pendulum(params, planner_model)
-    if params.thrust.plan_drag_compensated:
+    if params.thrust.plan_drag_compensated and params.robot.mount != "free":
         pend = dataclasses.replace(pend, linear_damping=0.0, quadratic_damping=0.0)
     jm = JerkModel.build(pend, params.mpc.linearization_speed, method_dt(params, method))
     planner = make_thrust_planner(params, jm, replan_dt=replan_s, support=method == "mpc-constrained")

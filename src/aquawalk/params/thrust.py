@@ -125,7 +125,8 @@ class ThrustParams(Section):
     )
     plan_drag_compensated: bool = spec(
         True,
-        doc="the planner's Uzmp leaves the drag out (the thrust takes it over); false: Eq 9 with the drag",
+        doc="the planner's Uzmp leaves the drag out (the thrust takes it over; boom mount only: on the "
+        "free mount the plan keeps the drag); false: Eq 9 with the drag",
     )
     friction_margin: float = spec(
         0.8,

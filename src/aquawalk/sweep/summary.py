@@ -16,7 +16,8 @@ Definitions (every count over the cases of the grid):
   every seed, push and other setting swept; null when even the slowest failed or is not done.
   ``walk_falls`` counts the fall reasons per thrust setting and speed; ``fastest_trunk_speed_mps``
   the highest ``trunk_speed_mps`` (the trunk's mean speed over the full steps) of a walk that did
-  not fall, per thrust setting (a gait the legs do not follow walks slower than its speed).
+  not fall, per thrust setting (a gait the legs do not follow walks slower than its speed);
+  ``fastest_walk_by_setting`` both per combination of the other axes swept (mount, thrust, ...).
 """
 
 from __future__ import annotations
@@ -90,6 +91,33 @@ def _fastest_walks(
     return fastest, falls
 
 
+def _fastest_by_setting(
+    cases: Sequence[Case], ok_by_id: dict[str, bool], rows: pd.DataFrame
+) -> list[dict[str, Any]]:
+    axes = [a for a in MODEL_AXES if a != "walk_speed_mps"]
+    groups: dict[tuple[Any, ...], list[Case]] = {}
+    for c in cases:
+        groups.setdefault(tuple(getattr(c, a) for a in axes), []).append(c)
+    speed_by_id = dict(zip(rows["case_id"], rows["trunk_speed_mps"], strict=True))
+    out = []
+    for key, group in groups.items():
+        best: float | None = None
+        for speed in sorted({c.walk_speed_mps for c in group}):
+            if not all(ok_by_id.get(c.case_id, False) for c in group if c.walk_speed_mps == speed):
+                break
+            best = speed
+        trunk = [
+            float(speed_by_id[c.case_id])
+            for c in group
+            if ok_by_id.get(c.case_id, False) and pd.notna(speed_by_id.get(c.case_id))
+        ]
+        entry: dict[str, Any] = dict(zip(axes, key, strict=True))
+        entry["fastest_walk_without_slide_mps"] = best
+        entry["fastest_trunk_speed_mps"] = max(trunk) if trunk else None
+        out.append(entry)
+    return out
+
+
 def _fastest_trunk(rows: pd.DataFrame, config: SweepConfig) -> dict[str, float | None]:
     out: dict[str, float | None] = {}
     ok = rows[success_mask(rows)]
@@ -148,6 +176,7 @@ def summarize(rows: pd.DataFrame, config: SweepConfig, cases: Sequence[Case]) ->
         fastest, falls = _fastest_walks(cases, ok_by_id, rows, config)
         out["fastest_walk_without_slide_mps"], out["walk_falls"] = fastest, falls
         out["fastest_trunk_speed_mps"] = _fastest_trunk(rows, config)
+        out["fastest_walk_by_setting"] = _fastest_by_setting(cases, ok_by_id, rows)
     return out
 
 
