@@ -53,11 +53,11 @@ def _walk(params: Params, on: bool, speed: float = WALK_SPEED_MPS, run_s: float 
 
 
 def _stride(result: WalkResult) -> tuple[float, float] | None:
-    """The first full stride (two swings) of a walk that the run reached: (start, end), s."""
-    steps = result.gait.steps[1:]
-    if len(steps) < 3 or steps[2].t_lift_s > result.run.duration_s:
+    """The last full stride (two swings, the first half step left out) the run reached: (start, end), s."""
+    lifts = [st.t_lift_s for st in result.gait.steps[1:] if st.t_lift_s <= result.run.duration_s]
+    if len(lifts) < 3:
         return None
-    return steps[0].t_lift_s, steps[2].t_lift_s
+    return lifts[-3], lifts[-1]
 
 
 def _push_params(params: Params, on: bool) -> Params:
