@@ -73,6 +73,13 @@ def _push_params(params: Params, on: bool) -> Params:
     )
 
 
+def _short_fate(m: dict[str, Any]) -> str:
+    """``"walked 6 s"`` or ``"slip, 2.3 s"``: a run's outcome for a table cell."""
+    if m["fell"]:
+        return f"{m['fall_reason']}, {m['duration_s']:.1f} s"
+    return f"walked {m['duration_s']:.0f} s"
+
+
 def _fate(m: dict[str, Any]) -> str:
     if m["fell"]:
         return f"stopped ({m['fall_reason']}) after {m['duration_s']:.1f} s"
@@ -164,9 +171,7 @@ def thrust_step(ctx: DemoContext) -> None:
             [
                 v,
                 "on" if on else "off",
-                m["fell"],
-                m["fall_reason"] or "",
-                m["duration_s"],
+                _short_fate(m),
                 m["steady_stepping_speed_mps"],
                 m["max_foot_slip_m"],
                 m["max_thrust_n"],
@@ -181,9 +186,7 @@ def thrust_step(ctx: DemoContext) -> None:
         [
             "gait (m/s)",
             "thrust",
-            "fell",
-            "reason",
-            "time (s)",
+            "outcome",
             "trunk speed (m/s)",
             "largest slip (m)",
             "largest thrust (N)",
@@ -221,14 +224,12 @@ def thrust_step(ctx: DemoContext) -> None:
     s.add_table(
         f"Eq 24 against the closed loop: on a floor of friction {BRACKET_FRICTION} its limit is "
         f"{bracket['slip_velocity_limit_mps']:.3f} m/s; gaits either side, {BRACKET_RUN_S:.0f} s",
-        ["gait (m/s)", "thrust", "fell", "reason", "time (s)", "trunk speed (m/s)", "largest slip (m)"],
+        ["gait (m/s)", "thrust", "outcome", "trunk speed (m/s)", "largest slip (m)"],
         [
             [
                 b["speed_mps"],
                 "on" if b["thrust"] else "off",
-                b["fell"],
-                b["fall_reason"] or "",
-                b["duration_s"],
+                _short_fate(b),
                 b["steady_stepping_speed_mps"],
                 b["max_foot_slip_m"],
             ]
