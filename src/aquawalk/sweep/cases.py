@@ -51,6 +51,7 @@ def build_cases(config: SweepConfig) -> list[Case]:
             strategy=strategy,
             walk_speed_mps=speed,
             thrust=thrust,
+            push_start_s=config.push_start_s,
         )
         for peak, dur, ms, ds, bs, reaction, mount, model, seed, strategy, speed, thrust in grid
     ]
