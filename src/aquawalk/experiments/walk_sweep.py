@@ -2,10 +2,10 @@
 
 A case walks the gait of :func:`~aquawalk.experiments.speed.speed_gait` at its ``walk_speed_mps``
 (m/s) with ``[thrust] enabled = thrust``, on its mount and with the controller's believed model
-scaled as in the ``recover`` scenario, for ``SWEEP_PUSH_START_S + duration_s + duration_after_s``
+scaled as in the ``recover`` scenario, for ``push_start_s + duration_s + duration_after_s``
 seconds of simulated time (steps as many as fit). A case with a non-zero ``peak_velocity_mps``
 is pushed while it walks, as the ``recover`` scenario pushes a standing robot (from
-``SWEEP_PUSH_START_S``, the case's signed peak and duration); with ``peak_velocity_mps = 0`` the
+``push_start_s``, default 1 s, the case's signed peak and duration); with ``peak_velocity_mps = 0`` the
 water stays still and ``duration_s`` only sets the length of the walk.
 
 Outcome columns (:data:`~aquawalk.sweep.scenarios.OUTCOME_COLUMNS`): ``fell`` and
@@ -54,12 +54,13 @@ def check_walk_sweep(config: Any) -> None:
 def run_walk_case(case: Any, params: Params) -> dict[str, Any]:
     """Sweep scenario ``walk``: one walk of ``case`` on the closed loop (module docstring)."""
     start = time.perf_counter()
+    t_push = float(getattr(case, "push_start_s", SWEEP_PUSH_START_S))
     true = speed_gait(sweep_case_params(case, params), float(case.walk_speed_mps))
     belief = believed_params(true, case.added_mass_scale, case.damping_scale, case.buoyancy_scale)
     res = run_walk(
         true,
         believed=belief,
-        duration_s=SWEEP_PUSH_START_S + case.duration_s + case.duration_after_s,
+        duration_s=t_push + case.duration_s + case.duration_after_s,
         config=ControllerConfig(
             reaction=bool(case.reaction),
             strategy=str(case.strategy),
