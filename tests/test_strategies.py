@@ -199,3 +199,33 @@ def test_upstream_leans_into_a_push_before_it_reaches_the_free_robot() -> None:
         ref[strategy] = float(log["com_ref_x"][k])
         assert abs(float(log["current_x"][k])) < 1e-9  # the push has not arrived
     assert ref["upstream"] - ref["footstep-mpc"] > 0.02
+
+
+def test_ablation_strategies_tables_several_sweeps_counting_a_shared_case_once(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from aquawalk.sweep.store import COLUMNS, RowStore
+
+    cfg = config_from_mapping(
+        {"sweep": {"peak_velocity_mps": [-0.1], "duration_s": [1.0], "mount": ["free"]}}
+    )
+    (case,) = build_cases(cfg)
+    outcome = {"fell": False, "fall_reason": None, "recovered_at_s": 2.0, "step_back_m": 0.0}
+    outcome |= {"max_uzmp_error_m": 0.01, "max_slip_m": 0.001, "wall_time_s": 1.0, "error": None}
+    row = {c: None for c in COLUMNS} | {"case_id": case.case_id, **case.inputs(), **outcome}
+    folders = []
+    for name in ("a", "b"):  # two sweeps holding the same case
+        store = RowStore(tmp_path / name)
+        store.prepare(cfg.to_dict(), resume=False)
+        store.write_row(row)
+        entry = {"duration_s": 1.0, "mount": "free", "strategy": "paper", "max_recoverable_push_mps": -0.1}
+        (tmp_path / name / "summary.json").write_text(json.dumps({"max_recoverable_push_by_model": [entry]}))
+        folders += ["--sweep", str(tmp_path / name)]
+    out = tmp_path / "out"
+    argv = ["ablation", "--strategies", "--recover-duration", "0.2", *folders, "--out", str(out), "--json"]
+    assert main(argv) == 0
+    summary = json.loads(capsys.readouterr().out)
+    (paper,) = summary["strategy_table"]
+    assert paper["cases"] == 1 and paper["max_recoverable_push_mps"] == {"1.0": -0.1}
+    assert (out / "recoverable_push.png").stat().st_size > 0
+    assert "| free | paper | -0.1 / -0.1 |" in (out / "strategy_table.md").read_text()

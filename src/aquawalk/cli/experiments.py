@@ -422,7 +422,9 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
         import pandas as pd
 
         figs["recoverable_push"] = recoverable_push_figure(sweep_summaries)
-        table = sweep_strategy_table(pd.concat(sweep_rows, ignore_index=True))
+        # a case in two of the sweeps (the same case id: the same inputs) counts once
+        rows_all = pd.concat(sweep_rows, ignore_index=True).drop_duplicates("case_id")
+        table = sweep_strategy_table(rows_all)
         (out / "strategy_table.md").write_text(sweep_table_markdown(table) + "\n", encoding="utf-8")
     figures = [str(p) for p in save_figures(figs, out, args.figure_format).values()]
     summary: dict[str, Any] = {"rows": [r.to_json_dict() for r in rows], "figures": figures}
