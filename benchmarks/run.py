@@ -104,6 +104,10 @@ def _flat(prefix: str, obj: Any) -> list[tuple[str, Any]]:
 
 def markdown(doc: dict[str, Any]) -> str:
     m = doc["machine"]
+    by_bench = doc.get("machine_by_benchmark", {})
+    if by_bench:  # a merged file: say when each benchmark ran
+        m = {**m, "date": ", ".join(f"{name} {mb['date']}" for name, mb in by_bench.items())}
+        m.update({k: v for k, v in next(iter(by_bench.values())).items() if k != "date"})
     lines = [
         f"Measured {m['date']} on {m['cpu_model']} ({m['cores']} cores, {m['memory_gib']} GiB), "
         f"Python {m['python']}, numpy {m['numpy']}, mujoco {m['mujoco']} (`make bench`).",
