@@ -120,3 +120,9 @@ __all__ = [
     "save_figures",
     "support_band",
 ]
+
+
+def mark_fall(ax: Axes, t_s: float, reason: str | None, *, label: str = "fall") -> None:
+    """A red vertical line at the time of a fall (s) with its ``fall_reason`` written beside it."""
+    ax.axvline(t_s, color="red", lw=1.5, label=label)
+    ax.text(t_s, 0.04, f" {reason} ", color="red", fontsize=8, transform=ax.get_xaxis_transform(), ha="right")

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..control.controller import ControllerConfig
 from ..errors import ParameterError
-from ..figures import legend_outside, new_figure, support_band
+from ..figures import legend_outside, mark_fall, new_figure, support_band
 from ..params import Params
 from ..planning.planner import PLANNER_MODELS
 from .metrics import cop_inside_support_fraction, min_cop_margin_m, uzmp_rms_error
@@ -338,16 +338,7 @@ def cop_figure(panels: Sequence[tuple[str, LoopRun]], params: Params, title: str
         ax.plot(t, log["x"], color="k", lw=1, ls="--", label="CoM x (measured)")
         end = float(t[-1]) if t.size else 0.0
         if run.fell:
-            ax.axvline(run.duration_s, color="red", lw=1.5, label="fall")
-            ax.text(
-                run.duration_s,
-                0.05,
-                f"{run.fall_reason} ",
-                color="red",
-                transform=ax.get_xaxis_transform(),
-                ha="right",
-                va="bottom",
-            )
+            mark_fall(ax, run.duration_s, run.fall_reason)
         if t.size:
             ax.set_xlim(float(t[0]), end + 0.02 * max(end - float(t[0]), 1e-3))
         ax.set_ylabel(f"{name}\nx (m)")

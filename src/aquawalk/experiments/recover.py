@@ -295,6 +295,15 @@ def sweep_case_params(case: Any, params: Params) -> Params:
     return true
 
 
+def case_controller_config(case: Any) -> ControllerConfig:
+    """The controller a sweep case asks for: its reaction, strategy and planner model."""
+    return ControllerConfig(
+        reaction=bool(case.reaction),
+        strategy=str(case.strategy),
+        planner_model=str(getattr(case, "planner_model", "full")),
+    )
+
+
 def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
     """Sweep scenario ``recover``: one push of ``case`` on the closed loop (see :mod:`aquawalk.sweep`).
 
@@ -310,11 +319,7 @@ def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
         true,
         believed=belief,
         duration_s=t_push + case.duration_s + case.duration_after_s,
-        config=ControllerConfig(
-            reaction=bool(case.reaction),
-            strategy=str(case.strategy),
-            planner_model=str(getattr(case, "planner_model", "full")),
-        ),
+        config=case_controller_config(case),
         seed=int(case.seed),
     )
     rec = [d.recovered_at_s for d in res.disturbances]

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..control.controller import ControllerConfig
 from ..control.strategies import STRATEGIES
-from ..figures import legend_outside, new_figure, support_band
+from ..figures import legend_outside, mark_fall, new_figure, support_band
 from ..params import Params
 from .recover import RecoverResult, run_recover, with_default_pushes
 from .runner import RunLog
@@ -171,15 +171,7 @@ def cop_figure(
         ax.plot(t[m], log["x"][m], color="k", lw=1, ls="--", label="CoM x (measured)")
         run = results[name].run
         if run.fell and m.any():
-            ax.axvline(run.duration_s, color="r", lw=1.5, label="fell")
-            ax.text(
-                run.duration_s,
-                0.02,
-                f" {run.fall_reason}",
-                color="r",
-                fontsize=8,
-                transform=ax.get_xaxis_transform(),
-            )
+            mark_fall(ax, run.duration_s, run.fall_reason, label="fell")
         push = np.asarray(np.abs(log["current_x"][m]) > PUSH_THRESHOLD_MPS)
         if push.any():
             tm = t[m]

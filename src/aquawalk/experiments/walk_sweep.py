@@ -25,12 +25,12 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from ..control.controller import ControllerConfig
 from ..errors import ParameterError
 from ..params import Params
 from .recover import (
     SWEEP_PUSH_START_S,
     believed_params,
+    case_controller_config,
     check_believed_models,
     max_uzmp_error,
     sweep_case_params,
@@ -61,11 +61,7 @@ def run_walk_case(case: Any, params: Params) -> dict[str, Any]:
         true,
         believed=belief,
         duration_s=t_push + case.duration_s + case.duration_after_s,
-        config=ControllerConfig(
-            reaction=bool(case.reaction),
-            strategy=str(case.strategy),
-            planner_model=str(case.planner_model),
-        ),
+        config=case_controller_config(case),
         seed=int(case.seed),
     )
     return {
