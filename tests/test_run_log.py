@@ -17,6 +17,7 @@ def test_block_writers_give_the_whole_logs_files(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, n_rows: int
 ) -> None:
     monkeypatch.setattr(runner, "LOG_BLOCK_ROWS", 1000)  # three blocks, the last one partial
+    monkeypatch.setattr(runner, "CSV_BLOCK_ROWS", 700)  # four for the CSV
     rng = np.random.default_rng(3)
     data = rng.normal(size=(n_rows, len(LOG_COLUMNS))) * 10.0 ** rng.integers(-6, 6, size=(n_rows, 1))
     data[::7, 5] = np.nan

@@ -68,6 +68,8 @@ MAY_BE_UNDEFINED: frozenset[str] = frozenset(
 NO_CONTACT_S = 1.0
 #: rows of the log written to a file at a time (a log is never copied whole to be written)
 LOG_BLOCK_ROWS = 1 << 14
+#: rows formatted at a time by :meth:`RunLog.to_csv` (their Python floats and lines: about 3 MiB)
+CSV_BLOCK_ROWS = 1 << 10
 
 #: columns of the run log, in order (SI units; ``*_ref`` from the controller)
 TRUTH_COLUMNS: tuple[str, ...] = (
@@ -144,7 +146,7 @@ class RunLog:
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the log as CSV (``%.7g``, a NaN as an empty field, as pandas' ``to_csv`` writes it)
-        atomically, a block of :data:`LOG_BLOCK_ROWS` rows at a time.
+        atomically, a block of :data:`CSV_BLOCK_ROWS` rows at a time.
 
         Each row is one ``%`` formatting of its floats (about five times faster than
         ``DataFrame.to_csv``, which formats cell by cell; the bytes are the same, tested).
@@ -153,8 +155,8 @@ class RunLog:
 
         def write(fh: Any) -> None:
             fh.write(",".join(self.columns) + "\n")
-            for i in range(0, self.data.shape[0], LOG_BLOCK_ROWS):
-                block = self.data[i : i + LOG_BLOCK_ROWS]
+            for i in range(0, self.data.shape[0], CSV_BLOCK_ROWS):
+                block = self.data[i : i + CSV_BLOCK_ROWS]
                 has_nan: list[bool] = np.isnan(block).any(axis=1).tolist()  # type: ignore[assignment]
                 lines = []
                 for row, nan in zip(block.tolist(), has_nan, strict=True):
