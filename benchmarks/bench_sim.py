@@ -39,6 +39,20 @@ def _best(fn: Any, repeats: int = 3) -> float:
     return best
 
 
+def _bare_s(sim: Simulator) -> float:
+    """Best time (s) of ``N_STEPS`` bare ``mujoco.mj_step`` calls on ``sim``'s model from its reset
+    state, after a warm-up run."""
+    m, d = sim.model, sim.data
+
+    def bare() -> None:
+        for _ in range(N_STEPS):
+            mujoco.mj_step(m, d)
+
+    sim.reset()
+    bare()
+    return _best(lambda: (sim.reset(), bare()))
+
+
 def _closed_loop(params: Params) -> dict[str, Any]:
     from aquawalk.control.controller import WalkingController
     from aquawalk.experiments.runner import run_closed_loop
@@ -86,11 +100,6 @@ def run() -> dict[str, Any]:
     params = Params()
     sim = Simulator(params, n_steps=N_STEPS * 4 + 10)
     u = sim.holding_command()
-    m, d = sim.model, sim.data
-
-    def bare() -> None:
-        for _ in range(N_STEPS):
-            mujoco.mj_step(m, d)
 
     def full() -> None:
         sim.reset()
@@ -109,9 +118,7 @@ def run() -> dict[str, Any]:
         for _ in range(N_STEPS // SUBSTEPS):
             fast_sim.step(u, SUBSTEPS)
 
-    sim.reset()
-    bare()
-    t_bare = _best(lambda: (sim.reset(), bare()))
+    t_bare = _bare_s(sim)
     t_full = _best(full)
     t_fast = _best(fast)
     t_multi = _best(multi)
@@ -147,16 +154,7 @@ def _free_mount() -> dict[str, Any]:
 
     base = Params()
     params = dataclasses.replace(base, robot=dataclasses.replace(base.robot, mount="free"))
-    sim = Simulator(params, n_steps=1, log_every=0)
-    m, d = sim.model, sim.data
-
-    def bare() -> None:
-        for _ in range(N_STEPS):
-            mujoco.mj_step(m, d)
-
-    sim.reset()
-    bare()
-    bare_rate = N_STEPS / _best(lambda: (sim.reset(), bare()))
+    bare_rate = N_STEPS / _bare_s(Simulator(params, n_steps=1, log_every=0))
     loop = _closed_loop(params)
     return {
         "free_bare_mj_step_steps_per_s": bare_rate,
