@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -442,7 +442,7 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
             f"{'CoP in soles':>12s} {'Uzmp out (m)':>12s}  recovery (s)"
         )
         for r in rows:
-            rec = ", ".join("-" if x is None else f"{x:.2f}" for x in r.recovery_times_s)
+            rec = _recovery_text(r.recovery_times_s)
             print(
                 f"{r.strategy:13s} {r.fell!s:5s} {r.max_foot_slip_m:9.4f} {r.steps:5d} "
                 f"{r.uzmp_in_soles_during_pushes:13.3f} {r.cop_in_soles_during_pushes:12.3f} "
@@ -452,6 +452,11 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
             print(sweep_table_markdown(table))
         print(f"results in {out}")
     return 0
+
+
+def _recovery_text(times_s: Sequence[float | None]) -> str:
+    """Recovery times (s) for a table row: two decimals each, ``-`` for a push never recovered."""
+    return ", ".join("-" if x is None else f"{x:.2f}" for x in times_s)
 
 
 def run_ablation_cmd(args: argparse.Namespace) -> int:
@@ -481,7 +486,7 @@ def run_ablation_cmd(args: argparse.Namespace) -> int:
             f"{'slip (m)':>9s}  recovery (s)"
         )
         for r in rows:
-            rec = ", ".join("-" if x is None else f"{x:.2f}" for x in r.recovery_times_s)
+            rec = _recovery_text(r.recovery_times_s)
             print(
                 f"{r.experiment:10s} {r.planner_model:13s} {r.reaction!s:8s} {r.fell!s:5s} "
                 f"{r.uzmp_rms_error_m:12.4f} {r.max_foot_slip_m:9.4f}  {rec}"
