@@ -9,8 +9,10 @@ closed loop: ``aquawalk.experiments.runner.run_closed_loop`` walking ``WALK_S`` 
 default gait (controller every ``control.period_s``, its outcome checks and log), once; and
 the bare controller + simulator loop (``WalkingController.step`` then ``Simulator.step(u,
 substeps=decimation)``, no outcome checks or log) over the same walk: what the runner would
-cost with the multi-rate option. ``real_time_factor`` = simulated s / wall s; ``ratio_to_bare``
-= physics steps per wall second / those of the bare ``mj_step`` loop. The ``free_*`` keys: the
+cost with the multi-rate option; ``runner_us_per_tick``: the closed loop's wall time per tick less
+that bare loop's (the runner's own work: logging and outcome checks). ``real_time_factor`` =
+simulated s / wall s; ``ratio_to_bare`` = physics steps per wall second / those of the bare
+``mj_step`` loop. The ``free_*`` keys: the
 closed loop on the free mount (``[robot] mount = "free"``), against a bare ``mj_step`` loop on
 the free model.
 """
@@ -91,6 +93,7 @@ def _closed_loop(params: Params) -> dict[str, Any]:
             "loop_substeps_steps_per_s": n_ticks * decim / wall,
             "loop_substeps_real_time_factor": n_ticks * decim * sim.dt / wall,
             "loop_substeps_simulator_us_per_tick": 1e6 * (wall - t_ctrl) / n_ticks,
+            "runner_us_per_tick": 1e6 * (res.wall_time_s / res.log.data.shape[0] - wall / n_ticks),
         }
     )
     return out
@@ -160,6 +163,7 @@ def _free_mount() -> dict[str, Any]:
         "free_bare_mj_step_steps_per_s": bare_rate,
         "free_closed_loop_fell": loop["closed_loop_fell"],
         "free_controller_us_per_tick": loop["controller_us_per_tick"],
+        "free_runner_us_per_tick": loop["runner_us_per_tick"],
         "free_loop_substeps_simulator_us_per_tick": loop["loop_substeps_simulator_us_per_tick"],
         "free_closed_loop_ratio_to_bare": loop["closed_loop_steps_per_s"] / bare_rate,
         "free_loop_substeps_ratio_to_bare": loop["loop_substeps_steps_per_s"] / bare_rate,

@@ -22,7 +22,9 @@ What failing means on this robot (the boom holds the trunk's pitch, so it cannot
   ``[outcome] pitch_limit_rad``; ``"foot_rolled"``, a loaded sole tilted more than
   ``[outcome] foot_roll_rad`` for ``[outcome] foot_roll_s`` without a break.
 
-The run stops at the first failure. The log is preallocated, one row per controller period.
+The run stops at the first failure. The log is preallocated, one row per controller period; a
+tick copies the plant's raw buffers and the columns are derived a block of ticks at a time
+(:mod:`aquawalk.experiments.truth`), bit for bit the values of the per-row path.
 """
 
 from __future__ import annotations
@@ -38,15 +40,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingController
-from ..control.inverse_dynamics import CONTACT_SITES
 from ..errors import ParameterError, SimulationError, WorkspaceError
 from ..files import write_with
 from ..interface import Readings
 from ..params import Params
 from ..planning.gait import Gait
 from ..robot import ACTUATOR_NAMES, actuator_constants, check_walking
-from ..sim.simulator import Simulator, measured_cop_x
+from ..sim.simulator import Simulator
+from . import truth
 from .smoothing import smoothed
+from .truth import MAY_BE_UNDEFINED as MAY_BE_UNDEFINED
+from .truth import TRUTH_COLUMNS as TRUTH_COLUMNS
+from .truth import TrunkUzmp, TruthRecorder
 
 FloatArray = NDArray[np.float64]
 
@@ -59,10 +64,6 @@ SLIP_FOOT_DOWN_M = 0.002
 #: longest closed-loop run, s (its log is preallocated: a row every controller period)
 MAX_RUN_S = 24 * 3600.0
 
-#: log columns that are NaN by design where they are undefined (no foot on the floor)
-MAY_BE_UNDEFINED: frozenset[str] = frozenset(
-    {"cop_x", "cop_contact_x", "support_true_lower", "support_true_upper"}
-)
 #: a run in which no foot carries more than the contact threshold for this long has left the
 #: floor (or its threshold is above every load): fall_reason "no_contact", s
 NO_CONTACT_S = 1.0
@@ -72,49 +73,6 @@ LOG_BLOCK_ROWS = 1 << 14
 CSV_BLOCK_ROWS = 1 << 10
 
 #: columns of the run log, in order (SI units; ``*_ref`` from the controller)
-TRUTH_COLUMNS: tuple[str, ...] = (
-    "t",
-    "x",
-    "z",
-    "xd",
-    "zd",
-    "xdd",
-    "Q1",
-    "Q2",
-    "L1",
-    "L2",
-    "foot_1_x",
-    "foot_1_z",
-    "foot_2_x",
-    "foot_2_z",
-    "touch_1_heel",
-    "touch_1_toe",
-    "touch_2_heel",
-    "touch_2_toe",
-    "force_Q1",
-    "force_Q2",
-    "force_L1",
-    "force_L2",
-    "current_x",
-    "current_y",
-    "current_z",
-    "sensed_fluid_x",
-    "sensed_fluid_y",
-    "sensed_fluid_z",
-    "uzmp_true",
-    "cop_x",
-    "support_true_lower",
-    "support_true_upper",
-    "pitch",
-    "pitch_rate",
-    "ankle1",
-    "ankle2",
-    "sole_1_tilt",
-    "sole_2_tilt",
-    "lean",
-    "boom_pitch_moment",
-    "cop_contact_x",
-)
 LOG_COLUMNS: tuple[str, ...] = TRUTH_COLUMNS + REFERENCE_COLUMNS
 #: columns of :attr:`RunResult.energy`
 ENERGY_COLUMNS: tuple[str, ...] = ("thrust_x", "thrust_z", "thrust_power_w", "hydraulic_power_w")
@@ -268,7 +226,11 @@ def run_loop(
     seed: int = 0,
     progress: Callable[[float], None] | None = None,
 ) -> LoopRun:
-    """Run ``ctrl`` on the twin (``true_params``) for ``duration_s`` s: :func:`run_closed_loop`'s loop."""
+    """Run ``ctrl`` on the twin (``true_params``) for ``duration_s`` s: :func:`run_closed_loop`'s loop.
+
+    A tick copies the plant's raw buffers (:class:`~.truth.TruthRecorder`); the log's columns are
+    derived a block of ticks at a time. The outcome checks run every tick on plain floats.
+    """
     if not (math.isfinite(duration_s) and 0.0 < duration_s <= MAX_RUN_S):
         raise ParameterError("duration_s", duration_s, f"must be in (0, {MAX_RUN_S:g}] s")
     sim = Simulator(true_params, seed=seed, n_steps=1, log_every=0, copy_readings=False)
@@ -285,17 +247,12 @@ def run_loop(
     z_min = true_params.body.com_height - out.sink_m
     act = actuator_constants(true_params)
     fmax = np.array([act[n].max_force_n for n in ACTUATOR_NAMES])
-    sat_since = np.full(4, np.nan)
     thr = true_params.robot.sensor.contact_threshold
-    anchor = np.full(2, np.nan)
-    max_slip = 0.0
-    rec = _TruthRecorder(sim, true_params)
-    uip = rec.uzmp
-    col = rec.col
-    force_cols = slice(col["force_Q1"], col["force_L2"] + 1)
-    foot_z_cols = (col["foot_1_z"], col["foot_2_z"])
-    stance_cols = tuple(len(TRUTH_COLUMNS) + REFERENCE_COLUMNS.index(f"foot_{i}_stance") for i in (1, 2))
-    foot_x_cols = (col["foot_1_x"], col["foot_2_x"])
+    rec = TruthRecorder(sim, true_params, len(REFERENCE_COLUMNS), truth.BLOCK_ROWS)
+    block = rec.block_rows
+    checked = rec.checked_width(ctrl.references_known)
+    watch = _OutcomeWatch(true_params, 0.999 * fmax)
+    stance = tuple(REFERENCE_COLUMNS.index(f"foot_{i}_stance") for i in (1, 2))
     fell, reason, message = False, None, None
     free = true_params.robot.mount == "free"
     rolled = _BalanceWatch(thr)
@@ -303,12 +260,13 @@ def run_loop(
     t0 = time.perf_counter()
     steps = 0
     n_rows = 0
+    first = 0  # the block's first tick
+    slow_rows: dict[int, FloatArray] = {}  # rows filled by the per-row path (a non-finite value)
     u = sim.holding_command()
     interrupted = False
     finite = np.array([c not in MAY_BE_UNDEFINED for c in LOG_COLUMNS])
     if not ctrl.references_known:  # a remote controller: its references are NaN
         finite[len(TRUTH_COLUMNS) :] = False
-    unloaded_since = math.nan
     # a numerical error anywhere in the loop is a documented fall ("diverged"), never a warning
     old_err = np.seterr(over="raise", divide="raise", invalid="raise")
     try:
@@ -319,61 +277,49 @@ def run_loop(
                 fell, reason, message = True, "workspace", str(err)
             if thrusters is not None and ctrl.thrust_command is not None:
                 thrusters.set_command(ctrl.thrust_command)
-            _energy_row(energy[tick], sim)
-            row = log[tick]
-            n_rows = tick + 1
-            rec.fill(row, r)
-            row[len(TRUTH_COLUMNS) :] = ctrl.reference
-            if not fell and not np.isfinite(row[finite]).all():
-                bad = [
-                    c
-                    for c, x, checked in zip(LOG_COLUMNS, row, finite, strict=True)
-                    if checked and not math.isfinite(x)
-                ]
-                fell, reason = True, "diverged"
-                message = f"non-finite {', '.join(bad[:3])} at t = {row[0]:.4f} s"
-            # outcome checks on the plant's state
-            if not fell and row[col["z"]] < z_min:
-                fell, reason = True, "sank"
-                message = f"trunk at z = {row[col['z']]:.3f} m, below {z_min:.3f} m"
-            loaded = False
-            for i in range(2):
-                loaded_i = rec.foot_load(row, i) > thr
-                loaded = loaded or loaded_i
-                # a stance foot keeps its anchor while it is briefly unloaded: a foot dragged over
-                # the floor with the load passing from one foot to the other is still sliding
-                # (down: its sole within SLIP_FOOT_DOWN_M of the floor; a foot lifted is re-anchored)
-                down = row[foot_z_cols[i]] < SLIP_FOOT_DOWN_M
-                if loaded_i or (row[stance_cols[i]] > 0.5 and down and not math.isnan(anchor[i])):
-                    if math.isnan(anchor[i]):
-                        anchor[i] = row[foot_x_cols[i]]
-                    slip = abs(row[foot_x_cols[i]] - anchor[i])
-                    max_slip = max(max_slip, slip)
-                    if slip > out.slip_m and not fell:
-                        fell, reason = True, "slip"
-                        message = f"foot {i + 1} slid {slip:.3f} m"
-                else:
-                    anchor[i] = np.nan
-            unloaded_since = (
-                math.nan if loaded else (row[0] if math.isnan(unloaded_since) else unloaded_since)
+            if thrusters is not None:
+                _thrust_row(energy[tick], sim)
+            j = tick - first
+            ref = ctrl.reference
+            t, z, f1x, f1z, f2x, f2z, load1, load2, fq1, fq2, fl1, fl2, pitch, lean, tilt1, tilt2 = (
+                rec.capture(j, r, ref)
             )
-            if not fell and row[0] - unloaded_since >= NO_CONTACT_S:
-                fell, reason = True, "no_contact"
-                message = (
-                    f"no foot has carried more than robot.sensor.contact_threshold = {thr:g} N "
-                    f"for {NO_CONTACT_S:g} s"
-                )
+            n_rows = tick + 1
+            if not rec.finite(j, checked):  # the per-row path names the non-finite columns
+                row = log[tick]
+                rec.fill_row(row, r)
+                row[len(TRUTH_COLUMNS) :] = ref
+                slow_rows[tick] = row.copy()
+                if not fell and not np.isfinite(row[finite]).all():
+                    bad = [
+                        c
+                        for c, x, check in zip(LOG_COLUMNS, row, finite, strict=True)
+                        if check and not math.isfinite(x)
+                    ]
+                    fell, reason = True, "diverged"
+                    message = f"non-finite {', '.join(bad[:3])} at t = {row[0]:.4f} s"
+            # outcome checks on the plant's state
+            if not fell and z < z_min:
+                fell, reason = True, "sank"
+                message = f"trunk at z = {z:.3f} m, below {z_min:.3f} m"
+            s1, s2 = ref[stance[0]] > 0.5, ref[stance[1]] > 0.5
+            slip = watch.slip(t, (f1x, f2x), (f1z, f2z), (load1, load2), (s1, s2))
+            if slip is not None and not fell:
+                fell, reason, message = True, *slip
+            if not fell:
+                lost = watch.contact(t, load1 > thr or load2 > thr)
+                if lost is not None:
+                    fell, reason, message = True, *lost
             if free and not fell:
-                fell, reason, message = rolled.check(row, col, out)
-            at_limit = np.abs(row[force_cols]) >= 0.999 * fmax
-            t = row[col["t"]]
-            sat_since = np.where(at_limit, np.where(np.isnan(sat_since), t, sat_since), np.nan)
-            if not fell and np.any(t - sat_since >= out.saturation_s):
-                j = int(np.nanargmin(sat_since))
-                fell, reason = True, "force"
-                message = f"actuator {ACTUATOR_NAMES[j]} at its force limit for {out.saturation_s} s"
+                fell, reason, message = rolled.check(t, pitch, lean, (load1, load2), (tilt1, tilt2), out)
+            saturated = watch.saturation(t, (fq1, fq2, fl1, fl2))
+            if not fell and saturated is not None:
+                fell, reason, message = True, *saturated
             if fell or tick == n_ticks - 1:
                 break
+            if j == block - 1:
+                rec.derive(log[first : tick + 1], energy[first : tick + 1], block)
+                first = tick + 1
             if progress is not None and tick % progress_every == 0:
                 progress(float(t))
             try:
@@ -387,13 +333,14 @@ def run_loop(
     except KeyboardInterrupt:  # keep what was simulated: the caller writes it
         interrupted = True
     except (FloatingPointError, RuntimeWarning) as err:
-        fell, reason, message = (
-            True,
-            "diverged",
-            f"numerical failure at t = {log[max(n_rows - 1, 0), 0]:.4f} s ({err})",
-        )
+        last = max(n_rows - 1, 0)  # the last row's time (NaN before the first)
+        t_last = rec.time(last - first) if last >= first and n_rows else log[last, 0]
+        fell, reason, message = (True, "diverged", f"numerical failure at t = {t_last:.4f} s ({err})")
     finally:
         np.seterr(**old_err)
+    rec.derive(log[first:n_rows], energy[first:n_rows], n_rows - first)
+    for tick, row in slow_rows.items():
+        log[tick] = row
     wall = time.perf_counter() - t0
     data = log[:n_rows]
     if n_rows == 0:  # interrupted before the first period
@@ -410,7 +357,12 @@ def run_loop(
             energy=energy[:0],
             mount=true_params.robot.mount,
         )
-    _smooth_uzmp(data, uip, true_params.control.period_s)
+    if n_rows < 3:  # (else _smooth_uzmp computes the column from the smoothed acceleration)
+        x, xd, xdd, vx, uz = (TRUTH_COLUMNS.index(c) for c in ("x", "xd", "xdd", "current_x", "uzmp_true"))
+        for k in range(n_rows):
+            if k not in slow_rows:
+                data[k, uz] = rec.uzmp(data[k, x], data[k, xd], data[k, xdd], data[k, vx])
+    _smooth_uzmp(data, rec.uzmp, true_params.control.period_s)
     return LoopRun(
         fell=fell,
         fall_reason=reason,
@@ -418,7 +370,7 @@ def run_loop(
         duration_s=float(log[n_rows - 1, 0]),
         wall_time_s=wall,
         physics_steps=steps,
-        max_foot_slip_m=max_slip,
+        max_foot_slip_m=watch.max_slip,
         log=RunLog(LOG_COLUMNS, data),
         interrupted=interrupted,
         energy=energy[:n_rows],
@@ -426,11 +378,8 @@ def run_loop(
     )
 
 
-def _energy_row(row: FloatArray, sim: Simulator) -> None:
-    """Thrust (N), thrusters' electrical and the cylinders' mechanical power (W) now."""
-    d = sim.data
-    f, v = d.actuator_force, d.actuator_velocity
-    row[3] = sum(abs(float(f[j]) * float(v[j])) for j in range(4))
+def _thrust_row(row: FloatArray, sim: Simulator) -> None:
+    """Thrust (N, trunk frame x and z) and the thrusters' electrical power (W) now."""
     th = sim.thrusters
     if th is not None:
         row[0], row[1] = th.force_trunk_frame()
@@ -442,7 +391,7 @@ def _energy_row(row: FloatArray, sim: Simulator) -> None:
 UZMP_ACCEL_WINDOW_S = 0.05
 
 
-def _smooth_uzmp(data: FloatArray, uzmp: _TrunkUzmp, period_s: float) -> None:
+def _smooth_uzmp(data: FloatArray, uzmp: TrunkUzmp, period_s: float) -> None:
     if data.shape[0] < 3:
         return
     i = TRUTH_COLUMNS.index
@@ -452,16 +401,77 @@ def _smooth_uzmp(data: FloatArray, uzmp: _TrunkUzmp, period_s: float) -> None:
     data[:, i("uzmp_true")] = uzmp.uip.uzmp(data[:, i("x")], xd, acc, data[:, i("current_x")])
 
 
-class _TrunkUzmp:
-    """Eq 8 of the true trunk (physical sign) for the experimenter's view of the Uzmp."""
+class _OutcomeWatch:
+    """The outcome checks that keep a state from tick to tick, on plain floats: the feet's slip from
+    where they were anchored (``"slip"``), the time without a loaded foot (``"no_contact"``), the
+    time each actuator has been at its force limit (``"force"``); see the module docstring."""
 
-    def __init__(self, params: Params) -> None:
-        from ..hydro import UnderwaterPendulum
+    def __init__(self, params: Params, force_limit_n: FloatArray) -> None:
+        out = params.outcome
+        self.slip_m, self.saturation_s = out.slip_m, out.saturation_s
+        self.threshold = params.robot.sensor.contact_threshold
+        self.limit: list[float] = force_limit_n.tolist()
+        self.anchor = [math.nan, math.nan]
+        self.max_slip = 0.0
+        self.unloaded_since = math.nan
+        self.sat_since = [math.nan] * 4
 
-        self.uip = UnderwaterPendulum.from_params(params)
+    def slip(
+        self,
+        t: float,
+        foot_x: tuple[float, float],
+        foot_z: tuple[float, float],
+        load: tuple[float, float],
+        stance: tuple[bool, bool],
+    ) -> tuple[str, str] | None:
+        """Update the anchors and the largest slip; ``("slip", message)`` for a foot slid too far."""
+        found = None
+        anchor = self.anchor
+        for i in range(2):
+            # a stance foot keeps its anchor while it is briefly unloaded: a foot dragged over
+            # the floor with the load passing from one foot to the other is still sliding
+            # (down: its sole within SLIP_FOOT_DOWN_M of the floor; a foot lifted is re-anchored)
+            down = foot_z[i] < SLIP_FOOT_DOWN_M
+            if load[i] > self.threshold or (stance[i] and down and not math.isnan(anchor[i])):
+                if math.isnan(anchor[i]):
+                    anchor[i] = foot_x[i]
+                slip = abs(foot_x[i] - anchor[i])
+                self.max_slip = max(self.max_slip, slip)
+                if slip > self.slip_m and found is None:
+                    found = ("slip", f"foot {i + 1} slid {slip:.3f} m")
+            else:
+                anchor[i] = math.nan
+        return found
 
-    def __call__(self, x: float, xd: float, xdd: float, v_fluid: float) -> float:
-        return float(self.uip.uzmp(x, xd, xdd, v_fluid))
+    def contact(self, t: float, loaded: bool) -> tuple[str, str] | None:
+        """``("no_contact", message)`` once no foot has been loaded for :data:`NO_CONTACT_S`."""
+        if loaded:
+            self.unloaded_since = math.nan
+        elif math.isnan(self.unloaded_since):
+            self.unloaded_since = t
+        if t - self.unloaded_since >= NO_CONTACT_S:
+            return (
+                "no_contact",
+                f"no foot has carried more than robot.sensor.contact_threshold = {self.threshold:g} N "
+                f"for {NO_CONTACT_S:g} s",
+            )
+        return None
+
+    def saturation(self, t: float, force: tuple[float, float, float, float]) -> tuple[str, str] | None:
+        """Update the times at the force limit; ``("force", message)`` for one there too long."""
+        since = self.sat_since
+        hit = False
+        for k in range(4):
+            if abs(force[k]) >= self.limit[k]:
+                if math.isnan(since[k]):
+                    since[k] = t
+                hit = hit or t - since[k] >= self.saturation_s
+            else:
+                since[k] = math.nan
+        if not hit:
+            return None
+        j = min((s, k) for k, s in enumerate(since) if not math.isnan(s))[1]
+        return "force", f"actuator {ACTUATOR_NAMES[j]} at its force limit for {self.saturation_s} s"
 
 
 class _BalanceWatch:
@@ -471,9 +481,17 @@ class _BalanceWatch:
         self.threshold = threshold_n
         self.since = [math.nan, math.nan]
 
-    def check(self, row: FloatArray, col: dict[str, int], out: Any) -> tuple[bool, str | None, str | None]:
-        t = float(row[col["t"]])
-        pitch, lean = float(row[col["pitch"]]), float(row[col["lean"]])
+    def check(
+        self,
+        t: float,
+        pitch: float,
+        lean: float,
+        load: tuple[float, float],
+        tilt: tuple[float, float],
+        out: Any,
+    ) -> tuple[bool, str | None, str | None]:
+        """``(fell, reason, message)`` now: the trunk's ``pitch``, the robot's ``lean`` over its
+        soles, each foot's ``load`` (N) and sole ``tilt`` (rad) at time ``t`` (s)."""
         if abs(pitch) > out.pitch_limit_rad:
             return True, "tipped", f"trunk pitch {pitch:.3f} rad, past {out.pitch_limit_rad:g} rad"
         if abs(lean) > out.pitch_limit_rad:
@@ -483,150 +501,15 @@ class _BalanceWatch:
                 f"robot lean {lean:.3f} rad over its soles, past {out.pitch_limit_rad:g} rad",
             )
         for k in range(2):
-            load = float(row[col[f"touch_{k + 1}_heel"]] + row[col[f"touch_{k + 1}_toe"]])
-            tilt = float(row[col[f"sole_{k + 1}_tilt"]])
-            if load > self.threshold and abs(tilt) > out.foot_roll_rad:
+            if load[k] > self.threshold and abs(tilt[k]) > out.foot_roll_rad:
                 if math.isnan(self.since[k]):
                     self.since[k] = t
                 if t - self.since[k] >= out.foot_roll_s:
                     return (
                         True,
                         "foot_rolled",
-                        f"sole {k + 1} tilted {tilt:.3f} rad under load for {out.foot_roll_s:g} s",
+                        f"sole {k + 1} tilted {tilt[k]:.3f} rad under load for {out.foot_roll_s:g} s",
                     )
             else:
                 self.since[k] = math.nan
         return False, None, None
-
-
-class _TruthColumns:
-    """Positions of :data:`TRUTH_COLUMNS` in a log row, as attributes (looked up once, not per row)."""
-
-    def __init__(self, col: dict[str, int]) -> None:
-        self.t, self.x, self.z, self.xd, self.zd, self.xdd = (
-            col[n] for n in ("t", "x", "z", "xd", "zd", "xdd")
-        )
-        self.foot_x = (col["foot_1_x"], col["foot_2_x"])
-        self.foot_z = (col["foot_1_z"], col["foot_2_z"])
-        self.touch_heel = (col["touch_1_heel"], col["touch_2_heel"])
-        self.touch_toe = (col["touch_1_toe"], col["touch_2_toe"])
-        self.force = tuple(col[f"force_{n}"] for n in ACTUATOR_NAMES)
-        self.current_x, self.current_y, self.current_z = col["current_x"], col["current_y"], col["current_z"]
-        self.sensed_x, self.sensed_y = col["sensed_fluid_x"], col["sensed_fluid_y"]
-        self.sensed_z, self.uzmp_true, self.cop_x = col["sensed_fluid_z"], col["uzmp_true"], col["cop_x"]
-        self.support_lower, self.support_upper = col["support_true_lower"], col["support_true_upper"]
-        self.pitch, self.pitch_rate = col["pitch"], col["pitch_rate"]
-        self.ankle = (col["ankle1"], col["ankle2"])
-        self.sole_tilt = (col["sole_1_tilt"], col["sole_2_tilt"])
-        self.lean, self.boom_pitch_moment = col["lean"], col["boom_pitch_moment"]
-        self.cop_contact_x = col["cop_contact_x"]
-
-
-class _TruthRecorder:
-    """Fills the experimenter's columns (:data:`TRUTH_COLUMNS`) of a log row from the plant.
-
-    Column positions and sensor addresses are looked up by name once.
-    """
-
-    def __init__(self, sim: Simulator, params: Params) -> None:
-        import mujoco
-
-        m = sim.model
-        self.sim = sim
-        self.col = {name: k for k, name in enumerate(TRUTH_COLUMNS)}
-        self.uzmp = _TrunkUzmp(params)
-        leg = params.robot.leg
-        self.heel, self.toe = leg.heel, leg.toe
-        self.threshold = params.robot.sensor.contact_threshold
-        self.hip_z = params.robot.hip_offset_z
-
-        def adr(name: str) -> int:
-            return int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, name)])
-
-        self.touch = tuple((adr(f"leg{i}_heel_touch"), adr(f"leg{i}_toe_touch")) for i in (1, 2))
-        self.force = tuple(adr(f"{n}_force") for n in ACTUATOR_NAMES)
-        j = {
-            n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names
-        }
-        self.leg_joints = ((j["Q1"], j["L1"]), (j["Q2"], j["L2"]))
-        self.joint_cols = tuple(self.col[n] for n in ACTUATOR_NAMES)
-        self.joint_adr = tuple(j[n] for n in ACTUATOR_NAMES)
-        names = sim.joint_names
-        self.pitch_adr = names.index("pitch") if "pitch" in names else -1
-        self.pitch_dof = self.pitch_adr
-        self.ankle_adr = tuple(names.index(f"ankle{i}") if f"ankle{i}" in names else -1 for i in (1, 2))
-        site = {n: int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)) for n in CONTACT_SITES}
-        self.sites = tuple((site[f"leg{i}_heel"], site[f"leg{i}_toe"]) for i in (1, 2))
-        self._heel_x = np.zeros(2)
-        self._toe_x = np.zeros(2)
-        self._c = _TruthColumns(self.col)
-
-    def fill(self, row: FloatArray, readings: Readings) -> None:
-        c, d = self._c, self.sim.data
-        qp, qv, qa, sd = d.qpos, d.qvel, d.qacc, d.sensordata
-        row[c.t] = d.time
-        row[c.x], row[c.z], row[c.xd], row[c.zd], row[c.xdd] = qp[0], qp[1], qv[0], qv[1], qa[0]
-        for col, a in zip(self.joint_cols, self.joint_adr, strict=True):
-            row[col] = qp[a]
-        th = float(qp[self.pitch_adr]) if self.pitch_adr >= 0 else 0.0
-        for k, (iq, il) in enumerate(self.leg_joints):
-            phi = qp[iq] - th  # the leg's angle in the world
-            s, co = math.sin(phi), math.cos(phi)
-            ankle_x = qp[0] + self.hip_z * math.sin(th) + qp[il] * s
-            row[c.foot_x[k]] = ankle_x
-            row[c.foot_z[k]] = qp[1] + self.hip_z * math.cos(th) - qp[il] * co
-            nh, nt = float(sd[self.touch[k][0]]), float(sd[self.touch[k][1]])
-            row[c.touch_heel[k]], row[c.touch_toe[k]] = nh, nt
-        for col, a in zip(c.force, self.force, strict=True):
-            row[col] = sd[a]
-        self._fill_balance(row, readings)
-        vx, vy, vz = self.sim.current.at(float(d.time))[:3]  # the plant's current (experimenter's view)
-        row[c.current_x], row[c.current_y], row[c.current_z] = vx, vy, vz
-        f = readings.fluid_velocity
-        row[c.sensed_x], row[c.sensed_y], row[c.sensed_z] = f[0], f[1], f[2]
-        row[c.uzmp_true] = self.uzmp(qp[0], qv[0], qa[0], vx)
-
-    def _fill_balance(self, row: FloatArray, readings: Readings) -> None:
-        """Measured centre of pressure, the soles really in contact, pitch, ankles, lean, boom moment.
-
-        ``cop_x`` is measured: the heel and toe load cells (:attr:`Readings.foot_force`, with their
-        noise) at the heel and toe contact points; ``cop_contact_x`` the same from MuJoCo's contact
-        forces (the experimenter's check). The support is the span of the heel and toe points
-        whose normal force exceeds the contact threshold: a sole rolled onto its toe supports
-        only at its toe.
-        """
-        c, d, sd = self._c, self.sim.data, self.sim.data.sensordata
-        sx = d.site_xpos
-        lo, hi = math.inf, -math.inf
-        heel_x, toe_x = self._heel_x, self._toe_x
-        mid = n_loaded = 0.0
-        for k in range(2):
-            heel_x[k], toe_x[k] = float(sx[self.sites[k][0], 0]), float(sx[self.sites[k][1], 0])
-            nh, nt = float(sd[self.touch[k][0]]), float(sd[self.touch[k][1]])
-            if nh > self.threshold:
-                lo, hi = min(lo, heel_x[k]), max(hi, heel_x[k])
-            if nt > self.threshold:
-                lo, hi = min(lo, toe_x[k]), max(hi, toe_x[k])
-            if nh + nt > self.threshold:
-                mid += 0.5 * (heel_x[k] + toe_x[k])
-                n_loaded += 1.0
-        cop, _load = measured_cop_x(readings, heel_x, toe_x)
-        row[c.cop_x] = cop
-        row[c.support_lower], row[c.support_upper] = (lo, hi) if math.isfinite(lo) else (math.nan, math.nan)
-        qp = d.qpos
-        row[c.pitch] = float(qp[self.pitch_adr]) if self.pitch_adr >= 0 else 0.0
-        row[c.pitch_rate] = float(d.qvel[self.pitch_dof]) if self.pitch_dof >= 0 else 0.0
-        for col, a in zip(c.ankle, self.ankle_adr, strict=True):
-            row[col] = float(qp[a]) if a >= 0 else 0.0
-        tilt = self.sim.sole_tilt()
-        row[c.sole_tilt[0]], row[c.sole_tilt[1]] = tilt
-        if n_loaded == 0.0:
-            mid, n_loaded = 0.5 * float(heel_x.sum() + toe_x.sum()) / 2.0, 1.0
-        row[c.lean] = math.atan2(float(qp[0]) - mid / n_loaded, float(qp[1]))
-        row[c.boom_pitch_moment] = self.sim.boom_pitch_moment()
-        row[c.cop_contact_x] = self.sim.contact_cop_x()[0]
-
-    def foot_load(self, row: FloatArray, k: int) -> float:
-        """Normal force (N) on foot ``k`` (0 or 1) recorded in ``row``."""
-        c = self._c
-        return float(row[c.touch_heel[k]] + row[c.touch_toe[k]])

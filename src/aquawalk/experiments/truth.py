@@ -1,0 +1,517 @@
+"""The experimenter's columns of a run log (:data:`TRUTH_COLUMNS`), recorded from the plant.
+
+A controller tick copies the raw MuJoCo buffers it needs (``qpos``, ``qvel``, ``sensordata``,
+``site_xpos``, ``xmat``, on the boom mount the trunk's interaction wrench, the actuators' force
+and speed) and the readings' load cells and fluid sensor into one preallocated block of
+:data:`BLOCK_ROWS` ticks, a memory copy each; the log's columns are derived from a whole block at
+once, vectorized (:meth:`TruthRecorder.derive`), so a tick does no per-column Python work and the
+raw buffers never hold more than one block. The values the run loop's outcome checks need every
+tick (the feet's positions and loads, the actuator forces; on the free mount the pitch, the lean
+and the soles' tilts) are computed in the tick as plain floats (:meth:`TruthRecorder.capture`).
+
+Every column is the value of the per-row path (:meth:`TruthRecorder.fill_row`, kept as the
+reference implementation), bit for bit: the same operations in the same order, the trigonometry
+by :mod:`math` (NumPy's vectorized ``sin`` and ``atan2`` may differ in the last bit).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from ..control.inverse_dynamics import CONTACT_SITES
+from ..interface import Readings
+from ..params import Params
+from ..robot import ACTUATOR_NAMES
+from ..sim._buffers import float_view
+from ..sim.simulator import Simulator, measured_cop_x
+
+FloatArray = NDArray[np.float64]
+
+#: columns of the run log filled from the plant, in order (SI units)
+TRUTH_COLUMNS: tuple[str, ...] = (
+    "t",
+    "x",
+    "z",
+    "xd",
+    "zd",
+    "xdd",
+    "Q1",
+    "Q2",
+    "L1",
+    "L2",
+    "foot_1_x",
+    "foot_1_z",
+    "foot_2_x",
+    "foot_2_z",
+    "touch_1_heel",
+    "touch_1_toe",
+    "touch_2_heel",
+    "touch_2_toe",
+    "force_Q1",
+    "force_Q2",
+    "force_L1",
+    "force_L2",
+    "current_x",
+    "current_y",
+    "current_z",
+    "sensed_fluid_x",
+    "sensed_fluid_y",
+    "sensed_fluid_z",
+    "uzmp_true",
+    "cop_x",
+    "support_true_lower",
+    "support_true_upper",
+    "pitch",
+    "pitch_rate",
+    "ankle1",
+    "ankle2",
+    "sole_1_tilt",
+    "sole_2_tilt",
+    "lean",
+    "boom_pitch_moment",
+    "cop_contact_x",
+)
+
+#: log columns that are NaN by design where they are undefined (no foot on the floor)
+MAY_BE_UNDEFINED: frozenset[str] = frozenset(
+    {"cop_x", "cop_contact_x", "support_true_lower", "support_true_upper"}
+)
+
+#: ticks of raw buffers held before they are derived into log rows
+BLOCK_ROWS = 256
+
+#: what :meth:`TruthRecorder.capture` returns (floats, in this order)
+CHECK_VALUES: tuple[str, ...] = (
+    "t",
+    "z",
+    "foot_1_x",
+    "foot_1_z",
+    "foot_2_x",
+    "foot_2_z",
+    "load_1",
+    "load_2",
+    "force_Q1",
+    "force_Q2",
+    "force_L1",
+    "force_L2",
+    "pitch",
+    "lean",
+    "sole_1_tilt",
+    "sole_2_tilt",
+)
+
+
+class TruthColumns:
+    """Positions of :data:`TRUTH_COLUMNS` in a log row, as attributes (looked up once, not per row)."""
+
+    def __init__(self, col: dict[str, int]) -> None:
+        self.t, self.x, self.z, self.xd, self.zd, self.xdd = (
+            col[n] for n in ("t", "x", "z", "xd", "zd", "xdd")
+        )
+        self.foot_x = (col["foot_1_x"], col["foot_2_x"])
+        self.foot_z = (col["foot_1_z"], col["foot_2_z"])
+        self.touch_heel = (col["touch_1_heel"], col["touch_2_heel"])
+        self.touch_toe = (col["touch_1_toe"], col["touch_2_toe"])
+        self.force = tuple(col[f"force_{n}"] for n in ACTUATOR_NAMES)
+        self.current_x, self.current_y, self.current_z = col["current_x"], col["current_y"], col["current_z"]
+        self.sensed_x, self.sensed_y = col["sensed_fluid_x"], col["sensed_fluid_y"]
+        self.sensed_z, self.uzmp_true, self.cop_x = col["sensed_fluid_z"], col["uzmp_true"], col["cop_x"]
+        self.support_lower, self.support_upper = col["support_true_lower"], col["support_true_upper"]
+        self.pitch, self.pitch_rate = col["pitch"], col["pitch_rate"]
+        self.ankle = (col["ankle1"], col["ankle2"])
+        self.sole_tilt = (col["sole_1_tilt"], col["sole_2_tilt"])
+        self.lean, self.boom_pitch_moment = col["lean"], col["boom_pitch_moment"]
+        self.cop_contact_x = col["cop_contact_x"]
+
+
+class TrunkUzmp:
+    """Eq 8 of the true trunk (physical sign) for the experimenter's view of the Uzmp."""
+
+    def __init__(self, params: Params) -> None:
+        from ..hydro import UnderwaterPendulum
+
+        self.uip = UnderwaterPendulum.from_params(params)
+
+    def __call__(self, x: float, xd: float, xdd: float, v_fluid: float) -> float:
+        return float(self.uip.uzmp(x, xd, xdd, v_fluid))
+
+
+def _atan2(y: FloatArray, x: FloatArray) -> FloatArray:
+    """``math.atan2`` element by element (NumPy's ``arctan2`` may differ in the last bit)."""
+    return np.fromiter(map(math.atan2, y.tolist(), x.tolist()), dtype=float, count=y.size)
+
+
+class TruthRecorder:
+    """The experimenter's columns (:data:`TRUTH_COLUMNS`) of a run log, from the plant.
+
+    Each tick: :meth:`capture` (``j``: the tick's place in the current block, ``0`` to
+    ``block_rows - 1``) and, where it is not known to be finite, :meth:`finite`; once a block is
+    full (and at the end), :meth:`derive` writes its ticks into their log rows (the truth columns
+    and the ``n_reference`` references after them) and the energy rows' cylinder power.
+    Addresses and column positions are looked up by name once.
+    """
+
+    def __init__(
+        self, sim: Simulator, params: Params, n_reference: int, block_rows: int = BLOCK_ROWS
+    ) -> None:
+        m, d = sim.model, sim.data
+        self.sim = sim
+        self.col = {name: k for k, name in enumerate(TRUTH_COLUMNS)}
+        self.uzmp = TrunkUzmp(params)
+        self.current = sim.current
+        cur = params.current
+        self._pulses = tuple(zip(cur.pulse_start, cur.pulse_duration, strict=True))
+        leg = params.robot.leg
+        self.heel, self.toe = leg.heel, leg.toe
+        self.threshold = params.robot.sensor.contact_threshold
+        self.hip_z = params.robot.hip_offset_z
+        self.free = params.robot.mount == "free"
+
+        def adr(name: str) -> int:
+            return int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, name)])
+
+        self.touch = tuple((adr(f"leg{i}_heel_touch"), adr(f"leg{i}_toe_touch")) for i in (1, 2))
+        self.force = tuple(adr(f"{n}_force") for n in ACTUATOR_NAMES)
+        j = {
+            n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names
+        }
+        self.leg_joints = ((j["Q1"], j["L1"]), (j["Q2"], j["L2"]))
+        self.joint_cols = tuple(self.col[n] for n in ACTUATOR_NAMES)
+        self.joint_adr = tuple(j[n] for n in ACTUATOR_NAMES)
+        names = sim.joint_names
+        self.pitch_adr = names.index("pitch") if "pitch" in names else -1
+        self.pitch_dof = self.pitch_adr
+        self.ankle_adr = tuple(names.index(f"ankle{i}") if f"ankle{i}" in names else -1 for i in (1, 2))
+        site = {n: int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)) for n in CONTACT_SITES}
+        self.sites = tuple((site[f"leg{i}_heel"], site[f"leg{i}_toe"]) for i in (1, 2))
+        self.feet = (sim.foot_body(0), sim.foot_body(1))
+        self.trunk = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "trunk"))
+        self.trunk_root = int(m.body_rootid[self.trunk])
+        self._heel_x = np.zeros(2)
+        self._toe_x = np.zeros(2)
+        self._c = TruthColumns(self.col)
+        self._model, self._data = m, d
+        # one block of raw buffers: a row per tick, each source at its own offset. The values the
+        # finite check covers come first (the references last of them), the others after.
+        checked: dict[str, FloatArray] = {
+            "qpos": d.qpos,
+            "qvel": d.qvel,
+            "sensordata": d.sensordata,
+            "site_xpos": d.site_xpos,
+            "xmat": d.xmat,
+        }
+        if not self.free:  # the boom's moment from the trunk's interaction wrench
+            checked.update(cfrc_int=d.cfrc_int, subtree_com=d.subtree_com, xipos=d.xipos)
+        # the time, the trunk's x acceleration, the feet's positions, the fluid sensor, the references
+        extra_checked = {"scalars": 6, "fluid": 3, "reference": n_reference}
+        unchecked = {"actuator_force": d.actuator_force, "actuator_velocity": d.actuator_velocity}
+        extra_unchecked = {"foot_force": 4, "cop_contact_x": 1}
+        self.offset: dict[str, tuple[int, int]] = {}
+        width = 0
+        for name, size in [
+            *((k, a.size) for k, a in checked.items()),
+            *extra_checked.items(),
+            *((k, a.size) for k, a in unchecked.items()),
+            *extra_unchecked.items(),
+        ]:
+            self.offset[name] = (width, width + size)
+            width += size
+        self.width = width
+        self.n_reference = n_reference
+        self.block_rows = block_rows
+        self.raw = np.zeros((block_rows, width))
+        self._raw = float_view(self.raw)
+        # the copies of a tick: (source view, offset, size); the boom's after mj_rnePostConstraint
+        boom = ("cfrc_int", "subtree_com", "xipos")
+        sources = {**checked, **unchecked}
+        self._copies = [self._copy(sources, k) for k in sources if k not in boom]
+        self._boom_copies = [self._copy(sources, k) for k in sources if k in boom]
+        self._o_scalars = self.offset["scalars"][0]
+        self._o_fluid = self.offset["fluid"][0]
+        self._o_ref = self.offset["reference"][0]
+        self._o_ff = self.offset["foot_force"][0]
+        self._o_cc = self.offset["cop_contact_x"][0]
+        self._o_sites = self.offset["site_xpos"][0]
+        self._o_xmat = self.offset["xmat"][0]
+        self._readings_src: tuple[Any, Any, memoryview[float], memoryview[float]] | None = None
+        self._reference_src: tuple[Any, memoryview[float]] | None = None
+        self._qpos, self._sd, self._qacc = d.qpos, d.sensordata, d.qacc
+        self._zero = np.zeros(self.offset["reference"][1])
+
+    def _copy(self, sources: dict[str, FloatArray], name: str) -> tuple[memoryview[float], int, int]:
+        a, b = self.offset[name]
+        return float_view(sources[name]), a, b - a
+
+    def checked_width(self, references_known: bool) -> int:
+        """Raw values per tick covered by :meth:`finite` (the references only when known)."""
+        a, b = self.offset["reference"]
+        return b if references_known else a
+
+    # ------------------------------------------------------------------ per tick
+    def capture(self, j: int, readings: Readings, reference: FloatArray) -> tuple[float, ...]:
+        """Copy tick ``j``'s raw buffers into the block; return the floats of :data:`CHECK_VALUES`
+        (pitch, lean and the soles' tilts on the free mount only, else 0)."""
+        raw = self._raw
+        base = j * self.width
+        for src, off, n in self._copies:
+            raw[base + off : base + off + n] = src
+        if not self.free:
+            mujoco.mj_rnePostConstraint(self._model, self._data)
+            for src, off, n in self._boom_copies:
+                raw[base + off : base + off + n] = src
+        ff, fl = readings.foot_force, readings.fluid_velocity  # (filled first when stale)
+        rs = self._readings_src
+        if rs is None or rs[0] is not ff or rs[1] is not fl:
+            rs = self._readings_src = (ff, fl, float_view(ff), float_view(fl))
+        o = base + self._o_ff
+        raw[o : o + 4] = rs[2]
+        o = base + self._o_fluid
+        raw[o : o + 3] = rs[3]
+        rf = self._reference_src
+        if rf is None or rf[0] is not reference:
+            rf = self._reference_src = (reference, float_view(reference))
+        o = base + self._o_ref
+        raw[o : o + self.n_reference] = rf[1]
+        d = self._data
+        t = d.time
+        qp = self._qpos.tolist()
+        sd = self._sd.tolist()
+        th = qp[self.pitch_adr] if self.pitch_adr >= 0 else 0.0
+        hz = self.hip_z
+        (iq1, il1), (iq2, il2) = self.leg_joints
+        # the ankles (as fill_row: x0 + hz sin(th) + L sin(phi), z0 + hz cos(th) - L cos(phi))
+        phi1, phi2 = qp[iq1] - th, qp[iq2] - th
+        hx = qp[0] + hz * math.sin(th)
+        hzz = qp[1] + hz * math.cos(th)
+        f1x = hx + qp[il1] * math.sin(phi1)
+        f1z = hzz - qp[il1] * math.cos(phi1)
+        f2x = hx + qp[il2] * math.sin(phi2)
+        f2z = hzz - qp[il2] * math.cos(phi2)
+        o = base + self._o_scalars
+        raw[o] = t
+        raw[o + 1] = self._qacc[0]
+        raw[o + 2] = f1x
+        raw[o + 3] = f1z
+        raw[o + 4] = f2x
+        raw[o + 5] = f2z
+        raw[base + self._o_cc] = self.sim.contact_cop_x()[0]
+        (h1, t1), (h2, t2) = self.touch
+        nh1, nt1, nh2, nt2 = sd[h1], sd[t1], sd[h2], sd[t2]
+        a, b, c, e = self.force
+        pitch = lean = tilt1 = tilt2 = 0.0
+        if self.free:
+            pitch, lean, tilt1, tilt2 = self._balance_now(base, qp, th, nh1, nt1, nh2, nt2)
+        return (t, qp[1], f1x, f1z, f2x, f2z, nh1 + nt1, nh2 + nt2, sd[a], sd[b], sd[c], sd[e],
+                pitch, lean, tilt1, tilt2)  # fmt: skip
+
+    def _balance_now(
+        self, base: int, qp: list[float], th: float, nh1: float, nt1: float, nh2: float, nt2: float
+    ) -> tuple[float, float, float, float]:
+        """Pitch, lean and the soles' tilts of this tick (as :meth:`fill_row`), rad."""
+        raw, s, xm = self._raw, base + self._o_sites, base + self._o_xmat
+        (sh1, st1), (sh2, st2) = self.sites
+        hx1, tx1, hx2, tx2 = raw[s + 3 * sh1], raw[s + 3 * st1], raw[s + 3 * sh2], raw[s + 3 * st2]
+        thr = self.threshold
+        mid = n_loaded = 0.0
+        if nh1 + nt1 > thr:
+            mid += 0.5 * (hx1 + tx1)
+            n_loaded += 1.0
+        if nh2 + nt2 > thr:
+            mid += 0.5 * (hx2 + tx2)
+            n_loaded += 1.0
+        if n_loaded == 0.0:
+            mid, n_loaded = 0.5 * ((hx1 + hx2) + (tx1 + tx2)) / 2.0, 1.0
+        lean = math.atan2(qp[0] - mid / n_loaded, qp[1])
+        a, b = self.feet
+        tilt1 = math.atan2(raw[xm + 9 * a + 6], raw[xm + 9 * a])
+        tilt2 = math.atan2(raw[xm + 9 * b + 6], raw[xm + 9 * b])
+        return th, lean, tilt1, tilt2
+
+    def finite(self, j: int, width: int) -> bool:
+        """True when the first ``width`` raw values of tick ``j`` are all finite (each times 0 is 0)."""
+        try:
+            return math.isfinite(self.raw[j, :width].dot(self._zero[:width]))
+        except FloatingPointError:  # an infinity times 0, where NumPy raises its errors
+            return False
+
+    def time(self, j: int) -> float:
+        """The time (s) of tick ``j`` of the block."""
+        return float(self.raw[j, self._o_scalars])
+
+    # ------------------------------------------------------------------ per block
+    def derive(self, rows: FloatArray, energy: FloatArray, n: int) -> None:
+        """Write the first ``n`` ticks of the block into ``rows`` (``n`` log rows: the truth columns,
+        ``uzmp_true`` left as it is, then the references) and column 3 (the cylinders' power) of
+        ``energy`` (``n`` rows)."""
+        if n == 0:
+            return
+        with np.errstate(all="ignore"):  # NaN by design where undefined (no contact): no warnings
+            self._derive(rows, energy, self.raw[:n])
+
+    def _block(self, raw: FloatArray, name: str) -> FloatArray:
+        a, b = self.offset[name]
+        return raw[:, a:b]
+
+    def _derive(self, rows: FloatArray, energy: FloatArray, raw: FloatArray) -> None:
+        c = self._c
+        n = raw.shape[0]
+        qp, qv = self._block(raw, "qpos"), self._block(raw, "qvel")
+        sd, sx = self._block(raw, "sensordata"), self._block(raw, "site_xpos")
+        sc = self._block(raw, "scalars")
+        t = sc[:, 0]
+        rows[:, c.t] = t
+        rows[:, c.x], rows[:, c.z], rows[:, c.xd], rows[:, c.zd] = qp[:, 0], qp[:, 1], qv[:, 0], qv[:, 1]
+        rows[:, c.xdd] = sc[:, 1]
+        for col, a in zip(self.joint_cols, self.joint_adr, strict=True):
+            rows[:, col] = qp[:, a]
+        for k in range(2):
+            rows[:, c.foot_x[k]] = sc[:, 2 + 2 * k]
+            rows[:, c.foot_z[k]] = sc[:, 3 + 2 * k]
+            rows[:, c.touch_heel[k]] = sd[:, self.touch[k][0]]
+            rows[:, c.touch_toe[k]] = sd[:, self.touch[k][1]]
+        for col, a in zip(c.force, self.force, strict=True):
+            rows[:, col] = sd[:, a]
+        cur = self._current(t)
+        rows[:, c.current_x], rows[:, c.current_y], rows[:, c.current_z] = cur[:, 0], cur[:, 1], cur[:, 2]
+        fl = self._block(raw, "fluid")
+        rows[:, c.sensed_x], rows[:, c.sensed_y], rows[:, c.sensed_z] = fl[:, 0], fl[:, 1], fl[:, 2]
+        # the balance columns (fill_row's _fill_balance)
+        thr = self.threshold
+        heel = [sx[:, 3 * s] for s, _ in self.sites]
+        toe = [sx[:, 3 * s] for _, s in self.sites]
+        nh = [sd[:, a] for a, _ in self.touch]
+        nt = [sd[:, b] for _, b in self.touch]
+        lo = np.full(n, math.inf)
+        hi = np.full(n, -math.inf)
+        mid = np.zeros(n)
+        n_loaded = np.zeros(n)
+        for k in range(2):
+            for x, load in ((heel[k], nh[k]), (toe[k], nt[k])):
+                on = load > thr
+                lo = np.where(on, np.minimum(lo, x), lo)
+                hi = np.where(on, np.maximum(hi, x), hi)
+            on = nh[k] + nt[k] > thr
+            mid = np.where(on, mid + 0.5 * (heel[k] + toe[k]), mid)
+            n_loaded = np.where(on, n_loaded + 1.0, n_loaded)
+        ff = self._block(raw, "foot_force")  # [heel 1, toe 1, heel 2, toe 2]
+        num = ff[:, 0] * heel[0] + ff[:, 1] * toe[0] + ff[:, 2] * heel[1] + ff[:, 3] * toe[1]
+        den = ff.sum(axis=1)
+        rows[:, c.cop_x] = np.divide(num, den, out=np.full(n, math.nan), where=den > 0.5)
+        defined = np.isfinite(lo)
+        rows[:, c.support_lower] = np.where(defined, lo, math.nan)
+        rows[:, c.support_upper] = np.where(defined, hi, math.nan)
+        rows[:, c.pitch] = qp[:, self.pitch_adr] if self.pitch_adr >= 0 else 0.0
+        rows[:, c.pitch_rate] = qv[:, self.pitch_dof] if self.pitch_dof >= 0 else 0.0
+        for col, a in zip(c.ankle, self.ankle_adr, strict=True):
+            rows[:, col] = qp[:, a] if a >= 0 else 0.0
+        xm = self._block(raw, "xmat")
+        for col, body in zip(c.sole_tilt, self.feet, strict=True):
+            rows[:, col] = _atan2(xm[:, 9 * body + 6], xm[:, 9 * body])
+        none = n_loaded == 0.0
+        mid = np.where(none, 0.5 * ((heel[0] + heel[1]) + (toe[0] + toe[1])) / 2.0, mid)
+        n_loaded = np.where(none, 1.0, n_loaded)
+        rows[:, c.lean] = _atan2(qp[:, 0] - mid / n_loaded, qp[:, 1])
+        if self.free:
+            rows[:, c.boom_pitch_moment] = 0.0
+        else:  # Simulator.boom_pitch_moment: tau_y + r_z F_x - r_x F_z, r = subtree CoM - trunk CoM
+            cf = self._block(raw, "cfrc_int")[:, 6 * self.trunk : 6 * self.trunk + 6]
+            p = self._block(raw, "subtree_com")[:, 3 * self.trunk_root : 3 * self.trunk_root + 3]
+            r = p - self._block(raw, "xipos")[:, 3 * self.trunk : 3 * self.trunk + 3]
+            rows[:, c.boom_pitch_moment] = cf[:, 1] + r[:, 2] * cf[:, 3] - r[:, 0] * cf[:, 5]
+        rows[:, c.cop_contact_x] = self._block(raw, "cop_contact_x")[:, 0]
+        rows[:, len(TRUTH_COLUMNS) :] = self._block(raw, "reference")
+        af = self._block(raw, "actuator_force")
+        av = self._block(raw, "actuator_velocity")
+        p4 = np.abs(af[:, :4] * av[:, :4])
+        energy[:, 3] = p4[:, 0] + p4[:, 1] + p4[:, 2] + p4[:, 3]
+
+    def _current(self, t: FloatArray) -> FloatArray:
+        """The plant's current (m/s, x y z) at the times ``t``: ``CurrentField.at``, called once for
+        the times outside every pulse (where it is the same for all) and at each time inside one."""
+        out = np.empty((t.size, 3))
+        active = np.zeros(t.size, dtype=bool)
+        for t0, duration in self._pulses:
+            tau = t - t0
+            active |= (tau >= 0.0) & (tau < duration)
+        at = self.current.at
+        out[~active] = at(-math.inf)[:3]
+        for k in np.flatnonzero(active).tolist():
+            out[k] = at(float(t[k]))[:3]
+        return out
+
+    # ------------------------------------------------------------------ the per-row path
+    def fill_row(self, row: FloatArray, readings: Readings) -> None:
+        """Fill the truth columns of ``row`` from the plant now, one column at a time: the
+        reference implementation of :meth:`capture` and :meth:`derive` (the run loop uses it for a
+        tick with a non-finite raw value, to name the columns that are not finite)."""
+        c, d = self._c, self.sim.data
+        qp, qv, qa, sd = d.qpos, d.qvel, d.qacc, d.sensordata
+        row[c.t] = d.time
+        row[c.x], row[c.z], row[c.xd], row[c.zd], row[c.xdd] = qp[0], qp[1], qv[0], qv[1], qa[0]
+        for col, a in zip(self.joint_cols, self.joint_adr, strict=True):
+            row[col] = qp[a]
+        th = float(qp[self.pitch_adr]) if self.pitch_adr >= 0 else 0.0
+        for k, (iq, il) in enumerate(self.leg_joints):
+            phi = qp[iq] - th  # the leg's angle in the world
+            s, co = math.sin(phi), math.cos(phi)
+            ankle_x = qp[0] + self.hip_z * math.sin(th) + qp[il] * s
+            row[c.foot_x[k]] = ankle_x
+            row[c.foot_z[k]] = qp[1] + self.hip_z * math.cos(th) - qp[il] * co
+            nh, nt = float(sd[self.touch[k][0]]), float(sd[self.touch[k][1]])
+            row[c.touch_heel[k]], row[c.touch_toe[k]] = nh, nt
+        for col, a in zip(c.force, self.force, strict=True):
+            row[col] = sd[a]
+        self._fill_balance(row, readings)
+        vx, vy, vz = self.sim.current.at(float(d.time))[:3]  # the plant's current (experimenter's view)
+        row[c.current_x], row[c.current_y], row[c.current_z] = vx, vy, vz
+        f = readings.fluid_velocity
+        row[c.sensed_x], row[c.sensed_y], row[c.sensed_z] = f[0], f[1], f[2]
+        row[c.uzmp_true] = self.uzmp(qp[0], qv[0], qa[0], vx)
+
+    def _fill_balance(self, row: FloatArray, readings: Readings) -> None:
+        """Measured centre of pressure, the soles really in contact, pitch, ankles, lean, boom moment.
+
+        ``cop_x`` is measured: the heel and toe load cells (:attr:`Readings.foot_force`, with their
+        noise) at the heel and toe contact points; ``cop_contact_x`` the same from MuJoCo's contact
+        forces (the experimenter's check). The support is the span of the heel and toe points
+        whose normal force exceeds the contact threshold: a sole rolled onto its toe supports
+        only at its toe.
+        """
+        c, d, sd = self._c, self.sim.data, self.sim.data.sensordata
+        sx = d.site_xpos
+        lo, hi = math.inf, -math.inf
+        heel_x, toe_x = self._heel_x, self._toe_x
+        mid = n_loaded = 0.0
+        for k in range(2):
+            heel_x[k], toe_x[k] = float(sx[self.sites[k][0], 0]), float(sx[self.sites[k][1], 0])
+            nh, nt = float(sd[self.touch[k][0]]), float(sd[self.touch[k][1]])
+            if nh > self.threshold:
+                lo, hi = min(lo, heel_x[k]), max(hi, heel_x[k])
+            if nt > self.threshold:
+                lo, hi = min(lo, toe_x[k]), max(hi, toe_x[k])
+            if nh + nt > self.threshold:
+                mid += 0.5 * (heel_x[k] + toe_x[k])
+                n_loaded += 1.0
+        cop, _load = measured_cop_x(readings, heel_x, toe_x)
+        row[c.cop_x] = cop
+        row[c.support_lower], row[c.support_upper] = (lo, hi) if math.isfinite(lo) else (math.nan, math.nan)
+        qp = d.qpos
+        row[c.pitch] = float(qp[self.pitch_adr]) if self.pitch_adr >= 0 else 0.0
+        row[c.pitch_rate] = float(d.qvel[self.pitch_dof]) if self.pitch_dof >= 0 else 0.0
+        for col, a in zip(c.ankle, self.ankle_adr, strict=True):
+            row[col] = float(qp[a]) if a >= 0 else 0.0
+        tilt = self.sim.sole_tilt()
+        row[c.sole_tilt[0]], row[c.sole_tilt[1]] = tilt
+        if n_loaded == 0.0:
+            mid, n_loaded = 0.5 * float(heel_x.sum() + toe_x.sum()) / 2.0, 1.0
+        row[c.lean] = math.atan2(float(qp[0]) - mid / n_loaded, float(qp[1]))
+        row[c.boom_pitch_moment] = self.sim.boom_pitch_moment()
+        row[c.cop_contact_x] = self.sim.contact_cop_x()[0]
+
+
+__all__ = ["BLOCK_ROWS", "CHECK_VALUES", "MAY_BE_UNDEFINED", "TRUTH_COLUMNS", "TrunkUzmp", "TruthRecorder"]
