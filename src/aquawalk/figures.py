@@ -9,19 +9,27 @@ through the atomic writer of :mod:`aquawalk.files`.
 The conventions the figures share live here: the support band drawn wherever a Uzmp or a CoP
 is drawn (:func:`support_band`), legends outside the axes (:func:`legend_outside`), and axis
 labels that name the quantity and its unit.
+
+A long series is drawn from its envelope (:func:`envelope`, :func:`trace`): in each slice of the
+samples as wide as a pixel column of the PNG at most, its first, smallest, largest and last
+sample, so that the line covers in every column the span the line through every sample covers:
+no spike or extreme is hidden, and a figure's memory and drawing time do not grow with the run.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from .errors import ParameterError
 from .files import write_figure
+
+FloatArray = NDArray[np.float64]
 
 if TYPE_CHECKING:  # matplotlib is imported when a figure is made, not with this module
     from matplotlib.axes import Axes
@@ -31,6 +39,10 @@ if TYPE_CHECKING:  # matplotlib is imported when a figure is made, not with this
 FIGURE_FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
 #: resolution of PNG figures, dots per inch (a 10 in wide figure is 1500 px)
 PNG_DPI = 150
+
+#: samples per slice of a series drawn from its envelope are at most those of one pixel column
+#: of the PNG divided by this (the slices are this many times finer than the figure's pixels)
+ENVELOPE_OVERSAMPLING = 1
 
 #: colours shared by the figures (matplotlib's tab10)
 COLORS = {
@@ -93,6 +105,54 @@ def legend_outside(ax: Axes, **kwargs: Any) -> None:
     ax.legend(handles, labels, **opts)
 
 
+def columns(ax: Axes) -> int:
+    """Slices a long series drawn in ``ax`` is reduced to: the figure's width in PNG pixels (at
+    :data:`PNG_DPI`, wider than the axes) times :data:`ENVELOPE_OVERSAMPLING`."""
+    fig: Any = ax.figure
+    while not hasattr(fig, "get_figwidth"):  # a SubFigure: its figure's width
+        fig = fig.figure
+    width_in = float(fig.get_figwidth())
+    return max(1, math.ceil(width_in * PNG_DPI * ENVELOPE_OVERSAMPLING))
+
+
+def _slices(n: int, n_columns: int) -> tuple[int, int]:
+    """``(width, count)``: slices of ``width`` consecutive samples (the last one shorter)."""
+    width = -(-n // n_columns)
+    return width, -(-n // width)
+
+
+def envelope(x: ArrayLike, y: ArrayLike, n_columns: int) -> tuple[FloatArray, FloatArray]:
+    """The samples of ``y(x)`` a line needs to look, ``n_columns`` columns wide, as the line through
+    every sample: ``x`` and ``y`` themselves when there are at most ``4 n_columns`` samples, else,
+    in each of at most ``n_columns`` slices of consecutive samples, the first, the smallest, the
+    largest and the last (M4 aggregation, in their order), and the first NaN of a slice that has one
+    (so that a gap stays a gap). Every extreme of ``y`` is among them: the plot does not lie about
+    a spike, it only leaves out the samples a column of pixels cannot show apart.
+    """
+    xs, ys = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    n = ys.size
+    if n <= 4 * n_columns:
+        return xs, ys
+    width, count = _slices(n, n_columns)
+    pad = np.full(width * count, np.nan)
+    pad[:n] = ys
+    rows = pad.reshape(count, width)
+    nan = np.isnan(rows)
+    lo = np.where(nan, np.inf, rows).argmin(axis=1)
+    hi = np.where(nan, -np.inf, rows).argmax(axis=1)
+    first_nan = np.where(nan.any(axis=1), nan.argmax(axis=1), 0)
+    base = np.arange(count) * width
+    last = np.minimum(base + width, n) - 1
+    idx = np.unique(np.concatenate([base, base + lo, base + hi, base + first_nan, last]))
+    idx = idx[idx < n]
+    return xs[idx], ys[idx]
+
+
+def trace(ax: Axes, x: ArrayLike, y: ArrayLike, **kwargs: Any) -> Any:
+    """``ax.plot(x, y, **kwargs)`` through :func:`envelope` (the line of every sample, as drawn)."""
+    return ax.plot(*envelope(x, y, columns(ax)), **kwargs)
+
+
 def support_band(
     ax: Axes,
     t: ArrayLike,
@@ -100,25 +160,43 @@ def support_band(
     upper: ArrayLike,
     label: str = "support region (heel to toe of the feet on the floor)",
 ) -> None:
-    """Shade the support region ``[lower, upper]`` over ``t`` (gaps where it is undefined: NaN)."""
+    """Shade the support region ``[lower, upper]`` over ``t`` (gaps where it is undefined: NaN).
+
+    A long series is shaded slice by slice (as :func:`envelope`): over each slice, from its first
+    to its last time, between the lowest ``lower`` and the highest ``upper`` in it; a slice where
+    the support is undefined throughout is a gap.
+    """
+    ts = np.asarray(t, dtype=float)
     lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
     ok = np.isfinite(lo) & np.isfinite(hi)
     if not ok.any():
         return
-    ax.fill_between(
-        np.asarray(t, dtype=float), lo, hi, where=ok, color=COLORS["support"], lw=0, label=label, zorder=0
-    )
+    n, n_columns = ts.size, columns(ax)
+    if n > 4 * n_columns:
+        width, count = _slices(n, n_columns)
+        starts = np.arange(count) * width
+        ends = np.minimum(starts + width, n) - 1
+        with np.errstate(invalid="ignore"):
+            lo_s = np.fmin.reduceat(np.where(ok, lo, np.nan), starts)
+            hi_s = np.fmax.reduceat(np.where(ok, hi, np.nan), starts)
+        ts = np.column_stack([ts[starts], ts[ends]]).ravel()
+        lo, hi = np.repeat(lo_s, 2), np.repeat(hi_s, 2)
+        ok = np.isfinite(lo) & np.isfinite(hi)
+    ax.fill_between(ts, lo, hi, where=ok, color=COLORS["support"], lw=0, label=label, zorder=0)
 
 
 __all__ = [
     "FIGURE_FORMATS",
     "PNG_DPI",
     "check_format",
+    "columns",
+    "envelope",
     "legend_outside",
     "new_figure",
     "save_figure",
     "save_figures",
     "support_band",
+    "trace",
 ]
 
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..control.controller import ControllerConfig
 from ..errors import ParameterError
-from ..figures import legend_outside, mark_fall, new_figure, support_band
+from ..figures import legend_outside, mark_fall, new_figure, support_band, trace
 from ..params import Params
 from ..planning.planner import PLANNER_MODELS
 from .metrics import cop_inside_support_fraction, min_cop_margin_m, uzmp_rms_error
@@ -332,10 +332,10 @@ def cop_figure(panels: Sequence[tuple[str, LoopRun]], params: Params, title: str
         t = log["t"]
         lo, hi = soles_in_contact(log, params)
         support_band(ax, t, lo, hi, "soles in contact (heel to toe)")
-        ax.plot(t, log["support_true_lower"], color="0.45", lw=0.6, ls=":", label="loaded heel/toe points")
-        ax.plot(t, log["support_true_upper"], color="0.45", lw=0.6, ls=":")
-        ax.plot(t, log["cop_x"], color="C3", lw=0.9, label="CoP, measured (load cells)")
-        ax.plot(t, log["x"], color="k", lw=1, ls="--", label="CoM x (measured)")
+        trace(ax, t, log["support_true_lower"], color="0.45", lw=0.6, ls=":", label="loaded heel/toe points")
+        trace(ax, t, log["support_true_upper"], color="0.45", lw=0.6, ls=":")
+        trace(ax, t, log["cop_x"], color="C3", lw=0.9, label="CoP, measured (load cells)")
+        trace(ax, t, log["x"], color="k", lw=1, ls="--", label="CoM x (measured)")
         end = float(t[-1]) if t.size else 0.0
         if run.fell:
             mark_fall(ax, run.duration_s, run.fall_reason)

@@ -2,7 +2,9 @@
 
 Each function returns a :class:`matplotlib.figure.Figure` (see :mod:`aquawalk.figures`);
 :func:`walk_figures` and :func:`recover_figures` give the figures of a run under the file names
-that ``aquawalk walk``, ``aquawalk recover`` and ``aquawalk demo`` all use.
+that ``aquawalk walk``, ``aquawalk recover`` and ``aquawalk demo`` all use. A long run's series
+are drawn from their envelope (:func:`aquawalk.figures.trace`): at most four samples per pixel
+column, every extreme among them, so a figure shows every spike of the log.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..figures import COLORS, legend_outside, new_figure, support_band
+from ..figures import COLORS, legend_outside, new_figure, support_band, trace
 from ..hydro import UnderwaterPendulum
 from ..params import Params
 from ..robot import ACTUATOR_NAMES
@@ -48,20 +50,20 @@ def plot_com_feet(log: RunLog, title: str) -> Figure:
     ax1, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     t = log["t"]
     support_band(ax1, t, log["support_true_lower"], log["support_true_upper"])
-    ax1.plot(t, log["foot_1_x"], color=COLORS["foot_1"], lw=1, label="foot 1 (ankle) x")
-    ax1.plot(t, log["foot_2_x"], color=COLORS["foot_2"], lw=1, label="foot 2 (ankle) x")
-    ax1.plot(t, log["uzmp_true"], color=COLORS["uzmp"], lw=0.6, alpha=0.7, label="Uzmp (Eq 8, measured)")
-    ax1.plot(t, log["uzmp_ref"], color=COLORS["uzmp_ref"], ls=":", lw=1.6, label="Uzmp reference")
-    ax1.plot(t, log["com_ref_x"], color=COLORS["com_ref"], ls="--", lw=1, label="CoM x (MPC plan)")
-    ax1.plot(t, log["x"], color=COLORS["com"], lw=2, label="CoM x (measured)")
+    trace(ax1, t, log["foot_1_x"], color=COLORS["foot_1"], lw=1, label="foot 1 (ankle) x")
+    trace(ax1, t, log["foot_2_x"], color=COLORS["foot_2"], lw=1, label="foot 2 (ankle) x")
+    trace(ax1, t, log["uzmp_true"], color=COLORS["uzmp"], lw=0.6, alpha=0.7, label="Uzmp (Eq 8, measured)")
+    trace(ax1, t, log["uzmp_ref"], color=COLORS["uzmp_ref"], ls=":", lw=1.6, label="Uzmp reference")
+    trace(ax1, t, log["com_ref_x"], color=COLORS["com_ref"], ls="--", lw=1, label="CoM x (MPC plan)")
+    trace(ax1, t, log["x"], color=COLORS["com"], lw=2, label="CoM x (measured)")
     ax1.set_ylabel("position along x (m)")
     ax1.set_title(title)
     ax1.grid(True, alpha=0.3)
     legend_outside(ax1)
-    ax2.plot(t, log["foot_1_z"], color=COLORS["foot_1"], label="foot 1 z")
-    ax2.plot(t, log["foot_2_z"], color=COLORS["foot_2"], label="foot 2 z")
-    ax2.plot(t, log["foot_1_ref_z"], color=COLORS["foot_1"], ls="--", lw=0.8, label="foot 1 z reference")
-    ax2.plot(t, log["foot_2_ref_z"], color=COLORS["foot_2"], ls="--", lw=0.8, label="foot 2 z reference")
+    trace(ax2, t, log["foot_1_z"], color=COLORS["foot_1"], label="foot 1 z")
+    trace(ax2, t, log["foot_2_z"], color=COLORS["foot_2"], label="foot 2 z")
+    trace(ax2, t, log["foot_1_ref_z"], color=COLORS["foot_1"], ls="--", lw=0.8, label="foot 1 z reference")
+    trace(ax2, t, log["foot_2_ref_z"], color=COLORS["foot_2"], ls="--", lw=0.8, label="foot 2 z reference")
     ax2.set_xlabel("time t (s)")
     ax2.set_ylabel("ankle height z (m)")
     ax2.grid(True, alpha=0.3)
@@ -75,8 +77,8 @@ def plot_actuators(log: RunLog, title: str) -> Figure:
     axes = fig.subplots(2, 2, sharex=True)
     t = log["t"]
     for ax, name in zip(axes.flat, ACTUATOR_NAMES, strict=True):
-        ax.plot(t, log[f"{name}_ref"], color="C0", lw=1.4, label="reference")
-        ax.plot(t, log[name], color="C1", lw=0.9, label="measured")
+        trace(ax, t, log[f"{name}_ref"], color="C0", lw=1.4, label="reference")
+        trace(ax, t, log[name], color="C1", lw=0.9, label="measured")
         ax.set_ylabel(_ACTUATOR_LABELS.get(name, name))
         ax.grid(True, alpha=0.3)
     handles, labels = axes[0, 0].get_legend_handles_labels()
@@ -106,9 +108,9 @@ def plot_fluid_velocity(log: RunLog, title: str) -> Figure:
     }
     for ax, axis in zip(axes, ("x", "z"), strict=True):
         if axis == "x":
-            ax.plot(t, log["current_x"], color="C2", lw=1.2, label="current (world frame)")
-        ax.plot(t, true_rel[axis], color="k", lw=0.8, alpha=0.55, label=true_label[axis])
-        ax.plot(t, log[f"sensed_fluid_{axis}"], color="C0", lw=0.8, label="sensed, relative to the trunk")
+            trace(ax, t, log["current_x"], color="C2", lw=1.2, label="current (world frame)")
+        trace(ax, t, true_rel[axis], color="k", lw=0.8, alpha=0.55, label=true_label[axis])
+        trace(ax, t, log[f"sensed_fluid_{axis}"], color="C0", lw=0.8, label="sensed, relative to the trunk")
         ax.set_ylabel(f"fluid velocity v_{axis} (m/s)")
         ax.grid(True, alpha=0.3)
         legend_outside(ax)
@@ -132,9 +134,16 @@ def plot_uzmp_aux(
     v = log["fluid_world_est_x"]
     fig = new_figure(11, 4.2)
     ax = fig.subplots()
-    ax.plot(t, pend.uzmp_aux(np.asarray(v)), color="C0", lw=0.8, label="Uzmp_aux of the sensed flow (Eq 14)")
-    ax.plot(
-        t, log["uzmp_aux_offset"], color="C1", lw=2, label="reference offset held (extreme over the window)"
+    trace(
+        ax, t, pend.uzmp_aux(np.asarray(v)), color="C0", lw=0.8, label="Uzmp_aux of the sensed flow (Eq 14)"
+    )
+    trace(
+        ax,
+        t,
+        log["uzmp_aux_offset"],
+        color="C1",
+        lw=2,
+        label="reference offset held (extreme over the window)",
     )
     for k, (t0, value) in enumerate(zip(push_starts_s, PAPER_UZMP_AUX_M, strict=False)):
         ax.hlines(
