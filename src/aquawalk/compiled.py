@@ -10,6 +10,10 @@ code. The Python function stays the one source of truth:
 - ``NUMBA_DISABLE_JIT=1`` in the environment runs every kernel as plain Python (for a debugger);
 - :func:`compile_seconds` reports how long the compilations (or cache loads) of this process took.
 
+A kernel may call helpers marked :func:`jitable` (plain Python functions, compiled into the
+kernel that calls them; keep them in the kernel's own module, since numba's cache is checked
+against the kernel's source file only) and the C functions of :mod:`aquawalk.native`.
+
 numba is imported on the first call of a kernel, not when aquawalk is imported, so commands that
 never run a kernel do not pay its import.
 """
@@ -25,13 +29,30 @@ from typing import Any, TypeVar, cast
 F = TypeVar("F", bound=Callable[..., Any])
 
 _compile_s: dict[str, float] = {}
+_helpers: list[Callable[..., Any]] = []
+_registered: set[int] = set()
+
+
+def jitable(fn: F) -> F:
+    """Mark ``fn`` as a helper a kernel may call: plain Python when called from Python, compiled
+    into the calling kernel's machine code."""
+    _helpers.append(fn)
+    return fn
 
 
 def _njit(fn: Callable[..., Any]) -> Callable[..., Any]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # numba's own deprecation notes never reach the user's stderr
         import numba
+        from numba.extending import register_jitable
 
+        from . import native
+
+        native.register_numba()
+        for h in _helpers:
+            if id(h) not in _registered:
+                register_jitable(h)
+                _registered.add(id(h))
         return cast(Callable[..., Any], numba.njit(cache=True, nogil=True, fastmath=False)(fn))
 
 
@@ -52,7 +73,24 @@ def kernel(fn: F) -> F:
             return out
         return compiled[0](*args)
 
+    def prepare(*args: Any) -> None:
+        """Compile (or load from the cache) the machine code for the types of ``args`` now,
+        without running it: for a loop whose first period must not wait (a watchdog)."""
+        if compiled:
+            return
+        import numba
+
+        t0 = time.perf_counter()
+        jit: Any = _njit(fn)
+        typeof: Any = numba.typeof
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            jit.compile(tuple(typeof(a) for a in args))
+        _compile_s[fn.__qualname__] = time.perf_counter() - t0
+        compiled.append(jit)
+
     call.py_func = fn  # type: ignore[attr-defined]
+    call.prepare = prepare  # type: ignore[attr-defined]
     return cast(F, call)
 
 

@@ -44,6 +44,7 @@ from .pi import PiCompensator
 from .reference import GaitGrid
 from .strategies import make_strategy
 from .thrust import ThrustControl, make_thrust_control
+from .tick_glue import CompiledTick
 
 FloatArray = NDArray[np.float64]
 
@@ -210,6 +211,8 @@ class WalkingController:
         self.reaction_steps_skipped: list[tuple[float, int, float, float]] = []
         #: the balance strategy, chosen once here (it may replace :attr:`planner` with its own)
         self.strategy = make_strategy(self)
+        #: the compiled tick's arrays (``[control] compiled``), None for the Python tick
+        self._tick: CompiledTick | None = CompiledTick(self) if c.compiled else None
 
     # ------------------------------------------------------------------------------------------
     def reset(self, readings: Readings, com_x: float = 0.0) -> None:
@@ -236,6 +239,8 @@ class WalkingController:
         if self.thrust is not None:
             self.thrust.reset()
         self.strategy.reset()
+        if self._tick is not None:
+            self._tick.reset()
 
     def step(self, r: Readings) -> FloatArray:
         """Valve commands ``(Q1, Q2, L1, L2)`` in [-1, 1] for the readings ``r``."""
@@ -252,6 +257,12 @@ class WalkingController:
             self.thrust.planner.fluid_velocity_mps = v_world_x  # the slip rows' current (thrust MPC)
         # 1-2. the strategy: reaction offset and steps, pattern generator at its own sample time
         offset = self.strategy.tick(t, v_world_x, r)
+        if self.thrust is not None:
+            self.thrust_command = self.thrust.step(float(r.pitch) if self.free else 0.0)
+            ext = self.inverse.fluid.external_trunk_force  # the thrust is an external force (Eq 15)
+            ext[0], ext[2] = self.thrust.force_xz
+        if self._tick is not None:
+            return self._tick.run(r, offset)  # steps 3-6 compiled (control/tick.py)
         tau = t - self._seg_t0
         s0, j = self._seg_state, self._seg_jerk
         cx = s0[0] + s0[1] * tau + 0.5 * s0[2] * tau * tau + j * tau**3 / 6.0
@@ -265,10 +276,6 @@ class WalkingController:
         ref[3] = (
             float(cp[0] * cx + cp[1] * cxd + cp[2] * cxdd) + self.planner.model.offset_m
         )  # planner.output
-        if self.thrust is not None:
-            self.thrust_command = self.thrust.step(float(r.pitch) if self.free else 0.0)
-            ext = self.inverse.fluid.external_trunk_force  # the thrust is an external force (Eq 15)
-            ext[0], ext[2] = self.thrust.force_xz
         ref[3] += self.strategy.fluid_share_m  # the planned Uzmp's fluid term (0 for the paper's model)
         ref[4] = self.ref_grid.uzmp_ref[k_ref] + offset + self._shift_grid[k_ref]
         ref[5] = offset

@@ -32,6 +32,11 @@ class ControlParams(Section):
     mpc_every_period: bool = spec(
         True, doc="solve the MPC every controller period (true) or every mpc.dt (false)"
     )
+    compiled: bool = spec(
+        True,
+        doc="run the controller's per-tick arithmetic as one compiled call (numba; false: the Python "
+        "tick, its oracle)",
+    )
     kp_hip: float = spec(
         12.0, unit="1/rad", doc="proportional gain of the hip (Q) loops", low=0.0, high=1.0e4
     )

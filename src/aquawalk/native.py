@@ -1,0 +1,299 @@
+"""MuJoCo's and daqp's C functions, callable from compiled kernels and from plain Python alike.
+
+A compiled controller tick (:mod:`aquawalk.control.tick`) calls ``mj_inverse``, ``mj_applyFT``
+and daqp's solver directly, without a trip through the interpreter. Each function here is a
+plain Python function that calls the C function through :mod:`ctypes` (so that a kernel run as
+Python, ``fn.py_func`` or ``NUMBA_DISABLE_JIT=1``, does the same calls), and, once a kernel is
+compiled, an overload that numba links against the same symbol by name
+(``numba.types.ExternalFunction``, the library loaded with ``llvmlite``): the machine code refers
+to the symbol, not to an address, so it stays valid in numba's on-disk cache.
+
+Pointers cross as 64-bit integers: a MuJoCo struct's address (``MjModel._address``,
+``MjData._address``) or a NumPy array's ``arr.ctypes.data``. On the x86-64 and AArch64 calling
+conventions an integer and a pointer argument travel in the same register, so the C functions
+are declared with ``intp`` arguments for every pointer.
+
+daqp is driven as its own Python ``Model`` drives it (``daqp.pyx``, version 0.11): a workspace
+``calloc``-ed with daqp's default settings, ``setup_daqp_main`` on the first problem, then
+``daqp_update_ldp`` with the mask of what changed and ``daqp_solve``; so the compiled tick and
+the Python tick take the same steps and get the same numbers. :class:`DaqpWorkspace` holds the
+problem struct (``DAQPProblem``) and the result struct (``DAQPResult``) as NumPy buffers.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+import weakref
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+#: daqp's update masks (``include/constants.h``)
+DAQP_UPDATE_RINV, DAQP_UPDATE_M, DAQP_UPDATE_V, DAQP_UPDATE_D = 1, 2, 4, 8
+#: bytes reserved for a ``DAQPWorkspace`` (far more than its ``sizeof``; the rest stays 0)
+_WORKSPACE_BYTES = 4096
+#: ``DAQPProblem``: int n, m, ms; double *H, *f, *A, *bupper, *blower; int *sense, *break_points;
+#: int nh, problem_type; as 64-bit words: n|m, ms|pad, H, f, A, bupper, blower, sense, bp, nh|type
+_PROBLEM_WORDS = 10
+#: ``DAQPResult``: double *x, *lam; double fval, soft_slack; int exitflag, iter, nodes; double
+#: solve_time, setup_time: exitflag is the 32-bit int at byte 32
+_RESULT_WORDS = 8
+RESULT_EXITFLAG_INT = 8
+
+
+def _mujoco_path() -> str:
+    import mujoco
+
+    found = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*")))
+    found += sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*.dylib")))
+    if not found:
+        raise ImportError("the mujoco package's shared library was not found")
+    return found[0]
+
+
+def _daqp_path() -> str:
+    import daqp
+
+    path = getattr(daqp, "__file__", None)
+    if not isinstance(path, str):
+        raise ImportError("daqp's extension module has no file")
+    return path
+
+
+_LIBS: dict[str, Any] = {}
+
+
+def _lib(name: str) -> Any:
+    if name not in _LIBS:
+        _LIBS[name] = ctypes.CDLL(_mujoco_path() if name == "mujoco" else _daqp_path())
+    return _LIBS[name]
+
+
+_I, _C = ctypes.c_int64, ctypes.c_int
+#: name -> (library, argument types, result type); pointers as 64-bit integers (see above)
+_SIGNATURES: dict[str, tuple[str, tuple[Any, ...], Any]] = {
+    "mj_inverse": ("mujoco", (_I, _I), None),
+    "mj_kinematics": ("mujoco", (_I, _I), None),
+    "mj_comPos": ("mujoco", (_I, _I), None),
+    "mj_comVel": ("mujoco", (_I, _I), None),
+    "mj_applyFT": ("mujoco", (_I, _I, _I, _I, _I, _C, _I), None),
+    "mj_objectVelocity": ("mujoco", (_I, _I, _C, _C, _I, _C), None),
+    "setup_daqp_main": ("daqp", (_I, _I, _I, _C), _C),
+    "daqp_update_ldp": ("daqp", (_C, _I, _I), _C),
+    "daqp_solve": ("daqp", (_I, _I), None),
+    "allocate_daqp_settings": ("daqp", (_I,), None),
+    "free_daqp_workspace": ("daqp", (_I,), None),
+    "free_daqp_ldp": ("daqp", (_I,), None),
+}
+_CFUNCS: dict[str, Any] = {}
+
+
+def _cfunc(name: str) -> Any:
+    if name not in _CFUNCS:
+        lib, args, res = _SIGNATURES[name]
+        fn = getattr(_lib(lib), name)
+        fn.argtypes, fn.restype = list(args), res
+        _CFUNCS[name] = fn
+    return _CFUNCS[name]
+
+
+# ---- the functions (plain Python: ctypes); their compiled twins are registered by register_numba
+def mj_inverse(m: int, d: int) -> None:
+    """``mj_inverse(m, d)``: inverse dynamics, result in ``d->qfrc_inverse``."""
+    _cfunc("mj_inverse")(m, d)
+
+
+def mj_kinematics(m: int, d: int) -> None:
+    _cfunc("mj_kinematics")(m, d)
+
+
+def mj_comPos(m: int, d: int) -> None:
+    _cfunc("mj_comPos")(m, d)
+
+
+def mj_comVel(m: int, d: int) -> None:
+    _cfunc("mj_comVel")(m, d)
+
+
+def mj_applyFT(m: int, d: int, force: int, torque: int, point: int, body: int, qfrc: int) -> None:
+    """``mj_applyFT``: add ``J^T`` of a force and torque at ``point`` on ``body`` to ``qfrc``."""
+    _cfunc("mj_applyFT")(m, d, force, torque, point, body, qfrc)
+
+
+def mj_objectVelocity(m: int, d: int, objtype: int, objid: int, res: int, flg_local: int) -> None:
+    _cfunc("mj_objectVelocity")(m, d, objtype, objid, res, flg_local)
+
+
+def daqp_setup(problem: int, work: int) -> int:
+    """``setup_daqp_main(problem, work, NULL, 0)``: the first problem; its exit flag."""
+    return int(_cfunc("setup_daqp_main")(problem, work, 0, 0))
+
+
+def daqp_update(mask: int, work: int, problem: int) -> int:
+    """``daqp_update_ldp(mask, work, problem)``: refresh what ``mask`` says changed."""
+    return int(_cfunc("daqp_update_ldp")(mask, work, problem))
+
+
+def daqp_solve(result: int, work: int) -> None:
+    """``daqp_solve(result, work)``: solve, hot-started from the last working set."""
+    _cfunc("daqp_solve")(result, work)
+
+
+_REGISTERED: list[bool] = []
+
+
+def register_numba() -> None:
+    """Teach numba the functions above (called by :mod:`aquawalk.compiled` before a compile)."""
+    if _REGISTERED:
+        return
+    import llvmlite.binding as llvm
+    from numba import types as t
+    from numba.extending import overload
+
+    llvm.load_library_permanently(_mujoco_path())
+    llvm.load_library_permanently(_daqp_path())
+    i8, ci = t.int64, t.intc
+
+    def ext(name: str, sig: Any) -> Any:
+        return t.ExternalFunction(name, sig)
+
+    c_inverse = ext("mj_inverse", t.void(i8, i8))
+    c_kinematics = ext("mj_kinematics", t.void(i8, i8))
+    c_compos = ext("mj_comPos", t.void(i8, i8))
+    c_comvel = ext("mj_comVel", t.void(i8, i8))
+    c_applyft = ext("mj_applyFT", t.void(i8, i8, i8, i8, i8, ci, i8))
+    c_objvel = ext("mj_objectVelocity", t.void(i8, i8, ci, ci, i8, ci))
+    c_setup = ext("setup_daqp_main", ci(i8, i8, i8, ci))
+    c_update = ext("daqp_update_ldp", ci(ci, i8, i8))
+    c_solve = ext("daqp_solve", t.void(i8, i8))
+
+    # every overload forwards to the C symbol, converting the int arguments to C ints
+    @overload(mj_inverse, inline="always")
+    def _inverse(m: Any, d: Any) -> Any:
+        def impl(m: Any, d: Any) -> Any:
+            return c_inverse(m, d)
+
+        return impl
+
+    @overload(mj_kinematics, inline="always")
+    def _kinematics(m: Any, d: Any) -> Any:
+        def impl(m: Any, d: Any) -> Any:
+            return c_kinematics(m, d)
+
+        return impl
+
+    @overload(mj_comPos, inline="always")
+    def _compos(m: Any, d: Any) -> Any:
+        def impl(m: Any, d: Any) -> Any:
+            return c_compos(m, d)
+
+        return impl
+
+    @overload(mj_comVel, inline="always")
+    def _comvel(m: Any, d: Any) -> Any:
+        def impl(m: Any, d: Any) -> Any:
+            return c_comvel(m, d)
+
+        return impl
+
+    @overload(mj_applyFT, inline="always")
+    def _applyft(m: Any, d: Any, force: Any, torque: Any, point: Any, body: Any, qfrc: Any) -> Any:
+        def impl(m: Any, d: Any, force: Any, torque: Any, point: Any, body: Any, qfrc: Any) -> Any:
+            return c_applyft(m, d, force, torque, point, np.intc(body), qfrc)
+
+        return impl
+
+    @overload(mj_objectVelocity, inline="always")
+    def _objvel(m: Any, d: Any, objtype: Any, objid: Any, res: Any, flg_local: Any) -> Any:
+        def impl(m: Any, d: Any, objtype: Any, objid: Any, res: Any, flg_local: Any) -> Any:
+            return c_objvel(m, d, np.intc(objtype), np.intc(objid), res, np.intc(flg_local))
+
+        return impl
+
+    @overload(daqp_setup, inline="always")
+    def _setup(problem: Any, work: Any) -> Any:
+        def impl(problem: Any, work: Any) -> Any:
+            return c_setup(problem, work, 0, np.intc(0))
+
+        return impl
+
+    @overload(daqp_update, inline="always")
+    def _update(mask: Any, work: Any, problem: Any) -> Any:
+        def impl(mask: Any, work: Any, problem: Any) -> Any:
+            return c_update(np.intc(mask), work, problem)
+
+        return impl
+
+    @overload(daqp_solve, inline="always")
+    def _solve(result: Any, work: Any) -> Any:
+        def impl(result: Any, work: Any) -> Any:
+            return c_solve(result, work)
+
+        return impl
+
+    _REGISTERED.append(True)
+
+
+class DaqpWorkspace:
+    """A daqp workspace and the problem/result structs for fixed NumPy arrays ``H, f, A, bu, bl``.
+
+    The arrays must stay alive (and in place) as long as the workspace: the problem struct points
+    into them. ``x`` receives the solution, ``lam`` the multipliers.
+    """
+
+    def __init__(self, h: FloatArray, f: FloatArray, a: FloatArray, bu: FloatArray, bl: FloatArray) -> None:
+        n, m = int(f.size), int(bu.size)
+        for arr in (h, f, a, bu, bl):
+            if not (arr.dtype == np.float64 and arr.flags.c_contiguous):
+                raise ValueError("daqp's arrays must be C-contiguous float64")
+        self.arrays = (h, f, a, bu, bl)
+        self.x = np.zeros(n)
+        self.lam = np.zeros(m)
+        self.sense = np.zeros(m, dtype=np.intc)
+        self.work = np.zeros(_WORKSPACE_BYTES // 8, dtype=np.int64)
+        self.problem = np.zeros(_PROBLEM_WORDS, dtype=np.int64)
+        p32 = self.problem.view(np.int32)
+        p32[0], p32[1], p32[2] = n, m, m - a.shape[0]
+        bufs: tuple[NDArray[Any], ...] = (h, f, a, bu, bl, self.sense)
+        for k, buf in enumerate(bufs):
+            self.problem[2 + k] = buf.ctypes.data
+        self.result = np.zeros(_RESULT_WORDS, dtype=np.int64)
+        self.result[0], self.result[1] = self.x.ctypes.data, self.lam.ctypes.data
+        self.result_int = self.result.view(np.int32)
+        self.work_ptr = int(self.work.ctypes.data)
+        self.problem_ptr = int(self.problem.ctypes.data)
+        self.result_ptr = int(self.result.ctypes.data)
+        _cfunc("allocate_daqp_settings")(self.work_ptr)
+        #: 0 until the first problem was set up (by the tick that solves it first)
+        self.state = np.zeros(1, dtype=np.int64)
+        weakref.finalize(self, _free_workspace, self.work, self.state)
+
+    @property
+    def exitflag(self) -> int:
+        return int(self.result_int[RESULT_EXITFLAG_INT])
+
+
+def _free_workspace(work: NDArray[np.int64], state: NDArray[np.int64]) -> None:
+    ptr = int(work.ctypes.data)
+    if state[0]:
+        _cfunc("free_daqp_workspace")(ptr)  # frees the settings too
+        _cfunc("free_daqp_ldp")(ptr)
+    else:
+        settings = ctypes.c_void_p.from_address(ptr + _settings_offset()).value
+        if settings:
+            ctypes.CDLL(None).free(ctypes.c_void_p(settings))
+
+
+def _settings_offset() -> int:
+    """Byte offset of ``DAQPWorkspace.settings``, found once: the only word set by
+    ``allocate_daqp_settings`` in a zeroed workspace."""
+    probe = np.zeros(_WORKSPACE_BYTES // 8, dtype=np.int64)
+    _cfunc("allocate_daqp_settings")(int(probe.ctypes.data))
+    (words,) = np.nonzero(probe)
+    ctypes.CDLL(None).free(ctypes.c_void_p(int(probe[words[0]])))
+    return int(words[0]) * 8
