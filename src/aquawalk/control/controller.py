@@ -44,6 +44,7 @@ from .pi import PiCompensator
 from .reference import GaitGrid
 from .strategies import make_strategy
 from .thrust import ThrustControl, make_thrust_control
+from .tick import LIGHT_FOOT_LEAK_PER_S, LIGHT_FOOT_SHARE, SOLE_MARGIN, reference_window
 from .tick_glue import CompiledTick
 
 FloatArray = NDArray[np.float64]
@@ -82,12 +83,6 @@ REFERENCE_COLUMNS: tuple[str, ...] = (
 )
 
 
-#: share of a sole's extent the ankle may use for its centre of pressure (free mount)
-SOLE_MARGIN = 0.9
-#: a stance foot planned to carry less than this share of the load is "light" (see step 6)
-LIGHT_FOOT_SHARE = 0.15
-#: leak rate (1/s) of the hip integrator of such a light stance foot
-LIGHT_FOOT_LEAK_PER_S = 5.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -213,6 +208,8 @@ class WalkingController:
         self.strategy = make_strategy(self)
         #: the compiled tick's arrays (``[control] compiled``), None for the Python tick
         self._tick: CompiledTick | None = CompiledTick(self) if c.compiled else None
+        if self._tick is not None:
+            self._tick.prepare()
 
     # ------------------------------------------------------------------------------------------
     def reset(self, readings: Readings, com_x: float = 0.0) -> None:
@@ -415,6 +412,13 @@ class WalkingController:
 
     def _reference_window(self, t: float, offset: float) -> None:
         """The Uzmp reference window plus ``offset`` and the support bounds, into the work arrays."""
+        if self._tick is not None:
+            rg, g = self.ref_grid, self.feet_grid
+            reference_window(
+                t, self.plan_dt, offset, self.config.clip_reference, rg.dt, rg.uzmp_ref, self._shift_grid,
+                g.dt, g.support_lower, g.support_upper, self._window, self._lower, self._upper,
+            )  # fmt: skip
+            return
         n = self.planner.window_length
         self.ref_grid.window(t, self.plan_dt, n, self._window)
         self._window += offset

@@ -49,6 +49,13 @@ from ..native import (
 
 FloatArray = NDArray[np.float64]
 
+#: share of a sole's extent the ankle may use for its centre of pressure (free mount)
+SOLE_MARGIN = 0.9
+#: a stance foot planned to carry less than this share of the load is "light" (see step 6)
+LIGHT_FOOT_SHARE = 0.15
+#: leak rate (1/s) of the hip integrator of such a light stance foot
+LIGHT_FOOT_LEAK_PER_S = 5.0
+
 # ---- P: float constants
 P_PERIOD, P_COM_HEIGHT, P_HIP_Z, P_ANKLE_OFFSET, P_HEEL, P_TOE, P_SWING_HEIGHT = 0, 1, 2, 3, 4, 5, 6
 P_HIP_ARM, P_ALPHA_ENCODER, P_KD_PITCH, P_KP_PITCH = 7, 8, 9, 10
@@ -588,3 +595,33 @@ def control_tick(
                 spin = r_ankle_v[i] / gains[5, 4 + i]
                 u[4 + i] = py_min(py_max(u[4 + i], lo + spin), hi + spin)
     return OK
+
+
+@jitable
+def _grid_index(t: float, step_s: float, dt: float, i: int, n: int) -> int:
+    """:meth:`.reference.GaitGrid.window_indices`' ``i``-th index: ``rint(i step/dt + t/dt)``,
+    at most ``n - 1``."""
+    v = np.rint(float(i) * (step_s / dt) + t / dt)
+    v = v if v < n - 1 else float(n - 1)  # np.minimum (no NaN here)
+    return int(v)
+
+
+@kernel
+def reference_window(
+    t: float, step_s: float, offset: float, clip: bool,
+    ref_dt: float, uzmp_ref: FloatArray, shift: FloatArray,
+    feet_dt: float, support_lower: FloatArray, support_upper: FloatArray,
+    window: FloatArray, lower: FloatArray, upper: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`~aquawalk.control.controller.WalkingController._reference_window` compiled: the
+    planner's Uzmp reference window (m) at ``t + i step_s`` plus ``offset`` and the standing
+    shift, the support bounds of the feet's grid, the window clipped into them."""
+    n_ref, n_feet = uzmp_ref.size, support_lower.size
+    for i in range(window.size):
+        kr = _grid_index(t, step_s, ref_dt, i, n_ref)
+        window[i] = uzmp_ref[kr] + offset
+        window[i] += shift[kr]
+        kf = _grid_index(t, step_s, feet_dt, i, n_feet)
+        lower[i], upper[i] = support_lower[kf], support_upper[kf]
+        if clip:
+            window[i] = np_clip(window[i], lower[i], upper[i])

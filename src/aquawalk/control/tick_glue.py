@@ -8,23 +8,30 @@ write), sets up a daqp workspace on the foot-wrench QP's arrays, and each period
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError, WorkspaceError
-from ..interface import Readings
+from ..interface import READINGS_LAYOUT, Readings
 from ..native import DaqpWorkspace
 from . import tick as K
 from .foot_wrench_qp import MAX_WRENCH
 
-if TYPE_CHECKING:
-    from .controller import WalkingController
-
 FloatArray = NDArray[np.float64]
 
+_F = {f.name: k for k, f in enumerate(READINGS_LAYOUT.fields)}
+_T, _JOINT, _CONTACTS, _FLUID, _IMU_V = (
+    _F["t"],
+    _F["joint_position"],
+    _F["contacts"],
+    _F["fluid_velocity"],
+    _F["imu_velocity"],
+)
+_ANKLE, _ANKLE_V, _FOOT_FORCE = _F["ankle_angle"], _F["ankle_velocity"], _F["foot_force"]
+_PITCH, _PITCH_RATE = _F["pitch"], _F["pitch_rate"]
 #: rows of the kernel's scratch array (see control_tick), columns: at least nv
 _WORK_ROWS = 12
 
@@ -32,9 +39,9 @@ _WORK_ROWS = 12
 class CompiledTick:
     """One compiled call per controller period for ``ctrl`` (see the module docstring)."""
 
-    def __init__(self, ctrl: WalkingController) -> None:
-        from .controller import LIGHT_FOOT_LEAK_PER_S, LIGHT_FOOT_SHARE, SOLE_MARGIN
-
+    def __init__(self, ctrl: Any) -> None:
+        """``ctrl``: the :class:`~aquawalk.control.controller.WalkingController` being built (not
+        imported here: the controller imports this module)."""
         self.ctrl = ctrl
         params = ctrl.params
         inv = ctrl.inverse
@@ -55,9 +62,9 @@ class CompiledTick:
         p[K.P_MU], p[K.P_WF], p[K.P_WM] = qp.mu, qp._wf, qp._wm
         p[K.P_U_LIMIT] = ctrl.pi.u_limit
         p[K.P_LIGHT_SHARE], p[K.P_LIGHT_LEAK], p[K.P_SOLE_MARGIN] = (
-            LIGHT_FOOT_SHARE,
-            LIGHT_FOOT_LEAK_PER_S,
-            SOLE_MARGIN,
+            K.LIGHT_FOOT_SHARE,
+            K.LIGHT_FOOT_LEAK_PER_S,
+            K.SOLE_MARGIN,
         )
         p[K.P_MAX_WRENCH] = MAX_WRENCH
         fluid = inv.fluid
@@ -132,14 +139,34 @@ class CompiledTick:
             self._coef_src = src
         return self.coef
 
+    def prepare(self) -> None:
+        """Compile (or load) the kernels now, so that the first period does not wait for them."""
+        if getattr(K.control_tick, "prepare", None) is None:
+            return  # the kernel was replaced by its Python source (tests)
+        r = Readings.empty()
+        K.control_tick.prepare(*self._args(r, 0.0))  # type: ignore[attr-defined]
+        c = self.ctrl
+        rg, g = c.ref_grid, c.feet_grid
+        K.reference_window.prepare(  # type: ignore[attr-defined]
+            0.0, c.plan_dt, 0.0, c.config.clip_reference, rg.dt, rg.uzmp_ref, c._shift_grid,
+            g.dt, g.support_lower, g.support_upper, c._window, c._lower, c._upper,
+        )  # fmt: skip
+
     def run(self, r: Readings, offset: float) -> FloatArray:
         """Steps 3-6 of the controller for the readings ``r`` and the strategy's ``offset`` (m)."""
+        code = K.control_tick(*self._args(r, offset))
+        if code != K.OK:
+            self._raise(code)
+        return self.u
+
+    def _args(self, r: Readings, offset: float) -> tuple[Any, ...]:
         c = self.ctrl
-        t = r.t
+        v = r.current()
+        t = v[_T]
         rg, fg = c.ref_grid, c.feet_grid
         model = c.planner.model
         pi = c.pi
-        code = K.control_tick(
+        return (
             t, fg.index(t), rg.index(t), offset, model.C, model.offset_m, c.strategy.fluid_share_m,
             c._seg_t0, c._seg_jerk, c._seg_state,
             self.p, self.ints, self.s, self._coefficients(), c.inverse.fluid.external_trunk_force,
@@ -147,17 +174,14 @@ class CompiledTick:
             c._qpos, c._qvel, c._qacc, c._contact_active,
             rg.uzmp_ref, c._shift_grid, c._standing, fg.support_lower, fg.support_upper, fg.contact,
             fg.foot_x, fg.foot_z, fg.foot_vx, fg.foot_vz, fg.foot_ax, fg.foot_az,
-            r.joint_position, r.contacts, r.fluid_velocity, r.imu_velocity, r.ankle_angle, r.ankle_velocity,
-            r.foot_force, float(r.pitch), float(r.pitch_rate),
+            v[_JOINT], v[_CONTACTS], v[_FLUID], v[_IMU_V], v[_ANKLE], v[_ANKLE_V],
+            v[_FOOT_FORCE], float(v[_PITCH]), float(v[_PITCH_RATE]),
             self.m_ptr, self.d_ptr, *self.d_arrays,
             self.work, self.h, self.f, self.a, self.bu, self.bl, self.g, self.h0,
             self.daqp.x, self.daqp.state,
             self.daqp.work_ptr, self.daqp.problem_ptr, self.daqp.result_ptr, self.daqp.result_int,
             self.err,
         )  # fmt: skip
-        if code != K.OK:
-            self._raise(code)
-        return self.u
 
     def _raise(self, code: int) -> Any:
         e = self.err

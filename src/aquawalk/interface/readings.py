@@ -158,6 +158,13 @@ class Readings:
         by item, arrays in place) and then marks the readings stale with :meth:`mark_stale`."""
         return self._values
 
+    def current(self) -> list[Any]:
+        """The value list in table order, filled first if stale (read only: one refresh check
+        for all fields, for a consumer that reads them all every period)."""
+        if self._refresh is not None:
+            self._refresh()
+        return self._values
+
     def mark_stale(self, refresh: Callable[[], None] | None) -> None:
         """Make the next read of any field call ``refresh`` first (None: the values are current)."""
         self._refresh = refresh
