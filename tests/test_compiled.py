@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +14,8 @@ import pytest
 from aquawalk.compiled import compile_seconds
 from aquawalk.params import Params
 from aquawalk.sweep import Case, pendulum, simulate_push
+
+SRC = Path(__file__).resolve().parents[1] / "src"
 
 
 def _case(peak: float, duration: float, reaction: bool, damping_scale: float = 1.0) -> Case:
@@ -44,3 +50,34 @@ def test_the_falling_case_falls_and_the_gentle_one_does_not() -> None:
     # the oracle comparison above is only worth something if the cases take both branches
     assert simulate_push(CASES[2], Params()).fell
     assert not simulate_push(CASES[0], Params()).fell
+
+
+def test_editing_a_helper_recompiles_the_kernel_that_calls_it(tmp_path: Path) -> None:
+    """numba checks a cached kernel against its own file only; aquawalk.compiled adds the helpers'
+    modules, so a cached kernel never runs a helper's old code."""
+    pkg = tmp_path / "kpkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    helper = pkg / "helper.py"
+    helper.write_text(
+        "from aquawalk.compiled import jitable\n\n"
+        "@jitable\ndef value(x: float) -> float:\n    return x + 1.0\n"
+    )
+    (pkg / "kern.py").write_text(
+        "from aquawalk.compiled import kernel\nfrom .helper import value\n\n"
+        "@kernel\ndef run(x: float) -> float:\n    return value(x)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(SRC)])}
+    code = "from kpkg.kern import run; print(run(1.0))"
+
+    def result() -> str:
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        )
+        return out.stdout.strip()
+
+    assert result() == "2.0"
+    assert list((pkg / "__pycache__").glob("kern.run-*.nbi"))  # cached on disk
+    assert result() == "2.0"
+    helper.write_text(helper.read_text().replace("x + 1.0", "x + 5.0"))
+    assert result() == "6.0"

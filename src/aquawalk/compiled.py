@@ -11,8 +11,10 @@ code. The Python function stays the one source of truth:
 - :func:`compile_seconds` reports how long the compilations (or cache loads) of this process took.
 
 A kernel may call helpers marked :func:`jitable` (plain Python functions, compiled into the
-kernel that calls them; keep them in the kernel's own module, since numba's cache is checked
-against the kernel's source file only) and the C functions of :mod:`aquawalk.native`.
+kernel that calls them) and the C functions of :mod:`aquawalk.native`. numba checks a cached
+kernel against its own source file only; here the check also covers the source of every module
+that defines a helper (and of :mod:`aquawalk.native`), so that editing a helper recompiles the
+kernels that may use it.
 
 numba is imported on the first call of a kernel, not when aquawalk is imported, so commands that
 never run a kernel do not pay its import.
@@ -53,7 +55,32 @@ def _njit(fn: Callable[..., Any]) -> Callable[..., Any]:
             if id(h) not in _registered:
                 register_jitable(h)
                 _registered.add(id(h))
-        return cast(Callable[..., Any], numba.njit(cache=True, nogil=True, fastmath=False)(fn))
+        jit = numba.njit(cache=True, nogil=True, fastmath=False)(fn)
+        _stamp_with_helpers(jit)
+        return cast(Callable[..., Any], jit)
+
+
+def _helpers_digest() -> str:
+    """SHA-256 of the source files of :mod:`aquawalk.native` and of every helper's module."""
+    import hashlib
+    import inspect
+
+    from . import native
+
+    files = {inspect.getsourcefile(native)} | {inspect.getsourcefile(h) for h in _helpers}
+    digest = hashlib.sha256()
+    for path in sorted(f for f in files if f):
+        with open(path, "rb") as fh:
+            digest.update(fh.read())
+    return digest.hexdigest()
+
+
+def _stamp_with_helpers(jit: Any) -> None:
+    """Make the on-disk cache of ``jit`` stale when a helper's source changes (numba's source
+    stamp of the kernel's file, extended with :func:`_helpers_digest`)."""
+    cache_file = getattr(getattr(jit, "_cache", None), "_cache_file", None)
+    if cache_file is not None and hasattr(cache_file, "_source_stamp"):
+        cache_file._source_stamp = (cache_file._source_stamp, _helpers_digest())
 
 
 def kernel(fn: F) -> F:
