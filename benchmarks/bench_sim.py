@@ -9,10 +9,11 @@ closed loop: ``aquawalk.experiments.runner.run_closed_loop`` walking ``WALK_S`` 
 default gait (controller every ``control.period_s``, its outcome checks and log), once; and
 the bare controller + simulator loop (``WalkingController.step`` then ``Simulator.step(u,
 substeps=decimation)``, no outcome checks or log) over the same walk: what the runner would
-cost with the multi-rate option. ``real_time_factor`` = simulated s / wall s; ``ratio_to_bare``
-= physics steps per wall second / those of the bare ``mj_step`` loop. The ``free_*`` keys: the
-closed loop on the free mount (``[robot] mount = "free"``), against a bare ``mj_step`` loop on
-the free model.
+cost with the multi-rate option; the controller's time a tick with the compiled tick (the
+default, ``[control] compiled``) and with the Python tick (its oracle), in the same run.
+``real_time_factor`` = simulated s / wall s; ``ratio_to_bare`` = physics steps per wall second
+/ those of the bare ``mj_step`` loop. The ``free_*`` keys: the closed loop on the free mount
+(``[robot] mount = "free"``), against a bare ``mj_step`` loop on the free model.
 """
 
 from __future__ import annotations
@@ -54,7 +55,6 @@ def _bare_s(sim: Simulator) -> float:
 
 
 def _closed_loop(params: Params) -> dict[str, Any]:
-    from aquawalk.control.controller import WalkingController
     from aquawalk.experiments.runner import run_closed_loop
     from aquawalk.planning.gait import Gait
 
@@ -69,7 +69,29 @@ def _closed_loop(params: Params) -> dict[str, Any]:
         "closed_loop_steps_per_s": res.physics_steps / res.wall_time_s,
         "real_time_factor": res.real_time_factor,
     }
-    # controller + simulator only, with the multi-rate option
+    # controller + simulator only, with the multi-rate option; then the same with the Python tick
+    t_ctrl, wall, n_ticks, decim, period, dt = _bare_loop(params, gait)
+    t_py, _wall, _n, _d, _p, _dt = _bare_loop(params.with_overrides(control={"compiled": False}), gait)
+    out.update(
+        {
+            "control_period_s": period,
+            "controller_us_per_tick": 1e6 * t_ctrl / n_ticks,
+            "controller_python_tick_us_per_tick": 1e6 * t_py / n_ticks,
+            "controller_compiled_over_python_tick": t_py / t_ctrl,
+            "loop_substeps_steps_per_s": n_ticks * decim / wall,
+            "loop_substeps_real_time_factor": n_ticks * decim * dt / wall,
+            "loop_substeps_simulator_us_per_tick": 1e6 * (wall - t_ctrl) / n_ticks,
+        }
+    )
+    return out
+
+
+def _bare_loop(params: Params, gait: Any) -> tuple[float, float, int, int, float, float]:
+    """``WalkingController.step`` then ``Simulator.step(u, decimation)`` over ``WALK_S``: (controller
+    s, loop wall s, ticks, decimation, control period s, physics dt s). The controller is built
+    (and its kernels loaded) before the clock starts."""
+    from aquawalk.control.controller import WalkingController
+
     sim = Simulator(params, n_steps=1, log_every=0, copy_readings=False)
     ctrl = WalkingController(params, gait)
     decim = max(1, round(ctrl.period / sim.dt))
@@ -83,17 +105,7 @@ def _closed_loop(params: Params) -> dict[str, Any]:
         u = ctrl.step(r)
         t_ctrl += time.perf_counter() - t1
         r = sim.step(u, decim)
-    wall = time.perf_counter() - t0
-    out.update(
-        {
-            "control_period_s": ctrl.period,
-            "controller_us_per_tick": 1e6 * t_ctrl / n_ticks,
-            "loop_substeps_steps_per_s": n_ticks * decim / wall,
-            "loop_substeps_real_time_factor": n_ticks * decim * sim.dt / wall,
-            "loop_substeps_simulator_us_per_tick": 1e6 * (wall - t_ctrl) / n_ticks,
-        }
-    )
-    return out
+    return t_ctrl, time.perf_counter() - t0, n_ticks, decim, ctrl.period, sim.dt
 
 
 def run() -> dict[str, Any]:
@@ -160,6 +172,8 @@ def _free_mount() -> dict[str, Any]:
         "free_bare_mj_step_steps_per_s": bare_rate,
         "free_closed_loop_fell": loop["closed_loop_fell"],
         "free_controller_us_per_tick": loop["controller_us_per_tick"],
+        "free_controller_python_tick_us_per_tick": loop["controller_python_tick_us_per_tick"],
+        "free_controller_compiled_over_python_tick": loop["controller_compiled_over_python_tick"],
         "free_loop_substeps_simulator_us_per_tick": loop["loop_substeps_simulator_us_per_tick"],
         "free_closed_loop_ratio_to_bare": loop["closed_loop_steps_per_s"] / bare_rate,
         "free_loop_substeps_ratio_to_bare": loop["loop_substeps_steps_per_s"] / bare_rate,

@@ -83,8 +83,6 @@ REFERENCE_COLUMNS: tuple[str, ...] = (
 )
 
 
-
-
 @dataclasses.dataclass(frozen=True)
 class ControllerConfig:
     """What the controller runs: planner method and model, reaction on/off."""
