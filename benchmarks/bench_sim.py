@@ -10,10 +10,12 @@ default gait (controller every ``control.period_s``, its outcome checks and log)
 the bare controller + simulator loop (``WalkingController.step`` then ``Simulator.step(u,
 substeps=decimation)``, no outcome checks or log) over the same walk: what the runner would
 cost with the multi-rate option; the controller's time a tick with the compiled tick (the
-default, ``[control] compiled``) and with the Python tick (its oracle), in the same run.
-``real_time_factor`` = simulated s / wall s; ``ratio_to_bare`` = physics steps per wall second
-/ those of the bare ``mj_step`` loop. The ``free_*`` keys: the closed loop on the free mount
-(``[robot] mount = "free"``), against a bare ``mj_step`` loop on the free model.
+default, ``[control] compiled``) and with the Python tick (its oracle), in the same run;
+``runner_us_per_tick``: the closed loop's wall time per tick less that bare loop's (the runner's
+own work: logging and outcome checks). ``real_time_factor`` = simulated s / wall s;
+``ratio_to_bare`` = physics steps per wall second / those of the bare ``mj_step`` loop. The
+``free_*`` keys: the closed loop on the free mount (``[robot] mount = "free"``), against a bare
+``mj_step`` loop on the free model.
 """
 
 from __future__ import annotations
@@ -81,6 +83,7 @@ def _closed_loop(params: Params) -> dict[str, Any]:
             "loop_substeps_steps_per_s": n_ticks * decim / wall,
             "loop_substeps_real_time_factor": n_ticks * decim * dt / wall,
             "loop_substeps_simulator_us_per_tick": 1e6 * (wall - t_ctrl) / n_ticks,
+            "runner_us_per_tick": 1e6 * (res.wall_time_s / res.log.data.shape[0] - wall / n_ticks),
         }
     )
     return out
@@ -174,6 +177,7 @@ def _free_mount() -> dict[str, Any]:
         "free_controller_us_per_tick": loop["controller_us_per_tick"],
         "free_controller_python_tick_us_per_tick": loop["controller_python_tick_us_per_tick"],
         "free_controller_compiled_over_python_tick": loop["controller_compiled_over_python_tick"],
+        "free_runner_us_per_tick": loop["runner_us_per_tick"],
         "free_loop_substeps_simulator_us_per_tick": loop["loop_substeps_simulator_us_per_tick"],
         "free_closed_loop_ratio_to_bare": loop["closed_loop_steps_per_s"] / bare_rate,
         "free_loop_substeps_ratio_to_bare": loop["loop_substeps_steps_per_s"] / bare_rate,
