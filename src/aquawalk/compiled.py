@@ -116,8 +116,14 @@ def kernel(fn: F) -> F:
         _compile_s[fn.__qualname__] = time.perf_counter() - t0
         compiled.append(jit)
 
+    def machine() -> Callable[..., Any]:
+        """The compiled dispatcher once :func:`prepare` or a first call has made it (a call
+        straight to it skips this wrapper's check), else this wrapper."""
+        return compiled[0] if compiled else call
+
     call.py_func = fn  # type: ignore[attr-defined]
     call.prepare = prepare  # type: ignore[attr-defined]
+    call.machine = machine  # type: ignore[attr-defined]
     return cast(F, call)
 
 

@@ -44,7 +44,7 @@ from .pi import PiCompensator
 from .reference import GaitGrid
 from .strategies import make_strategy
 from .thrust import ThrustControl, make_thrust_control
-from .tick import LIGHT_FOOT_LEAK_PER_S, LIGHT_FOOT_SHARE, SOLE_MARGIN, reference_window
+from .tick import LIGHT_FOOT_LEAK_PER_S, LIGHT_FOOT_SHARE, SOLE_MARGIN
 from .tick_glue import CompiledTick
 
 FloatArray = NDArray[np.float64]
@@ -411,11 +411,7 @@ class WalkingController:
     def _reference_window(self, t: float, offset: float) -> None:
         """The Uzmp reference window plus ``offset`` and the support bounds, into the work arrays."""
         if self._tick is not None:
-            rg, g = self.ref_grid, self.feet_grid
-            reference_window(
-                t, self.plan_dt, offset, self.config.clip_reference, rg.dt, rg.uzmp_ref, self._shift_grid,
-                g.dt, g.support_lower, g.support_upper, self._window, self._lower, self._upper,
-            )  # fmt: skip
+            self._tick.window(t, offset)  # compiled (control/tick.py: reference_window)
             return
         n = self.planner.window_length
         self.ref_grid.window(t, self.plan_dt, n, self._window)

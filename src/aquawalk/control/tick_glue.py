@@ -119,7 +119,21 @@ class CompiledTick:
         self.g = qp._G.copy()
         self.h0 = qp._H0.copy()
         self.daqp = DaqpWorkspace(self.h, self.f, self.a, self.bu, self.bl)
-        self._a0 = self.a.copy()
+        c, pi = ctrl, ctrl.pi
+        #: the kernel's arguments that are the same objects every period (filled in place)
+        self.static: tuple[Any, ...] = (
+            c._seg_state,
+            self.p, self.ints, self.s, self.coef, c.inverse.fluid.external_trunk_force,
+            c.reference, c._q_ref, c._qd_ref, self.v_cyl, c._q_meas, self.gains, pi.integral, pi.leak, self.u,
+            c._qpos, c._qvel, c._qacc, c._contact_active,
+            self.m_ptr, self.d_ptr, *self.d_arrays,
+            self.work, self.h, self.f, self.a, self.bu, self.bl, self.g, self.h0,
+            self.daqp.x, self.daqp.state,
+            self.daqp.work_ptr, self.daqp.problem_ptr, self.daqp.result_ptr, self.daqp.result_int,
+            self.err,
+        )  # fmt: skip
+        self._tick_fn: Any = K.control_tick
+        self._window_fn: Any = K.reference_window
 
     def reset(self) -> None:
         """What :meth:`WalkingController.reset` resets in the Python tick: the feet's state machine,
@@ -151,10 +165,22 @@ class CompiledTick:
             0.0, c.plan_dt, 0.0, c.config.clip_reference, rg.dt, rg.uzmp_ref, c._shift_grid,
             g.dt, g.support_lower, g.support_upper, c._window, c._lower, c._upper,
         )  # fmt: skip
+        # call the machine code itself from now on (not through the first-call wrapper)
+        self._tick_fn = K.control_tick.machine()  # type: ignore[attr-defined]
+        self._window_fn = K.reference_window.machine()  # type: ignore[attr-defined]
+
+    def window(self, t: float, offset: float) -> None:
+        """The MPC's reference window and support bounds (``reference_window``) for ``t``, ``offset``."""
+        c = self.ctrl
+        rg, g = c.ref_grid, c.feet_grid
+        self._window_fn(
+            t, c.plan_dt, offset, c.config.clip_reference, rg.dt, rg.uzmp_ref, c._shift_grid,
+            g.dt, g.support_lower, g.support_upper, c._window, c._lower, c._upper,
+        )  # fmt: skip
 
     def run(self, r: Readings, offset: float) -> FloatArray:
         """Steps 3-6 of the controller for the readings ``r`` and the strategy's ``offset`` (m)."""
-        code = K.control_tick(*self._args(r, offset))
+        code = self._tick_fn(*self._args(r, offset))
         if code != K.OK:
             self._raise(code)
         return self.u
@@ -165,22 +191,15 @@ class CompiledTick:
         t = v[_T]
         rg, fg = c.ref_grid, c.feet_grid
         model = c.planner.model
-        pi = c.pi
+        self._coefficients()
         return (
             t, fg.index(t), rg.index(t), offset, model.C, model.offset_m, c.strategy.fluid_share_m,
-            c._seg_t0, c._seg_jerk, c._seg_state,
-            self.p, self.ints, self.s, self._coefficients(), c.inverse.fluid.external_trunk_force,
-            c.reference, c._q_ref, c._qd_ref, self.v_cyl, c._q_meas, self.gains, pi.integral, pi.leak, self.u,
-            c._qpos, c._qvel, c._qacc, c._contact_active,
-            rg.uzmp_ref, c._shift_grid, c._standing, fg.support_lower, fg.support_upper, fg.contact,
-            fg.foot_x, fg.foot_z, fg.foot_vx, fg.foot_vz, fg.foot_ax, fg.foot_az,
+            c._seg_t0, c._seg_jerk,
             v[_JOINT], v[_CONTACTS], v[_FLUID], v[_IMU_V], v[_ANKLE], v[_ANKLE_V],
             v[_FOOT_FORCE], float(v[_PITCH]), float(v[_PITCH_RATE]),
-            self.m_ptr, self.d_ptr, *self.d_arrays,
-            self.work, self.h, self.f, self.a, self.bu, self.bl, self.g, self.h0,
-            self.daqp.x, self.daqp.state,
-            self.daqp.work_ptr, self.daqp.problem_ptr, self.daqp.result_ptr, self.daqp.result_int,
-            self.err,
+            rg.uzmp_ref, c._shift_grid, c._standing, fg.support_lower, fg.support_upper, fg.contact,
+            fg.foot_x, fg.foot_z, fg.foot_vx, fg.foot_vz, fg.foot_ax, fg.foot_az,
+            *self.static,
         )  # fmt: skip
 
     def _raise(self, code: int) -> Any:
