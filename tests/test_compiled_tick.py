@@ -9,6 +9,9 @@ thrusters); a whole run with each tick alone must end the same way.
 from __future__ import annotations
 
 import dataclasses
+import os
+import subprocess
+import sys
 from typing import Any
 
 import numpy as np
@@ -137,3 +140,26 @@ def test_an_unreachable_foot_target_raises_the_python_ticks_error() -> None:
             ctrl.step(r)
         errors.append(str(info.value))
     assert errors[0] == errors[1]
+
+
+def test_numba_disabled_runs_the_kernel_as_python() -> None:
+    """``NUMBA_DISABLE_JIT=1`` (for a debugger): the compiled tick's source runs as Python, its C
+    calls through ctypes, and the run's log is the Python tick's."""
+    code = (
+        "import hashlib\n"
+        "from aquawalk.params import Params\n"
+        "from aquawalk.experiments.runner import run_closed_loop\n"
+        "from aquawalk.planning.gait import Gait\n"
+        "p = Params().with_overrides(robot={'mount': MOUNT}, control={'compiled': COMPILED})\n"
+        "g = Gait.from_params(p.gait, start_x=0.5 * (p.robot.leg.toe - p.robot.leg.heel))\n"
+        "r = run_closed_loop(p, p, g, 0.4)\n"
+        "print(hashlib.sha256(r.log.data.tobytes()).hexdigest())\n"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    digests = []
+    for compiled in (True, False):
+        src = code.replace("MOUNT", "'free'").replace("COMPILED", str(compiled))
+        out = subprocess.run([sys.executable, "-c", src], env=env, capture_output=True, text=True, check=True)
+        assert out.stderr == ""
+        digests.append(out.stdout.strip())
+    assert len(digests[0]) == 64 and digests[0] == digests[1]

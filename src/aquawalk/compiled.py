@@ -110,9 +110,10 @@ def kernel(fn: F) -> F:
         t0 = time.perf_counter()
         jit: Any = _njit(fn)
         typeof: Any = numba.typeof
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            jit.compile(tuple(typeof(a) for a in args))
+        if hasattr(jit, "compile"):  # not with NUMBA_DISABLE_JIT=1 (then a plain function)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                jit.compile(tuple(typeof(a) for a in args))
         _compile_s[fn.__qualname__] = time.perf_counter() - t0
         compiled.append(jit)
 
