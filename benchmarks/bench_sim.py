@@ -15,11 +15,17 @@ default, ``[control] compiled``) and with the Python tick (its oracle), in the s
 own work: logging and outcome checks). ``real_time_factor`` = simulated s / wall s;
 ``ratio_to_bare`` = physics steps per wall second / those of the bare ``mj_step`` loop. The
 ``free_*`` keys: the closed loop on the free mount (``[robot] mount = "free"``), against a bare
-``mj_step`` loop on the free model.
+``mj_step`` loop on the free model. ``tick_kernels_compile_s`` / ``_cache_load_s``: building a
+controller in a fresh process compiles the compiled tick's kernels (empty numba cache) or loads
+them (cache filled).
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import tempfile
 import time
 from typing import Any
 
@@ -111,6 +117,24 @@ def _bare_loop(params: Params, gait: Any) -> tuple[float, float, int, int, float
     return t_ctrl, time.perf_counter() - t0, n_ticks, decim, ctrl.period, sim.dt
 
 
+_BUILD_CONTROLLER = (
+    "from aquawalk.compiled import compile_seconds; from aquawalk.params import Params; "
+    "from aquawalk.control.controller import WalkingController; from aquawalk.planning.gait import Gait; "
+    "p = Params(); WalkingController(p, Gait.from_params(p.gait)); "
+    "print(sum(compile_seconds().values()))"
+)
+
+
+def _tick_kernels_s(cache_dir: str) -> float:
+    """Seconds the compiled tick's kernels take to compile or load when a controller is built in a
+    fresh process whose numba cache is ``cache_dir``."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
+    done = subprocess.run(
+        [sys.executable, "-c", _BUILD_CONTROLLER], env=env, capture_output=True, text=True, check=True
+    )
+    return float(done.stdout.strip())
+
+
 def run() -> dict[str, Any]:
     params = Params()
     sim = Simulator(params, n_steps=N_STEPS * 4 + 10)
@@ -160,6 +184,9 @@ def run() -> dict[str, Any]:
     loop["loop_substeps_ratio_to_bare"] = loop["loop_substeps_steps_per_s"] / bare_rate
     out.update(loop)
     out.update(_free_mount())
+    with tempfile.TemporaryDirectory() as cache:
+        out["tick_kernels_compile_s"] = _tick_kernels_s(cache)  # the first process on a machine
+        out["tick_kernels_cache_load_s"] = _tick_kernels_s(cache)  # every later one
     return out
 
 
