@@ -1,18 +1,18 @@
 """Sweep throughput: pendulum and closed-loop cases per second on a local pool of 1 and 2 workers.
 
-Method: a fixed grid of 96 pendulum cases (8 pushes x 3 durations x reaction on/off x 2 seeds,
-8 s after each push) run end to end by ``run_sweep`` into a fresh folder (pool start-up, the
-chunks, one Parquet file per chunk, the summary and the robustness map included), timed with
-``perf_counter``; the same grid with 20 seeds (960 cases) on one worker, where the fixed costs
-(pool start-up, the map: about 1 s) weigh less; plus the bare cost of one case in this process
-(its kernel loaded first) and the ratio of the sweep's rate to it. The closed loop
-(``recover`` scenario): a grid of 6 cases (3 pushes x reaction on/off, 1 s push, 4 s after it),
-the same way, and one case in this process cold (its models compiled) and warm (the compiled
-models kept). The pendulum's loop is a numba kernel (``aquawalk.compiled``): its first call in a
-fresh process with an empty cache (compiled) and with the cache filled (loaded) is timed in a
-subprocess, and eight cases with the kernel's Python source instead (``py_func``) give the
-compiled kernel's speed-up. The machine may be shared: compare the ratios, measured in one run,
-more than the rates.
+Method: a fixed grid of 96 pendulum cases (8 pushes x 3 durations x reaction on/off x 2 seeds, 8 s
+after each push) run end to end by ``run_sweep`` into a fresh folder (pool start-up, the chunks, one
+Parquet file per chunk, the summary and the robustness map included), timed with ``perf_counter``;
+the same grid with 20 seeds (960 cases) on one worker, where the fixed costs (pool start-up, the
+map: about 1 s) weigh less; plus the bare cost of one case in this process (its kernel loaded first)
+and the ratio of the sweep's rate to it. The closed loop (``recover`` scenario): a grid of 6 cases
+(3 pushes x reaction on/off, 1 s push, 4 s after it), the same way, and one case in this process
+cold (its models compiled) and warm (the compiled models kept), and warm again with the controller's
+Python tick (``[control] compiled = false``). The pendulum's loop is a numba kernel
+(``aquawalk.compiled``): its first call in a fresh process with an empty cache (compiled) and with
+the cache filled (loaded) is timed in a subprocess, and eight cases with the kernel's Python source
+instead (``py_func``) give the compiled kernel's speed-up. The machine may be shared: compare the
+ratios, measured in one run, more than the rates.
 """
 
 from __future__ import annotations
@@ -137,6 +137,12 @@ def run() -> dict[str, Any]:
     warm = time.perf_counter() - start
     out["recover_case_s_in_process_cold"] = cold
     out["recover_case_s_in_process_warm"] = warm
+    python_tick = rcfg.params.with_overrides(control={"compiled": False})
+    run_recover_case(rcase, python_tick)
+    start = time.perf_counter()
+    run_recover_case(rcase, python_tick)
+    out["recover_case_s_in_process_warm_python_tick"] = time.perf_counter() - start
+    out["recover_case_compiled_over_python_tick"] = out["recover_case_s_in_process_warm_python_tick"] / warm
     for workers in (1, 2):
         suffix = f"{workers}_worker{'s' if workers > 1 else ''}"
         rate, chunk = _rate(GRID, workers)
