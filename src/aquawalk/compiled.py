@@ -10,6 +10,12 @@ code. The Python function stays the one source of truth:
 - ``NUMBA_DISABLE_JIT=1`` in the environment runs every kernel as plain Python (for a debugger);
 - :func:`compile_seconds` reports how long the compilations (or cache loads) of this process took.
 
+A kernel may call helpers marked :func:`jitable` (plain Python functions, compiled into the
+kernel that calls them) and the C functions of :mod:`aquawalk.native`. numba checks a cached
+kernel against its own source file only; here the check also covers the source of every module
+that defines a helper (and of :mod:`aquawalk.native`), so that editing a helper recompiles the
+kernels that may use it.
+
 numba is imported on the first call of a kernel, not when aquawalk is imported, so commands that
 never run a kernel do not pay its import.
 """
@@ -25,14 +31,56 @@ from typing import Any, TypeVar, cast
 F = TypeVar("F", bound=Callable[..., Any])
 
 _compile_s: dict[str, float] = {}
+_helpers: list[Callable[..., Any]] = []
+_registered: set[int] = set()
+
+
+def jitable(fn: F) -> F:
+    """Mark ``fn`` as a helper a kernel may call: plain Python when called from Python, compiled
+    into the calling kernel's machine code."""
+    _helpers.append(fn)
+    return fn
 
 
 def _njit(fn: Callable[..., Any]) -> Callable[..., Any]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # numba's own deprecation notes never reach the user's stderr
         import numba
+        from numba.extending import register_jitable
 
-        return cast(Callable[..., Any], numba.njit(cache=True, nogil=True, fastmath=False)(fn))
+        from . import native
+
+        native.register_numba()
+        for h in _helpers:
+            if id(h) not in _registered:
+                register_jitable(h)
+                _registered.add(id(h))
+        jit = numba.njit(cache=True, nogil=True, fastmath=False)(fn)
+        _stamp_with_helpers(jit)
+        return cast(Callable[..., Any], jit)
+
+
+def _helpers_digest() -> str:
+    """SHA-256 of the source files of :mod:`aquawalk.native` and of every helper's module."""
+    import hashlib
+    import inspect
+
+    from . import native
+
+    files = {inspect.getsourcefile(native)} | {inspect.getsourcefile(h) for h in _helpers}
+    digest = hashlib.sha256()
+    for path in sorted(f for f in files if f):
+        with open(path, "rb") as fh:
+            digest.update(fh.read())
+    return digest.hexdigest()
+
+
+def _stamp_with_helpers(jit: Any) -> None:
+    """Make the on-disk cache of ``jit`` stale when a helper's source changes (numba's source
+    stamp of the kernel's file, extended with :func:`_helpers_digest`)."""
+    cache_file = getattr(getattr(jit, "_cache", None), "_cache_file", None)
+    if cache_file is not None and hasattr(cache_file, "_source_stamp"):
+        cache_file._source_stamp = (cache_file._source_stamp, _helpers_digest())
 
 
 def kernel(fn: F) -> F:
@@ -52,7 +100,31 @@ def kernel(fn: F) -> F:
             return out
         return compiled[0](*args)
 
+    def prepare(*args: Any) -> None:
+        """Compile (or load from the cache) the machine code for the types of ``args`` now,
+        without running it: for a loop whose first period must not wait (a watchdog)."""
+        if compiled:
+            return
+        import numba
+
+        t0 = time.perf_counter()
+        jit: Any = _njit(fn)
+        typeof: Any = numba.typeof
+        if hasattr(jit, "compile"):  # not with NUMBA_DISABLE_JIT=1 (then a plain function)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                jit.compile(tuple(typeof(a) for a in args))
+        _compile_s[fn.__qualname__] = time.perf_counter() - t0
+        compiled.append(jit)
+
+    def machine() -> Callable[..., Any]:
+        """The compiled dispatcher once :func:`prepare` or a first call has made it (a call
+        straight to it skips this wrapper's check), else this wrapper."""
+        return compiled[0] if compiled else call
+
     call.py_func = fn  # type: ignore[attr-defined]
+    call.prepare = prepare  # type: ignore[attr-defined]
+    call.machine = machine  # type: ignore[attr-defined]
     return cast(F, call)
 
 
