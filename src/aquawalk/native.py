@@ -1,12 +1,13 @@
 """MuJoCo's and daqp's C functions, callable from compiled kernels and from plain Python alike.
 
 A compiled controller tick (:mod:`aquawalk.control.tick`) calls ``mj_inverse``, ``mj_applyFT``
-and daqp's solver directly, without a trip through the interpreter. Each function here is a
-plain Python function that calls the C function through :mod:`ctypes` (so that a kernel run as
-Python, ``fn.py_func`` or ``NUMBA_DISABLE_JIT=1``, does the same calls), and, once a kernel is
-compiled, an overload that numba links against the same symbol by name
-(``numba.types.ExternalFunction``, the library loaded with ``llvmlite``): the machine code refers
-to the symbol, not to an address, so it stays valid in numba's on-disk cache.
+and daqp's solver directly, and the compiled simulator step (:mod:`aquawalk.sim.step_kernel`)
+``mj_step``, without a trip through the interpreter. Each function here is a plain Python
+function that calls the C function through :mod:`ctypes` (so that a kernel run as Python,
+``fn.py_func`` or ``NUMBA_DISABLE_JIT=1``, does the same calls), and, once a kernel is compiled,
+an overload that numba links against the same symbol by name (``numba.types.ExternalFunction``,
+the library loaded with ``llvmlite``): the machine code refers to the symbol, not to an address,
+so it stays valid in numba's on-disk cache.
 
 Pointers cross as 64-bit integers: a MuJoCo struct's address (``MjModel._address``,
 ``MjData._address``) or a NumPy array's ``arr.ctypes.data``. On the x86-64 and AArch64 calling
@@ -77,6 +78,7 @@ def _lib(name: str) -> Any:
 _I, _C = ctypes.c_int64, ctypes.c_int
 #: name -> (library, argument types, result type); pointers as 64-bit integers (see above)
 _SIGNATURES: dict[str, tuple[str, tuple[Any, ...], Any]] = {
+    "mj_step": ("mujoco", (_I, _I), None),
     "mj_inverse": ("mujoco", (_I, _I), None),
     "mj_kinematics": ("mujoco", (_I, _I), None),
     "mj_comPos": ("mujoco", (_I, _I), None),
@@ -103,6 +105,11 @@ def _cfunc(name: str) -> Any:
 
 
 # ---- the functions (plain Python: ctypes); their compiled twins are registered by register_numba
+def mj_step(m: int, d: int) -> None:
+    """``mj_step(m, d)``: one physics step (what ``mujoco.mj_step(m, d)`` calls)."""
+    _cfunc("mj_step")(m, d)
+
+
 def mj_inverse(m: int, d: int) -> None:
     """``mj_inverse(m, d)``: inverse dynamics, result in ``d->qfrc_inverse``."""
     _cfunc("mj_inverse")(m, d)
@@ -162,6 +169,7 @@ def register_numba() -> None:
     def ext(name: str, sig: Any) -> Any:
         return t.ExternalFunction(name, sig)
 
+    c_step = ext("mj_step", t.void(i8, i8))
     c_inverse = ext("mj_inverse", t.void(i8, i8))
     c_kinematics = ext("mj_kinematics", t.void(i8, i8))
     c_compos = ext("mj_comPos", t.void(i8, i8))
@@ -173,6 +181,13 @@ def register_numba() -> None:
     c_solve = ext("daqp_solve", t.void(i8, i8))
 
     # every overload forwards to the C symbol, converting the int arguments to C ints
+    @overload(mj_step, inline="always")
+    def _step(m: Any, d: Any) -> Any:
+        def impl(m: Any, d: Any) -> Any:
+            return c_step(m, d)
+
+        return impl
+
     @overload(mj_inverse, inline="always")
     def _inverse(m: Any, d: Any) -> Any:
         def impl(m: Any, d: Any) -> Any:

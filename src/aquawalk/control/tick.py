@@ -40,12 +40,9 @@ from ..native import (
     daqp_solve,
     daqp_update,
     mj_applyFT,
-    mj_comPos,
-    mj_comVel,
     mj_inverse,
-    mj_kinematics,
-    mj_objectVelocity,
 )
+from ..sim.fluid_kernels import boom_fluid_forces, free_fluid_forces
 
 FloatArray = NDArray[np.float64]
 
@@ -73,7 +70,6 @@ S_TOUCHED, S_DESCENT, S_LIFT, S_WAS_STANCE, S_LANDING, S_FOOT_LOAD, S_Q_MEAS_INI
 S_SIZE = 13
 #: daqp exit flags below this are failures (the Python tick's rule: no force then)
 _DAQP_OK = 1
-MJOBJ_BODY = 1  # mujoco.mjtObj.mjOBJ_BODY
 
 #: ``control_tick`` return codes
 OK, ERR_LEG_LENGTH, ERR_LEG_ANGLE, ERR_WRENCH = 0, 1, 2, 3
@@ -179,75 +175,6 @@ def leg_ik(
     out[4] = (c * rx + s * rz) / length
     out[5] = s * rx - c * rz
     return OK
-
-
-@jitable
-def boom_fluid_forces(
-    coef: FloatArray, p: FloatArray, qpos: FloatArray, qvel: FloatArray, vfx: float, vfz: float,
-    ext: FloatArray, xfrc: FloatArray,
-) -> None:  # fmt: skip
-    """:meth:`aquawalk.sim.hydrodynamics.FluidForces.apply_state` in still-accelerating water
-    (``a_fluid = 0``, as the controller uses it): Eq 4's damping per body into ``xfrc`` (nbody, 6)."""
-    afx = afz = 0.0
-    xd, zd = qvel[0], qvel[1]
-    rx, rz = vfx - xd, vfz - zd
-    fx = (coef[0] + coef[1] * abs(rx)) * rx + coef[2] * afx
-    fz = (coef[3] + coef[4] * abs(rz)) * rz + coef[5] * afz
-    xfrc[1, 0] = fx + ext[0]
-    xfrc[1, 1] = ext[1]
-    xfrc[1, 2] = fz + ext[2]
-    xfrc[2, 0] = (coef[6] + coef[7] * abs(rx)) * rx + coef[8] * afx
-    xfrc[2, 2] = (coef[9] + coef[10] * abs(rz)) * rz + coef[11] * afz
-    au, al = p[P_UPPER_COM], p[P_LOWER_COM]
-    for leg in range(2):
-        q, ell, qd, elld = qpos[2 + 2 * leg], qpos[3 + 2 * leg], qvel[2 + 2 * leg], qvel[3 + 2 * leg]
-        s, c = math.sin(q), math.cos(q)
-        body = 3 + 2 * leg
-        wn = (vfx - xd - au * qd * c) * c + (vfz - zd - au * qd * s) * s
-        fn = (coef[12] + coef[13] * abs(wn)) * wn
-        xfrc[body, 0] = fn * c + coef[14] * afx
-        xfrc[body, 2] = fn * s + coef[15] * afz
-        arm = ell - al
-        wn = (vfx - xd - elld * s - arm * qd * c) * c + (vfz - zd + elld * c - arm * qd * s) * s
-        fn = (coef[16] + coef[17] * abs(wn)) * wn
-        xfrc[body + 1, 0] = fn * c + coef[18] * afx
-        xfrc[body + 1, 2] = fn * s + coef[19] * afz
-
-
-@jitable
-def free_fluid_forces(
-    m: int, d: int, coef: FloatArray, p: FloatArray, ints: NDArray[np.int64], vfx: float, vfz: float,
-    ext: FloatArray, xfrc: FloatArray, xmat: FloatArray, v6: FloatArray,
-) -> None:  # fmt: skip
-    """:meth:`aquawalk.sim.hydrodynamics.FreeFluidForces.apply_state` (``a_fluid = 0``): the body
-    velocities from MuJoCo, the trunk's pitch damping, cross-flow drag on the legs."""
-    afx = afz = 0.0
-    mj_kinematics(m, d)
-    mj_comPos(m, d)
-    mj_comVel(m, d)
-    xfrc[:, :] = 0.0
-    v6p = v6.ctypes.data
-    trunk, boom = ints[I_FLUID_BODIES], ints[I_FLUID_BODIES + 1]
-    mj_objectVelocity(m, d, MJOBJ_BODY, trunk, v6p, 0)
-    vx, vz, wy = v6[3], v6[5], v6[1]
-    rx, rz = vfx - vx, vfz - vz
-    fx = (coef[0] + coef[1] * abs(rx)) * rx + coef[2] * afx
-    fz = (coef[3] + coef[4] * abs(rz)) * rz + coef[5] * afz
-    tau = -(p[P_PITCH_LINEAR] + p[P_PITCH_QUADRATIC] * abs(wy)) * wy
-    xfrc[trunk, 0], xfrc[trunk, 1], xfrc[trunk, 2], xfrc[trunk, 4] = fx + ext[0], ext[1], fz + ext[2], tau
-    mj_objectVelocity(m, d, MJOBJ_BODY, boom, v6p, 0)
-    rx, rz = vfx - v6[3], vfz - v6[5]
-    xfrc[boom, 0] = (coef[6] + coef[7] * abs(rx)) * rx + coef[8] * afx
-    xfrc[boom, 2] = (coef[9] + coef[10] * abs(rz)) * rz + coef[11] * afz
-    for k in range(4):
-        body = ints[I_FLUID_BODIES + 2 + k]
-        c0 = 12 if k % 2 == 0 else 16  # upper, lower part
-        mj_objectVelocity(m, d, MJOBJ_BODY, body, v6p, 0)
-        nx, nz = xmat[body, 8], -xmat[body, 2]
-        wn = (vfx - v6[3]) * nx + (vfz - v6[5]) * nz
-        fn = (coef[c0] + coef[c0 + 1] * abs(wn)) * wn
-        xfrc[body, 0] = fn * nx + coef[c0 + 2] * afx
-        xfrc[body, 2] = fn * nz + coef[c0 + 3] * afz
 
 
 @kernel
@@ -396,9 +323,15 @@ def control_tick(
     mj_inverse(m, d)
     d_xfrc[:, :] = 0.0
     if free:
-        free_fluid_forces(m, d, coef, p, ints, vfx, vfz, ext, d_xfrc, d_xmat, work[1, :6])
+        free_fluid_forces(
+            m, d, coef, p[P_PITCH_LINEAR], p[P_PITCH_QUADRATIC], ints[I_FLUID_BODIES : I_FLUID_BODIES + 6],
+            vfx, vfz, 0.0, 0.0, ext, d_xfrc, d_xmat, work[1, :6], work[1, 6:9],
+        )  # fmt: skip
     else:
-        boom_fluid_forces(coef, p, d_qpos, d_qvel, vfx, vfz, ext, d_xfrc)
+        boom_fluid_forces(
+            coef, p[P_UPPER_COM], p[P_LOWER_COM], d_qpos, d_qvel, vfx, vfz, 0.0, 0.0, ext, d_xfrc,
+            work[1, 6:9],
+        )  # fmt: skip
     qh = work[2, :nv]
     qh[:] = 0.0
     for b in range(1, ints[I_NBODY]):

@@ -49,6 +49,12 @@ NOISE_CHANNELS: tuple[str, ...] = (
 #: Columns of the fluid sensor's noises (3 deflection, 3 sphere acceleration) in a noise row.
 SENSOR_NOISE_SLICE = slice(13, 19)
 
+#: Rows of :attr:`FluidVelocitySensor.state`: sphere displacement from its mount (m), its rate
+#: (m/s), the low-passed read-back force (N), the low-passed deflection (m), the rate of the
+#: low-passed deflection (m/s), the low-passed sphere IMU (m/s^2), the Morison observer's flow
+#: relative to the sphere (m/s), the estimate (m/s).
+SENSOR_STATE_ROWS: tuple[str, ...] = ("s", "sd", "ff", "sf", "rate", "acc", "wr", "est")
+
 
 class NoiseBank:
     """Scaled Gaussian noise drawn ``block`` samples at a time; :meth:`next` returns one row (a view).
@@ -77,15 +83,20 @@ class NoiseBank:
 
     def draw(self) -> int:
         """Advance one row; returns its index in :attr:`block_array` (valid until the next draw)."""
+        k = self.peek()
+        self._k = k + 1
+        return k
+
+    def peek(self) -> int:
+        """The index the next :meth:`draw` returns, without advancing (a used-up block is drawn
+        anew first, as :meth:`draw` would: the same numbers in the same order)."""
         if self._k >= self.block:
             buf = self.block_array
             self.rng.standard_normal(out=buf)
             buf *= self.sigma
             self.sensor_rows = buf[:, SENSOR_NOISE_SLICE].tolist()
             self._k = 0
-        k = self._k
-        self._k = k + 1
-        return k
+        return self._k
 
     def next(self) -> FloatArray:
         row: FloatArray = self.block_array[self.draw()]
@@ -136,83 +147,79 @@ class FluidVelocitySensor:
         self.filter_time = s.fluid_filter_time
         self.alpha = dt / (s.fluid_filter_time + dt)
         self.blend_time = s.morison_blend_time
-        # the state, as Python floats (x, y, z): read it through the array properties below
-        self._s = [0.0, 0.0, 0.0]  # sphere displacement from its mount, m
-        self._sd = [0.0, 0.0, 0.0]  # its rate, m/s
-        self._ff = [0.0, 0.0, 0.0]  # filtered read-back force, N
-        self._sf = [0.0, 0.0, 0.0]  # filtered deflection, m
-        self._rate = [0.0, 0.0, 0.0]  # rate of the filtered deflection, m/s
-        self._acc = [0.0, 0.0, 0.0]  # the sphere's IMU, low-passed, m/s^2
-        self._wr = [0.0, 0.0, 0.0]  # flow relative to the sphere (observer state), m/s
-        self._est = [0.0, 0.0, 0.0]  # the estimate, m/s
-        self._started = False
+        #: the state (x, y, z per row, rows :data:`SENSOR_STATE_ROWS`; row 8 holds the observer's
+        #: started flag in its first element): one array, which the compiled simulator step
+        #: (:func:`aquawalk.sim.step_kernel.sensor_advance`) advances in place as well
+        self.state: FloatArray = np.zeros((len(SENSOR_STATE_ROWS) + 1, 3))
 
     # read-only copies of the state (m, m/s, N, m/s^2)
     @property
     def s(self) -> FloatArray:
         """Sphere displacement from its mount, m (a copy)."""
-        return np.array(self._s)
+        out: FloatArray = self.state[0].copy()
+        return out
 
     @property
     def sd(self) -> FloatArray:
         """Sphere velocity relative to its mount, m/s (a copy)."""
-        return np.array(self._sd)
+        out: FloatArray = self.state[1].copy()
+        return out
 
     @property
     def force_filtered(self) -> FloatArray:
         """Low-passed read-back force ``k s + c s' + M a_sphere``, N (a copy)."""
-        return np.array(self._ff)
+        out: FloatArray = self.state[2].copy()
+        return out
 
     @property
     def deflection_filtered(self) -> FloatArray:
         """Low-passed measured deflection, m (a copy)."""
-        return np.array(self._sf)
+        out: FloatArray = self.state[3].copy()
+        return out
 
     @property
     def deflection_rate(self) -> FloatArray:
         """Rate of the low-passed deflection, m/s (a copy)."""
-        return np.array(self._rate)
+        out: FloatArray = self.state[4].copy()
+        return out
 
     @property
     def accel_filtered(self) -> FloatArray:
         """Low-passed sphere IMU, m/s^2 (a copy)."""
-        return np.array(self._acc)
+        out: FloatArray = self.state[5].copy()
+        return out
 
     @property
     def relative_flow(self) -> FloatArray:
         """Morison observer's flow relative to the sphere, m/s (a copy)."""
-        return np.array(self._wr)
+        out: FloatArray = self.state[6].copy()
+        return out
 
     @property
     def estimate(self) -> FloatArray:
         """Fluid velocity relative to the trunk, m/s (a copy)."""
-        return np.array(self._est)
+        out: FloatArray = self.state[7].copy()
+        return out
 
     def estimate_floats(self) -> tuple[float, float, float]:
         """The estimate as plain floats (m/s), no allocation of an array."""
-        e = self._est
+        e = self.state[7].tolist()
         return e[0], e[1], e[2]
 
     def reset(self, relative_velocity: ArrayLike | None = None) -> None:
         """Rest state; with ``relative_velocity`` (3,), the steady state in that flow."""
-        self._sd = [0.0, 0.0, 0.0]
-        self._rate = [0.0, 0.0, 0.0]
-        self._acc = [0.0, 0.0, 0.0]
-        self._started = relative_velocity is not None
+        st = self.state
+        st[:] = 0.0
         if relative_velocity is None:
-            self._wr = [0.0, 0.0, 0.0]
-            self._s = [0.0, 0.0, 0.0]
-            self._sf = [0.0, 0.0, 0.0]
-            self._ff = [0.0, 0.0, 0.0]
-            self._est = [0.0, 0.0, 0.0]
             return
+        st[8, 0] = 1.0  # the observer starts from this steady state
         w = np.asarray(relative_velocity, dtype=float).reshape(3)
         force = self.drag_gain * float(np.linalg.norm(w)) * w
-        self._wr = w.tolist()
-        self._s = (force / self.k).tolist()
-        self._sf = list(self._s)
-        self._ff = force.tolist()
-        self._est = w.tolist()
+        st[6] = w  # wr
+        st[0] = force / self.k  # s
+        st[3] = st[0]  # sf
+        st[2] = force  # ff
+        st[7] = w  # est
 
     def step(
         self,
@@ -235,7 +242,8 @@ class FluidVelocitySensor:
             np.asarray(noise, dtype=float).reshape(6).tolist(),
             self.dt,
         )
-        return np.array(self._est)
+        out: FloatArray = self.state[7].copy()
+        return out
 
     def advance(
         self,
@@ -258,7 +266,8 @@ class FluidVelocitySensor:
         """
         m, k, c, gain = self.mass_kg, self.k, self.c, self.drag_gain
         alpha = self.alpha if dt == self.dt else dt / (self.filter_time + dt)
-        s, sd, ff, sf, rate, acc = self._s, self._sd, self._ff, self._sf, self._rate, self._acc
+        state = self.state.tolist()
+        s, sd, ff, sf, rate, acc, wr, est, flags = state
         w0 = v_fluid[0] - v_trunk_x - sd[0]
         w1 = v_fluid[1] - sd[1]
         w2 = v_fluid[2] - v_trunk_z - sd[2]
@@ -283,7 +292,6 @@ class FluidVelocitySensor:
             fsq += f * f
         fn = math.sqrt(fsq)
         scale = 1.0 / math.sqrt(gain * fn) if fn > 0.0 else 0.0
-        wr, est = self._wr, self._est
         blend = self.blend_time
         if blend <= 0.0:
             for i in range(3):
@@ -291,10 +299,10 @@ class FluidVelocitySensor:
         else:
             # Morison observer: M (dw/dt + a_sphere) = F - g |w| w, blended towards the steady
             # drag inversion w_qs = F / sqrt(g |F|) with time constant `blend` (see the docstring)
-            if not self._started:  # the observer starts from the first drag inversion
+            if flags[0] == 0.0:  # the observer starts from the first drag inversion
                 for i in range(3):
                     wr[i] = ff[i] * scale
-                self._started = True
+                flags[0] = 1.0
             wn = math.sqrt(wr[0] * wr[0] + wr[1] * wr[1] + wr[2] * wr[2])
             for i in range(3):
                 w_qs = ff[i] * scale
@@ -302,3 +310,4 @@ class FluidVelocitySensor:
                 wr[i] += dt * dw
         for i in range(3):
             est[i] = wr[i] + rate[i]
+        self.state[:] = state

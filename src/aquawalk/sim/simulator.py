@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -53,6 +54,8 @@ class Simulator:
     many (0: no log). ``copy_readings``: return a fresh :class:`Readings` each step (default);
     with ``False`` the same object is overwritten in place by every step (faster).
     ``locked``: joints held by constraints (for checks), see :func:`compile_model`.
+    ``compiled``: run :meth:`step` as one compiled call (:mod:`.step_kernel`, numba; the same
+    numbers as the Python step, its oracle); ``None`` (the default) follows ``[control] compiled``.
     """
 
     def __init__(
@@ -65,6 +68,7 @@ class Simulator:
         log_every: int = 1,
         copy_readings: bool = True,
         locked: Mapping[str, float] | None = None,
+        compiled: bool | None = None,
     ) -> None:
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 1e-5 <= dt <= 0.01):
             raise ParameterError("dt", dt, "must be in [1e-05, 0.01] s")
@@ -175,6 +179,12 @@ class Simulator:
             int(mujoco.mjtWarning.mjWARN_BADQACC),
         ) == (3, 4, 5)
         self._step_count = 0
+        self._refresh = self._fill_readings  # the readings' lazy fill (see step)
+        if compiled is None:
+            compiled = bool(params.control.compiled)
+        self.compiled = bool(compiled)
+        if self.compiled:
+            self._setup_kernel()
         self.reset()
 
     # ------------------------------------------------------------------ state set-up
@@ -301,6 +311,8 @@ class Simulator:
             )
         t0 = d.time
         cur = self._current_floats if self.current.is_constant else self._set_current(t0)
+        if self.compiled:
+            return self._step_compiled(t0, cur, substeps)
         qpos0 = self._qpos.tolist()
         qvel0 = self._qvel.tolist()
         self.fluid.apply_state(d, qpos0, qvel0, cur[0], cur[2], cur[3], cur[5])
@@ -323,21 +335,7 @@ class Simulator:
             or abs(z) > DIVERGENCE_POSITION_M
             or abs(xd) + abs(zd) > DIVERGENCE_SPEED_MPS
         ):
-            raise SimulationError(
-                "simulation diverged (MuJoCo reported a bad state, NaN, or the trunk left "
-                f"|x|, |z| <= {DIVERGENCE_POSITION_M} m, |v| <= {DIVERGENCE_SPEED_MPS} m/s)",
-                float(t0),
-                {
-                    "joint_names": list(self.joint_names),
-                    "qpos_before": qpos0,
-                    "qvel_before": qvel0,
-                    "spool_before": act0,
-                    "valve_command": ctrl.tolist(),
-                    "current_velocity": list(cur[0:3]),
-                    "substeps": substeps,
-                    "mujoco_warnings": self.warnings(),
-                },
-            )
+            raise self._diverged(t0, qpos0, qvel0, act0, cur, substeps)
         k = self.noise.draw()
         self._noise_k = k
         nz = self.noise.sensor_rows[k]
@@ -363,6 +361,145 @@ class Simulator:
         if every and before // every != self._step_count // every:
             self._log_row()
         return r.copy() if self.copy_readings else r
+
+    def _diverged(
+        self,
+        t0: float,
+        qpos0: list[float],
+        qvel0: list[float],
+        act0: list[float],
+        cur: tuple[float, ...],
+        substeps: int,
+    ) -> SimulationError:
+        return SimulationError(
+            "simulation diverged (MuJoCo reported a bad state, NaN, or the trunk left "
+            f"|x|, |z| <= {DIVERGENCE_POSITION_M} m, |v| <= {DIVERGENCE_SPEED_MPS} m/s)",
+            float(t0),
+            {
+                "joint_names": list(self.joint_names),
+                "qpos_before": qpos0,
+                "qvel_before": qvel0,
+                "spool_before": act0,
+                "valve_command": self._ctrl.tolist(),
+                "current_velocity": list(cur[0:3]),
+                "substeps": substeps,
+                "mujoco_warnings": self.warnings(),
+            },
+        )
+
+    # ------------------------------------------------------------------ the compiled step
+    def _setup_kernel(self) -> None:
+        """The arrays of :func:`.step_kernel.sim_step` (constants, views of MjData and of the
+        readings), and its machine code compiled or loaded now (a first step must not wait)."""
+        from . import step_kernel as K
+
+        m, d = self.model, self.data
+        fl = self.fluid
+        sensor = self.sensor
+        p = np.zeros(K.P_SIZE)
+        p[K.P_UPPER_COM], p[K.P_LOWER_COM] = fl.upper_com_m, fl.lower_com_m
+        p[K.P_PITCH_LINEAR] = getattr(fl, "pitch_linear", 0.0)
+        p[K.P_PITCH_QUADRATIC] = getattr(fl, "pitch_quadratic", 0.0)
+        p[K.P_SENSOR_MASS], p[K.P_SENSOR_K], p[K.P_SENSOR_C] = sensor.mass_kg, sensor.k, sensor.c
+        p[K.P_SENSOR_GAIN], p[K.P_SENSOR_ALPHA], p[K.P_SENSOR_DT] = sensor.drag_gain, sensor.alpha, sensor.dt
+        p[K.P_SENSOR_FILTER], p[K.P_SENSOR_BLEND] = sensor.filter_time, sensor.blend_time
+        p[K.P_DT], p[K.P_CONTACT_THRESHOLD] = self.dt, self._contact_threshold
+        p[K.P_DIVERGENCE_POSITION], p[K.P_DIVERGENCE_SPEED] = DIVERGENCE_POSITION_M, DIVERGENCE_SPEED_MPS
+        self._k_p = p
+
+        def bid(name: str) -> int:
+            return int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name))
+
+        names = ("trunk", "boom", "leg1_upper", "leg1_lower", "leg2_upper", "leg2_lower")
+        self._k_bodies = np.array([bid(n) for n in names], dtype=np.int64)
+        self._k_coef_src: tuple[float, ...] | None = None
+        self._k_coef = np.zeros(20)
+        # the trunk's hydrodynamic force (x, z) and pitch moment: the fluid's trunk_force is a view
+        self._k_trunk = np.zeros(3)
+        self._k_trunk[:2] = fl.trunk_force
+        fl.trunk_force = self._k_trunk[:2]
+        self._k_saved = np.zeros((3, max(m.nv, m.nq, self._act.size)))
+        self._k_v6 = np.zeros(6)
+        self._k_scalars = np.zeros(2)
+        self._k_ptrs = (int(m._address), int(d._address))
+        self._k_free = self.mount == "free"
+        lay = self._readings.layout
+        vals = self._r_values
+        self._k_readings = tuple(
+            vals[lay[name].index]
+            for name in (
+                "imu_accel", "imu_velocity", "joint_position", "joint_velocity", "contacts",
+                "fluid_velocity", "ankle_angle", "ankle_velocity", "foot_force",
+            )
+        )  # fmt: skip
+        self._refresh = self._refresh_compiled
+        self._kernel = K.sim_step
+        self._kernel_ok = K.OK
+        prepare = getattr(K.sim_step, "prepare", None)
+        if prepare is not None:  # None: the kernel was replaced by its Python source (tests)
+            prepare(*self._kernel_args(1, 0, 0))
+
+    def _kernel_args(self, substeps: int, k: int, ek: int) -> tuple[Any, ...]:
+        d = self.data
+        fl = self.fluid
+        if fl._coef is not self._k_coef_src:  # the fluid's coefficients were assigned anew
+            self._k_coef[:] = fl._coef
+            self._k_coef_src = fl._coef
+        return (
+            *self._k_ptrs, substeps, self._k_free, self._k_p, self._k_coef, self._k_bodies,
+            self._vf, self._af, fl.external_trunk_force,
+            self._qpos, self._qvel, self._qacc, self._act, d.xfrc_applied, d.xmat,
+            self._warning_number, self._sd, self._k_trunk, self._k_saved, self._k_v6,
+            self.sensor.state, self.noise.block_array[k], self._extra_noise[ek],
+            *self._k_readings, self._k_scalars,
+        )  # fmt: skip
+
+    def _step_compiled(self, t0: float, cur: tuple[float, ...], substeps: int) -> Readings:
+        """:meth:`step` after its checks, as one call of :func:`.step_kernel.sim_step`."""
+        noise = self.noise
+        k = noise.peek()  # drawn (advanced) once the step did not diverge, as in the Python step
+        ek = self._extra_k
+        if ek >= self._extra_noise.shape[0]:  # the block the next readings' fill would draw
+            self._extra_noise = self._extra_rng.standard_normal(self._extra_noise.shape) * self._extra_sigma
+            self._extra_k = ek = 0
+        code = self._kernel(*self._kernel_args(substeps, k, ek))
+        before = self._step_count
+        self._step_count = before + substeps
+        if code != self._kernel_ok:
+            saved = self._k_saved
+            nq, nv = self.model.nq, self.model.nv
+            raise self._diverged(
+                t0,
+                saved[0, :nq].tolist(),
+                saved[1, :nv].tolist(),
+                saved[2, : self._act.size].tolist(),
+                cur,
+                substeps,
+            )
+        noise.draw()
+        self._noise_k = k
+        if self._k_free:
+            self.fluid.trunk_pitch_moment = float(self._k_trunk[2])  # type: ignore[attr-defined]
+        r = self._readings
+        r.mark_stale(self._refresh)
+        every = self.log_every
+        if every and before // every != self._step_count // every:
+            self._log_row()
+        return r.copy() if self.copy_readings else r
+
+    def _refresh_compiled(self) -> None:
+        """The readings' lazy fill after a compiled step: the arrays are written by the kernel; here
+        the scalars and the draws that the Python fill makes at its first read (the upstream sensor's
+        sample, the extra sensors' noise row), so that both fills draw the same numbers."""
+        r = self._readings
+        r.mark_stale(None)
+        vals = self._r_values
+        t = self.data.time
+        vals[self._r_t] = t
+        vals[self._r_up_t], vals[self._r_up_v] = self.upstream.latest(t)
+        self._extra_k += 1
+        sc = self._k_scalars.tolist()
+        vals[self._r_pitch], vals[self._r_pitch_rate] = sc[0], sc[1]
 
     def run(self, valve_command: ArrayLike, n_steps: int, *, substeps: int = 1) -> Readings:
         """``n_steps`` physics steps with a constant valve command, in calls of ``substeps``.
