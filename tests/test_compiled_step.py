@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from aquawalk import compiled as kernels
 from aquawalk.compiled import compile_seconds
 from aquawalk.control.controller import WalkingController
 from aquawalk.errors import SimulationError
@@ -158,3 +159,20 @@ def test_the_step_is_compiled_when_the_simulator_is_built() -> None:
     Simulator(Params(), n_steps=1, log_every=0)
     assert "sim_step" in compile_seconds()
     assert not Simulator(Params().with_overrides(control={"compiled": False}), n_steps=1).compiled
+
+
+def test_the_cache_stamp_covers_the_helpers_the_kernel_calls_only() -> None:
+    """The stamp of a cached kernel covers the modules of the helpers it calls, not every helper
+    the process happens to have imported (else processes that import different parts of aquawalk
+    would recompile it in turn)."""
+    kernel = step_kernel.sim_step.py_func  # type: ignore[attr-defined]
+    before = kernels._helpers_digest(kernel)
+    import aquawalk.control.tick  # noqa: F401  (registers the controller's helpers)
+
+    @kernels.jitable
+    def unrelated(x: float) -> float:
+        return x
+
+    assert kernels._helpers_digest(kernel) == before
+    used = {h.__name__ for h in kernels._used_helpers(kernel)}
+    assert used == {"boom_fluid_forces", "free_fluid_forces", "sensor_advance"}

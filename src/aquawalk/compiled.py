@@ -13,8 +13,10 @@ code. The Python function stays the one source of truth:
 A kernel may call helpers marked :func:`jitable` (plain Python functions, compiled into the
 kernel that calls them) and the C functions of :mod:`aquawalk.native`. numba checks a cached
 kernel against its own source file only; here the check also covers the source of every module
-that defines a helper (and of :mod:`aquawalk.native`), so that editing a helper recompiles the
-kernels that may use it.
+that defines a helper the kernel calls, directly or through other helpers (and of
+:mod:`aquawalk.native`), so that editing a helper recompiles the kernels that use it. (Only
+those: the stamp does not depend on which other modules a process happened to import, so
+processes that import different parts of aquawalk share one cached machine code.)
 
 numba is imported on the first call of a kernel, not when aquawalk is imported, so commands that
 never run a kernel do not pay its import.
@@ -56,18 +58,44 @@ def _njit(fn: Callable[..., Any]) -> Callable[..., Any]:
                 register_jitable(h)
                 _registered.add(id(h))
         jit = numba.njit(cache=True, nogil=True, fastmath=False)(fn)
-        _stamp_with_helpers(jit)
+        _stamp_with_helpers(jit, fn)
         return cast(Callable[..., Any], jit)
 
 
-def _helpers_digest() -> str:
-    """SHA-256 of the source files of :mod:`aquawalk.native` and of every helper's module."""
+def _global_names(code: Any) -> set[str]:
+    """The global names ``code`` and the code objects nested in it (comprehensions) refer to."""
+    names = set(code.co_names)
+    for const in code.co_consts:
+        if hasattr(const, "co_names"):
+            names |= _global_names(const)
+    return names
+
+
+def _used_helpers(fn: Callable[..., Any]) -> list[Callable[..., Any]]:
+    """The helpers ``fn`` calls by name, directly or through other helpers."""
+    known = {id(h) for h in _helpers}
+    used: dict[int, Callable[..., Any]] = {}
+    stack = [fn]
+    while stack:
+        f = stack.pop()
+        scope = getattr(f, "__globals__", {})
+        for name in _global_names(f.__code__):
+            obj = scope.get(name)
+            if obj is not None and id(obj) in known and id(obj) not in used:
+                used[id(obj)] = obj
+                stack.append(obj)
+    return list(used.values())
+
+
+def _helpers_digest(fn: Callable[..., Any]) -> str:
+    """SHA-256 of the source files of :mod:`aquawalk.native` and of the modules defining the
+    helpers ``fn`` uses."""
     import hashlib
     import inspect
 
     from . import native
 
-    files = {inspect.getsourcefile(native)} | {inspect.getsourcefile(h) for h in _helpers}
+    files = {inspect.getsourcefile(native)} | {inspect.getsourcefile(h) for h in _used_helpers(fn)}
     digest = hashlib.sha256()
     for path in sorted(f for f in files if f):
         with open(path, "rb") as fh:
@@ -75,12 +103,12 @@ def _helpers_digest() -> str:
     return digest.hexdigest()
 
 
-def _stamp_with_helpers(jit: Any) -> None:
+def _stamp_with_helpers(jit: Any, fn: Callable[..., Any]) -> None:
     """Make the on-disk cache of ``jit`` stale when a helper's source changes (numba's source
     stamp of the kernel's file, extended with :func:`_helpers_digest`)."""
     cache_file = getattr(getattr(jit, "_cache", None), "_cache_file", None)
     if cache_file is not None and hasattr(cache_file, "_source_stamp"):
-        cache_file._source_stamp = (cache_file._source_stamp, _helpers_digest())
+        cache_file._source_stamp = (cache_file._source_stamp, _helpers_digest(fn))
 
 
 def kernel(fn: F) -> F:

@@ -42,7 +42,7 @@ from ..native import (
     mj_applyFT,
     mj_inverse,
 )
-from ..sim.fluid_kernels import boom_fluid_forces, free_fluid_forces
+from ..sim.hydrodynamics import boom_fluid_forces, free_fluid_forces
 
 FloatArray = NDArray[np.float64]
 

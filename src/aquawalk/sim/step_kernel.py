@@ -2,7 +2,7 @@
 :meth:`aquawalk.sim.simulator.Simulator.step` does after the valve command was checked and the
 current evaluated.
 
-In order: the hydrodynamic forces of Eq 4 with the Morison inertia term (:mod:`.fluid_kernels`,
+In order: the hydrodynamic forces of Eq 4 with the Morison inertia term (:mod:`.hydrodynamics`,
 from the state at the start of the call, held over it), ``n`` MuJoCo steps (``mj_step`` through
 MuJoCo's C API, :mod:`aquawalk.native`), the divergence check, the fluid-velocity sensor's ODE
 (Fig 11, :func:`sensor_advance`, with the noise row the Python side drew) and the readings' arrays
@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from ..compiled import jitable, kernel
 from ..native import mj_step
-from .fluid_kernels import boom_fluid_forces, free_fluid_forces
+from .hydrodynamics import boom_fluid_forces, free_fluid_forces
 
 FloatArray = NDArray[np.float64]
 
