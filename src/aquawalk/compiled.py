@@ -138,14 +138,21 @@ def kernel(fn: F) -> F:
         t0 = time.perf_counter()
         jit: Any = _njit(fn)
         typeof: Any = numba.typeof
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            jit.compile(tuple(typeof(a) for a in args))
+        if hasattr(jit, "compile"):  # not with NUMBA_DISABLE_JIT=1 (then a plain function)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                jit.compile(tuple(typeof(a) for a in args))
         _compile_s[fn.__qualname__] = time.perf_counter() - t0
         compiled.append(jit)
 
+    def machine() -> Callable[..., Any]:
+        """The compiled dispatcher once :func:`prepare` or a first call has made it (a call
+        straight to it skips this wrapper's check), else this wrapper."""
+        return compiled[0] if compiled else call
+
     call.py_func = fn  # type: ignore[attr-defined]
     call.prepare = prepare  # type: ignore[attr-defined]
+    call.machine = machine  # type: ignore[attr-defined]
     return cast(F, call)
 
 
