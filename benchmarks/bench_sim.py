@@ -17,7 +17,11 @@ own work: logging and outcome checks). ``real_time_factor`` = simulated s / wall
 ``free_*`` keys: the closed loop on the free mount (``[robot] mount = "free"``), against a bare
 ``mj_step`` loop on the free model. ``tick_kernels_compile_s`` / ``_cache_load_s``: building a
 controller in a fresh process compiles the compiled tick's kernels (empty numba cache) or loads
-them (cache filled).
+them (cache filled). ``step_*``: ``Simulator.step(u, decimation)`` alone, timed inside the same
+bare loop (compiled controller), with the compiled step (the default, ``Simulator(compiled=...)``
+follows ``[control] compiled``) and with the Python step (its oracle): the same walk bit for bit,
+in the same run; ``step_kernel_compile_s`` / ``_cache_load_s``: building a simulator in a fresh
+process (empty, filled numba cache).
 """
 
 from __future__ import annotations
@@ -184,6 +188,11 @@ def run() -> dict[str, Any]:
     loop["loop_substeps_ratio_to_bare"] = loop["loop_substeps_steps_per_s"] / bare_rate
     out.update(loop)
     out.update(_free_mount())
+    for prefix, p in (("", params), ("free_", params.with_overrides(robot={"mount": "free"}))):
+        out.update({prefix + k: v for k, v in _simulator_step(p).items()})
+    with tempfile.TemporaryDirectory() as cache:
+        out["step_kernel_compile_s"] = _step_kernel_s(cache)
+        out["step_kernel_cache_load_s"] = _step_kernel_s(cache)
     with tempfile.TemporaryDirectory() as cache:
         out["tick_kernels_compile_s"] = _tick_kernels_s(cache)  # the first process on a machine
         out["tick_kernels_cache_load_s"] = _tick_kernels_s(cache)  # every later one
@@ -209,6 +218,49 @@ def _free_mount() -> dict[str, Any]:
         "free_closed_loop_ratio_to_bare": loop["closed_loop_steps_per_s"] / bare_rate,
         "free_loop_substeps_ratio_to_bare": loop["loop_substeps_steps_per_s"] / bare_rate,
     }
+
+
+def _simulator_step(params: Params) -> dict[str, Any]:
+    """``Simulator.step(u, decimation)``'s time a tick in the bare loop of :func:`_bare_loop` (the
+    compiled controller), with the compiled and with the Python step (the same walk)."""
+    from aquawalk.control.controller import WalkingController
+    from aquawalk.planning.gait import Gait
+
+    leg = params.robot.leg
+    gait = Gait.from_params(params.gait, start_x=0.5 * (leg.toe - leg.heel))
+    us: dict[bool, float] = {}
+    for compiled in (True, False):
+        sim = Simulator(params, n_steps=1, log_every=0, copy_readings=False, compiled=compiled)
+        ctrl = WalkingController(params, gait)
+        decim = max(1, round(ctrl.period / sim.dt))
+        r = sim.reset()
+        ctrl.reset(r, com_x=float(sim.data.qpos[0]))
+        n_ticks = round(WALK_S / (decim * sim.dt))
+        t_sim = 0.0
+        for _ in range(n_ticks):
+            u = ctrl.step(r)
+            t1 = time.perf_counter()
+            r = sim.step(u, decim)
+            t_sim += time.perf_counter() - t1
+        us[compiled] = 1e6 * t_sim / n_ticks
+    return {
+        "step_compiled_us_per_tick": us[True],
+        "step_python_us_per_tick": us[False],
+        "step_compiled_over_python": us[False] / us[True],
+    }
+
+
+def _step_kernel_s(cache_dir: str) -> float:
+    """Seconds building a simulator takes to compile or load its step's kernel in a fresh process
+    whose numba cache is ``cache_dir``."""
+    code = (
+        "from aquawalk.compiled import compile_seconds; from aquawalk.params import Params; "
+        "from aquawalk.sim import Simulator; Simulator(Params(), n_steps=1); "
+        "print(compile_seconds()['sim_step'])"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return float(done.stdout.strip())
 
 
 if __name__ == "__main__":

@@ -433,24 +433,32 @@ class Simulator:
             )
         )  # fmt: skip
         self._refresh = self._refresh_compiled
-        self._kernel = K.sim_step
-        self._kernel_ok = K.OK
-        prepare = getattr(K.sim_step, "prepare", None)
+        self._k_calls = np.zeros(3, dtype=np.int64)
+        self._k_ok = K.OK
+        self._k_args = self._kernel_args()
+        kern = K.sim_step
+        prepare = getattr(kern, "prepare", None)
         if prepare is not None:  # None: the kernel was replaced by its Python source (tests)
-            prepare(*self._kernel_args(1, 0, 0))
+            self._k_calls[0] = 1
+            prepare(*self._k_args)
+            kern = kern.machine()  # type: ignore[attr-defined]
+        self._kernel = kern
 
-    def _kernel_args(self, substeps: int, k: int, ek: int) -> tuple[Any, ...]:
+    def _kernel_args(self) -> tuple[Any, ...]:
+        """The kernel's arguments (arrays whose contents change, not the arrays themselves, except
+        the extra sensors' noise block and the fluid's coefficients: then they are built anew)."""
         d = self.data
         fl = self.fluid
         if fl._coef is not self._k_coef_src:  # the fluid's coefficients were assigned anew
             self._k_coef[:] = fl._coef
             self._k_coef_src = fl._coef
+        self._k_extra_src = self._extra_noise
         return (
-            *self._k_ptrs, substeps, self._k_free, self._k_p, self._k_coef, self._k_bodies,
+            *self._k_ptrs, self._k_calls, self._k_free, self._k_p, self._k_coef, self._k_bodies,
             self._vf, self._af, fl.external_trunk_force,
             self._qpos, self._qvel, self._qacc, self._act, d.xfrc_applied, d.xmat,
             self._warning_number, self._sd, self._k_trunk, self._k_saved, self._k_v6,
-            self.sensor.state, self.noise.block_array[k], self._extra_noise[ek],
+            self.sensor.state, self.noise.block_array, self._extra_noise,
             *self._k_readings, self._k_scalars,
         )  # fmt: skip
 
@@ -462,10 +470,14 @@ class Simulator:
         if ek >= self._extra_noise.shape[0]:  # the block the next readings' fill would draw
             self._extra_noise = self._extra_rng.standard_normal(self._extra_noise.shape) * self._extra_sigma
             self._extra_k = ek = 0
-        code = self._kernel(*self._kernel_args(substeps, k, ek))
+        if self._extra_noise is not self._k_extra_src or self.fluid._coef is not self._k_coef_src:
+            self._k_args = self._kernel_args()
+        calls = self._k_calls
+        calls[0], calls[1], calls[2] = substeps, k, ek
+        code = self._kernel(*self._k_args)
         before = self._step_count
         self._step_count = before + substeps
-        if code != self._kernel_ok:
+        if code != self._k_ok:
             saved = self._k_saved
             nq, nv = self.model.nq, self.model.nv
             raise self._diverged(

@@ -36,6 +36,8 @@ P_SIZE = 16
 SENSOR_NOISE_COLUMN = 13
 #: rows of ``saved``: the state at the start of the call (for the divergence report)
 SAVED_QPOS, SAVED_QVEL, SAVED_ACT = 0, 1, 2
+#: ``calls`` (in): the number of physics steps, this call's noise row, the extra sensors' noise row
+CALL_NSTEP, CALL_NOISE_ROW, CALL_EXTRA_ROW = 0, 1, 2
 #: ``sim_step`` return codes
 OK, DIVERGED = 0, 1
 #: ``scalars`` (out): pitch, pitch rate readings (rad, rad/s)
@@ -97,28 +99,33 @@ def sensor_advance(
 
 @kernel
 def sim_step(
-    m: int, d: int, nstep: int, free: bool, p: FloatArray, coef: FloatArray, bodies: NDArray[np.int64],
+    m: int, d: int, calls: NDArray[np.int64], free: bool, p: FloatArray, coef: FloatArray,
+    bodies: NDArray[np.int64],
     vf: FloatArray, af: FloatArray, ext: FloatArray,
     qpos: FloatArray, qvel: FloatArray, qacc: FloatArray, act: FloatArray, xfrc: FloatArray,
     xmat: FloatArray, warning_number: NDArray[np.int32], sd: FloatArray,
     trunk_out: FloatArray, saved: FloatArray, v6: FloatArray,
-    sensor_state: FloatArray, noise: FloatArray, extra: FloatArray,
+    sensor_state: FloatArray, noise_block: FloatArray, extra_block: FloatArray,
     r_accel: FloatArray, r_velocity: FloatArray, r_position: FloatArray, r_joint_velocity: FloatArray,
     r_contacts: NDArray[np.bool_], r_fluid: FloatArray, r_ankle: FloatArray, r_ankle_rate: FloatArray,
     r_load: FloatArray, scalars: FloatArray,
 ) -> int:  # fmt: skip
-    """One call of :meth:`Simulator.step` over ``nstep`` physics steps of ``p[P_DT]`` s.
+    """One call of :meth:`Simulator.step` over ``calls[CALL_NSTEP]`` physics steps of ``p[P_DT]`` s.
 
     ``m``, ``d``: the addresses of the plant's ``MjModel`` and ``MjData``; ``qpos`` ... ``sd``: views
     of its buffers (``warning_number``: ``d.warning.number``, ``sd``: ``d.sensordata``). ``vf``,
     ``af`` (3,): the current at the start of the call (m/s, m/s^2), held over it; ``ext`` (3,): the
-    external force on the trunk (N). ``noise`` (19,): this call's row of the
-    :class:`.sensors.NoiseBank`; ``extra`` (10,): the row of the extra sensors' noise the readings
-    take next. Writes ``trunk_out`` (the trunk's own hydrodynamic force x, z and pitch moment),
-    ``saved`` (the state at the start), the sensor's state and the readings' arrays and
+    external force on the trunk (N). ``noise_block`` (block, 19): the
+    :class:`.sensors.NoiseBank`'s block, ``calls[CALL_NOISE_ROW]`` this call's row;
+    ``extra_block`` (block, 10): the extra sensors' noise, ``calls[CALL_EXTRA_ROW]`` the row the
+    readings take next. Writes ``trunk_out`` (the trunk's own hydrodynamic force x, z and pitch
+    moment), ``saved`` (the state at the start), the sensor's state, the readings' arrays and
     ``scalars``. Returns :data:`OK`, or :data:`DIVERGED` (then the sensor and the readings are
     left as they were: the caller raises).
     """
+    nstep = calls[CALL_NSTEP]
+    noise = noise_block[calls[CALL_NOISE_ROW]]
+    extra = extra_block[calls[CALL_EXTRA_ROW]]
     nv = qpos.size
     n_act = act.size
     for a in range(nv):
