@@ -9,8 +9,10 @@ under the paper's pushes, with and without thrusters); divergence raises the sam
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -30,6 +32,25 @@ def _same(a: Any, b: Any) -> bool:
     return bool(np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True))
 
 
+def _contact_cop_x(sim: Simulator) -> tuple[float, float]:
+    """The centre of pressure of the floor's contacts with the feet, written plainly (the oracle of
+    :meth:`Simulator.contact_cop_x`)."""
+    m, d = sim.model, sim.data
+    feet = {sim.foot_body(0), sim.foot_body(1)}
+    f6 = np.zeros(6)
+    num = den = 0.0
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if sim._floor not in (c.geom1, c.geom2):
+            continue
+        other = c.geom2 if c.geom1 == sim._floor else c.geom1
+        if int(m.geom_bodyid[other]) in feet:
+            mujoco.mj_contactForce(m, d, i, f6)
+            num += float(f6[0]) * float(c.pos[0])
+            den += float(f6[0])
+    return (num / den if den > 0 else math.nan), den
+
+
 def _assert_twins_equal(fast: Simulator, slow: Simulator, ra: Readings, rb: Readings, where: str) -> None:
     for name, x, y in zip(Readings.layout.names, ra.current(), rb.current(), strict=True):
         assert _same(x, y), f"{where}: reading {name} differs: {x!r} != {y!r}"
@@ -38,6 +59,8 @@ def _assert_twins_equal(fast: Simulator, slow: Simulator, ra: Readings, rb: Read
     assert fast.data.time == slow.data.time
     assert _same(fast.sensor.state, slow.sensor.state), f"{where}: the fluid sensor's state differs"
     assert _same(fast.fluid.trunk_force, slow.fluid.trunk_force), f"{where}: the trunk's fluid force differs"
+    cop = fast.contact_cop_x()
+    assert _same(cop, slow.contact_cop_x()) and _same(cop, _contact_cop_x(slow)), f"{where}: {cop}"
 
 
 class _LockstepSim:

@@ -104,6 +104,8 @@ class Simulator:
         self._trunk = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "trunk"))
         self._trunk_root = int(self.model.body_rootid[self._trunk])
         self._f6 = np.zeros(6)
+        self._f6_view = float_view(self._f6)
+        self._geom_body: list[int] = self.model.geom_bodyid.tolist()
         self.sensor = FluidVelocitySensor(params, self.dt)
         # its own generator (seeded from the run's seed, stream 2), so the other sensors' noise is unchanged
         self.upstream = UpstreamFlowSensor(params, self.current, np.random.default_rng([seed, 2]))
@@ -634,24 +636,28 @@ class Simulator:
         the contact point (m, world); NaN when nothing touches.
         """
         m, d = self.model, self.data
+        n = d.ncon
+        if n == 0:
+            return math.nan, 0.0
         floor = self._floor
         feet = self._foot_bodies
-        f6 = self._f6
+        bodies = self._geom_body
+        f6, fn0 = self._f6, self._f6_view
+        c = d.contact
+        g1, g2, px = c.geom1.tolist(), c.geom2.tolist(), c.pos[:, 0].tolist()
         num = den = 0.0
-        g1, g2, pos = d.contact.geom1.tolist(), d.contact.geom2.tolist(), d.contact.pos
-        bodies = m.geom_bodyid
-        for i in range(d.ncon):
+        for i in range(n):
             if g1[i] == floor:
                 other = g2[i]
             elif g2[i] == floor:
                 other = g1[i]
             else:
                 continue
-            if int(bodies[other]) not in feet:
+            if bodies[other] not in feet:
                 continue
             mujoco.mj_contactForce(m, d, i, f6)
-            fn = float(f6[0])
-            num += fn * float(pos[i, 0])
+            fn = fn0[0]
+            num += fn * px[i]
             den += fn
         return (num / den if den > 0 else math.nan), den
 
