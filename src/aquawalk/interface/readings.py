@@ -44,7 +44,9 @@ class Readings:
     Construct with every field by keyword (or positionally in table order). A producer that
     fills readings in place (the simulator) sets :attr:`stale` to a callable: the first read of
     any field then calls it once (lazy fill), so an array taken from a field is refreshed when
-    a field is next read, not when the producer marks it stale.
+    a field is next read, not when the producer marks it stale (the simulator's compiled step
+    writes the arrays at the step itself and leaves only the scalars to the lazy fill: keep a
+    copy of an array, not the array, to compare it with the next readings).
     """
 
     __slots__ = ("_refresh", "_values")

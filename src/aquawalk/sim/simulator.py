@@ -52,7 +52,8 @@ class Simulator:
     ``params``: the true robot and water. ``seed``: sensor noise. ``dt``: MuJoCo time step, s.
     ``n_steps``: log capacity (grown in chunks if exceeded). ``log_every``: log one step in that
     many (0: no log). ``copy_readings``: return a fresh :class:`Readings` each step (default);
-    with ``False`` the same object is overwritten in place by every step (faster).
+    with ``False`` the same object is overwritten in place by every step (faster; the compiled
+    step writes its arrays at the step, the Python step at their first read).
     ``locked``: joints held by constraints (for checks), see :func:`compile_model`.
     ``compiled``: run :meth:`step` as one compiled call (:mod:`.step_kernel`, numba; the same
     numbers as the Python step, its oracle); ``None`` (the default) follows ``[control] compiled``.
