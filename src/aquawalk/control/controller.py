@@ -239,6 +239,8 @@ class WalkingController:
 
     def step(self, r: Readings) -> FloatArray:
         """Valve commands ``(Q1, Q2, L1, L2)`` in [-1, 1] for the readings ``r``."""
+        if self._tick is not None and self._tick.fast:
+            return self._tick.step(r)  # the paper's strategy with the MPC: one compiled call
         t = r.t
         ref = self.reference
         # 1. reaction (Eq 13-14) from the sensed fluid velocity along x

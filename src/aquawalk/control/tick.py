@@ -59,7 +59,8 @@ P_HIP_ARM, P_ALPHA_ENCODER, P_KD_PITCH, P_KP_PITCH = 7, 8, 9, 10
 P_MIN_LENGTH, P_MAX_LENGTH, P_MAX_ANGLE, P_MU, P_WF, P_WM, P_U_LIMIT = 11, 12, 13, 14, 15, 16, 17
 P_LIGHT_SHARE, P_LIGHT_LEAK, P_SOLE_MARGIN, P_MAX_WRENCH = 18, 19, 20, 21
 P_PITCH_LINEAR, P_PITCH_QUADRATIC, P_UPPER_COM, P_LOWER_COM = 22, 23, 24, 25
-P_SIZE = 26
+P_PLAN_DT, P_GRID_DT, P_REPLAN, P_GAIN_CONST = 26, 27, 28, 29
+P_SIZE = 30
 # ---- I: int constants
 I_FREE, I_PITCH_SERVO, I_CLIP, I_NBODY, I_PITCH_DOF, I_N_ACT = 0, 1, 2, 3, 4, 5
 I_Q1, I_L1, I_Q2, I_L2, I_A1, I_A2 = 6, 7, 8, 9, 10, 11  # qpos indices (the ankles: -1 on the boom)
@@ -180,7 +181,7 @@ def leg_ik(
 @kernel
 def control_tick(
     t: float, k: int, k_ref: int, offset: float, cp: FloatArray, cp_offset: float, fluid_share: float,
-    seg_t0: float, seg_jerk: float,
+    plan: bool, shift_m: float,
     r_joint: FloatArray, r_contacts: NDArray[np.bool_], r_fluid: FloatArray, r_imu_v: FloatArray,
     r_ankle: FloatArray, r_ankle_v: FloatArray, r_foot_force: FloatArray,
     r_pitch: float, r_pitch_rate: float,
@@ -189,7 +190,8 @@ def control_tick(
     fx_g: FloatArray, fz_g: FloatArray, vx_g: FloatArray, vz_g: FloatArray,
     ax_g: FloatArray, az_g: FloatArray,
     # ---- the same objects every period (CompiledTick.static)
-    seg_state: FloatArray,
+    seg_state: FloatArray, seg: FloatArray, state: FloatArray, window: FloatArray, lower_w: FloatArray,
+    upper_w: FloatArray, gain_ref: FloatArray, gain_state: FloatArray,
     p: FloatArray, ints: NDArray[np.int64], s: FloatArray, coef: FloatArray, ext: FloatArray,
     ref: FloatArray, q_ref: FloatArray, qd_ref: FloatArray, v_cyl: FloatArray, q_meas: FloatArray,
     gains: FloatArray, integral: FloatArray, leak: FloatArray, u: FloatArray,
@@ -208,13 +210,33 @@ def control_tick(
 
     ``t`` (s), ``k``/``k_ref`` the feet's and the reference's grid indices, ``offset`` (m) the
     strategy's Uzmp offset (Eq 14), ``cp``/``cp_offset``/``fluid_share`` the planner's output row
-    (the planned Uzmp, m), the jerk segment (Eq 10-11) and the readings' arrays. ``work`` holds
+    (the planned Uzmp, m), ``seg`` the jerk segment (Eq 10-11: its start s, jerk m/s^3, and the
+    next planning time s) and the readings' arrays. With ``plan`` (the paper's strategy with the
+    unconstrained MPC, its sample due) the kernel first runs that sample: the reference window
+    plus ``shift_m``, the MPC's jerk ``gain_const + gain_ref . window - gain_state . state``, and
+    the exact step of ``state`` over the replanning period. ``work`` holds
     scratch rows (see the controller). Returns :data:`OK`, or a code with ``err`` = (code, leg,
     dx, dz, value, 0) for a leg target out of the workspace, or (code, ...) for a non-finite wrench.
     """
     free = ints[I_FREE] != 0
     n_act = ints[I_N_ACT]
     period = p[P_PERIOD]
+    if plan:
+        # the paper's strategy with the MPC (WalkingController._plan): its sample, Eq 10-11
+        fill_window(
+            t, p[P_PLAN_DT], shift_m, ints[I_CLIP] != 0, p[P_GRID_DT], uzmp_ref, shift,
+            p[P_GRID_DT], lower, upper, window, lower_w, upper_w,
+        )  # fmt: skip
+        jerk = p[P_GAIN_CONST] + np.dot(gain_ref, window) - np.dot(gain_state, state)
+        step = p[P_REPLAN]
+        seg_state[0], seg_state[1], seg_state[2] = state[0], state[1], state[2]
+        seg[0], seg[1] = t, jerk
+        x, xd, xdd = state[0], state[1], state[2]
+        state[0] = x + step * xd + 0.5 * step * step * xdd + math.pow(step, 3.0) / 6.0 * jerk
+        state[1] = xd + step * xdd + 0.5 * step * step * jerk
+        state[2] = xdd + step * jerk
+        seg[2] = t + step
+    seg_t0, seg_jerk = seg[0], seg[1]
     # 1-2. the CoM reference of the held jerk and the planned Uzmp (planner.output)
     tau = t - seg_t0
     s0, s1, s2, j = seg_state[0], seg_state[1], seg_state[2], seg_jerk
@@ -541,8 +563,8 @@ def _grid_index(t: float, step_s: float, dt: float, i: int, n: int) -> int:
     return int(v)
 
 
-@kernel
-def reference_window(
+@jitable
+def fill_window(
     t: float, step_s: float, offset: float, clip: bool,
     ref_dt: float, uzmp_ref: FloatArray, shift: FloatArray,
     feet_dt: float, support_lower: FloatArray, support_upper: FloatArray,
@@ -560,3 +582,17 @@ def reference_window(
         lower[i], upper[i] = support_lower[kf], support_upper[kf]
         if clip:
             window[i] = np_clip(window[i], lower[i], upper[i])
+
+
+@kernel
+def reference_window(
+    t: float, step_s: float, offset: float, clip: bool,
+    ref_dt: float, uzmp_ref: FloatArray, shift: FloatArray,
+    feet_dt: float, support_lower: FloatArray, support_upper: FloatArray,
+    window: FloatArray, lower: FloatArray, upper: FloatArray,
+) -> None:  # fmt: skip
+    """:func:`fill_window` as a kernel of its own (the strategies other than the paper's)."""
+    fill_window(
+        t, step_s, offset, clip, ref_dt, uzmp_ref, shift, feet_dt, support_lower, support_upper,
+        window, lower, upper,
+    )  # fmt: skip

@@ -71,6 +71,23 @@ class CompiledTick:
         p[K.P_PITCH_LINEAR] = getattr(fluid, "pitch_linear", 0.0)
         p[K.P_PITCH_QUADRATIC] = getattr(fluid, "pitch_quadratic", 0.0)
         p[K.P_UPPER_COM], p[K.P_LOWER_COM] = fluid.upper_com_m, fluid.lower_com_m
+        from ..planning.mpc import MpcPlanner
+
+        planner = ctrl.planner
+        #: the paper's strategy with the unconstrained MPC and no thrusters (the defaults): its
+        #: planner sample runs inside the tick (:meth:`step`)
+        self.fast = (
+            type(ctrl.strategy).__name__ == "PaperStrategy"
+            and type(planner) is MpcPlanner
+            and ctrl.thrust is None
+        )
+        p[K.P_PLAN_DT], p[K.P_GRID_DT], p[K.P_REPLAN] = ctrl.plan_dt, ctrl.ref_grid.dt, ctrl._replan_s
+        p[K.P_GAIN_CONST] = planner.gain_const if self.fast else 0.0
+        n_win = ctrl._window.size
+        self.gain_ref = planner.gain_ref if self.fast else np.zeros(n_win)
+        self.gain_state = planner.gain_state if self.fast else np.zeros(3)
+        #: the jerk segment: its start (s), its jerk (m/s^3), the next planning time (s)
+        self.seg = np.zeros(3)
         self.p = p
         jx = ctrl._j
         n_act = len(ctrl.actuator_names)
@@ -122,7 +139,7 @@ class CompiledTick:
         c, pi = ctrl, ctrl.pi
         #: the kernel's arguments that are the same objects every period (filled in place)
         self.static: tuple[Any, ...] = (
-            c._seg_state,
+            c._seg_state, self.seg, c.state, c._window, c._lower, c._upper, self.gain_ref, self.gain_state,
             self.p, self.ints, self.s, self.coef, c.inverse.fluid.external_trunk_force,
             c.reference, c._q_ref, c._qd_ref, self.v_cyl, c._q_meas, self.gains, pi.integral, pi.leak, self.u,
             c._qpos, c._qvel, c._qacc, c._contact_active,
@@ -158,7 +175,7 @@ class CompiledTick:
         if getattr(K.control_tick, "prepare", None) is None:
             return  # the kernel was replaced by its Python source (tests)
         r = Readings.empty()
-        K.control_tick.prepare(*self._args(r, 0.0))  # type: ignore[attr-defined]
+        K.control_tick.prepare(*self._args(r.current(), 0.0, False, 0.0))  # type: ignore[attr-defined]
         c = self.ctrl
         rg, g = c.ref_grid, c.feet_grid
         K.reference_window.prepare(  # type: ignore[attr-defined]
@@ -180,21 +197,57 @@ class CompiledTick:
 
     def run(self, r: Readings, offset: float) -> FloatArray:
         """Steps 3-6 of the controller for the readings ``r`` and the strategy's ``offset`` (m)."""
-        code = self._tick_fn(*self._args(r, offset))
+        c = self.ctrl
+        self.seg[0], self.seg[1] = c._seg_t0, c._seg_jerk
+        code = self._tick_fn(*self._args(r.current(), offset, False, 0.0))
         if code != K.OK:
             self._raise(code)
         return self.u
 
-    def _args(self, r: Readings, offset: float) -> tuple[Any, ...]:
+    def step(self, r: Readings) -> FloatArray:
+        """The whole of :meth:`WalkingController.step` with the paper's strategy and the MPC
+        (:attr:`fast`): its step 1 here (the sensed flow, Eq 13-14's detector, the reaction steps),
+        the MPC's sample and steps 3-6 in one compiled call."""
         c = self.ctrl
         v = r.current()
+        t = v[_T]
+        # the trunk velocity through the sensor's low-pass (WalkingController.step, on floats)
+        vt = c._v_trunk_lp
+        a = c._alpha_sensor
+        iv0, iv1 = v[_IMU_V].tolist()
+        l0, l1 = vt.tolist()
+        l0 += a * (iv0 - l0)
+        l1 += a * (iv1 - l1)
+        vt[0], vt[1] = l0, l1
+        v_world_x = float(v[_FLUID][0]) + l0
+        c.reference[24] = v_world_x
+        cfg = c.config
+        offset = c.detector.update(t, v_world_x) if cfg.reaction else 0.0
+        if cfg.reaction and len(c.detector.disturbances) > c._n_disturbances:
+            c._plan_reaction_steps(t)
+        seg = self.seg
+        plan = t >= c._next_plan_t - 1e-9
+        shift = offset
+        if plan and cfg.fluid_feedforward:
+            shift -= float(c.detector.aux(v_world_x))
+        seg[0], seg[1] = c._seg_t0, c._seg_jerk
+        code = self._tick_fn(*self._args(v, offset, plan, shift))
+        if plan:
+            c._seg_t0, c._seg_jerk, c._next_plan_t = float(seg[0]), float(seg[1]), float(seg[2])
+        if code != K.OK:
+            self._raise(code)
+        return self.u
+
+    def _args(self, v: list[Any], offset: float, plan: bool, shift: float) -> tuple[Any, ...]:
+        """The kernel's arguments for the readings' values ``v`` (:meth:`Readings.current`)."""
+        c = self.ctrl
         t = v[_T]
         rg, fg = c.ref_grid, c.feet_grid
         model = c.planner.model
         self._coefficients()
         return (
             t, fg.index(t), rg.index(t), offset, model.C, model.offset_m, c.strategy.fluid_share_m,
-            c._seg_t0, c._seg_jerk,
+            plan, shift,
             v[_JOINT], v[_CONTACTS], v[_FLUID], v[_IMU_V], v[_ANKLE], v[_ANKLE_V],
             v[_FOOT_FORCE], float(v[_PITCH]), float(v[_PITCH_RATE]),
             rg.uzmp_ref, c._shift_grid, c._standing, fg.support_lower, fg.support_upper, fg.contact,
