@@ -82,8 +82,8 @@ def _closed_loop(params: Params) -> dict[str, Any]:
         "real_time_factor": res.real_time_factor,
     }
     # controller + simulator only, with the multi-rate option; then the same with the Python tick
-    t_ctrl, wall, n_ticks, decim, period, dt = _bare_loop(params, gait)
-    t_py, _wall, _n, _d, _p, _dt = _bare_loop(params.with_overrides(control={"compiled": False}), gait)
+    t_ctrl, _t_sim, wall, n_ticks, decim, period, dt = _bare_loop(params, gait)
+    t_py = _bare_loop(params.with_overrides(control={"compiled": False}), gait)[0]
     out.update(
         {
             "control_period_s": period,
@@ -99,26 +99,32 @@ def _closed_loop(params: Params) -> dict[str, Any]:
     return out
 
 
-def _bare_loop(params: Params, gait: Any) -> tuple[float, float, int, int, float, float]:
-    """``WalkingController.step`` then ``Simulator.step(u, decimation)`` over ``WALK_S``: (controller
-    s, loop wall s, ticks, decimation, control period s, physics dt s). The controller is built
-    (and its kernels loaded) before the clock starts."""
+def _bare_loop(
+    params: Params, gait: Any, sim_compiled: bool | None = None
+) -> tuple[float, float, float, int, int, float, float]:
+    """``WalkingController.step`` then ``Simulator.step(u, decimation)`` over ``WALK_S``:
+    (controller s, simulator s, loop wall s, ticks, decimation, control period s, physics dt s).
+    ``sim_compiled``: the simulator's step (default: as ``[control] compiled``). The controller
+    and the simulator are built (their kernels loaded) before the clock starts."""
     from aquawalk.control.controller import WalkingController
 
-    sim = Simulator(params, n_steps=1, log_every=0, copy_readings=False)
+    sim = Simulator(params, n_steps=1, log_every=0, copy_readings=False, compiled=sim_compiled)
     ctrl = WalkingController(params, gait)
     decim = max(1, round(ctrl.period / sim.dt))
     r = sim.reset()
     ctrl.reset(r, com_x=float(sim.data.qpos[0]))
     n_ticks = round(WALK_S / (decim * sim.dt))
-    t_ctrl = 0.0
-    t0 = time.perf_counter()
+    t_ctrl = t_sim = 0.0
+    clock = time.perf_counter
+    t0 = clock()
     for _ in range(n_ticks):
-        t1 = time.perf_counter()
+        t1 = clock()
         u = ctrl.step(r)
-        t_ctrl += time.perf_counter() - t1
+        t2 = clock()
         r = sim.step(u, decim)
-    return t_ctrl, time.perf_counter() - t0, n_ticks, decim, ctrl.period, sim.dt
+        t_ctrl += t2 - t1
+        t_sim += clock() - t2
+    return t_ctrl, t_sim, clock() - t0, n_ticks, decim, ctrl.period, sim.dt
 
 
 _BUILD_CONTROLLER = (
@@ -127,15 +133,19 @@ _BUILD_CONTROLLER = (
     "p = Params(); WalkingController(p, Gait.from_params(p.gait)); "
     "print(sum(compile_seconds().values()))"
 )
+_BUILD_SIMULATOR = (
+    "from aquawalk.compiled import compile_seconds; from aquawalk.params import Params; "
+    "from aquawalk.sim import Simulator; Simulator(Params(), n_steps=1); "
+    "print(compile_seconds()['sim_step'])"
+)
 
 
-def _tick_kernels_s(cache_dir: str) -> float:
-    """Seconds the compiled tick's kernels take to compile or load when a controller is built in a
-    fresh process whose numba cache is ``cache_dir``."""
+def _kernels_s(code: str, cache_dir: str) -> float:
+    """Seconds ``code`` prints: the kernels a controller (:data:`_BUILD_CONTROLLER`) or a simulator
+    (:data:`_BUILD_SIMULATOR`) compiles or loads when built in a fresh process whose numba cache
+    is ``cache_dir``."""
     env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
-    done = subprocess.run(
-        [sys.executable, "-c", _BUILD_CONTROLLER], env=env, capture_output=True, text=True, check=True
-    )
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return float(done.stdout.strip())
 
 
@@ -191,11 +201,11 @@ def run() -> dict[str, Any]:
     for prefix, p in (("", params), ("free_", params.with_overrides(robot={"mount": "free"}))):
         out.update({prefix + k: v for k, v in _simulator_step(p).items()})
     with tempfile.TemporaryDirectory() as cache:
-        out["step_kernel_compile_s"] = _step_kernel_s(cache)
-        out["step_kernel_cache_load_s"] = _step_kernel_s(cache)
+        out["step_kernel_compile_s"] = _kernels_s(_BUILD_SIMULATOR, cache)
+        out["step_kernel_cache_load_s"] = _kernels_s(_BUILD_SIMULATOR, cache)
     with tempfile.TemporaryDirectory() as cache:
-        out["tick_kernels_compile_s"] = _tick_kernels_s(cache)  # the first process on a machine
-        out["tick_kernels_cache_load_s"] = _tick_kernels_s(cache)  # every later one
+        out["tick_kernels_compile_s"] = _kernels_s(_BUILD_CONTROLLER, cache)  # the first process
+        out["tick_kernels_cache_load_s"] = _kernels_s(_BUILD_CONTROLLER, cache)  # every later one
     return out
 
 
@@ -223,44 +233,19 @@ def _free_mount() -> dict[str, Any]:
 def _simulator_step(params: Params) -> dict[str, Any]:
     """``Simulator.step(u, decimation)``'s time a tick in the bare loop of :func:`_bare_loop` (the
     compiled controller), with the compiled and with the Python step (the same walk)."""
-    from aquawalk.control.controller import WalkingController
     from aquawalk.planning.gait import Gait
 
     leg = params.robot.leg
     gait = Gait.from_params(params.gait, start_x=0.5 * (leg.toe - leg.heel))
     us: dict[bool, float] = {}
     for compiled in (True, False):
-        sim = Simulator(params, n_steps=1, log_every=0, copy_readings=False, compiled=compiled)
-        ctrl = WalkingController(params, gait)
-        decim = max(1, round(ctrl.period / sim.dt))
-        r = sim.reset()
-        ctrl.reset(r, com_x=float(sim.data.qpos[0]))
-        n_ticks = round(WALK_S / (decim * sim.dt))
-        t_sim = 0.0
-        for _ in range(n_ticks):
-            u = ctrl.step(r)
-            t1 = time.perf_counter()
-            r = sim.step(u, decim)
-            t_sim += time.perf_counter() - t1
+        _t_ctrl, t_sim, _wall, n_ticks, *_rest = _bare_loop(params, gait, compiled)
         us[compiled] = 1e6 * t_sim / n_ticks
     return {
         "step_compiled_us_per_tick": us[True],
         "step_python_us_per_tick": us[False],
         "step_compiled_over_python": us[False] / us[True],
     }
-
-
-def _step_kernel_s(cache_dir: str) -> float:
-    """Seconds building a simulator takes to compile or load its step's kernel in a fresh process
-    whose numba cache is ``cache_dir``."""
-    code = (
-        "from aquawalk.compiled import compile_seconds; from aquawalk.params import Params; "
-        "from aquawalk.sim import Simulator; Simulator(Params(), n_steps=1); "
-        "print(compile_seconds()['sim_step'])"
-    )
-    env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
-    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    return float(done.stdout.strip())
 
 
 if __name__ == "__main__":
