@@ -239,16 +239,19 @@ class WalkingController:
 
     def step(self, r: Readings) -> FloatArray:
         """Valve commands ``(Q1, Q2, L1, L2)`` in [-1, 1] for the readings ``r``."""
-        if self._tick is not None and self._tick.fast:
-            return self._tick.step(r)  # the paper's strategy with the MPC: one compiled call
         t = r.t
         ref = self.reference
         # 1. reaction (Eq 13-14) from the sensed fluid velocity along x
         # the sensor reads the flow relative to the trunk; the push is the flow in the world
         # (the trunk velocity through the sensor's own low-pass, so that both terms lag alike)
-        vt = self._v_trunk_lp
-        vt += self._alpha_sensor * (r.imu_velocity - vt)
-        v_world_x = float(r.fluid_velocity[0] + vt[0])
+        # (on floats: the same IEEE operations as the arrays' elementwise ones, without their cost)
+        vt, a = self._v_trunk_lp, self._alpha_sensor
+        iv0, iv1 = r.imu_velocity.tolist()
+        l0, l1 = vt.tolist()
+        l0 += a * (iv0 - l0)
+        l1 += a * (iv1 - l1)
+        vt[0], vt[1] = l0, l1
+        v_world_x = float(r.fluid_velocity[0]) + l0
         ref[24] = v_world_x
         if self.thrust is not None:
             self.thrust.planner.fluid_velocity_mps = v_world_x  # the slip rows' current (thrust MPC)
@@ -406,6 +409,9 @@ class WalkingController:
 
     # ------------------------------------------------------------------------------------------
     def _plan(self, t: float, offset: float) -> None:
+        if self._tick is not None and self._tick.fast:
+            self._tick.plan_in_tick(offset)  # the MPC's sample runs inside this period's compiled call
+            return
         self._reference_window(t, offset)
         jerk = self.planner.update(self.state, self._window, self._lower, self._upper)
         self._advance(t, jerk)

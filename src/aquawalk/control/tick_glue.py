@@ -75,7 +75,7 @@ class CompiledTick:
 
         planner = ctrl.planner
         #: the paper's strategy with the unconstrained MPC and no thrusters (the defaults): its
-        #: planner sample runs inside the tick (:meth:`step`)
+        #: planner sample runs inside the tick (:meth:`plan_in_tick`)
         self.fast = (
             type(ctrl.strategy).__name__ == "PaperStrategy"
             and type(planner) is MpcPlanner
@@ -88,6 +88,8 @@ class CompiledTick:
         self.gain_state = planner.gain_state if self.fast else np.zeros(3)
         #: the jerk segment: its start (s), its jerk (m/s^3), the next planning time (s)
         self.seg = np.zeros(3)
+        #: the planner's sample is due in this period's call (:meth:`plan_in_tick`), its shift (m)
+        self._plan, self._shift = False, 0.0
         self.p = p
         jx = ctrl._j
         n_act = len(ctrl.actuator_names)
@@ -174,71 +176,45 @@ class CompiledTick:
         """Compile (or load) the kernels now, so that the first period does not wait for them."""
         if getattr(K.control_tick, "prepare", None) is None:
             return  # the kernel was replaced by its Python source (tests)
-        r = Readings.empty()
-        K.control_tick.prepare(*self._args(r.current(), 0.0, False, 0.0))  # type: ignore[attr-defined]
-        c = self.ctrl
-        rg, g = c.ref_grid, c.feet_grid
-        K.reference_window.prepare(  # type: ignore[attr-defined]
-            0.0, c.plan_dt, 0.0, c.config.clip_reference, rg.dt, rg.uzmp_ref, c._shift_grid,
-            g.dt, g.support_lower, g.support_upper, c._window, c._lower, c._upper,
-        )  # fmt: skip
+        K.control_tick.prepare(*self._args(Readings.empty().current(), 0.0))  # type: ignore[attr-defined]
+        K.reference_window.prepare(*self._window_args(0.0, 0.0))  # type: ignore[attr-defined]
         # call the machine code itself from now on (not through the first-call wrapper)
         self._tick_fn = K.control_tick.machine()  # type: ignore[attr-defined]
         self._window_fn = K.reference_window.machine()  # type: ignore[attr-defined]
 
-    def window(self, t: float, offset: float) -> None:
-        """The MPC's reference window and support bounds (``reference_window``) for ``t``, ``offset``."""
+    def _window_args(self, t: float, offset: float) -> tuple[Any, ...]:
         c = self.ctrl
         rg, g = c.ref_grid, c.feet_grid
-        self._window_fn(
+        return (
             t, c.plan_dt, offset, c.config.clip_reference, rg.dt, rg.uzmp_ref, c._shift_grid,
             g.dt, g.support_lower, g.support_upper, c._window, c._lower, c._upper,
         )  # fmt: skip
 
-    def run(self, r: Readings, offset: float) -> FloatArray:
-        """Steps 3-6 of the controller for the readings ``r`` and the strategy's ``offset`` (m)."""
-        c = self.ctrl
-        self.seg[0], self.seg[1] = c._seg_t0, c._seg_jerk
-        code = self._tick_fn(*self._args(r.current(), offset, False, 0.0))
-        if code != K.OK:
-            self._raise(code)
-        return self.u
+    def window(self, t: float, offset: float) -> None:
+        """The MPC's reference window and support bounds (``reference_window``) for ``t``, ``offset``."""
+        self._window_fn(*self._window_args(t, offset))
 
-    def step(self, r: Readings) -> FloatArray:
-        """The whole of :meth:`WalkingController.step` with the paper's strategy and the MPC
-        (:attr:`fast`): its step 1 here (the sensed flow, Eq 13-14's detector, the reaction steps),
-        the MPC's sample and steps 3-6 in one compiled call."""
+    def plan_in_tick(self, shift: float) -> None:
+        """With :attr:`fast`: the planner's sample is due this period, its reference offset by
+        ``shift`` (m); :meth:`run` makes the kernel run it before steps 3-6."""
+        self._plan, self._shift = True, shift
+
+    def run(self, r: Readings, offset: float) -> FloatArray:
+        """Steps 3-6 of the controller (and the planner's sample when :meth:`plan_in_tick` asked
+        for it) for the readings ``r`` and the strategy's ``offset`` (m)."""
         c = self.ctrl
-        v = r.current()
-        t = v[_T]
-        # the trunk velocity through the sensor's low-pass (WalkingController.step, on floats)
-        vt = c._v_trunk_lp
-        a = c._alpha_sensor
-        iv0, iv1 = v[_IMU_V].tolist()
-        l0, l1 = vt.tolist()
-        l0 += a * (iv0 - l0)
-        l1 += a * (iv1 - l1)
-        vt[0], vt[1] = l0, l1
-        v_world_x = float(v[_FLUID][0]) + l0
-        c.reference[24] = v_world_x
-        cfg = c.config
-        offset = c.detector.update(t, v_world_x) if cfg.reaction else 0.0
-        if cfg.reaction and len(c.detector.disturbances) > c._n_disturbances:
-            c._plan_reaction_steps(t)
         seg = self.seg
-        plan = t >= c._next_plan_t - 1e-9
-        shift = offset
-        if plan and cfg.fluid_feedforward:
-            shift -= float(c.detector.aux(v_world_x))
         seg[0], seg[1] = c._seg_t0, c._seg_jerk
-        code = self._tick_fn(*self._args(v, offset, plan, shift))
+        plan = self._plan
+        self._plan = False
+        code = self._tick_fn(*self._args(r.current(), offset, plan, self._shift))
         if plan:
             c._seg_t0, c._seg_jerk, c._next_plan_t = float(seg[0]), float(seg[1]), float(seg[2])
         if code != K.OK:
             self._raise(code)
         return self.u
 
-    def _args(self, v: list[Any], offset: float, plan: bool, shift: float) -> tuple[Any, ...]:
+    def _args(self, v: list[Any], offset: float, plan: bool = False, shift: float = 0.0) -> tuple[Any, ...]:
         """The kernel's arguments for the readings' values ``v`` (:meth:`Readings.current`)."""
         c = self.ctrl
         t = v[_T]
