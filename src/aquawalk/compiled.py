@@ -118,14 +118,7 @@ def kernel(fn: F) -> F:
     @functools.wraps(fn)
     def call(*args: Any) -> Any:
         if not compiled:
-            t0 = time.perf_counter()
-            jit = _njit(fn)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                out = jit(*args)  # the first call compiles (or loads the cache) for these types
-            _compile_s[fn.__qualname__] = time.perf_counter() - t0
-            compiled.append(jit)
-            return out
+            prepare(*args)  # the first call compiles (or loads the cache) for these types
         return compiled[0](*args)
 
     def prepare(*args: Any) -> None:
@@ -157,5 +150,6 @@ def kernel(fn: F) -> F:
 
 
 def compile_seconds() -> dict[str, float]:
-    """Seconds each kernel's first call took in this process (compiling or loading its cache)."""
+    """Seconds each kernel's compile (or cache load) took in this process, at its first call or
+    ``prepare``."""
     return dict(_compile_s)

@@ -164,21 +164,23 @@ def register_numba() -> None:
 
     llvm.load_library_permanently(_mujoco_path())
     llvm.load_library_permanently(_daqp_path())
-    i8, ci = t.int64, t.intc
+    numba_type: dict[Any, Any] = {_I: t.int64, _C: t.intc, None: t.void}
 
-    def ext(name: str, sig: Any) -> Any:
-        return t.ExternalFunction(name, sig)
+    def ext(name: str) -> Any:
+        """The C function ``name`` for numba, its signature that of :data:`_SIGNATURES`."""
+        _lib_name, args, res = _SIGNATURES[name]
+        return t.ExternalFunction(name, numba_type[res](*(numba_type[a] for a in args)))
 
-    c_step = ext("mj_step", t.void(i8, i8))
-    c_inverse = ext("mj_inverse", t.void(i8, i8))
-    c_kinematics = ext("mj_kinematics", t.void(i8, i8))
-    c_compos = ext("mj_comPos", t.void(i8, i8))
-    c_comvel = ext("mj_comVel", t.void(i8, i8))
-    c_applyft = ext("mj_applyFT", t.void(i8, i8, i8, i8, i8, ci, i8))
-    c_objvel = ext("mj_objectVelocity", t.void(i8, i8, ci, ci, i8, ci))
-    c_setup = ext("setup_daqp_main", ci(i8, i8, i8, ci))
-    c_update = ext("daqp_update_ldp", ci(ci, i8, i8))
-    c_solve = ext("daqp_solve", t.void(i8, i8))
+    c_step = ext("mj_step")
+    c_inverse = ext("mj_inverse")
+    c_kinematics = ext("mj_kinematics")
+    c_compos = ext("mj_comPos")
+    c_comvel = ext("mj_comVel")
+    c_applyft = ext("mj_applyFT")
+    c_objvel = ext("mj_objectVelocity")
+    c_setup = ext("setup_daqp_main")
+    c_update = ext("daqp_update_ldp")
+    c_solve = ext("daqp_solve")
 
     # every overload forwards to the C symbol, converting the int arguments to C ints
     @overload(mj_step, inline="always")
