@@ -70,6 +70,7 @@ FREE_PUSHES = with_default_pushes(FREE)
 THRUST = with_thrust(BOOM, True)
 ROLL = _outcome(FREE, foot_roll_rad=0.01, foot_roll_s=0.01)
 SLIP = one_push(-0.5, 0.5)
+PLAIN = BOOM.with_overrides(control={"compiled": False})
 
 CASES: dict[str, tuple[Params, Callable[[], Any], float, str | None]] = {
     "boom walk": (BOOM, _walker(BOOM, 3.0), 3.0, None),
@@ -84,6 +85,14 @@ CASES: dict[str, tuple[Params, Callable[[], Any], float, str | None]] = {
     "diverged, NaN": (BOOM, lambda: Fixed([0.0] * 4, 0.3), 1.0, "diverged"),
     "diverged, infinite": (BOOM, lambda: Fixed([0.0] * 4, 0.3, np.inf), 1.0, "diverged"),
     "two rows": (BOOM, _walker(BOOM, 1.0), 0.004, None),
+    # the run loop's kernels run as plain Python (with the Python tick and step)
+    "boom walk, plain Python": (PLAIN, _walker(PLAIN, 2.0), 2.0, None),
+    "free, the paper's pushes, plain Python": (
+        FREE_PUSHES.with_overrides(control={"compiled": False}),
+        _stander(FREE_PUSHES.with_overrides(control={"compiled": False}), 4.0),
+        4.0,
+        "tipped",
+    ),
 }
 
 
@@ -126,3 +135,50 @@ def test_an_interrupted_run_keeps_the_same_rows(monkeypatch: pytest.MonkeyPatch)
     assert _same(new.log.data, old.log.data)
     for field in OUTCOME:
         assert getattr(new, field) == getattr(old, field), field
+
+
+def test_the_tick_kernel_is_compiled_once() -> None:
+    """Ticks with no, one and several contacts, on both mounts, share one machine code (a second
+    compile in the middle of a run would cost seconds)."""
+    from aquawalk.experiments import truth_kernel
+
+    runner.run_loop(BOOM, Fixed([-1.0] * 4), 1.0)  # sinks: contacts come and go
+    runner.run_loop(FREE, _walker(FREE, 1.0)(), 1.0)
+    machine = truth_kernel.capture_tick.machine()  # type: ignore[attr-defined]
+    assert len(machine.signatures) == 1
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+@pytest.mark.parametrize(("lift_m", "tilt_rad", "contacts"), [(0.0, 0.0, 4), (0.05, 0.05, 1), (0.05, 0.2, 0)])
+def test_a_captured_tick_derives_the_per_row_values(
+    compiled: bool, lift_m: float, tilt_rad: float, contacts: int
+) -> None:
+    """A tick captured by the kernel (compiled, or run as plain Python) and derived gives the
+    per-row path's columns, with four, one and no contacts (foot 2 lifted by ``lift_m``, leg 1
+    tilted by ``tilt_rad``: its heel alone, then nothing, on the floor; the trunk 2 mm down)."""
+    import mujoco
+
+    from aquawalk.sim import Simulator
+
+    params = BOOM.with_overrides(control={"compiled": compiled})
+    sim = Simulator(params, n_steps=1, log_every=0, copy_readings=False)
+    r = sim.reset()
+    m, d = sim.model, sim.data
+    d.qpos[sim.joint_names.index("L2")] -= lift_m
+    d.qpos[sim.joint_names.index("Q1")] += tilt_rad
+    d.qpos[1] -= 0.002  # the soles pressed into the floor: the contacts carry load
+    mujoco.mj_forward(m, d)
+    assert d.ncon == contacts
+    rec = truth.TruthRecorder(sim, params, len(REFERENCE_COLUMNS), 4)
+    stance = (REFERENCE_COLUMNS.index("foot_1_stance"), REFERENCE_COLUMNS.index("foot_2_stance"))
+    watch = runner._TickWatch(sim, rec, params, np.full(4, 1e9), True, stance)
+    ref = np.arange(len(REFERENCE_COLUMNS), dtype=float)
+    assert watch.capture(2, r, ref, False) in (0, 1)  # (ok, or sank: the checks are not the point)
+    rows = np.full((3, len(runner.LOG_COLUMNS)), np.nan)
+    rec.derive(rows, np.zeros((3, 4)), 3)
+    row = np.full(len(runner.LOG_COLUMNS), np.nan)
+    rec.fill_row(row, r)
+    row[len(runner.TRUTH_COLUMNS) :] = ref
+    keep = [k for k, c in enumerate(runner.LOG_COLUMNS) if c != "uzmp_true"]
+    assert _same(rows[2, keep], row[keep])
+    assert (contacts == 0) == bool(np.isnan(row[runner.LOG_COLUMNS.index("cop_contact_x")]))

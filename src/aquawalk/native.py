@@ -85,6 +85,8 @@ _SIGNATURES: dict[str, tuple[str, tuple[Any, ...], Any]] = {
     "mj_comVel": ("mujoco", (_I, _I), None),
     "mj_applyFT": ("mujoco", (_I, _I, _I, _I, _I, _C, _I), None),
     "mj_objectVelocity": ("mujoco", (_I, _I, _C, _C, _I, _C), None),
+    "mj_rnePostConstraint": ("mujoco", (_I, _I), None),
+    "mj_contactForce": ("mujoco", (_I, _I, _C, _I), None),
     "setup_daqp_main": ("daqp", (_I, _I, _I, _C), _C),
     "daqp_update_ldp": ("daqp", (_C, _I, _I), _C),
     "daqp_solve": ("daqp", (_I, _I), None),
@@ -136,6 +138,18 @@ def mj_objectVelocity(m: int, d: int, objtype: int, objid: int, res: int, flg_lo
     _cfunc("mj_objectVelocity")(m, d, objtype, objid, res, flg_local)
 
 
+def mj_rnePostConstraint(m: int, d: int) -> None:
+    """``mj_rnePostConstraint(m, d)``: the bodies' interaction wrenches (``d->cfrc_int``, ``cacc``,
+    ``cfrc_ext``) with the constraint forces."""
+    _cfunc("mj_rnePostConstraint")(m, d)
+
+
+def mj_contactForce(m: int, d: int, contact: int, result: int) -> None:
+    """``mj_contactForce(m, d, id, result)``: contact ``id``'s force and torque in its own frame
+    (6 doubles at ``result``, the normal force first)."""
+    _cfunc("mj_contactForce")(m, d, contact, result)
+
+
 def daqp_setup(problem: int, work: int) -> int:
     """``setup_daqp_main(problem, work, NULL, 0)``: the first problem; its exit flag."""
     return int(_cfunc("setup_daqp_main")(problem, work, 0, 0))
@@ -178,6 +192,8 @@ def register_numba() -> None:
     c_comvel = ext("mj_comVel")
     c_applyft = ext("mj_applyFT")
     c_objvel = ext("mj_objectVelocity")
+    c_rnepost = ext("mj_rnePostConstraint")
+    c_contactforce = ext("mj_contactForce")
     c_setup = ext("setup_daqp_main")
     c_update = ext("daqp_update_ldp")
     c_solve = ext("daqp_solve")
@@ -229,6 +245,20 @@ def register_numba() -> None:
     def _objvel(m: Any, d: Any, objtype: Any, objid: Any, res: Any, flg_local: Any) -> Any:
         def impl(m: Any, d: Any, objtype: Any, objid: Any, res: Any, flg_local: Any) -> Any:
             return c_objvel(m, d, np.intc(objtype), np.intc(objid), res, np.intc(flg_local))
+
+        return impl
+
+    @overload(mj_rnePostConstraint, inline="always")
+    def _rnepost(m: Any, d: Any) -> Any:
+        def impl(m: Any, d: Any) -> Any:
+            return c_rnepost(m, d)
+
+        return impl
+
+    @overload(mj_contactForce, inline="always")
+    def _contactforce(m: Any, d: Any, contact: Any, result: Any) -> Any:
+        def impl(m: Any, d: Any, contact: Any, result: Any) -> Any:
+            return c_contactforce(m, d, np.intc(contact), result)
 
         return impl
 

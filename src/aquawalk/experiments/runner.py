@@ -48,6 +48,7 @@ from ..planning.gait import Gait
 from ..robot import ACTUATOR_NAMES, actuator_constants, check_walking
 from ..sim.simulator import Simulator
 from . import truth
+from . import truth_kernel as TK
 from .smoothing import smoothed
 from .truth import MAY_BE_UNDEFINED as MAY_BE_UNDEFINED
 from .truth import TRUTH_COLUMNS as TRUTH_COLUMNS
@@ -243,19 +244,13 @@ def run_loop(
     d = sim.data
     r = sim.reset()
     ctrl.reset(r, com_x=float(d.qpos[0]))
-    out = true_params.outcome
-    z_min = true_params.body.com_height - out.sink_m
     act = actuator_constants(true_params)
     fmax = np.array([act[n].max_force_n for n in ACTUATOR_NAMES])
-    thr = true_params.robot.sensor.contact_threshold
     rec = TruthRecorder(sim, true_params, len(REFERENCE_COLUMNS), truth.BLOCK_ROWS)
     block = rec.block_rows
-    checked = rec.checked_width(ctrl.references_known)
-    watch = _OutcomeWatch(true_params, 0.999 * fmax)
-    stance = tuple(REFERENCE_COLUMNS.index(f"foot_{i}_stance") for i in (1, 2))
+    stance = (REFERENCE_COLUMNS.index("foot_1_stance"), REFERENCE_COLUMNS.index("foot_2_stance"))
+    watch = _TickWatch(sim, rec, true_params, 0.999 * fmax, ctrl.references_known, stance)
     fell, reason, message = False, None, None
-    free = true_params.robot.mount == "free"
-    rolled = _BalanceWatch(thr)
     progress_every = max(1, round(1.0 / (decim * sim.dt)))
     t0 = time.perf_counter()
     steps = 0
@@ -281,11 +276,10 @@ def run_loop(
                 _thrust_row(energy[tick], sim)
             j = tick - first
             ref = ctrl.reference
-            t, z, f1x, f1z, f2x, f2z, load1, load2, fq1, fq2, fl1, fl2, pitch, lean, tilt1, tilt2 = (
-                rec.capture(j, r, ref)
-            )
+            # the tick's raw buffers into the block, and the outcome checks on the plant's state
+            code = watch.capture(j, r, ref, fell)
             n_rows = tick + 1
-            if not rec.finite(j, checked):  # the per-row path names the non-finite columns
+            if code == TK.NOT_FINITE:  # the per-row path names the non-finite columns
                 row = log[tick]
                 rec.fill_row(row, r)
                 row[len(TRUTH_COLUMNS) :] = ref
@@ -298,30 +292,16 @@ def run_loop(
                     ]
                     fell, reason = True, "diverged"
                     message = f"non-finite {', '.join(bad[:3])} at t = {row[0]:.4f} s"
-            # outcome checks on the plant's state
-            if not fell and z < z_min:
-                fell, reason = True, "sank"
-                message = f"trunk at z = {z:.3f} m, below {z_min:.3f} m"
-            s1, s2 = ref[stance[0]] > 0.5, ref[stance[1]] > 0.5
-            slip = watch.slip(t, (f1x, f2x), (f1z, f2z), (load1, load2), (s1, s2))
-            if slip is not None and not fell:
-                fell, reason, message = True, *slip
-            if not fell:
-                lost = watch.contact(t, load1 > thr or load2 > thr)
-                if lost is not None:
-                    fell, reason, message = True, *lost
-            if free and not fell:
-                fell, reason, message = rolled.check(t, pitch, lean, (load1, load2), (tilt1, tilt2), out)
-            saturated = watch.saturation(t, (fq1, fq2, fl1, fl2))
-            if not fell and saturated is not None:
-                fell, reason, message = True, *saturated
+                code = watch.check(ref, fell)
+            if code != TK.OK:
+                fell, reason, message = True, *watch.explain(code)
             if fell or tick == n_ticks - 1:
                 break
             if j == block - 1:
                 rec.derive(log[first : tick + 1], energy[first : tick + 1], block)
                 first = tick + 1
             if progress is not None and tick % progress_every == 0:
-                progress(float(t))
+                progress(watch.time())
             try:
                 # one controller period: the hydrodynamic forces and the fluid sensor are held over it
                 # (multi-rate stepping, docs/simulation.md); contacts and actuators run every 1 ms
@@ -370,7 +350,7 @@ def run_loop(
         duration_s=float(log[n_rows - 1, 0]),
         wall_time_s=wall,
         physics_steps=steps,
-        max_foot_slip_m=watch.max_slip,
+        max_foot_slip_m=watch.max_slip(),
         log=RunLog(LOG_COLUMNS, data),
         interrupted=interrupted,
         energy=energy[:n_rows],
@@ -401,115 +381,120 @@ def _smooth_uzmp(data: FloatArray, uzmp: TrunkUzmp, period_s: float) -> None:
     data[:, i("uzmp_true")] = uzmp.uip.uzmp(data[:, i("x")], xd, acc, data[:, i("current_x")])
 
 
-class _OutcomeWatch:
-    """The outcome checks that keep a state from tick to tick, on plain floats: the feet's slip from
-    where they were anchored (``"slip"``), the time without a loaded foot (``"no_contact"``), the
-    time each actuator has been at its force limit (``"force"``); see the module docstring."""
+class _TickWatch:
+    """The run loop's per-tick work on the plant, one compiled call
+    (:func:`.truth_kernel.capture_tick`): the tick's raw buffers into the recorder's block and
+    the outcome checks that keep a state from tick to tick (the feet's slip from where they were
+    anchored, the time without a loaded foot, each actuator's time at its force limit, on the
+    free mount the time each sole has been rolled); the failures' messages (see the module
+    docstring). With ``[control] compiled = false`` the kernels run as plain Python."""
 
-    def __init__(self, params: Params, force_limit_n: FloatArray) -> None:
+    def __init__(
+        self, sim: Simulator, rec: TruthRecorder, params: Params, force_limit_n: FloatArray,
+        references_known: bool, stance: tuple[int, int],
+    ) -> None:  # fmt: skip
         out = params.outcome
-        self.slip_m, self.saturation_s = out.slip_m, out.saturation_s
+        self.params = params
         self.threshold = params.robot.sensor.contact_threshold
-        self.limit: list[float] = force_limit_n.tolist()
-        self.anchor = [math.nan, math.nan]
-        self.max_slip = 0.0
-        self.unloaded_since = math.nan
-        self.sat_since = [math.nan] * 4
+        self._d = sim.data
+        self._f6 = np.zeros(6)
+        p = np.zeros(TK.P_SIZE)
+        p[TK.P_Z_MIN] = params.body.com_height - out.sink_m
+        p[TK.P_THRESHOLD], p[TK.P_SLIP], p[TK.P_SLIP_FOOT_DOWN] = self.threshold, out.slip_m, SLIP_FOOT_DOWN_M
+        p[TK.P_NO_CONTACT], p[TK.P_SATURATION] = NO_CONTACT_S, out.saturation_s
+        p[TK.P_PITCH_LIMIT], p[TK.P_ROLL] = out.pitch_limit_rad, out.foot_roll_rad
+        p[TK.P_ROLL_S] = out.foot_roll_s
+        p[TK.P_HIP_Z] = params.robot.hip_offset_z
+        p[TK.P_FORCE_LIMIT : TK.P_FORCE_LIMIT + 4] = force_limit_n
+        self.p = p
+        self.state = np.full(TK.S_SIZE, math.nan)
+        self.state[TK.S_MAX_SLIP] = 0.0
+        self.vals = np.zeros(TK.V_SIZE)
+        self.out = np.zeros(2)
+        self.calls = np.zeros(TK.CALL_SIZE, dtype=np.int64)
+        self.lay = rec.layout(references_known, stance, self._f6.ctypes.data)
+        # the contacts' geoms and positions for fewer than two contacts (a strided view like
+        # mjData's, so that the kernel sees one array type)
+        self._geom1 = np.zeros((2, 4), dtype=np.int32)[:, ::2]
+        self._pos1 = np.zeros((2, 6))[:, ::2]
+        self._head = (self.calls, self.lay, self.p, rec.raw, *rec.sources())
+        self._tail = (sim.model.geom_bodyid.astype(np.int64), self._f6, self.vals, self.state, self.out)
+        compiled = params.control.compiled and not _jit_disabled()
+        capture: Any = TK.capture_tick
+        check: Any = TK.check_tick
+        self._capture = capture if compiled else _ieee(capture.py_func)
+        self._check = check if compiled else _ieee(check.py_func)
+        if compiled:  # compile (or load) now, for the types of a tick's arguments
+            readings = (np.zeros((2, 2)), np.zeros(3), np.zeros(rec.n_reference))
+            capture.prepare(0.0, *self._head, *readings, self._geom1, self._pos1, *self._tail)
+            self._capture = capture.machine()
 
-    def slip(
-        self,
-        t: float,
-        foot_x: tuple[float, float],
-        foot_z: tuple[float, float],
-        load: tuple[float, float],
-        stance: tuple[bool, bool],
-    ) -> tuple[str, str] | None:
-        """Update the anchors and the largest slip; ``("slip", message)`` for a foot slid too far."""
-        found = None
-        anchor = self.anchor
-        for i in range(2):
-            # a stance foot keeps its anchor while it is briefly unloaded: a foot dragged over
-            # the floor with the load passing from one foot to the other is still sliding
-            # (down: its sole within SLIP_FOOT_DOWN_M of the floor; a foot lifted is re-anchored)
-            down = foot_z[i] < SLIP_FOOT_DOWN_M
-            if load[i] > self.threshold or (stance[i] and down and not math.isnan(anchor[i])):
-                if math.isnan(anchor[i]):
-                    anchor[i] = foot_x[i]
-                slip = abs(foot_x[i] - anchor[i])
-                self.max_slip = max(self.max_slip, slip)
-                if slip > self.slip_m and found is None:
-                    found = ("slip", f"foot {i + 1} slid {slip:.3f} m")
-            else:
-                anchor[i] = math.nan
-        return found
+    def capture(self, j: int, r: Readings, reference: FloatArray, fell: bool) -> int:
+        """Tick ``j`` of the block: copy, check (``fell``: the tick failed already); the code."""
+        d = self._d
+        n = d.ncon
+        calls = self.calls
+        calls[0], calls[1], calls[2] = j, n, fell
+        if n >= 2:
+            c = d.contact
+            geom, pos = c.geom, c.pos
+        else:
+            geom, pos = self._geom1, self._pos1
+            if n == 1:
+                c = d.contact
+                geom[0] = c.geom[0]
+                pos[0] = c.pos[0]
+        ff, fl = r.foot_force, r.fluid_velocity
+        return int(self._capture(d.time, *self._head, ff, fl, reference, geom, pos, *self._tail))
 
-    def contact(self, t: float, loaded: bool) -> tuple[str, str] | None:
-        """``("no_contact", message)`` once no foot has been loaded for :data:`NO_CONTACT_S`."""
-        if loaded:
-            self.unloaded_since = math.nan
-        elif math.isnan(self.unloaded_since):
-            self.unloaded_since = t
-        if t - self.unloaded_since >= NO_CONTACT_S:
+    def check(self, reference: FloatArray, fell: bool) -> int:
+        """The checks alone on the captured values (after a tick that was not finite)."""
+        self.calls[2] = fell
+        return int(self._check(self.calls, self.lay, self.p, reference, self.vals, self.state, self.out))
+
+    def time(self) -> float:
+        """The last captured tick's time, s."""
+        return float(self.vals[TK.V_T])
+
+    def max_slip(self) -> float:
+        """The largest slip of a foot from its anchor so far, m."""
+        return float(self.state[TK.S_MAX_SLIP])
+
+    def explain(self, code: int) -> tuple[str, str]:
+        """``(fall_reason, fall_message)`` of a kernel's failure code."""
+        a, b = self.out.tolist()
+        out = self.params.outcome
+        if code == TK.SANK:
+            return "sank", f"trunk at z = {a:.3f} m, below {self.p[TK.P_Z_MIN]:.3f} m"
+        if code == TK.SLIP:
+            return "slip", f"foot {int(a) + 1} slid {b:.3f} m"
+        if code == TK.NO_CONTACT:
             return (
                 "no_contact",
                 f"no foot has carried more than robot.sensor.contact_threshold = {self.threshold:g} N "
                 f"for {NO_CONTACT_S:g} s",
             )
-        return None
-
-    def saturation(self, t: float, force: tuple[float, float, float, float]) -> tuple[str, str] | None:
-        """Update the times at the force limit; ``("force", message)`` for one there too long."""
-        since = self.sat_since
-        hit = False
-        for k in range(4):
-            if abs(force[k]) >= self.limit[k]:
-                if math.isnan(since[k]):
-                    since[k] = t
-                hit = hit or t - since[k] >= self.saturation_s
-            else:
-                since[k] = math.nan
-        if not hit:
-            return None
-        j = min((s, k) for k, s in enumerate(since) if not math.isnan(s))[1]
-        return "force", f"actuator {ACTUATOR_NAMES[j]} at its force limit for {self.saturation_s} s"
+        if code == TK.TIPPED_PITCH:
+            return "tipped", f"trunk pitch {a:.3f} rad, past {out.pitch_limit_rad:g} rad"
+        if code == TK.TIPPED_LEAN:
+            return "tipped", f"robot lean {a:.3f} rad over its soles, past {out.pitch_limit_rad:g} rad"
+        if code == TK.FOOT_ROLLED:
+            return "foot_rolled", f"sole {int(a) + 1} tilted {b:.3f} rad under load for {out.foot_roll_s:g} s"
+        return "force", f"actuator {ACTUATOR_NAMES[int(a)]} at its force limit for {out.saturation_s} s"
 
 
-class _BalanceWatch:
-    """The free mount's falls by physics: ``"tipped"`` and ``"foot_rolled"`` (see the module docstring)."""
+def _jit_disabled() -> bool:
+    import os
 
-    def __init__(self, threshold_n: float) -> None:
-        self.threshold = threshold_n
-        self.since = [math.nan, math.nan]
+    return os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
 
-    def check(
-        self,
-        t: float,
-        pitch: float,
-        lean: float,
-        load: tuple[float, float],
-        tilt: tuple[float, float],
-        out: Any,
-    ) -> tuple[bool, str | None, str | None]:
-        """``(fell, reason, message)`` now: the trunk's ``pitch``, the robot's ``lean`` over its
-        soles, each foot's ``load`` (N) and sole ``tilt`` (rad) at time ``t`` (s)."""
-        if abs(pitch) > out.pitch_limit_rad:
-            return True, "tipped", f"trunk pitch {pitch:.3f} rad, past {out.pitch_limit_rad:g} rad"
-        if abs(lean) > out.pitch_limit_rad:
-            return (
-                True,
-                "tipped",
-                f"robot lean {lean:.3f} rad over its soles, past {out.pitch_limit_rad:g} rad",
-            )
-        for k in range(2):
-            if load[k] > self.threshold and abs(tilt[k]) > out.foot_roll_rad:
-                if math.isnan(self.since[k]):
-                    self.since[k] = t
-                if t - self.since[k] >= out.foot_roll_s:
-                    return (
-                        True,
-                        "foot_rolled",
-                        f"sole {k + 1} tilted {tilt[k]:.3f} rad under load for {out.foot_roll_s:g} s",
-                    )
-            else:
-                self.since[k] = math.nan
-        return False, None, None
+
+def _ieee(fn: Callable[..., int]) -> Callable[..., int]:
+    """``fn`` run as plain Python with IEEE arithmetic (NaN and infinities, no NumPy errors), as
+    its machine code runs."""
+
+    def call(*args: Any) -> int:
+        with np.errstate(all="ignore"):
+            return fn(*args)
+
+    return call

@@ -5,9 +5,11 @@ A controller tick copies the raw MuJoCo buffers it needs (``qpos``, ``qvel``, ``
 and speed) and the readings' load cells and fluid sensor into one preallocated block of
 :data:`BLOCK_ROWS` ticks, a memory copy each; the log's columns are derived from a whole block at
 once, vectorized (:meth:`TruthRecorder.derive`), so a tick does no per-column Python work and the
-raw buffers never hold more than one block. The values the run loop's outcome checks need every
-tick (the feet's positions and loads, the actuator forces; on the free mount the pitch, the lean
-and the soles' tilts) are computed in the tick as plain floats (:meth:`TruthRecorder.capture`).
+raw buffers never hold more than one block. The tick's copies and the values the run loop's
+outcome checks need (the feet's positions and loads, the actuator forces; on the free mount the
+pitch, the lean and the soles' tilts) are one compiled call
+(:func:`aquawalk.experiments.truth_kernel.capture_tick`, which reads this recorder's
+:meth:`TruthRecorder.layout`).
 
 Every column is the value of the per-row path (:meth:`TruthRecorder.fill_row`, kept as the
 reference implementation), bit for bit: the same operations in the same order, the trigonometry
@@ -17,7 +19,6 @@ by :mod:`math` (NumPy's vectorized ``sin`` and ``atan2`` may differ in the last 
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -27,7 +28,6 @@ from ..control.inverse_dynamics import CONTACT_SITES
 from ..interface import Readings
 from ..params import Params
 from ..robot import ACTUATOR_NAMES
-from ..sim._buffers import float_view
 from ..sim.simulator import Simulator, measured_cop_x
 
 FloatArray = NDArray[np.float64]
@@ -85,7 +85,7 @@ MAY_BE_UNDEFINED: frozenset[str] = frozenset(
 #: ticks of raw buffers held before they are derived into log rows
 BLOCK_ROWS = 256
 
-#: what :meth:`TruthRecorder.capture` returns (floats, in this order)
+#: the check values :func:`.truth_kernel.capture_tick` leaves in its ``vals`` (in this order)
 CHECK_VALUES: tuple[str, ...] = (
     "t",
     "z",
@@ -149,10 +149,10 @@ def _atan2(y: FloatArray, x: FloatArray) -> FloatArray:
 class TruthRecorder:
     """The experimenter's columns (:data:`TRUTH_COLUMNS`) of a run log, from the plant.
 
-    Each tick: :meth:`capture` (``j``: the tick's place in the current block, ``0`` to
-    ``block_rows - 1``) and, where it is not known to be finite, :meth:`finite`; once a block is
-    full (and at the end), :meth:`derive` writes its ticks into their log rows (the truth columns
-    and the ``n_reference`` references after them) and the energy rows' cylinder power.
+    Each tick: :func:`.truth_kernel.capture_tick` into row ``j`` of :attr:`raw` (the tick's place
+    in the current block, ``0`` to ``block_rows - 1``); once a block is full (and at the end),
+    :meth:`derive` writes its ticks into their log rows (the truth columns and the
+    ``n_reference`` references after them) and the energy rows' cylinder power.
     Addresses and column positions are looked up by name once.
     """
 
@@ -225,123 +225,62 @@ class TruthRecorder:
         self.n_reference = n_reference
         self.block_rows = block_rows
         self.raw = np.zeros((block_rows, width))
-        self._raw = float_view(self.raw)
-        # the copies of a tick: (source view, offset, size); the boom's after mj_rnePostConstraint
-        boom = ("cfrc_int", "subtree_com", "xipos")
-        sources = {**checked, **unchecked}
-        self._copies = [self._copy(sources, k) for k in sources if k not in boom]
-        self._boom_copies = [self._copy(sources, k) for k in sources if k in boom]
-        self._o_scalars = self.offset["scalars"][0]
-        self._o_fluid = self.offset["fluid"][0]
-        self._o_ref = self.offset["reference"][0]
-        self._o_ff = self.offset["foot_force"][0]
-        self._o_cc = self.offset["cop_contact_x"][0]
-        self._o_sites = self.offset["site_xpos"][0]
-        self._o_xmat = self.offset["xmat"][0]
-        self._readings_src: tuple[Any, Any, memoryview[float], memoryview[float]] | None = None
-        self._reference_src: tuple[Any, memoryview[float]] | None = None
-        self._qpos, self._sd, self._qacc = d.qpos, d.sensordata, d.qacc
-        self._zero = np.zeros(self.offset["reference"][1])
-
-    def _copy(self, sources: dict[str, FloatArray], name: str) -> tuple[memoryview[float], int, int]:
-        a, b = self.offset[name]
-        return float_view(sources[name]), a, b - a
 
     def checked_width(self, references_known: bool) -> int:
-        """Raw values per tick covered by :meth:`finite` (the references only when known)."""
+        """Raw values per tick the finite check covers (the references only when known)."""
         a, b = self.offset["reference"]
         return b if references_known else a
 
     # ------------------------------------------------------------------ per tick
-    def capture(self, j: int, readings: Readings, reference: FloatArray) -> tuple[float, ...]:
-        """Copy tick ``j``'s raw buffers into the block; return the floats of :data:`CHECK_VALUES`
-        (pitch, lean and the soles' tilts on the free mount only, else 0)."""
-        raw = self._raw
-        base = j * self.width
-        for src, off, n in self._copies:
-            raw[base + off : base + off + n] = src
+    def layout(self, references_known: bool, stance: tuple[int, int], f6_address: int) -> NDArray[np.int64]:
+        """The ``lay`` array of :func:`.truth_kernel.capture_tick`: the raw row's offsets, the
+        MuJoCo addresses, the free-mount flag, ``stance`` (the references' stance flags of foot 1
+        and foot 2), ``f6_address`` (6 doubles for ``mj_contactForce``)."""
+        from . import truth_kernel as K
+
+        lay = np.full(K.L_SIZE, -1, dtype=np.int64)
+        o = self.offset
+        lay[K.L_WIDTH] = self.width
+        lay[K.L_CHECKED] = self.checked_width(references_known)
+        lay[K.L_FREE] = int(self.free)
+        lay[K.L_N_REFERENCE] = self.n_reference
+        for at, name in (
+            (K.L_O_QPOS, "qpos"), (K.L_O_QVEL, "qvel"), (K.L_O_SD, "sensordata"),
+            (K.L_O_SITES, "site_xpos"), (K.L_O_XMAT, "xmat"), (K.L_O_SCALARS, "scalars"),
+            (K.L_O_FLUID, "fluid"), (K.L_O_REF, "reference"), (K.L_O_AF, "actuator_force"),
+            (K.L_O_AV, "actuator_velocity"), (K.L_O_FF, "foot_force"), (K.L_O_CC, "cop_contact_x"),
+        ):  # fmt: skip
+            lay[at] = o[name][0]
         if not self.free:
-            mujoco.mj_rnePostConstraint(self._model, self._data)
-            for src, off, n in self._boom_copies:
-                raw[base + off : base + off + n] = src
-        ff, fl = readings.foot_force, readings.fluid_velocity  # (filled first when stale)
-        rs = self._readings_src
-        if rs is None or rs[0] is not ff or rs[1] is not fl:
-            rs = self._readings_src = (ff, fl, float_view(ff), float_view(fl))
-        o = base + self._o_ff
-        raw[o : o + 4] = rs[2]
-        o = base + self._o_fluid
-        raw[o : o + 3] = rs[3]
-        rf = self._reference_src
-        if rf is None or rf[0] is not reference:
-            rf = self._reference_src = (reference, float_view(reference))
-        o = base + self._o_ref
-        raw[o : o + self.n_reference] = rf[1]
+            lay[K.L_O_CFRC], lay[K.L_O_SUBCOM] = o["cfrc_int"][0], o["subtree_com"][0]
+            lay[K.L_O_XIPOS] = o["xipos"][0]
+        lay[K.L_PITCH] = self.pitch_adr
+        (lay[K.L_Q1], lay[K.L_L1]), (lay[K.L_Q2], lay[K.L_L2]) = self.leg_joints
+        lay[K.L_TOUCH : K.L_TOUCH + 4] = [a for pair in self.touch for a in pair]
+        lay[K.L_FORCE : K.L_FORCE + 4] = self.force
+        lay[K.L_SITES : K.L_SITES + 4] = [s for pair in self.sites for s in pair]
+        lay[K.L_FEET : K.L_FEET + 2] = self.feet
+        lay[K.L_FLOOR] = int(mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_GEOM, "floor"))
+        lay[K.L_STANCE : K.L_STANCE + 2] = stance
+        lay[K.L_F6] = f6_address
+        lay[K.L_MODEL], lay[K.L_DATA] = self._model._address, self._data._address
+        return lay
+
+    def sources(self) -> tuple[FloatArray, ...]:
+        """The flat MuJoCo arrays :func:`.truth_kernel.capture_tick` copies, in its order (views
+        of ``mjData``'s buffers: ``qpos`` ... ``actuator_velocity``)."""
         d = self._data
-        t = d.time
-        qp = self._qpos.tolist()
-        sd = self._sd.tolist()
-        th = qp[self.pitch_adr] if self.pitch_adr >= 0 else 0.0
-        hz = self.hip_z
-        (iq1, il1), (iq2, il2) = self.leg_joints
-        # the ankles (as fill_row: x0 + hz sin(th) + L sin(phi), z0 + hz cos(th) - L cos(phi))
-        phi1, phi2 = qp[iq1] - th, qp[iq2] - th
-        hx = qp[0] + hz * math.sin(th)
-        hzz = qp[1] + hz * math.cos(th)
-        f1x = hx + qp[il1] * math.sin(phi1)
-        f1z = hzz - qp[il1] * math.cos(phi1)
-        f2x = hx + qp[il2] * math.sin(phi2)
-        f2z = hzz - qp[il2] * math.cos(phi2)
-        o = base + self._o_scalars
-        raw[o] = t
-        raw[o + 1] = self._qacc[0]
-        raw[o + 2] = f1x
-        raw[o + 3] = f1z
-        raw[o + 4] = f2x
-        raw[o + 5] = f2z
-        raw[base + self._o_cc] = self.sim.contact_cop_x()[0]
-        (h1, t1), (h2, t2) = self.touch
-        nh1, nt1, nh2, nt2 = sd[h1], sd[t1], sd[h2], sd[t2]
-        a, b, c, e = self.force
-        pitch = lean = tilt1 = tilt2 = 0.0
-        if self.free:
-            pitch, lean, tilt1, tilt2 = self._balance_now(base, qp, th, nh1, nt1, nh2, nt2)
-        return (t, qp[1], f1x, f1z, f2x, f2z, nh1 + nt1, nh2 + nt2, sd[a], sd[b], sd[c], sd[e],
-                pitch, lean, tilt1, tilt2)  # fmt: skip
-
-    def _balance_now(
-        self, base: int, qp: list[float], th: float, nh1: float, nt1: float, nh2: float, nt2: float
-    ) -> tuple[float, float, float, float]:
-        """Pitch, lean and the soles' tilts of this tick (as :meth:`fill_row`), rad."""
-        raw, s, xm = self._raw, base + self._o_sites, base + self._o_xmat
-        (sh1, st1), (sh2, st2) = self.sites
-        hx1, tx1, hx2, tx2 = raw[s + 3 * sh1], raw[s + 3 * st1], raw[s + 3 * sh2], raw[s + 3 * st2]
-        thr = self.threshold
-        mid = n_loaded = 0.0
-        if nh1 + nt1 > thr:
-            mid += 0.5 * (hx1 + tx1)
-            n_loaded += 1.0
-        if nh2 + nt2 > thr:
-            mid += 0.5 * (hx2 + tx2)
-            n_loaded += 1.0
-        if n_loaded == 0.0:
-            mid, n_loaded = 0.5 * ((hx1 + hx2) + (tx1 + tx2)) / 2.0, 1.0
-        lean = math.atan2(qp[0] - mid / n_loaded, qp[1])
-        a, b = self.feet
-        tilt1 = math.atan2(raw[xm + 9 * a + 6], raw[xm + 9 * a])
-        tilt2 = math.atan2(raw[xm + 9 * b + 6], raw[xm + 9 * b])
-        return th, lean, tilt1, tilt2
-
-    def finite(self, j: int, width: int) -> bool:
-        """True when the first ``width`` raw values of tick ``j`` are all finite (each times 0 is 0)."""
-        try:
-            return math.isfinite(self.raw[j, :width].dot(self._zero[:width]))
-        except FloatingPointError:  # an infinity times 0, where NumPy raises its errors
-            return False
+        return tuple(
+            a.reshape(-1)
+            for a in (
+                d.qpos, d.qvel, d.qacc, d.sensordata, d.site_xpos, d.xmat, d.cfrc_int,
+                d.subtree_com, d.xipos, d.actuator_force, d.actuator_velocity,
+            )
+        )  # fmt: skip
 
     def time(self, j: int) -> float:
         """The time (s) of tick ``j`` of the block."""
-        return float(self.raw[j, self._o_scalars])
+        return float(self.raw[j, self.offset["scalars"][0]])
 
     # ------------------------------------------------------------------ per block
     def derive(self, rows: FloatArray, energy: FloatArray, n: int) -> None:

@@ -294,7 +294,7 @@ class Simulator:
         divergence check and the log row are taken at the end of the call (a log row when the
         call crosses a multiple of ``log_every``).
         """
-        if type(substeps) is not int or substeps != 1:
+        if type(substeps) is not int or substeps < 1:  # (a bool is not an int here)
             _check_substeps(substeps)
         d = self.data
         ctrl = self._ctrl
