@@ -198,4 +198,4 @@ def test_the_cache_stamp_covers_the_helpers_the_kernel_calls_only() -> None:
 
     assert kernels._helpers_digest(kernel) == before
     used = {h.__name__ for h in kernels._used_helpers(kernel)}
-    assert used == {"boom_fluid_forces", "free_fluid_forces", "sensor_advance"}
+    assert used == {"step_body", "boom_fluid_forces", "free_fluid_forces", "sensor_advance"}

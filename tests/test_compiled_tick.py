@@ -95,6 +95,19 @@ def test_compiled_tick_gives_the_python_ticks_valve_commands(name: str) -> None:
     assert ctrl.max_ref_diff <= TOL, f"references differ by {ctrl.max_ref_diff:g}"
 
 
+def test_the_tick_follows_a_gait_grid_that_grows() -> None:
+    """A reaction step late in a short plan makes the gait grid grow (its arrays are new): the
+    compiled tick, which reads them through its frame, follows them (the Python tick's commands)."""
+    params = _pushed(Params())
+    gait = Gait.standing(params.gait, 6.0, x=gait_start_x(params))
+    ctrl = _Lockstep(params, gait)
+    n0 = ctrl.fast.feet_grid.n
+    run_loop(params, ctrl, 6.0)  # type: ignore[arg-type]
+    assert ctrl.fast.feet_grid.n > n0
+    assert ctrl.max_diff <= TOL, f"valve commands differ by {ctrl.max_diff:g}"
+    assert ctrl.max_ref_diff <= TOL, f"references differ by {ctrl.max_ref_diff:g}"
+
+
 @pytest.mark.parametrize("mount", ["boom", "free"])
 def test_a_run_ends_the_same_with_either_tick(mount: str) -> None:
     params = _pushed(Params().with_overrides(robot={"mount": mount}))

@@ -165,6 +165,94 @@ def daqp_solve(result: int, work: int) -> None:
     _cfunc("daqp_solve")(result, work)
 
 
+# ---- arrays by address: a kernel's arguments that are the same arrays every call, in one frame
+#: the kinds of a frame's slot (word 1 of its 4: address or value, kind, first and second extent)
+KIND_F64, KIND_F64_2D, KIND_I64, KIND_I32, KIND_BOOL, KIND_BOOL_2D, KIND_INT = 1, 2, 3, 4, 5, 6, 7
+_KIND_DTYPE: dict[int, Any] = {
+    KIND_F64: np.float64, KIND_F64_2D: np.float64, KIND_I64: np.int64, KIND_I32: np.int32,
+    KIND_BOOL: np.bool_, KIND_BOOL_2D: np.bool_,
+}  # fmt: skip
+FRAME_WORDS = 4
+
+
+def frame_of(items: list[Any] | tuple[Any, ...]) -> NDArray[np.int64]:
+    """A frame (int64, :data:`FRAME_WORDS` a slot) of ``items``: C-contiguous NumPy arrays (float64
+    or bool of 1 or 2 dimensions, int64 or int32 of 1) by address, and Python ints by value.
+
+    A kernel given the frame reads its slots with :func:`frame_f64` and the others: one argument
+    for the whole list, whose crossing into machine code costs about a twentieth of the list's.
+    The arrays must stay alive and in place as long as the frame is used."""
+    frame = np.zeros(FRAME_WORDS * len(items), dtype=np.int64)
+    for k, item in enumerate(items):
+        w = frame[FRAME_WORDS * k : FRAME_WORDS * (k + 1)]
+        if isinstance(item, (int, np.integer)) and not isinstance(item, bool):
+            w[0], w[1] = int(item), KIND_INT
+            continue
+        if not isinstance(item, np.ndarray) or not item.flags.c_contiguous:
+            raise ValueError(
+                f"frame slot {k}: a C-contiguous NumPy array or an int, not {type(item).__name__}"
+            )
+        kinds = {(np.float64, 1): KIND_F64, (np.float64, 2): KIND_F64_2D, (np.int64, 1): KIND_I64,
+                 (np.int32, 1): KIND_I32, (np.bool_, 1): KIND_BOOL, (np.bool_, 2): KIND_BOOL_2D}  # fmt: skip
+        kind = kinds.get((item.dtype.type, item.ndim))
+        if kind is None:
+            raise ValueError(f"frame slot {k}: {item.dtype} array of {item.ndim} dimensions")
+        w[0], w[1] = item.ctypes.data, kind
+        w[2] = item.shape[0]
+        w[3] = item.shape[1] if item.ndim == 2 else 1
+    return frame
+
+
+def _slot(frame: NDArray[np.int64], k: int, kind: int) -> NDArray[np.int64]:
+    w = frame[FRAME_WORDS * k : FRAME_WORDS * (k + 1)]
+    if w[1] != kind:
+        raise ValueError(f"frame slot {k} holds kind {w[1]}, not {kind}")
+    return w
+
+
+def _view(frame: NDArray[np.int64], k: int, kind: int, shape: tuple[int, ...]) -> Any:
+    w = _slot(frame, k, kind)
+    ctype = np.ctypeslib.as_ctypes_type(_KIND_DTYPE[kind])
+    return np.ctypeslib.as_array(ctypes.cast(int(w[0]), ctypes.POINTER(ctype)), shape=shape)
+
+
+def frame_f64(frame: NDArray[np.int64], k: int) -> FloatArray:
+    """Slot ``k`` of ``frame``: a float64 array of 1 dimension (a view of the array's memory)."""
+    return _view(frame, k, KIND_F64, (int(frame[FRAME_WORDS * k + 2]),))  # type: ignore[no-any-return]
+
+
+def frame_f64_2d(frame: NDArray[np.int64], k: int) -> FloatArray:
+    """Slot ``k`` of ``frame``: a float64 array of 2 dimensions."""
+    w = FRAME_WORDS * k
+    return _view(frame, k, KIND_F64_2D, (int(frame[w + 2]), int(frame[w + 3])))  # type: ignore[no-any-return]
+
+
+def frame_i64(frame: NDArray[np.int64], k: int) -> NDArray[np.int64]:
+    """Slot ``k`` of ``frame``: an int64 array."""
+    return _view(frame, k, KIND_I64, (int(frame[FRAME_WORDS * k + 2]),))  # type: ignore[no-any-return]
+
+
+def frame_i32(frame: NDArray[np.int64], k: int) -> NDArray[np.int32]:
+    """Slot ``k`` of ``frame``: an int32 array."""
+    return _view(frame, k, KIND_I32, (int(frame[FRAME_WORDS * k + 2]),))  # type: ignore[no-any-return]
+
+
+def frame_bool(frame: NDArray[np.int64], k: int) -> NDArray[np.bool_]:
+    """Slot ``k`` of ``frame``: a bool array."""
+    return _view(frame, k, KIND_BOOL, (int(frame[FRAME_WORDS * k + 2]),))  # type: ignore[no-any-return]
+
+
+def frame_bool_2d(frame: NDArray[np.int64], k: int) -> NDArray[np.bool_]:
+    """Slot ``k`` of ``frame``: a bool array of 2 dimensions."""
+    w = FRAME_WORDS * k
+    return _view(frame, k, KIND_BOOL_2D, (int(frame[w + 2]), int(frame[w + 3])))  # type: ignore[no-any-return]
+
+
+def frame_int(frame: NDArray[np.int64], k: int) -> int:
+    """Slot ``k`` of ``frame``: an int (an address, for the C functions above)."""
+    return int(_slot(frame, k, KIND_INT)[0])
+
+
 _REGISTERED: list[bool] = []
 
 
@@ -283,7 +371,74 @@ def register_numba() -> None:
 
         return impl
 
+    _register_frames()
     _REGISTERED.append(True)
+
+
+def _register_frames() -> None:
+    """numba's twins of :func:`frame_f64` and the others: the address as a pointer, the array
+    with ``numba.carray`` (no copy, no ownership)."""
+    import numba
+    from numba import types as t
+    from numba.extending import intrinsic, overload
+
+    carray: Any = numba.carray  # type: ignore[attr-defined]
+
+    def _address_to_pointer(typingctx: Any, address: Any) -> Any:
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return builder.inttoptr(args[0], context.get_value_type(t.voidptr))
+
+        return t.voidptr(t.int64), codegen
+
+    address_to_pointer: Any = intrinsic(_address_to_pointer)
+
+    def checked(kind: int) -> Any:
+        @numba.njit(inline="always")
+        def word(frame: Any, k: int) -> Any:
+            w = FRAME_WORDS * k
+            if frame[w + 1] != kind:
+                raise ValueError("a frame slot holds another kind of value")
+            return w
+
+        return word
+
+    def one_d(fn: Any, kind: int, dtype: Any) -> None:
+        word = checked(kind)
+
+        @overload(fn, inline="always")
+        def _ov(frame: Any, k: Any) -> Any:
+            def impl(frame: Any, k: Any) -> Any:
+                w = word(frame, k)
+                return carray(address_to_pointer(frame[w]), (frame[w + 2],), dtype)
+
+            return impl
+
+    one_d(frame_f64, KIND_F64, np.float64)
+    one_d(frame_i64, KIND_I64, np.int64)
+    one_d(frame_i32, KIND_I32, np.int32)
+    one_d(frame_bool, KIND_BOOL, np.bool_)
+
+    def two_d(fn: Any, kind: int, dtype: Any) -> None:
+        word = checked(kind)
+
+        @overload(fn, inline="always")
+        def _ov(frame: Any, k: Any) -> Any:
+            def impl(frame: Any, k: Any) -> Any:
+                w = word(frame, k)
+                return carray(address_to_pointer(frame[w]), (frame[w + 2], frame[w + 3]), dtype)
+
+            return impl
+
+    two_d(frame_f64_2d, KIND_F64_2D, np.float64)
+    two_d(frame_bool_2d, KIND_BOOL_2D, np.bool_)
+    word_int = checked(KIND_INT)
+
+    @overload(frame_int, inline="always")
+    def _fi(frame: Any, k: Any) -> Any:
+        def impl(frame: Any, k: Any) -> Any:
+            return frame[word_int(frame, k)]
+
+        return impl
 
 
 class DaqpWorkspace:

@@ -39,6 +39,13 @@ from ..native import (
     daqp_setup,
     daqp_solve,
     daqp_update,
+    frame_bool,
+    frame_bool_2d,
+    frame_f64,
+    frame_f64_2d,
+    frame_i32,
+    frame_i64,
+    frame_int,
     mj_applyFT,
     mj_inverse,
 )
@@ -178,8 +185,8 @@ def leg_ik(
     return OK
 
 
-@kernel
-def control_tick(
+@jitable
+def tick_body(
     t: float, k: int, k_ref: int, offset: float, cp: FloatArray, cp_offset: float, fluid_share: float,
     plan: bool, shift_m: float,
     r_joint: FloatArray, r_contacts: NDArray[np.bool_], r_fluid: FloatArray, r_imu_v: FloatArray,
@@ -552,6 +559,114 @@ def control_tick(
                 spin = r_ankle_v[i] / gains[5, 4 + i]
                 u[4 + i] = py_min(py_max(u[4 + i], lo + spin), hi + spin)
     return OK
+
+
+#: the arguments of :func:`tick_body` that :func:`control_tick` takes in its frame
+#: (:func:`aquawalk.native.frame_of`), slot by slot: the arrays that are the same objects from one
+#: period to the next (the gait grids until a reaction step rebuilds them) and the C pointers
+TICK_FRAME: tuple[str, ...] = (
+    "cp",
+    "uzmp_ref",
+    "shift",
+    "standing",
+    "lower",
+    "upper",
+    "contact",
+    "fx_g",
+    "fz_g",
+    "vx_g",
+    "vz_g",
+    "ax_g",
+    "az_g",
+    "seg_state",
+    "seg",
+    "state",
+    "window",
+    "lower_w",
+    "upper_w",
+    "gain_ref",
+    "gain_state",
+    "p",
+    "ints",
+    "s",
+    "coef",
+    "ext",
+    "ref",
+    "q_ref",
+    "qd_ref",
+    "v_cyl",
+    "q_meas",
+    "gains",
+    "integral",
+    "leak",
+    "u",
+    "qpos",
+    "qvel",
+    "qacc",
+    "active",
+    "m",
+    "d",
+    "d_qpos",
+    "d_qvel",
+    "d_qacc",
+    "d_qfrc_inv",
+    "d_xfrc",
+    "d_xpos",
+    "d_xipos",
+    "d_site_xpos",
+    "d_xmat",
+    "mom_rowadr",
+    "mom_rownnz",
+    "mom_colind",
+    "mom",
+    "work",
+    "qp_h",
+    "qp_f",
+    "qp_a",
+    "qp_bu",
+    "qp_bl",
+    "qp_g",
+    "qp_h0",
+    "qp_x",
+    "qp_state",
+    "daqp_work",
+    "daqp_problem",
+    "daqp_result",
+    "result_int",
+    "err",
+)
+
+
+@kernel
+def control_tick(
+    t: float, k: int, k_ref: int, offset: float, cp_offset: float, fluid_share: float, plan: bool,
+    shift_m: float,
+    r_joint: FloatArray, r_contacts: NDArray[np.bool_], r_fluid: FloatArray, r_imu_v: FloatArray,
+    r_ankle: FloatArray, r_ankle_v: FloatArray, r_foot_force: FloatArray,
+    r_pitch: float, r_pitch_rate: float, f: NDArray[np.int64],
+) -> int:  # fmt: skip
+    """:func:`tick_body` for the period's values and readings, the rest of its arguments read from
+    the frame ``f`` (:data:`TICK_FRAME`, built by ``CompiledTick``): one argument instead of 69
+    (each argument's crossing from Python into the machine code costs about 0.1 µs)."""
+    return tick_body(
+        t, k, k_ref, offset, frame_f64(f, 0), cp_offset, fluid_share, plan, shift_m,
+        r_joint, r_contacts, r_fluid, r_imu_v, r_ankle, r_ankle_v, r_foot_force, r_pitch,
+        r_pitch_rate, frame_f64(f, 1), frame_f64(f, 2), frame_bool(f, 3), frame_f64(f, 4),
+        frame_f64(f, 5), frame_bool_2d(f, 6), frame_f64_2d(f, 7), frame_f64_2d(f, 8), frame_f64_2d(f, 9),
+        frame_f64_2d(f, 10), frame_f64_2d(f, 11), frame_f64_2d(f, 12), frame_f64(f, 13),
+        frame_f64(f, 14), frame_f64(f, 15), frame_f64(f, 16), frame_f64(f, 17), frame_f64(f, 18),
+        frame_f64(f, 19), frame_f64(f, 20), frame_f64(f, 21), frame_i64(f, 22), frame_f64(f, 23),
+        frame_f64(f, 24), frame_f64(f, 25), frame_f64(f, 26), frame_f64(f, 27), frame_f64(f, 28),
+        frame_f64(f, 29), frame_f64(f, 30), frame_f64_2d(f, 31), frame_f64(f, 32), frame_f64(f, 33),
+        frame_f64(f, 34), frame_f64(f, 35), frame_f64(f, 36), frame_f64(f, 37), frame_bool(f, 38),
+        frame_int(f, 39), frame_int(f, 40), frame_f64(f, 41), frame_f64(f, 42), frame_f64(f, 43),
+        frame_f64(f, 44), frame_f64_2d(f, 45), frame_f64_2d(f, 46), frame_f64_2d(f, 47),
+        frame_f64_2d(f, 48), frame_f64_2d(f, 49), frame_i32(f, 50), frame_i32(f, 51), frame_i32(f, 52),
+        frame_f64(f, 53), frame_f64_2d(f, 54), frame_f64_2d(f, 55), frame_f64(f, 56), frame_f64_2d(f, 57),
+        frame_f64(f, 58), frame_f64(f, 59), frame_f64_2d(f, 60), frame_f64_2d(f, 61), frame_f64(f, 62),
+        frame_i64(f, 63), frame_int(f, 64), frame_int(f, 65), frame_int(f, 66), frame_i32(f, 67),
+        frame_f64(f, 68),
+    )  # fmt: skip
 
 
 @jitable

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from ..errors import ParameterError, WorkspaceError
 from ..interface import READINGS_LAYOUT, Readings
-from ..native import DaqpWorkspace
+from ..native import DaqpWorkspace, frame_of
 from . import tick as K
 from .foot_wrench_qp import MAX_WRENCH
 
@@ -151,6 +151,8 @@ class CompiledTick:
             self.daqp.work_ptr, self.daqp.problem_ptr, self.daqp.result_ptr, self.daqp.result_int,
             self.err,
         )  # fmt: skip
+        self._frame_src: tuple[Any, ...] = ()
+        self.frame = self._build_frame()
         self._tick_fn: Any = K.control_tick
         self._window_fn: Any = K.reference_window
 
@@ -221,15 +223,36 @@ class CompiledTick:
         rg, fg = c.ref_grid, c.feet_grid
         model = c.planner.model
         self._coefficients()
+        src = self._frame_src
+        if (
+            rg is not src[0]
+            or fg is not src[1]
+            or c._shift_grid is not src[2]
+            or c._standing is not src[3]
+            or model.C is not src[4]
+            or rg.n != src[5]
+            or fg.n != src[6]
+        ):  # the grids were rebuilt or grew (a reaction step, a reset): their arrays are new
+            self.frame = self._build_frame()
         return (
-            t, fg.index(t), rg.index(t), offset, model.C, model.offset_m, c.strategy.fluid_share_m,
-            plan, shift,
+            t, fg.index(t), rg.index(t), offset, model.offset_m, c.strategy.fluid_share_m, plan, shift,
             v[_JOINT], v[_CONTACTS], v[_FLUID], v[_IMU_V], v[_ANKLE], v[_ANKLE_V],
-            v[_FOOT_FORCE], float(v[_PITCH]), float(v[_PITCH_RATE]),
-            rg.uzmp_ref, c._shift_grid, c._standing, fg.support_lower, fg.support_upper, fg.contact,
-            fg.foot_x, fg.foot_z, fg.foot_vx, fg.foot_vz, fg.foot_ax, fg.foot_az,
-            *self.static,
+            v[_FOOT_FORCE], float(v[_PITCH]), float(v[_PITCH_RATE]), self.frame,
         )  # fmt: skip
+
+    def _build_frame(self) -> NDArray[np.int64]:
+        """The kernel's frame (:data:`.tick.TICK_FRAME`): the grids' arrays now and :attr:`static`."""
+        c = self.ctrl
+        rg, fg = c.ref_grid, c.feet_grid
+        model = c.planner.model
+        self._frame_src = (rg, fg, c._shift_grid, c._standing, model.C, rg.n, fg.n)
+        items = (
+            model.C, rg.uzmp_ref, c._shift_grid, c._standing, fg.support_lower, fg.support_upper, fg.contact,
+            fg.foot_x, fg.foot_z, fg.foot_vx, fg.foot_vz, fg.foot_ax, fg.foot_az, *self.static,
+        )  # fmt: skip
+        if len(items) != len(K.TICK_FRAME):
+            raise AssertionError("the tick's frame does not match TICK_FRAME")
+        return frame_of(items)
 
     def _raise(self, code: int) -> Any:
         e = self.err

@@ -43,6 +43,7 @@ from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingCon
 from ..errors import ParameterError, SimulationError, WorkspaceError
 from ..files import write_with
 from ..interface import Readings
+from ..native import frame_of
 from ..params import Params
 from ..planning.gait import Gait
 from ..robot import ACTUATOR_NAMES, actuator_constants, check_walking
@@ -417,8 +418,13 @@ class _TickWatch:
         # mjData's, so that the kernel sees one array type)
         self._geom1 = np.zeros((2, 4), dtype=np.int32)[:, ::2]
         self._pos1 = np.zeros((2, 6))[:, ::2]
-        self._head = (self.calls, self.lay, self.p, rec.raw, *rec.sources())
-        self._tail = (sim.model.geom_bodyid.astype(np.int64), self._f6, self.vals, self.state, self.out)
+        geom_body = sim.model.geom_bodyid.astype(np.int64)
+        # the frame holds addresses: the tuple keeps the arrays alive while the frame is in use
+        self._items = (self.calls, self.lay, self.p, rec.raw, *rec.sources(), geom_body, self._f6, self.vals,
+                       self.state, self.out)  # fmt: skip
+        if len(self._items) != len(TK.CAPTURE_FRAME):
+            raise AssertionError("the capture's frame does not match CAPTURE_FRAME")
+        self._frame = frame_of(self._items)
         compiled = params.control.compiled and not _jit_disabled()
         capture: Any = TK.capture_tick
         check: Any = TK.check_tick
@@ -426,7 +432,7 @@ class _TickWatch:
         self._check = check if compiled else _ieee(check.py_func)
         if compiled:  # compile (or load) now, for the types of a tick's arguments
             readings = (np.zeros((2, 2)), np.zeros(3), np.zeros(rec.n_reference))
-            capture.prepare(0.0, *self._head, *readings, self._geom1, self._pos1, *self._tail)
+            capture.prepare(0.0, *readings, self._geom1, self._pos1, self._frame)
             self._capture = capture.machine()
 
     def capture(self, j: int, r: Readings, reference: FloatArray, fell: bool) -> int:
@@ -444,8 +450,7 @@ class _TickWatch:
                 c = d.contact
                 geom[0] = c.geom[0]
                 pos[0] = c.pos[0]
-        ff, fl = r.foot_force, r.fluid_velocity
-        return int(self._capture(d.time, *self._head, ff, fl, reference, geom, pos, *self._tail))
+        return int(self._capture(d.time, r.foot_force, r.fluid_velocity, reference, geom, pos, self._frame))
 
     def check(self, reference: FloatArray, fell: bool) -> int:
         """The checks alone on the captured values (after a tick that was not finite)."""

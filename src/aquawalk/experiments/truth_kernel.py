@@ -2,17 +2,18 @@
 :class:`~aquawalk.experiments.truth.TruthRecorder` and the outcome checks of
 :mod:`aquawalk.experiments.runner`.
 
-:func:`capture_tick` copies the tick's raw MuJoCo buffers into its row of the recorder's block
-(on the boom mount after ``mj_rnePostConstraint``, for the boom's moment), with the readings' load
-cells and fluid sensor and the controller's references; computes the ankles' positions, the
-contact centre of pressure (``Simulator.contact_cop_x``, through ``mj_contactForce``) and, on the
-free mount, the pitch, the lean over the soles and the soles' tilts; checks that the captured
-values are finite; then runs :func:`outcome_checks`. The run loop formats the failure's message
-from the numbers the kernel leaves in ``out``. :func:`check_tick` runs the checks alone, for a
-tick whose capture was not finite (the run loop first names the columns through the per-row
-path). Both are :func:`~aquawalk.compiled.kernel` functions: with ``[control] compiled = false``
-(or ``NUMBA_DISABLE_JIT=1``) the same source runs as plain Python. ``tests/test_runner_oracle.py``
-holds the whole loop to the per-row loop it replaced, bit for bit.
+:func:`capture_tick` (:func:`capture_body`) copies the tick's raw MuJoCo buffers into its row of
+the recorder's block (on the boom mount after ``mj_rnePostConstraint``, for the boom's moment),
+with the readings' load cells and fluid sensor and the controller's references; computes the
+ankles' positions, the contact centre of pressure (``Simulator.contact_cop_x``, through
+``mj_contactForce``) and, on the free mount, the pitch, the lean over the soles and the soles'
+tilts; checks that the captured values are finite; then runs :func:`outcome_checks`. The run
+loop formats the failure's message from the numbers the kernel leaves in ``out``.
+:func:`check_tick` runs the checks alone, for a tick whose capture was not finite (the run loop
+first names the columns through the per-row path). Both are :func:`~aquawalk.compiled.kernel`
+functions: with ``[control] compiled = false`` (or ``NUMBA_DISABLE_JIT=1``) the same source runs
+as plain Python. ``tests/test_runner_oracle.py`` holds the whole loop to the per-row loop it
+replaced, bit for bit.
 
 The checks (see :mod:`aquawalk.experiments.runner` for what each failure means), in order, each
 only while the tick has not failed yet unless said: ``"sank"``; the feet's slip from their
@@ -28,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..compiled import jitable, kernel
-from ..native import mj_contactForce, mj_rnePostConstraint
+from ..native import frame_f64, frame_f64_2d, frame_i64, mj_contactForce, mj_rnePostConstraint
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -216,6 +217,49 @@ def _contact_cop_x(
 
 @kernel
 def capture_tick(
+    t: float, foot_force: FloatArray, fluid: FloatArray, ref: FloatArray, con_geom: NDArray[np.int32],
+    con_pos: FloatArray, f: IntArray,
+) -> int:  # fmt: skip
+    """:func:`capture_body` for the tick at ``t`` (s), the readings' load cells and fluid
+    sensor, the controller's references and the contacts, the rest read from the frame ``f``
+    (:data:`CAPTURE_FRAME`, built by the run loop)."""
+    return capture_body(
+        t, frame_i64(f, 0), frame_i64(f, 1), frame_f64(f, 2), frame_f64_2d(f, 3), frame_f64(f, 4),
+        frame_f64(f, 5), frame_f64(f, 6), frame_f64(f, 7), frame_f64(f, 8), frame_f64(f, 9),
+        frame_f64(f, 10), frame_f64(f, 11), frame_f64(f, 12), frame_f64(f, 13), frame_f64(f, 14),
+        foot_force, fluid, ref, con_geom, con_pos, frame_i64(f, 15), frame_f64(f, 16),
+        frame_f64(f, 17), frame_f64(f, 18), frame_f64(f, 19),
+    )  # fmt: skip
+
+
+#: the arguments of :func:`capture_body` that :func:`capture_tick` takes in its frame
+#: (:func:`aquawalk.native.frame_of`), slot by slot: the same arrays every tick
+CAPTURE_FRAME: tuple[str, ...] = (
+    "calls",
+    "lay",
+    "p",
+    "raw",
+    "qpos",
+    "qvel",
+    "qacc",
+    "sd",
+    "site_xpos",
+    "xmat",
+    "cfrc_int",
+    "subtree_com",
+    "xipos",
+    "act_force",
+    "act_vel",
+    "geom_body",
+    "f6",
+    "vals",
+    "state",
+    "out",
+)
+
+
+@jitable
+def capture_body(
     t: float, calls: IntArray, lay: IntArray, p: FloatArray, raw: FloatArray,
     qpos: FloatArray, qvel: FloatArray, qacc: FloatArray, sd: FloatArray, site_xpos: FloatArray,
     xmat: FloatArray, cfrc_int: FloatArray, subtree_com: FloatArray, xipos: FloatArray,

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, SimulationError
 from ..interface import Readings
+from ..native import frame_of
 from ..params import Params
 from ..robot import actuator_constants, check_robot, mass_properties, standing_leg_length
 from ._buffers import bool_view, float_view
@@ -449,21 +450,29 @@ class Simulator:
 
     def _kernel_args(self) -> tuple[Any, ...]:
         """The kernel's arguments (arrays whose contents change, not the arrays themselves, except
-        the extra sensors' noise block and the fluid's coefficients: then they are built anew)."""
+        the extra sensors' noise block and the fluid's coefficients: then they are built anew),
+        most of them in one frame (:func:`aquawalk.native.frame_of`)."""
         d = self.data
         fl = self.fluid
         if fl._coef is not self._k_coef_src:  # the fluid's coefficients were assigned anew
             self._k_coef[:] = fl._coef
             self._k_coef_src = fl._coef
         self._k_extra_src = self._extra_noise
-        return (
-            *self._k_ptrs, self._k_calls, self._k_free, self._k_p, self._k_coef, self._k_bodies,
+        from .step_kernel import STEP_FRAME
+
+        items = (
+            *self._k_ptrs, self._k_calls, self._k_p, self._k_coef, self._k_bodies,
             self._vf, self._af, fl.external_trunk_force,
             self._qpos, self._qvel, self._qacc, self._act, d.xfrc_applied, d.xmat,
-            self._warning_number, self._sd, self._k_trunk, self._k_saved, self._k_v6,
+            self._sd, self._k_trunk, self._k_saved, self._k_v6,
             self.sensor.state, self.noise.block_array, self._extra_noise,
             *self._k_readings, self._k_scalars,
         )  # fmt: skip
+        if len(items) != len(STEP_FRAME):
+            raise AssertionError("the step's frame does not match STEP_FRAME")
+        # the frame holds addresses: the tuple keeps the arrays alive while the frame is in use
+        self._k_items = items
+        return (self._k_free, self._warning_number, frame_of(items))
 
     def _step_compiled(self, t0: float, cur: tuple[float, ...], substeps: int) -> Readings:
         """:meth:`step` after its checks, as one call of :func:`.step_kernel.sim_step`."""

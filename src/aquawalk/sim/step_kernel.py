@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..compiled import jitable, kernel
-from ..native import mj_step
+from ..native import frame_bool_2d, frame_f64, frame_f64_2d, frame_i64, frame_int, mj_step
 from .hydrodynamics import boom_fluid_forces, free_fluid_forces
 
 FloatArray = NDArray[np.float64]
@@ -97,8 +97,8 @@ def sensor_advance(
         est[i] = wr[i] + rate[i]
 
 
-@kernel
-def sim_step(
+@jitable
+def step_body(
     m: int, d: int, calls: NDArray[np.int64], free: bool, p: FloatArray, coef: FloatArray,
     bodies: NDArray[np.int64],
     vf: FloatArray, af: FloatArray, ext: FloatArray,
@@ -190,3 +190,57 @@ def sim_step(
     for i in range(4):
         r_load[i // 2, i % 2] = sd[15 + i] + extra[6 + i]
     return OK
+
+
+#: the arguments of :func:`step_body` that :func:`sim_step` takes in its frame
+#: (:func:`aquawalk.native.frame_of`), slot by slot: the same arrays and pointers every call
+STEP_FRAME: tuple[str, ...] = (
+    "m",
+    "d",
+    "calls",
+    "p",
+    "coef",
+    "bodies",
+    "vf",
+    "af",
+    "ext",
+    "qpos",
+    "qvel",
+    "qacc",
+    "act",
+    "xfrc",
+    "xmat",
+    "sd",
+    "trunk_out",
+    "saved",
+    "v6",
+    "sensor_state",
+    "noise_block",
+    "extra_block",
+    "r_accel",
+    "r_velocity",
+    "r_position",
+    "r_joint_velocity",
+    "r_contacts",
+    "r_fluid",
+    "r_ankle",
+    "r_ankle_rate",
+    "r_load",
+    "scalars",
+)
+
+
+@kernel
+def sim_step(free: bool, warning_number: NDArray[np.int32], f: NDArray[np.int64]) -> int:
+    """:func:`step_body`, its arguments but ``free`` and ``warning_number`` (a strided view of
+    ``d.warning``) read from the frame ``f`` (:data:`STEP_FRAME`, built by the simulator): one
+    argument instead of 32 (each argument's crossing into the machine code costs about 0.1 µs)."""
+    return step_body(
+        frame_int(f, 0), frame_int(f, 1), frame_i64(f, 2), free, frame_f64(f, 3), frame_f64(f, 4),
+        frame_i64(f, 5), frame_f64(f, 6), frame_f64(f, 7), frame_f64(f, 8), frame_f64(f, 9), frame_f64(f, 10),
+        frame_f64(f, 11), frame_f64(f, 12), frame_f64_2d(f, 13), frame_f64_2d(f, 14), warning_number,
+        frame_f64(f, 15), frame_f64(f, 16), frame_f64_2d(f, 17), frame_f64(f, 18), frame_f64_2d(f, 19),
+        frame_f64_2d(f, 20), frame_f64_2d(f, 21), frame_f64(f, 22), frame_f64(f, 23), frame_f64(f, 24),
+        frame_f64(f, 25), frame_bool_2d(f, 26), frame_f64(f, 27), frame_f64(f, 28), frame_f64(f, 29),
+        frame_f64_2d(f, 30), frame_f64(f, 31),
+    )  # fmt: skip
