@@ -174,3 +174,34 @@ def test_a_closed_stdout_is_quiet() -> None:
     err = proc.stderr.read()
     assert proc.wait(timeout=60) == 0
     assert err == ""
+
+
+def test_a_signal_swallowed_by_a_callback_is_delivered_again() -> None:
+    """A signal whose exception is raised inside a weakref callback (where Python only reports it,
+    as when a signal lands in the middle of an import) still stops the command."""
+    import weakref
+
+    from aquawalk.cli import signals
+
+    restore = signals.install()
+    try:
+
+        class Thing:
+            pass
+
+        thing = Thing()
+
+        def gone(_ref: object) -> None:
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(100):  # the handler runs here, inside the callback
+                time.sleep(0.001)
+
+        ref = weakref.ref(thing, gone)
+        with pytest.raises(signals.Interrupted):
+            del thing
+            for _ in range(1000):
+                time.sleep(0.001)
+        assert ref() is None
+        assert signals.received() == signal.SIGINT
+    finally:
+        restore()

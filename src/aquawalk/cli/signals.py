@@ -7,6 +7,11 @@ which keeps the log of an interrupted run, treats all three signals as it treats
 command then writes what was computed (its ``summary.json`` first, with ``"interrupted": true``)
 and ``main`` exits with 128 + the signal's number (130, 143, 129) and one line on stderr.
 
+Where Python cannot propagate the handler's exception (it ran inside a weakref callback or a
+``__del__``, which happens when a signal lands in the middle of an import), Python reports it to
+``sys.unraisablehook`` and goes on: the hook installed here delivers the signal again (from a
+short-lived thread), so that it raises where the command can see it instead of being lost.
+
 The handler raises once, then records a second signal (raised by :func:`rearm`, which a
 command calls when it has caught the first one and starts writing, or by a third signal), so
 that a second signal cannot land in the middle of the code that saves what the first one
@@ -18,8 +23,9 @@ the block ends.
 from __future__ import annotations
 
 import signal
+import sys
 
-# only ``signal`` at run time: this module is imported before the handlers are in
+# only ``signal`` and ``sys`` at run time: this module is imported before the handlers are in
 TYPE_CHECKING = False
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -96,12 +102,31 @@ def install() -> Callable[[], None]:
         except (ValueError, OSError):  # not the main thread, or a platform without the signal
             continue
 
+    old_hook = sys.unraisablehook
+
+    def unraisable(info: Any) -> None:
+        exc = info.exc_value
+        if isinstance(exc, Interrupted) and not _state.held:
+            # raised where it could not propagate: undo its record and deliver the signal again,
+            # from another thread (here, its handler would run inside this hook and be lost again)
+            import threading
+
+            if _state.received:
+                _state.received.pop()
+            _state.armed = True
+            threading.Timer(0.001, signal.raise_signal, (exc.signum,)).start()
+            return
+        old_hook(info)
+
+    sys.unraisablehook = unraisable
+
     def restore() -> None:
         for s, h in old.items():
             try:
                 signal.signal(s, h)
             except (ValueError, OSError, TypeError):
                 pass
+        sys.unraisablehook = old_hook
 
     return restore
 
