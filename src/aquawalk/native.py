@@ -175,6 +175,16 @@ _KIND_DTYPE: dict[int, Any] = {
 FRAME_WORDS = 4
 
 
+def f64_at(address: int, n: int) -> FloatArray:
+    """The ``n`` doubles at ``address`` as an array (a view: no copy)."""
+    return np.ctypeslib.as_array(ctypes.cast(int(address), ctypes.POINTER(ctypes.c_double)), shape=(int(n),))
+
+
+def i32_at(address: int, n: int) -> NDArray[np.int32]:
+    """The ``n`` 32-bit ints at ``address`` as an array (a view: no copy)."""
+    return np.ctypeslib.as_array(ctypes.cast(int(address), ctypes.POINTER(ctypes.c_int32)), shape=(int(n),))
+
+
 def frame_of(items: list[Any] | tuple[Any, ...]) -> NDArray[np.int64]:
     """A frame (int64, :data:`FRAME_WORDS` a slot) of ``items``: C-contiguous NumPy arrays (float64
     or bool of 1 or 2 dimensions, int64 or int32 of 1) by address, and Python ints by value.
@@ -376,8 +386,8 @@ def register_numba() -> None:
 
 
 def _register_frames() -> None:
-    """numba's twins of :func:`frame_f64` and the others: the address as a pointer, the array
-    with ``numba.carray`` (no copy, no ownership)."""
+    """numba's twins of :func:`frame_f64` and the others, :func:`f64_at` and :func:`i32_at`: the
+    address as a pointer, the array with ``numba.carray`` (no copy, no ownership)."""
     import numba
     from numba import types as t
     from numba.extending import intrinsic, overload
@@ -412,6 +422,20 @@ def _register_frames() -> None:
                 return carray(address_to_pointer(frame[w]), (frame[w + 2],), dtype)
 
             return impl
+
+    @overload(f64_at, inline="always")
+    def _f64_at(address: Any, n: Any) -> Any:
+        def impl(address: Any, n: Any) -> Any:
+            return carray(address_to_pointer(address), (n,), np.float64)
+
+        return impl
+
+    @overload(i32_at, inline="always")
+    def _i32_at(address: Any, n: Any) -> Any:
+        def impl(address: Any, n: Any) -> Any:
+            return carray(address_to_pointer(address), (n,), np.int32)
+
+        return impl
 
     one_d(frame_f64, KIND_F64, np.float64)
     one_d(frame_i64, KIND_I64, np.int64)

@@ -299,6 +299,7 @@ def run_loop(
             if fell or tick == n_ticks - 1:
                 break
             if j == block - 1:
+                watch.check_contacts()
                 rec.derive(log[first : tick + 1], energy[first : tick + 1], block)
                 first = tick + 1
             if progress is not None and tick % progress_every == 0:
@@ -414,13 +415,9 @@ class _TickWatch:
         self.out = np.zeros(2)
         self.calls = np.zeros(TK.CALL_SIZE, dtype=np.int64)
         self.lay = rec.layout(references_known, stance, self._f6.ctypes.data)
-        # the contacts' geoms and positions for fewer than two contacts (a strided view like
-        # mjData's, so that the kernel sees one array type)
-        self._geom1 = np.zeros((2, 4), dtype=np.int32)[:, ::2]
-        self._pos1 = np.zeros((2, 6))[:, ::2]
-        geom_body = sim.model.geom_bodyid.astype(np.int64)
+        self._rec = rec
         # the frame holds addresses: the tuple keeps the arrays alive while the frame is in use
-        self._items = (self.calls, self.lay, self.p, rec.raw, *rec.sources(), geom_body, self._f6, self.vals,
+        self._items = (self.calls, self.lay, self.p, rec.raw, *rec.sources(), self._f6, self.vals,
                        self.state, self.out)  # fmt: skip
         if len(self._items) != len(TK.CAPTURE_FRAME):
             raise AssertionError("the capture's frame does not match CAPTURE_FRAME")
@@ -432,25 +429,27 @@ class _TickWatch:
         self._check = check if compiled else _ieee(check.py_func)
         if compiled:  # compile (or load) now, for the types of a tick's arguments
             readings = (np.zeros((2, 2)), np.zeros(3), np.zeros(rec.n_reference))
-            capture.prepare(0.0, *readings, self._geom1, self._pos1, self._frame)
+            capture.prepare(0.0, *readings, self._frame)
             self._capture = capture.machine()
 
     def capture(self, j: int, r: Readings, reference: FloatArray, fell: bool) -> int:
         """Tick ``j`` of the block: copy, check (``fell``: the tick failed already); the code."""
         d = self._d
         n = d.ncon
+        if n and not self.lay[TK.L_CONTACT]:
+            self.lay[TK.L_CONTACT : TK.L_CONTACT + 4] = self._rec.contact_layout()
         calls = self.calls
         calls[0], calls[1], calls[2] = j, n, fell
-        if n >= 2:
-            c = d.contact
-            geom, pos = c.geom, c.pos
-        else:
-            geom, pos = self._geom1, self._pos1
-            if n == 1:
-                c = d.contact
-                geom[0] = c.geom[0]
-                pos[0] = c.pos[0]
-        return int(self._capture(d.time, r.foot_force, r.fluid_velocity, reference, geom, pos, self._frame))
+        return int(self._capture(d.time, r.foot_force, r.fluid_velocity, reference, self._frame))
+
+    def check_contacts(self) -> None:
+        """Check that MuJoCo's contacts are still where the kernel reads them."""
+        if (
+            self._d.ncon
+            and self.lay[TK.L_CONTACT]
+            and self._rec.contact_layout()[0] != self.lay[TK.L_CONTACT]
+        ):
+            raise RuntimeError("MuJoCo's contact array moved: the run loop reads it in place")
 
     def check(self, reference: FloatArray, fell: bool) -> int:
         """The checks alone on the captured values (after a tick that was not finite)."""

@@ -19,6 +19,7 @@ by :mod:`math` (NumPy's vectorized ``sin`` and ``atan2`` may differ in the last 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -238,7 +239,8 @@ class TruthRecorder:
         and foot 2), ``f6_address`` (6 doubles for ``mj_contactForce``)."""
         from . import truth_kernel as K
 
-        lay = np.full(K.L_SIZE, -1, dtype=np.int64)
+        geom_body = self._model.geom_bodyid
+        lay = np.full(K.L_GEOM_BODY + geom_body.size, -1, dtype=np.int64)
         o = self.offset
         lay[K.L_WIDTH] = self.width
         lay[K.L_CHECKED] = self.checked_width(references_known)
@@ -264,7 +266,26 @@ class TruthRecorder:
         lay[K.L_STANCE : K.L_STANCE + 2] = stance
         lay[K.L_F6] = f6_address
         lay[K.L_MODEL], lay[K.L_DATA] = self._model._address, self._data._address
+        lay[K.L_CONTACT : K.L_CONTACT + 4] = 0  # known at the first contact (contact_layout)
+        lay[K.L_GEOM_BODY :] = geom_body
         return lay
+
+    def contact_layout(self) -> tuple[int, int, int, int]:
+        """Where MuJoCo keeps the contacts now (there must be one): the address of
+        ``d->contact``, ``sizeof(mjContact)``, the byte offsets of its ``geom`` and ``pos``.
+        MuJoCo allocates the contacts at the start of ``mjData``'s arena (``mj_collision``), so
+        the address stays the same (the run loop checks it again at every block)."""
+        c = self._data.contact
+
+        def address(a: NDArray[Any]) -> int:
+            return int(a.__array_interface__["data"][0])
+
+        base = address(c.dist)
+        size = int(c.dist.strides[0])
+        geom, pos = address(c.geom) - base, address(c.pos) - base
+        if size % 8 or geom % 4 or pos % 8 or c.geom.dtype != np.int32 or c.pos.dtype != np.float64:
+            raise RuntimeError(f"unexpected mjContact layout: size {size}, geom at {geom}, pos at {pos}")
+        return base, size, geom, pos
 
     def sources(self) -> tuple[FloatArray, ...]:
         """The flat MuJoCo arrays :func:`.truth_kernel.capture_tick` copies, in its order (views

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..compiled import jitable, kernel
-from ..native import frame_f64, frame_f64_2d, frame_i64, mj_contactForce, mj_rnePostConstraint
+from ..native import f64_at, frame_f64, frame_f64_2d, frame_i64, i32_at, mj_contactForce, mj_rnePostConstraint
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -53,7 +53,11 @@ L_SITES, L_FEET, L_FLOOR = 32, 36, 38
 L_STANCE, L_F6 = 39, 41
 #: MuJoCo's model and data (addresses)
 L_MODEL, L_DATA = 42, 43
-L_SIZE = 44
+#: the contacts: the address of ``d->contact`` (0 until known), ``sizeof(mjContact)``, and the
+#: byte offsets of ``geom`` (2 ints) and ``pos`` (3 doubles) in it
+L_CONTACT, L_CONTACT_SIZE, L_CONTACT_GEOM, L_CONTACT_POS = 44, 45, 46, 47
+#: each geom's body (``m.geom_bodyid``), ``ngeom`` of them: the last entries
+L_GEOM_BODY = 48
 
 # ---- p (float64): the outcome limits
 P_Z_MIN, P_THRESHOLD, P_SLIP, P_SLIP_FOOT_DOWN, P_NO_CONTACT = 0, 1, 2, 3, 4
@@ -188,74 +192,54 @@ def _put(row: FloatArray, at: int, src: FloatArray) -> None:
 
 
 @jitable
-def _contact_cop_x(
-    lay: IntArray, ncon: int, con_geom: NDArray[np.int32], con_pos: FloatArray,
-    geom_body: IntArray, f6: FloatArray,
-) -> float:  # fmt: skip
-    """``Simulator.contact_cop_x()[0]``: the normal forces' centre on the floor, x (m, world)."""
+def _contact_cop_x(lay: IntArray, ncon: int, f6: FloatArray) -> float:
+    """``Simulator.contact_cop_x()[0]``: the normal forces' centre on the floor, x (m, world), from
+    the first ``ncon`` entries of MuJoCo's contact array (read in place: ``lay[L_CONTACT]``)."""
     if ncon == 0:
         return math.nan
+    size = lay[L_CONTACT_SIZE]
+    as_f64 = f64_at(lay[L_CONTACT], ncon * size // 8)
+    as_i32 = i32_at(lay[L_CONTACT], ncon * size // 4)
     floor = lay[L_FLOOR]
     num = den = 0.0
     for i in range(ncon):
-        g1, g2 = con_geom[i, 0], con_geom[i, 1]
+        g = (i * size + lay[L_CONTACT_GEOM]) // 4
+        g1, g2 = as_i32[g], as_i32[g + 1]
         if g1 == floor:
             other = g2
         elif g2 == floor:
             other = g1
         else:
             continue
-        body = geom_body[other]
+        body = lay[L_GEOM_BODY + other]
         if body != lay[L_FEET] and body != lay[L_FEET + 1]:
             continue
         mj_contactForce(lay[L_MODEL], lay[L_DATA], i, lay[L_F6])
         fn = f6[0]
-        num += fn * con_pos[i, 0]
+        num += fn * as_f64[(i * size + lay[L_CONTACT_POS]) // 8]
         den += fn
     return num / den if den > 0 else math.nan
 
 
 @kernel
-def capture_tick(
-    t: float, foot_force: FloatArray, fluid: FloatArray, ref: FloatArray, con_geom: NDArray[np.int32],
-    con_pos: FloatArray, f: IntArray,
-) -> int:  # fmt: skip
+def capture_tick(t: float, foot_force: FloatArray, fluid: FloatArray, ref: FloatArray, f: IntArray) -> int:
     """:func:`capture_body` for the tick at ``t`` (s), the readings' load cells and fluid
-    sensor, the controller's references and the contacts, the rest read from the frame ``f``
+    sensor and the controller's references, the rest read from the frame ``f``
     (:data:`CAPTURE_FRAME`, built by the run loop)."""
     return capture_body(
         t, frame_i64(f, 0), frame_i64(f, 1), frame_f64(f, 2), frame_f64_2d(f, 3), frame_f64(f, 4),
         frame_f64(f, 5), frame_f64(f, 6), frame_f64(f, 7), frame_f64(f, 8), frame_f64(f, 9),
         frame_f64(f, 10), frame_f64(f, 11), frame_f64(f, 12), frame_f64(f, 13), frame_f64(f, 14),
-        foot_force, fluid, ref, con_geom, con_pos, frame_i64(f, 15), frame_f64(f, 16),
-        frame_f64(f, 17), frame_f64(f, 18), frame_f64(f, 19),
+        foot_force, fluid, ref, frame_f64(f, 15), frame_f64(f, 16), frame_f64(f, 17), frame_f64(f, 18),
     )  # fmt: skip
 
 
 #: the arguments of :func:`capture_body` that :func:`capture_tick` takes in its frame
 #: (:func:`aquawalk.native.frame_of`), slot by slot: the same arrays every tick
 CAPTURE_FRAME: tuple[str, ...] = (
-    "calls",
-    "lay",
-    "p",
-    "raw",
-    "qpos",
-    "qvel",
-    "qacc",
-    "sd",
-    "site_xpos",
-    "xmat",
-    "cfrc_int",
-    "subtree_com",
-    "xipos",
-    "act_force",
-    "act_vel",
-    "geom_body",
-    "f6",
-    "vals",
-    "state",
-    "out",
-)
+    "calls", "lay", "p", "raw", "qpos", "qvel", "qacc", "sd", "site_xpos", "xmat", "cfrc_int",
+    "subtree_com", "xipos", "act_force", "act_vel", "f6", "vals", "state", "out",
+)  # fmt: skip
 
 
 @jitable
@@ -264,13 +248,12 @@ def capture_body(
     qpos: FloatArray, qvel: FloatArray, qacc: FloatArray, sd: FloatArray, site_xpos: FloatArray,
     xmat: FloatArray, cfrc_int: FloatArray, subtree_com: FloatArray, xipos: FloatArray,
     act_force: FloatArray, act_vel: FloatArray, foot_force: FloatArray, fluid: FloatArray,
-    ref: FloatArray, con_geom: NDArray[np.int32], con_pos: FloatArray, geom_body: IntArray,
-    f6: FloatArray, vals: FloatArray, state: FloatArray, out: FloatArray,
+    ref: FloatArray, f6: FloatArray, vals: FloatArray, state: FloatArray, out: FloatArray,
 ) -> int:  # fmt: skip
     """Capture tick ``calls[CALL_ROW]`` of the block (time ``t``, s) into ``raw``, then
     :func:`outcome_checks`; ``NOT_FINITE`` (checks not run) when a checked raw value is not
-    finite. The MuJoCo arrays are flat views of ``mjData``'s; ``con_geom``, ``con_pos`` its
-    first ``calls[CALL_NCON]`` contacts' geoms and positions."""
+    finite. The MuJoCo arrays are flat views of ``mjData``'s; the contacts, ``calls[CALL_NCON]``
+    of them, are read in ``mjData``'s contact array (``lay[L_CONTACT]``)."""
     row = raw[calls[CALL_ROW]]
     free = lay[L_FREE] != 0
     _put(row, lay[L_O_QPOS], qpos)
@@ -304,7 +287,7 @@ def capture_body(
     f2z = hzz - l2 * math.cos(phi2)
     o = lay[L_O_SCALARS]
     row[o], row[o + 1], row[o + 2], row[o + 3], row[o + 4], row[o + 5] = t, qacc[0], f1x, f1z, f2x, f2z
-    row[lay[L_O_CC]] = _contact_cop_x(lay, calls[CALL_NCON], con_geom, con_pos, geom_body, f6)
+    row[lay[L_O_CC]] = _contact_cop_x(lay, calls[CALL_NCON], f6)
     nh1, nt1 = sd[lay[L_TOUCH]], sd[lay[L_TOUCH + 1]]
     nh2, nt2 = sd[lay[L_TOUCH + 2]], sd[lay[L_TOUCH + 3]]
     vals[V_T], vals[V_Z] = t, qpos[1]
