@@ -149,6 +149,27 @@ def kernel(fn: F) -> F:
     return cast(F, call)
 
 
+def jit_disabled() -> bool:
+    """True when ``NUMBA_DISABLE_JIT`` asks every kernel to run as plain Python."""
+    import os
+
+    return os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
+
+
+def as_python(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """The kernel ``fn``'s source run as plain Python with IEEE arithmetic (NaN and infinities,
+    no NumPy floating-point errors), as its machine code runs: for ``[control] compiled = false``."""
+    import numpy as np
+
+    source = getattr(fn, "py_func", fn)
+
+    def call(*args: Any) -> Any:
+        with np.errstate(all="ignore"):
+            return source(*args)
+
+    return call
+
+
 def compile_seconds() -> dict[str, float]:
     """Seconds each kernel's compile (or cache load) took in this process, at its first call or
     ``prepare``."""

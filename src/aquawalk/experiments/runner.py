@@ -39,6 +39,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ..compiled import as_python, jit_disabled
 from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingController
 from ..errors import ParameterError, SimulationError, WorkspaceError
 from ..files import write_with
@@ -422,11 +423,11 @@ class _TickWatch:
         if len(self._items) != len(TK.CAPTURE_FRAME):
             raise AssertionError("the capture's frame does not match CAPTURE_FRAME")
         self._frame = frame_of(self._items)
-        compiled = params.control.compiled and not _jit_disabled()
+        compiled = params.control.compiled and not jit_disabled()
         capture: Any = TK.capture_tick
         check: Any = TK.check_tick
-        self._capture = capture if compiled else _ieee(capture.py_func)
-        self._check = check if compiled else _ieee(check.py_func)
+        self._capture = capture if compiled else as_python(capture)
+        self._check = check if compiled else as_python(check)
         if compiled:  # compile (or load) now, for the types of a tick's arguments
             readings = (np.zeros((2, 2)), np.zeros(3), np.zeros(rec.n_reference))
             capture.prepare(0.0, *readings, self._frame)
@@ -485,20 +486,3 @@ class _TickWatch:
         if code == TK.FOOT_ROLLED:
             return "foot_rolled", f"sole {int(a) + 1} tilted {b:.3f} rad under load for {out.foot_roll_s:g} s"
         return "force", f"actuator {ACTUATOR_NAMES[int(a)]} at its force limit for {out.saturation_s} s"
-
-
-def _jit_disabled() -> bool:
-    import os
-
-    return os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
-
-
-def _ieee(fn: Callable[..., int]) -> Callable[..., int]:
-    """``fn`` run as plain Python with IEEE arithmetic (NaN and infinities, no NumPy errors), as
-    its machine code runs."""
-
-    def call(*args: Any) -> int:
-        with np.errstate(all="ignore"):
-            return fn(*args)
-
-    return call

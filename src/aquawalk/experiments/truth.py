@@ -3,17 +3,16 @@
 A controller tick copies the raw MuJoCo buffers it needs (``qpos``, ``qvel``, ``sensordata``,
 ``site_xpos``, ``xmat``, on the boom mount the trunk's interaction wrench, the actuators' force
 and speed) and the readings' load cells and fluid sensor into one preallocated block of
-:data:`BLOCK_ROWS` ticks, a memory copy each; the log's columns are derived from a whole block at
-once, vectorized (:meth:`TruthRecorder.derive`), so a tick does no per-column Python work and the
-raw buffers never hold more than one block. The tick's copies and the values the run loop's
-outcome checks need (the feet's positions and loads, the actuator forces; on the free mount the
-pitch, the lean and the soles' tilts) are one compiled call
-(:func:`aquawalk.experiments.truth_kernel.capture_tick`, which reads this recorder's
-:meth:`TruthRecorder.layout`).
+:data:`BLOCK_ROWS` ticks, and computes the values the run loop's outcome checks need (the feet's
+positions and loads, the actuator forces; on the free mount the pitch, the lean and the soles'
+tilts): one compiled call (:func:`aquawalk.experiments.truth_kernel.capture_tick`, which reads this
+recorder's :meth:`TruthRecorder.layout`). The log's columns are derived from a whole block at once
+(:meth:`TruthRecorder.derive`, the compiled :func:`~aquawalk.experiments.truth_kernel.derive_block`),
+so the raw buffers never hold more than one block.
 
 Every column is the value of the per-row path (:meth:`TruthRecorder.fill_row`, kept as the
-reference implementation), bit for bit: the same operations in the same order, the trigonometry
-by :mod:`math` (NumPy's vectorized ``sin`` and ``atan2`` may differ in the last bit).
+reference implementation), bit for bit: the same operations in the same order
+(``tests/test_runner_oracle.py``).
 """
 
 from __future__ import annotations
@@ -142,11 +141,6 @@ class TrunkUzmp:
         return float(self.uip.uzmp(x, xd, xdd, v_fluid))
 
 
-def _atan2(y: FloatArray, x: FloatArray) -> FloatArray:
-    """``math.atan2`` element by element (NumPy's ``arctan2`` may differ in the last bit)."""
-    return np.fromiter(map(math.atan2, y.tolist(), x.tolist()), dtype=float, count=y.size)
-
-
 class TruthRecorder:
     """The experimenter's columns (:data:`TRUTH_COLUMNS`) of a run log, from the plant.
 
@@ -226,6 +220,13 @@ class TruthRecorder:
         self.n_reference = n_reference
         self.block_rows = block_rows
         self.raw = np.zeros((block_rows, width))
+        from ..compiled import as_python, jit_disabled
+        from . import truth_kernel as K
+
+        self._lay = self.layout(True, (-1, -1), 0)
+        self._dl = self._derive_layout()
+        compiled = params.control.compiled and not jit_disabled()
+        self._derive: Any = K.derive_block if compiled else as_python(K.derive_block)
 
     def checked_width(self, references_known: bool) -> int:
         """Raw values per tick the finite check covers (the references only when known)."""
@@ -307,88 +308,44 @@ class TruthRecorder:
     def derive(self, rows: FloatArray, energy: FloatArray, n: int) -> None:
         """Write the first ``n`` ticks of the block into ``rows`` (``n`` log rows: the truth columns,
         ``uzmp_true`` left as it is, then the references) and column 3 (the cylinders' power) of
-        ``energy`` (``n`` rows)."""
+        ``energy`` (``n`` rows): :func:`.truth_kernel.derive_block`, compiled (or as plain Python
+        with ``[control] compiled = false``)."""
         if n == 0:
             return
-        with np.errstate(all="ignore"):  # NaN by design where undefined (no contact): no warnings
-            self._derive(rows, energy, self.raw[:n])
+        cur = self._current(self.raw[:n, self.offset["scalars"][0]])
+        self._derive(n, self.raw, self._lay, self._dl, self.threshold, cur, rows, energy)
 
-    def _block(self, raw: FloatArray, name: str) -> FloatArray:
-        a, b = self.offset[name]
-        return raw[:, a:b]
+    def _derive_layout(self) -> NDArray[np.int64]:
+        """The ``dl`` array of :func:`.truth_kernel.derive_block`."""
+        from . import truth_kernel as K
 
-    def _derive(self, rows: FloatArray, energy: FloatArray, raw: FloatArray) -> None:
         c = self._c
-        n = raw.shape[0]
-        qp, qv = self._block(raw, "qpos"), self._block(raw, "qvel")
-        sd, sx = self._block(raw, "sensordata"), self._block(raw, "site_xpos")
-        sc = self._block(raw, "scalars")
-        t = sc[:, 0]
-        rows[:, c.t] = t
-        rows[:, c.x], rows[:, c.z], rows[:, c.xd], rows[:, c.zd] = qp[:, 0], qp[:, 1], qv[:, 0], qv[:, 1]
-        rows[:, c.xdd] = sc[:, 1]
-        for col, a in zip(self.joint_cols, self.joint_adr, strict=True):
-            rows[:, col] = qp[:, a]
-        for k in range(2):
-            rows[:, c.foot_x[k]] = sc[:, 2 + 2 * k]
-            rows[:, c.foot_z[k]] = sc[:, 3 + 2 * k]
-            rows[:, c.touch_heel[k]] = sd[:, self.touch[k][0]]
-            rows[:, c.touch_toe[k]] = sd[:, self.touch[k][1]]
-        for col, a in zip(c.force, self.force, strict=True):
-            rows[:, col] = sd[:, a]
-        cur = self._current(t)
-        rows[:, c.current_x], rows[:, c.current_y], rows[:, c.current_z] = cur[:, 0], cur[:, 1], cur[:, 2]
-        fl = self._block(raw, "fluid")
-        rows[:, c.sensed_x], rows[:, c.sensed_y], rows[:, c.sensed_z] = fl[:, 0], fl[:, 1], fl[:, 2]
-        # the balance columns (fill_row's _fill_balance)
-        thr = self.threshold
-        heel = [sx[:, 3 * s] for s, _ in self.sites]
-        toe = [sx[:, 3 * s] for _, s in self.sites]
-        nh = [sd[:, a] for a, _ in self.touch]
-        nt = [sd[:, b] for _, b in self.touch]
-        lo = np.full(n, math.inf)
-        hi = np.full(n, -math.inf)
-        mid = np.zeros(n)
-        n_loaded = np.zeros(n)
-        for k in range(2):
-            for x, load in ((heel[k], nh[k]), (toe[k], nt[k])):
-                on = load > thr
-                lo = np.where(on, np.minimum(lo, x), lo)
-                hi = np.where(on, np.maximum(hi, x), hi)
-            on = nh[k] + nt[k] > thr
-            mid = np.where(on, mid + 0.5 * (heel[k] + toe[k]), mid)
-            n_loaded = np.where(on, n_loaded + 1.0, n_loaded)
-        ff = self._block(raw, "foot_force")  # [heel 1, toe 1, heel 2, toe 2]
-        num = ff[:, 0] * heel[0] + ff[:, 1] * toe[0] + ff[:, 2] * heel[1] + ff[:, 3] * toe[1]
-        den = ff.sum(axis=1)
-        rows[:, c.cop_x] = np.divide(num, den, out=np.full(n, math.nan), where=den > 0.5)
-        defined = np.isfinite(lo)
-        rows[:, c.support_lower] = np.where(defined, lo, math.nan)
-        rows[:, c.support_upper] = np.where(defined, hi, math.nan)
-        rows[:, c.pitch] = qp[:, self.pitch_adr] if self.pitch_adr >= 0 else 0.0
-        rows[:, c.pitch_rate] = qv[:, self.pitch_dof] if self.pitch_dof >= 0 else 0.0
-        for col, a in zip(c.ankle, self.ankle_adr, strict=True):
-            rows[:, col] = qp[:, a] if a >= 0 else 0.0
-        xm = self._block(raw, "xmat")
-        for col, body in zip(c.sole_tilt, self.feet, strict=True):
-            rows[:, col] = _atan2(xm[:, 9 * body + 6], xm[:, 9 * body])
-        none = n_loaded == 0.0
-        mid = np.where(none, 0.5 * ((heel[0] + heel[1]) + (toe[0] + toe[1])) / 2.0, mid)
-        n_loaded = np.where(none, 1.0, n_loaded)
-        rows[:, c.lean] = _atan2(qp[:, 0] - mid / n_loaded, qp[:, 1])
-        if self.free:
-            rows[:, c.boom_pitch_moment] = 0.0
-        else:  # Simulator.boom_pitch_moment: tau_y + r_z F_x - r_x F_z, r = subtree CoM - trunk CoM
-            cf = self._block(raw, "cfrc_int")[:, 6 * self.trunk : 6 * self.trunk + 6]
-            p = self._block(raw, "subtree_com")[:, 3 * self.trunk_root : 3 * self.trunk_root + 3]
-            r = p - self._block(raw, "xipos")[:, 3 * self.trunk : 3 * self.trunk + 3]
-            rows[:, c.boom_pitch_moment] = cf[:, 1] + r[:, 2] * cf[:, 3] - r[:, 0] * cf[:, 5]
-        rows[:, c.cop_contact_x] = self._block(raw, "cop_contact_x")[:, 0]
-        rows[:, len(TRUTH_COLUMNS) :] = self._block(raw, "reference")
-        af = self._block(raw, "actuator_force")
-        av = self._block(raw, "actuator_velocity")
-        p4 = np.abs(af[:, :4] * av[:, :4])
-        energy[:, 3] = p4[:, 0] + p4[:, 1] + p4[:, 2] + p4[:, 3]
+        dl = np.full(K.D_SIZE, -1, dtype=np.int64)
+        dl[K.D_T], dl[K.D_X], dl[K.D_Z], dl[K.D_XD], dl[K.D_ZD], dl[K.D_XDD] = (
+            c.t,
+            c.x,
+            c.z,
+            c.xd,
+            c.zd,
+            c.xdd,
+        )
+        dl[K.D_JOINT_COL : K.D_JOINT_COL + 4] = self.joint_cols
+        dl[K.D_JOINT_ADR : K.D_JOINT_ADR + 4] = self.joint_adr
+        dl[K.D_FOOT_X : K.D_FOOT_X + 2], dl[K.D_FOOT_Z : K.D_FOOT_Z + 2] = c.foot_x, c.foot_z
+        dl[K.D_TOUCH_HEEL : K.D_TOUCH_HEEL + 2] = c.touch_heel
+        dl[K.D_TOUCH_TOE : K.D_TOUCH_TOE + 2] = c.touch_toe
+        dl[K.D_FORCE : K.D_FORCE + 4] = c.force
+        dl[K.D_CURRENT : K.D_CURRENT + 3] = c.current_x, c.current_y, c.current_z
+        dl[K.D_SENSED : K.D_SENSED + 3] = c.sensed_x, c.sensed_y, c.sensed_z
+        dl[K.D_COP], dl[K.D_SUPPORT_LOWER], dl[K.D_SUPPORT_UPPER] = c.cop_x, c.support_lower, c.support_upper
+        dl[K.D_PITCH], dl[K.D_PITCH_RATE] = c.pitch, c.pitch_rate
+        dl[K.D_ANKLE : K.D_ANKLE + 2], dl[K.D_TILT : K.D_TILT + 2] = c.ankle, c.sole_tilt
+        dl[K.D_LEAN], dl[K.D_BOOM_MOMENT], dl[K.D_COP_CONTACT] = c.lean, c.boom_pitch_moment, c.cop_contact_x
+        dl[K.D_N_TRUTH] = len(TRUTH_COLUMNS)
+        dl[K.D_PITCH_DOF] = self.pitch_dof
+        dl[K.D_ANKLE_ADR : K.D_ANKLE_ADR + 2] = self.ankle_adr
+        dl[K.D_TRUNK], dl[K.D_TRUNK_ROOT] = self.trunk, self.trunk_root
+        return dl
 
     def _current(self, t: FloatArray) -> FloatArray:
         """The plant's current (m/s, x y z) at the times ``t``: ``CurrentField.at``, called once for

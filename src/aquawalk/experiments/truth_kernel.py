@@ -341,3 +341,118 @@ def check_tick(
     s1 = ref[lay[L_STANCE]] > 0.5
     s2 = ref[lay[L_STANCE + 1]] > 0.5
     return outcome_checks(calls[CALL_FELL] != 0, vals, s1, s2, lay[L_FREE] != 0, p, state, out)
+
+
+# ---- dl (int64): the derived values' log columns (TRUTH_COLUMNS positions) and addresses
+D_T, D_X, D_Z, D_XD, D_ZD, D_XDD = 0, 1, 2, 3, 4, 5
+#: the actuated joints' columns (Q1 Q2 L1 L2) and their places in qpos
+D_JOINT_COL, D_JOINT_ADR = 6, 10
+#: per foot: the ankle's x and z, the heel's and the toe's touch sensor
+D_FOOT_X, D_FOOT_Z, D_TOUCH_HEEL, D_TOUCH_TOE = 14, 16, 18, 20
+#: the actuators' forces; the current (x y z); the sensed fluid (x y z)
+D_FORCE, D_CURRENT, D_SENSED = 22, 26, 29
+D_COP, D_SUPPORT_LOWER, D_SUPPORT_UPPER, D_PITCH, D_PITCH_RATE = 32, 33, 34, 35, 36
+#: the ankles' and the soles' tilts columns (per foot)
+D_ANKLE, D_TILT = 37, 39
+D_LEAN, D_BOOM_MOMENT, D_COP_CONTACT, D_N_TRUTH = 41, 42, 43, 44
+#: the pitch's place in qvel (-1: none), the ankles' in qpos (-1: none), the trunk's body and its root
+D_PITCH_DOF, D_ANKLE_ADR, D_TRUNK, D_TRUNK_ROOT = 45, 46, 48, 49
+D_SIZE = 50
+
+
+@jitable
+def np_minimum(a: float, b: float) -> float:
+    """``np.minimum``: NaN propagates, ties give ``b``."""
+    return a if (math.isnan(a) or a < b) else b
+
+
+@jitable
+def np_maximum(a: float, b: float) -> float:
+    """``np.maximum``: NaN propagates, ties give ``b``."""
+    return a if (math.isnan(a) or a > b) else b
+
+
+@kernel
+def derive_block(
+    n: int, raw: FloatArray, lay: IntArray, dl: IntArray, threshold: float, cur: FloatArray,
+    rows: FloatArray, energy: FloatArray,
+) -> None:  # fmt: skip
+    """The log rows of the block's first ``n`` ticks (``TruthRecorder.derive``): the truth
+    columns from the raw values (``uzmp_true`` left as it is), the references after them, and
+    column 3 of ``energy`` (the cylinders' mechanical power, W). ``cur`` (n, 3): the plant's
+    current at each tick's time (m/s). The same operations as the per-row path
+    (``TruthRecorder.fill_row``), in the same order; NaN where a value is undefined."""
+    o_q, o_v, o_sd, o_s = lay[L_O_QPOS], lay[L_O_QVEL], lay[L_O_SD], lay[L_O_SITES]
+    o_sc, o_xm, o_ff = lay[L_O_SCALARS], lay[L_O_XMAT], lay[L_O_FF]
+    free = lay[L_FREE] != 0
+    for i in range(n):
+        r = raw[i]
+        row = rows[i]
+        row[dl[D_T]] = r[o_sc]
+        row[dl[D_X]], row[dl[D_Z]] = r[o_q], r[o_q + 1]
+        row[dl[D_XD]], row[dl[D_ZD]] = r[o_v], r[o_v + 1]
+        row[dl[D_XDD]] = r[o_sc + 1]
+        for k in range(4):
+            row[dl[D_JOINT_COL + k]] = r[o_q + dl[D_JOINT_ADR + k]]
+            row[dl[D_FORCE + k]] = r[o_sd + lay[L_FORCE + k]]
+        for k in range(2):
+            row[dl[D_FOOT_X + k]] = r[o_sc + 2 + 2 * k]
+            row[dl[D_FOOT_Z + k]] = r[o_sc + 3 + 2 * k]
+            row[dl[D_TOUCH_HEEL + k]] = r[o_sd + lay[L_TOUCH + 2 * k]]
+            row[dl[D_TOUCH_TOE + k]] = r[o_sd + lay[L_TOUCH + 2 * k + 1]]
+        for k in range(3):
+            row[dl[D_CURRENT + k]] = cur[i, k]
+            row[dl[D_SENSED + k]] = r[lay[L_O_FLUID] + k]
+        # the balance columns (fill_row's _fill_balance): the support of the loaded heel and toe
+        # points, the middle of the loaded soles, the measured centre of pressure
+        lo, hi = math.inf, -math.inf
+        mid = n_loaded = 0.0
+        heel0 = r[o_s + 3 * lay[L_SITES]]
+        toe0 = r[o_s + 3 * lay[L_SITES + 1]]
+        heel1 = r[o_s + 3 * lay[L_SITES + 2]]
+        toe1 = r[o_s + 3 * lay[L_SITES + 3]]
+        for k in range(2):
+            heel = heel0 if k == 0 else heel1
+            toe = toe0 if k == 0 else toe1
+            nh = r[o_sd + lay[L_TOUCH + 2 * k]]
+            nt = r[o_sd + lay[L_TOUCH + 2 * k + 1]]
+            if nh > threshold:
+                lo, hi = np_minimum(lo, heel), np_maximum(hi, heel)
+            if nt > threshold:
+                lo, hi = np_minimum(lo, toe), np_maximum(hi, toe)
+            if nh + nt > threshold:
+                mid = mid + 0.5 * (heel + toe)
+                n_loaded = n_loaded + 1.0
+        f0, f1, f2, f3 = r[o_ff], r[o_ff + 1], r[o_ff + 2], r[o_ff + 3]  # [heel 1, toe 1, heel 2, toe 2]
+        num = f0 * heel0 + f1 * toe0 + f2 * heel1 + f3 * toe1
+        den = f0 + f1 + f2 + f3
+        row[dl[D_COP]] = num / den if den > 0.5 else math.nan
+        defined = math.isfinite(lo)
+        row[dl[D_SUPPORT_LOWER]] = lo if defined else math.nan
+        row[dl[D_SUPPORT_UPPER]] = hi if defined else math.nan
+        row[dl[D_PITCH]] = r[o_q + lay[L_PITCH]] if lay[L_PITCH] >= 0 else 0.0
+        row[dl[D_PITCH_RATE]] = r[o_v + dl[D_PITCH_DOF]] if dl[D_PITCH_DOF] >= 0 else 0.0
+        for k in range(2):
+            a = dl[D_ANKLE_ADR + k]
+            row[dl[D_ANKLE + k]] = r[o_q + a] if a >= 0 else 0.0
+            b = lay[L_FEET + k]
+            row[dl[D_TILT + k]] = math.atan2(r[o_xm + 9 * b + 6], r[o_xm + 9 * b])
+        if n_loaded == 0.0:
+            mid, n_loaded = 0.5 * ((heel0 + heel1) + (toe0 + toe1)) / 2.0, 1.0
+        row[dl[D_LEAN]] = math.atan2(r[o_q] - mid / n_loaded, r[o_q + 1])
+        if free:
+            row[dl[D_BOOM_MOMENT]] = 0.0
+        else:  # Simulator.boom_pitch_moment: tau_y + r_z F_x - r_x F_z, r = subtree CoM - trunk CoM
+            cf = lay[L_O_CFRC] + 6 * dl[D_TRUNK]
+            p = lay[L_O_SUBCOM] + 3 * dl[D_TRUNK_ROOT]
+            x = lay[L_O_XIPOS] + 3 * dl[D_TRUNK]
+            r0, r2 = r[p] - r[x], r[p + 2] - r[x + 2]
+            row[dl[D_BOOM_MOMENT]] = r[cf + 1] + r2 * r[cf + 3] - r0 * r[cf + 5]
+        row[dl[D_COP_CONTACT]] = r[lay[L_O_CC]]
+        o_r, n_t = lay[L_O_REF], dl[D_N_TRUTH]
+        for k in range(lay[L_N_REFERENCE]):
+            row[n_t + k] = r[o_r + k]
+        power = 0.0
+        for k in range(4):
+            power += abs(r[lay[L_O_AF] + k] * r[lay[L_O_AV] + k])
+        energy[i, 3] = power
