@@ -59,7 +59,6 @@ from typing import Self
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
 
 from ..errors import ParameterError, SolverError
 from ..files import write_columns_csv
@@ -253,6 +252,8 @@ class UnderwaterPendulum:
 
         def rhs(tt: float, s: FloatArray) -> list[float]:
             return [s[1], float(self.acceleration(s[0], s[1], zmp(tt), vf(tt)))]
+
+        from scipy.integrate import solve_ivp  # (here: the controller's imports do without it)
 
         sol = solve_ivp(rhs, (ts[0], ts[-1]), [x0, xd0], t_eval=ts, method="DOP853", rtol=1e-10, atol=1e-12)
         if not sol.success:

@@ -8,14 +8,43 @@
 
 from __future__ import annotations
 
-from .cases import INPUT_COLUMNS, Case, build_cases
-from .config import DEFAULTS, SweepConfig, config_from_mapping, load_sweep_config
-from .engines import DaskEngine, Engine, LocalPoolEngine, default_workers
-from .pendulum import PushTrajectory, run_pendulum_case, simulate_push
-from .runner import StopRequest, SweepRun, check_outcome, execute_case, run_sweep
-from .scenarios import OUTCOME_COLUMNS, ScenarioFn, get_scenario, register_scenario, scenario_names
-from .store import COLUMNS, ROW_SCHEMA, RowStore
-from .summary import plot_robustness, summarize, write_summary
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .cases import INPUT_COLUMNS, Case, build_cases
+    from .config import DEFAULTS, SweepConfig, config_from_mapping, load_sweep_config
+    from .engines import DaskEngine, Engine, LocalPoolEngine, default_workers
+    from .pendulum import PushTrajectory, run_pendulum_case, simulate_push
+    from .runner import StopRequest, SweepRun, check_outcome, execute_case, run_sweep
+    from .scenarios import OUTCOME_COLUMNS, ScenarioFn, get_scenario, register_scenario, scenario_names
+    from .store import COLUMNS, ROW_SCHEMA, RowStore
+    from .summary import plot_robustness, summarize, write_summary
+
+#: where each name of the API lives: imported at its first use, so that a sweep's worker process,
+#: which needs the case runner only, does not import the summary's plotting or the row store
+_WHERE = {
+    **dict.fromkeys(("INPUT_COLUMNS", "Case", "build_cases"), ".cases"),
+    **dict.fromkeys(("DEFAULTS", "SweepConfig", "config_from_mapping", "load_sweep_config"), ".config"),
+    **dict.fromkeys(("DaskEngine", "Engine", "LocalPoolEngine", "default_workers"), ".engines"),
+    **dict.fromkeys(("PushTrajectory", "run_pendulum_case", "simulate_push"), ".pendulum"),
+    **dict.fromkeys(("StopRequest", "SweepRun", "check_outcome", "execute_case", "run_sweep"), ".runner"),
+    **dict.fromkeys(
+        ("OUTCOME_COLUMNS", "ScenarioFn", "get_scenario", "register_scenario", "scenario_names"), ".scenarios"
+    ),
+    **dict.fromkeys(("COLUMNS", "ROW_SCHEMA", "RowStore"), ".store"),
+    **dict.fromkeys(("plot_robustness", "summarize", "write_summary"), ".summary"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    where = _WHERE.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(where, __name__), name)
+    globals()[name] = value
+    return value
+
 
 __all__ = [
     "COLUMNS",

@@ -24,7 +24,7 @@ import time
 from collections.abc import Callable, Mapping
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import DataError
 from ..params import Params
@@ -33,8 +33,9 @@ from .config import SweepConfig
 from .engines import Chunk, Engine, Rows
 from .lock import SweepLock
 from .scenarios import OPTIONAL_OUTCOME_COLUMNS, OUTCOME_COLUMNS, ScenarioFn, scenario_info
-from .store import RowStore
-from .summary import write_summary
+
+if TYPE_CHECKING:
+    from .store import RowStore
 
 #: work (s, by the scenario's estimate) a worker gets in one chunk: what ``kill -9`` may lose
 CHUNK_TARGET_S = 1.0
@@ -199,6 +200,8 @@ def _run_sweep(
     info = scenario_info(config.scenario)
     if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1):
         raise DataError("chunk", f"{chunk!r} must be an integer >= 1")
+    from .store import RowStore  # (here: a worker, which imports this module, never writes rows)
+
     store = RowStore(out_dir)
     store.check_folder(resume)
     if info.check is not None:
@@ -223,6 +226,8 @@ def _run_sweep(
         ran, lost_errors, interrupted = _drive(
             engine, info.fn, config.params, chunks, store, stop, progress, on_stop
         )
+        from .summary import write_summary
+
         summary = write_summary(store, config, cases)
     return SweepRun(
         cases_total=len(cases),
