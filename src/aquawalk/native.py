@@ -387,7 +387,9 @@ def register_numba() -> None:
 
 def _register_frames() -> None:
     """numba's twins of :func:`frame_f64` and the others, :func:`f64_at` and :func:`i32_at`: the
-    address as a pointer, the array with ``numba.carray`` (no copy, no ownership)."""
+    address as a pointer, the array with ``numba.carray`` (no copy, no ownership). Not inlined
+    into numba's IR (LLVM inlines them anyway): a kernel reads 69 slots, and inlining each call in
+    numba's IR doubled the controller tick's compile time (22 s against 13.6 s, same speed)."""
     import numba
     from numba import types as t
     from numba.extending import intrinsic, overload
@@ -403,7 +405,7 @@ def _register_frames() -> None:
     address_to_pointer: Any = intrinsic(_address_to_pointer)
 
     def checked(kind: int) -> Any:
-        @numba.njit(inline="always")
+        @numba.njit
         def word(frame: Any, k: int) -> Any:
             w = FRAME_WORDS * k
             if frame[w + 1] != kind:
@@ -415,7 +417,7 @@ def _register_frames() -> None:
     def one_d(fn: Any, kind: int, dtype: Any) -> None:
         word = checked(kind)
 
-        @overload(fn, inline="always")
+        @overload(fn)
         def _ov(frame: Any, k: Any) -> Any:
             def impl(frame: Any, k: Any) -> Any:
                 w = word(frame, k)
@@ -423,14 +425,14 @@ def _register_frames() -> None:
 
             return impl
 
-    @overload(f64_at, inline="always")
+    @overload(f64_at)
     def _f64_at(address: Any, n: Any) -> Any:
         def impl(address: Any, n: Any) -> Any:
             return carray(address_to_pointer(address), (n,), np.float64)
 
         return impl
 
-    @overload(i32_at, inline="always")
+    @overload(i32_at)
     def _i32_at(address: Any, n: Any) -> Any:
         def impl(address: Any, n: Any) -> Any:
             return carray(address_to_pointer(address), (n,), np.int32)
@@ -445,7 +447,7 @@ def _register_frames() -> None:
     def two_d(fn: Any, kind: int, dtype: Any) -> None:
         word = checked(kind)
 
-        @overload(fn, inline="always")
+        @overload(fn)
         def _ov(frame: Any, k: Any) -> Any:
             def impl(frame: Any, k: Any) -> Any:
                 w = word(frame, k)
@@ -457,7 +459,7 @@ def _register_frames() -> None:
     two_d(frame_bool_2d, KIND_BOOL_2D, np.bool_)
     word_int = checked(KIND_INT)
 
-    @overload(frame_int, inline="always")
+    @overload(frame_int)
     def _fi(frame: Any, k: Any) -> Any:
         def impl(frame: Any, k: Any) -> Any:
             return frame[word_int(frame, k)]
