@@ -55,18 +55,19 @@ def _summary(out: Path) -> dict[str, Any]:
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
 def test_a_signal_during_the_walk_keeps_the_log_and_summary(tmp_path: Path, sig: int, code: int) -> None:
     proc = subprocess.Popen(
-        [*AQUAWALK, "walk", "--duration", "120", "--out", str(tmp_path)],
+        [*AQUAWALK, "walk", "--duration", "600", "--out", str(tmp_path)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
     )
-    _wait_cpu(proc, 4.5)  # the imports, the set-up and a few seconds of the run
+    # the imports, the set-up and a few seconds of the run (which lasts about 15 s of CPU)
+    _wait_cpu(proc, 4.5)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=180)
     assert proc.returncode == code, err
     assert len(_stderr_lines(err)) == 1 and signal.Signals(sig).name in err, err
     s = _summary(tmp_path)
-    assert s["interrupted"] is True and 0.0 < s["duration_s"] < 120.0
+    assert s["interrupted"] is True and 0.0 < s["duration_s"] < 600.0
     assert len((tmp_path / "log.csv").read_text().splitlines()) > 10
     assert [Path(f).name for f in s["figures"]] == [
         "fig20_com_uzmp_feet.png",
