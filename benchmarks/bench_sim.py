@@ -21,7 +21,9 @@ them (cache filled). ``step_*``: ``Simulator.step(u, decimation)`` alone, timed 
 bare loop (compiled controller), with the compiled step (the default, ``Simulator(compiled=...)``
 follows ``[control] compiled``) and with the Python step (its oracle): the same walk bit for bit,
 in the same run; ``step_kernel_compile_s`` / ``_cache_load_s``: building a simulator in a fresh
-process (empty, filled numba cache).
+process (empty, filled numba cache); ``run_loop_kernels_compile_s`` / ``_cache_load_s``: every
+kernel of a closed-loop run (the controller's, the simulator's, the runner's capture, checks and
+block derivation), what the first ``aquawalk walk`` on a machine compiles.
 """
 
 from __future__ import annotations
@@ -139,11 +141,18 @@ _BUILD_SIMULATOR = (
     "print(compile_seconds()['sim_step'])"
 )
 
+_BUILD_RUN_LOOP = (
+    "from aquawalk.compiled import compile_seconds; from aquawalk.params import Params; "
+    "from aquawalk.planning.gait import Gait; from aquawalk.experiments.runner import run_closed_loop; "
+    "p = Params(); run_closed_loop(p, p, Gait.from_params(p.gait), 0.004); "
+    "print(sum(compile_seconds().values()))"
+)
+
 
 def _kernels_s(code: str, cache_dir: str) -> float:
-    """Seconds ``code`` prints: the kernels a controller (:data:`_BUILD_CONTROLLER`) or a simulator
-    (:data:`_BUILD_SIMULATOR`) compiles or loads when built in a fresh process whose numba cache
-    is ``cache_dir``."""
+    """Seconds ``code`` prints: the kernels a controller (:data:`_BUILD_CONTROLLER`), a simulator
+    (:data:`_BUILD_SIMULATOR`) or a whole run loop (:data:`_BUILD_RUN_LOOP`) compiles or loads
+    when built in a fresh process whose numba cache is ``cache_dir``."""
     env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return float(done.stdout.strip())
@@ -206,6 +215,9 @@ def run() -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as cache:
         out["tick_kernels_compile_s"] = _kernels_s(_BUILD_CONTROLLER, cache)  # the first process
         out["tick_kernels_cache_load_s"] = _kernels_s(_BUILD_CONTROLLER, cache)  # every later one
+    with tempfile.TemporaryDirectory() as cache:  # the controller's, the simulator's, the runner's
+        out["run_loop_kernels_compile_s"] = _kernels_s(_BUILD_RUN_LOOP, cache)
+        out["run_loop_kernels_cache_load_s"] = _kernels_s(_BUILD_RUN_LOOP, cache)
     return out
 
 

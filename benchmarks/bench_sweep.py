@@ -8,7 +8,8 @@ map: about 1 s) weigh less; plus the bare cost of one case in this process (its 
 and the ratio of the sweep's rate to it. The closed loop (``recover`` scenario): a grid of 6 cases
 (3 pushes x reaction on/off, 1 s push, 4 s after it), the same way, and one case in this process
 cold (its models compiled) and warm (the compiled models kept), and warm again with the controller's
-Python tick (``[control] compiled = false``). The pendulum's loop is a numba kernel
+Python tick (``[control] compiled = false``, which also runs the simulator's Python step and the
+run loop's kernels as Python). The pendulum's loop is a numba kernel
 (``aquawalk.compiled``): its first call in a fresh process with an empty cache (compiled) and with
 the cache filled (loaded) is timed in a subprocess, and eight cases with the kernel's Python source
 instead (``py_func``) give the compiled kernel's speed-up. The machine may be shared: compare the

@@ -431,7 +431,8 @@ class _TickWatch:
         if compiled:  # compile (or load) now, for the types of a tick's arguments
             readings = (np.zeros((2, 2)), np.zeros(3), np.zeros(rec.n_reference))
             capture.prepare(0.0, *readings, self._frame)
-            self._capture = capture.machine()
+            check.prepare(self.calls, self.lay, self.p, readings[2], self.vals, self.state, self.out)
+            self._capture, self._check = capture.machine(), check.machine()
 
     def capture(self, j: int, r: Readings, reference: FloatArray, fell: bool) -> int:
         """Tick ``j`` of the block: copy, check (``fell``: the tick failed already); the code."""

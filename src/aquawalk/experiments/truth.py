@@ -227,6 +227,11 @@ class TruthRecorder:
         self._dl = self._derive_layout()
         compiled = params.control.compiled and not jit_disabled()
         self._derive: Any = K.derive_block if compiled else as_python(K.derive_block)
+        if compiled:  # compile (or load) now: the first block's end must not wait for it
+            kern: Any = K.derive_block
+            rows = np.zeros((1, len(TRUTH_COLUMNS) + n_reference))
+            kern.prepare(0, self.raw, self._lay, self._dl, 0.0, np.zeros((1, 3)), rows, np.zeros((1, 4)))
+            self._derive = kern.machine()
 
     def checked_width(self, references_known: bool) -> int:
         """Raw values per tick the finite check covers (the references only when known)."""
