@@ -96,6 +96,16 @@ def py_max(a: float, b: float) -> float:
 
 
 @jitable
+def np_minimum(a: float, b: float) -> float:
+    """``np.minimum``: NaN propagates, ties give ``b``."""
+    if math.isnan(a):
+        return a
+    if math.isnan(b):
+        return b
+    return a if a < b else b
+
+
+@jitable
 def np_maximum(a: float, b: float) -> float:
     """``np.maximum``: NaN propagates, ties give ``b``."""
     if math.isnan(a):

@@ -85,26 +85,6 @@ MAY_BE_UNDEFINED: frozenset[str] = frozenset(
 #: ticks of raw buffers held before they are derived into log rows
 BLOCK_ROWS = 256
 
-#: the check values :func:`.truth_kernel.capture_tick` leaves in its ``vals`` (in this order)
-CHECK_VALUES: tuple[str, ...] = (
-    "t",
-    "z",
-    "foot_1_x",
-    "foot_1_z",
-    "foot_2_x",
-    "foot_2_z",
-    "load_1",
-    "load_2",
-    "force_Q1",
-    "force_Q2",
-    "force_L1",
-    "force_L2",
-    "pitch",
-    "lean",
-    "sole_1_tilt",
-    "sole_2_tilt",
-)
-
 
 class TruthColumns:
     """Positions of :data:`TRUTH_COLUMNS` in a log row, as attributes (looked up once, not per row)."""
@@ -161,8 +141,6 @@ class TruthRecorder:
         self.current = sim.current
         cur = params.current
         self._pulses = tuple(zip(cur.pulse_start, cur.pulse_duration, strict=True))
-        leg = params.robot.leg
-        self.heel, self.toe = leg.heel, leg.toe
         self.threshold = params.robot.sensor.contact_threshold
         self.hip_z = params.robot.hip_offset_z
         self.free = params.robot.mount == "free"
@@ -436,4 +414,4 @@ class TruthRecorder:
         row[c.cop_contact_x] = self.sim.contact_cop_x()[0]
 
 
-__all__ = ["BLOCK_ROWS", "CHECK_VALUES", "MAY_BE_UNDEFINED", "TRUTH_COLUMNS", "TrunkUzmp", "TruthRecorder"]
+__all__ = ["BLOCK_ROWS", "MAY_BE_UNDEFINED", "TRUTH_COLUMNS", "TrunkUzmp", "TruthRecorder"]

@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..compiled import jitable, kernel
+from ..control.tick import np_maximum, np_minimum, py_max
 from ..native import f64_at, frame_f64, frame_f64_2d, frame_i64, i32_at, mj_contactForce, mj_rnePostConstraint
 
 FloatArray = NDArray[np.float64]
@@ -66,7 +67,9 @@ P_SATURATION, P_PITCH_LIMIT, P_ROLL, P_ROLL_S, P_HIP_Z = 5, 6, 7, 8, 9
 P_FORCE_LIMIT = 10
 P_SIZE = 14
 
-# ---- vals (float64, out): the checks' inputs (truth.CHECK_VALUES)
+# ---- vals (float64, out): the checks' inputs: the time (s), the trunk's z (m), the ankles' x and
+# z (foot 1, then 2; m), the feet's loads (N), the actuators' forces (Q1 Q2 L1 L2; N), on the free
+# mount the pitch and the lean (rad) and the soles' tilts (rad), else 0
 V_T, V_Z, V_FOOT_X, V_FOOT_Z, V_LOAD, V_FORCE = 0, 1, 2, 3, 6, 8
 V_PITCH, V_LEAN, V_TILT = 12, 13, 14
 V_SIZE = 16
@@ -122,8 +125,7 @@ def outcome_checks(
                 anchor = x
                 state[S_ANCHOR + i] = x
             slip = abs(x - anchor)
-            m = state[S_MAX_SLIP]
-            state[S_MAX_SLIP] = slip if slip > m else m  # Python's max(m, slip) (the first unless larger)
+            state[S_MAX_SLIP] = py_max(state[S_MAX_SLIP], slip)
             if slip > p[P_SLIP] and found < 0:
                 found, found_slip = i, slip
         else:
@@ -358,18 +360,6 @@ D_LEAN, D_BOOM_MOMENT, D_COP_CONTACT, D_N_TRUTH = 41, 42, 43, 44
 #: the pitch's place in qvel (-1: none), the ankles' in qpos (-1: none), the trunk's body and its root
 D_PITCH_DOF, D_ANKLE_ADR, D_TRUNK, D_TRUNK_ROOT = 45, 46, 48, 49
 D_SIZE = 50
-
-
-@jitable
-def np_minimum(a: float, b: float) -> float:
-    """``np.minimum``: NaN propagates, ties give ``b``."""
-    return a if (math.isnan(a) or a < b) else b
-
-
-@jitable
-def np_maximum(a: float, b: float) -> float:
-    """``np.maximum``: NaN propagates, ties give ``b``."""
-    return a if (math.isnan(a) or a > b) else b
 
 
 @kernel
