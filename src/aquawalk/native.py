@@ -168,21 +168,29 @@ def daqp_solve(result: int, work: int) -> None:
 # ---- arrays by address: a kernel's arguments that are the same arrays every call, in one frame
 #: the kinds of a frame's slot (word 1 of its 4: address or value, kind, first and second extent)
 KIND_F64, KIND_F64_2D, KIND_I64, KIND_I32, KIND_BOOL, KIND_BOOL_2D, KIND_INT = 1, 2, 3, 4, 5, 6, 7
-_KIND_DTYPE: dict[int, Any] = {
-    KIND_F64: np.float64, KIND_F64_2D: np.float64, KIND_I64: np.int64, KIND_I32: np.int32,
-    KIND_BOOL: np.bool_, KIND_BOOL_2D: np.bool_,
+#: (dtype, dimensions) of an array -> the kind of its slot
+_KINDS: dict[tuple[Any, int], int] = {
+    (np.float64, 1): KIND_F64, (np.float64, 2): KIND_F64_2D, (np.int64, 1): KIND_I64,
+    (np.int32, 1): KIND_I32, (np.bool_, 1): KIND_BOOL, (np.bool_, 2): KIND_BOOL_2D,
 }  # fmt: skip
+_KIND_DTYPE: dict[int, Any] = {kind: dtype for (dtype, _ndim), kind in _KINDS.items()}
 FRAME_WORDS = 4
+
+
+def _array_at(address: int, dtype: Any, shape: tuple[int, ...]) -> Any:
+    """The memory at ``address`` as an array of ``dtype`` and ``shape`` (a view: no copy)."""
+    ctype = np.ctypeslib.as_ctypes_type(dtype)
+    return np.ctypeslib.as_array(ctypes.cast(int(address), ctypes.POINTER(ctype)), shape=shape)
 
 
 def f64_at(address: int, n: int) -> FloatArray:
     """The ``n`` doubles at ``address`` as an array (a view: no copy)."""
-    return np.ctypeslib.as_array(ctypes.cast(int(address), ctypes.POINTER(ctypes.c_double)), shape=(int(n),))
+    return _array_at(address, np.float64, (int(n),))  # type: ignore[no-any-return]
 
 
 def i32_at(address: int, n: int) -> NDArray[np.int32]:
     """The ``n`` 32-bit ints at ``address`` as an array (a view: no copy)."""
-    return np.ctypeslib.as_array(ctypes.cast(int(address), ctypes.POINTER(ctypes.c_int32)), shape=(int(n),))
+    return _array_at(address, np.int32, (int(n),))  # type: ignore[no-any-return]
 
 
 def frame_of(items: list[Any] | tuple[Any, ...]) -> NDArray[np.int64]:
@@ -191,7 +199,8 @@ def frame_of(items: list[Any] | tuple[Any, ...]) -> NDArray[np.int64]:
 
     A kernel given the frame reads its slots with :func:`frame_f64` and the others: one argument
     for the whole list, whose crossing into machine code costs about a twentieth of the list's.
-    The arrays must stay alive and in place as long as the frame is used."""
+    The arrays must stay alive and in place as long as the frame is used (:class:`Frame` keeps
+    them)."""
     frame = np.zeros(FRAME_WORDS * len(items), dtype=np.int64)
     for k, item in enumerate(items):
         w = frame[FRAME_WORDS * k : FRAME_WORDS * (k + 1)]
@@ -202,15 +211,25 @@ def frame_of(items: list[Any] | tuple[Any, ...]) -> NDArray[np.int64]:
             raise ValueError(
                 f"frame slot {k}: a C-contiguous NumPy array or an int, not {type(item).__name__}"
             )
-        kinds = {(np.float64, 1): KIND_F64, (np.float64, 2): KIND_F64_2D, (np.int64, 1): KIND_I64,
-                 (np.int32, 1): KIND_I32, (np.bool_, 1): KIND_BOOL, (np.bool_, 2): KIND_BOOL_2D}  # fmt: skip
-        kind = kinds.get((item.dtype.type, item.ndim))
+        kind = _KINDS.get((item.dtype.type, item.ndim))
         if kind is None:
             raise ValueError(f"frame slot {k}: {item.dtype} array of {item.ndim} dimensions")
         w[0], w[1] = item.ctypes.data, kind
         w[2] = item.shape[0]
         w[3] = item.shape[1] if item.ndim == 2 else 1
     return frame
+
+
+class Frame:
+    """:func:`frame_of` ``items``, the slots named by ``names`` (a kernel's ``*_FRAME``: their
+    number must match), with the items kept alive as long as the frame: pass :attr:`array` to the
+    kernel."""
+
+    def __init__(self, items: tuple[Any, ...], names: tuple[str, ...]) -> None:
+        if len(items) != len(names):
+            raise ValueError(f"{len(items)} items for a frame of {len(names)} slots ({', '.join(names)})")
+        self.items = items
+        self.array = frame_of(items)
 
 
 def _slot(frame: NDArray[np.int64], k: int, kind: int) -> NDArray[np.int64]:
@@ -221,9 +240,7 @@ def _slot(frame: NDArray[np.int64], k: int, kind: int) -> NDArray[np.int64]:
 
 
 def _view(frame: NDArray[np.int64], k: int, kind: int, shape: tuple[int, ...]) -> Any:
-    w = _slot(frame, k, kind)
-    ctype = np.ctypeslib.as_ctypes_type(_KIND_DTYPE[kind])
-    return np.ctypeslib.as_array(ctypes.cast(int(w[0]), ctypes.POINTER(ctype)), shape=shape)
+    return _array_at(int(_slot(frame, k, kind)[0]), _KIND_DTYPE[kind], shape)
 
 
 def frame_f64(frame: NDArray[np.int64], k: int) -> FloatArray:

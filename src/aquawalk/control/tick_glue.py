@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from ..errors import ParameterError, WorkspaceError
 from ..interface import READINGS_LAYOUT, Readings
-from ..native import DaqpWorkspace, frame_of
+from ..native import DaqpWorkspace, Frame
 from . import tick as K
 from .foot_wrench_qp import MAX_WRENCH
 
@@ -237,10 +237,10 @@ class CompiledTick:
         return (
             t, fg.index(t), rg.index(t), offset, model.offset_m, c.strategy.fluid_share_m, plan, shift,
             v[_JOINT], v[_CONTACTS], v[_FLUID], v[_IMU_V], v[_ANKLE], v[_ANKLE_V],
-            v[_FOOT_FORCE], float(v[_PITCH]), float(v[_PITCH_RATE]), self.frame,
+            v[_FOOT_FORCE], float(v[_PITCH]), float(v[_PITCH_RATE]), self.frame.array,
         )  # fmt: skip
 
-    def _build_frame(self) -> NDArray[np.int64]:
+    def _build_frame(self) -> Frame:
         """The kernel's frame (:data:`.tick.TICK_FRAME`): the grids' arrays now and :attr:`static`."""
         c = self.ctrl
         rg, fg = c.ref_grid, c.feet_grid
@@ -250,9 +250,7 @@ class CompiledTick:
             model.C, rg.uzmp_ref, c._shift_grid, c._standing, fg.support_lower, fg.support_upper, fg.contact,
             fg.foot_x, fg.foot_z, fg.foot_vx, fg.foot_vz, fg.foot_ax, fg.foot_az, *self.static,
         )  # fmt: skip
-        if len(items) != len(K.TICK_FRAME):
-            raise AssertionError("the tick's frame does not match TICK_FRAME")
-        return frame_of(items)
+        return Frame(items, K.TICK_FRAME)
 
     def _raise(self, code: int) -> Any:
         e = self.err

@@ -44,7 +44,7 @@ from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingCon
 from ..errors import ParameterError, SimulationError, WorkspaceError
 from ..files import write_with
 from ..interface import Readings
-from ..native import frame_of
+from ..native import Frame
 from ..params import Params
 from ..planning.gait import Gait
 from ..robot import ACTUATOR_NAMES, actuator_constants, check_walking
@@ -417,12 +417,9 @@ class _TickWatch:
         self.calls = np.zeros(TK.CALL_SIZE, dtype=np.int64)
         self.lay = rec.layout(references_known, stance, self._f6.ctypes.data)
         self._rec = rec
-        # the frame holds addresses: the tuple keeps the arrays alive while the frame is in use
-        self._items = (self.calls, self.lay, self.p, rec.raw, *rec.sources(), self._f6, self.vals,
-                       self.state, self.out)  # fmt: skip
-        if len(self._items) != len(TK.CAPTURE_FRAME):
-            raise AssertionError("the capture's frame does not match CAPTURE_FRAME")
-        self._frame = frame_of(self._items)
+        items = (self.calls, self.lay, self.p, rec.raw, *rec.sources(), self._f6, self.vals, self.state,
+                 self.out)  # fmt: skip
+        self._frame = Frame(items, TK.CAPTURE_FRAME)
         compiled = params.control.compiled and not jit_disabled()
         capture: Any = TK.capture_tick
         check: Any = TK.check_tick
@@ -430,7 +427,7 @@ class _TickWatch:
         self._check = check if compiled else as_python(check)
         if compiled:  # compile (or load) now, for the types of a tick's arguments
             readings = (np.zeros((2, 2)), np.zeros(3), np.zeros(rec.n_reference))
-            capture.prepare(0.0, *readings, self._frame)
+            capture.prepare(0.0, *readings, self._frame.array)
             check.prepare(self.calls, self.lay, self.p, readings[2], self.vals, self.state, self.out)
             self._capture, self._check = capture.machine(), check.machine()
 
@@ -442,7 +439,7 @@ class _TickWatch:
             self.lay[TK.L_CONTACT : TK.L_CONTACT + 4] = self._rec.contact_layout()
         calls = self.calls
         calls[0], calls[1], calls[2] = j, n, fell
-        return int(self._capture(d.time, r.foot_force, r.fluid_velocity, reference, self._frame))
+        return int(self._capture(d.time, r.foot_force, r.fluid_velocity, reference, self._frame.array))
 
     def check_contacts(self) -> None:
         """Check that MuJoCo's contacts are still where the kernel reads them."""

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, SimulationError
 from ..interface import Readings
-from ..native import frame_of
+from ..native import Frame
 from ..params import Params
 from ..robot import actuator_constants, check_robot, mass_properties, standing_leg_length
 from ._buffers import bool_view, float_view
@@ -451,7 +451,7 @@ class Simulator:
     def _kernel_args(self) -> tuple[Any, ...]:
         """The kernel's arguments (arrays whose contents change, not the arrays themselves, except
         the extra sensors' noise block and the fluid's coefficients: then they are built anew),
-        most of them in one frame (:func:`aquawalk.native.frame_of`)."""
+        most of them in one frame (:class:`aquawalk.native.Frame`)."""
         d = self.data
         fl = self.fluid
         if fl._coef is not self._k_coef_src:  # the fluid's coefficients were assigned anew
@@ -468,11 +468,8 @@ class Simulator:
             self.sensor.state, self.noise.block_array, self._extra_noise,
             *self._k_readings, self._k_scalars,
         )  # fmt: skip
-        if len(items) != len(STEP_FRAME):
-            raise AssertionError("the step's frame does not match STEP_FRAME")
-        # the frame holds addresses: the tuple keeps the arrays alive while the frame is in use
-        self._k_items = items
-        return (self._k_free, self._warning_number, frame_of(items))
+        self._k_frame = Frame(items, STEP_FRAME)
+        return (self._k_free, self._warning_number, self._k_frame.array)
 
     def _step_compiled(self, t0: float, cur: tuple[float, ...], substeps: int) -> Readings:
         """:meth:`step` after its checks, as one call of :func:`.step_kernel.sim_step`."""
