@@ -143,3 +143,26 @@ def test_summary_counts_and_max_recoverable_push_by_hand() -> None:
     assert s["success_rate"] == pytest.approx(8 / 9)
     # 1 s: -0.1 and -0.2 in every seed, not -0.3. 2 s: the weakest push has an error row -> none.
     assert s["max_recoverable_push_mps"] == {"1.0": -0.2, "2.0": None}
+
+
+def test_every_name_of_the_sweep_package_loads() -> None:
+    """The package's names load on first use (``_WHERE``): each one of ``__all__`` is there."""
+    import aquawalk.sweep as sweep
+
+    assert set(sweep._WHERE) == set(sweep.__all__)
+    for name in sweep.__all__:
+        assert getattr(sweep, name) is not None, name
+
+
+def test_a_worker_imports_no_plotting_and_no_row_store() -> None:
+    """What a worker process imports to run a closed-loop case (the case runner and the
+    scenario) leaves out matplotlib, pandas and pyarrow, which only the main process needs."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, aquawalk.sweep.runner, aquawalk.experiments.recover; "
+        "print(sorted(m for m in ('matplotlib', 'pandas', 'pyarrow') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
