@@ -2,21 +2,20 @@
 
 A kernel is an ordinary Python function over floats, ints and NumPy arrays, decorated with
 :func:`kernel`. Its first call in a process compiles it with ``numba.njit`` (``cache=True``: the
-machine code is kept in the package's ``__pycache__``, or in numba's user cache when that is not
-writable, so later processes load it instead of compiling) and every call after runs the machine
-code. The Python function stays the one source of truth:
+machine code is kept in the user's cache, see below, so later processes load it instead of
+compiling) and every call after runs the machine code. The Python function stays the one source of truth:
 
 - ``fn.py_func`` is the plain Python function, the oracle the tests compare the machine code with;
 - ``NUMBA_DISABLE_JIT=1`` in the environment runs every kernel as plain Python (for a debugger);
 - :func:`compile_seconds` reports how long the compilations (or cache loads) of this process took.
 
 A kernel may call helpers marked :func:`jitable` (plain Python functions, compiled into the
-kernel that calls them) and the C functions of :mod:`aquawalk.native`. numba checks a cached
-kernel against its own source file only; here the check also covers the source of every module
-that defines a helper the kernel calls, directly or through other helpers (and of
-:mod:`aquawalk.native`), so that editing a helper recompiles the kernels that use it. (Only
-those: the stamp does not depend on which other modules a process happened to import, so
-processes that import different parts of aquawalk share one cached machine code.)
+kernel that calls them). numba checks a cached kernel against its own source file only; here
+each kernel is cached in a folder named by the digest of its own module and of every module
+defining a helper it calls, directly or through other helpers (numba's ``NUMBA_CACHE_DIR``
+setting, per kernel), so that editing a helper recompiles the kernels that use it and only
+those. State crosses into a kernel as named records (:mod:`aquawalk.records`) and NumPy arrays
+(MuJoCo's own buffers among them), never as raw addresses.
 
 numba is imported on the first call of a kernel, not when aquawalk is imported, so commands that
 never run a kernel do not pay its import.
@@ -44,21 +43,44 @@ def jitable(fn: F) -> F:
     return fn
 
 
+def _cache_dir(fn: Callable[..., Any]) -> str:
+    """Where ``fn``'s machine code is cached: a folder named by the digest of the source files of
+    ``fn``'s module and of the modules defining the helpers it uses (numba checks a cached
+    kernel against its own file only), under the user's cache (``NUMBA_CACHE_DIR`` if set, else
+    ``$XDG_CACHE_HOME/aquawalk/numba`` or ``~/.cache/aquawalk/numba``). Editing a helper thus
+    recompiles exactly the kernels that use it."""
+    import hashlib
+    import inspect
+    import os
+
+    files = {inspect.getsourcefile(fn)} | {inspect.getsourcefile(h) for h in _used_helpers(fn)}
+    digest = hashlib.sha256()
+    for path in sorted(f for f in files if f):
+        with open(path, "rb") as fh:
+            digest.update(fh.read())
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "aquawalk", "numba"
+    )
+    return os.path.join(base, digest.hexdigest()[:16])
+
+
 def _njit(fn: Callable[..., Any]) -> Callable[..., Any]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # numba's own deprecation notes never reach the user's stderr
         import numba
         from numba.extending import register_jitable
 
-        from . import native
-
-        native.register_numba()
         for h in _helpers:
             if id(h) not in _registered:
                 register_jitable(h)
                 _registered.add(id(h))
-        jit = numba.njit(cache=True, nogil=True, fastmath=False)(fn)
-        _stamp_with_helpers(jit, fn)
+        # numba.config.CACHE_DIR (NUMBA_CACHE_DIR) is read when a dispatcher sets up its cache
+        saved = numba.config.CACHE_DIR
+        numba.config.CACHE_DIR = _cache_dir(fn)
+        try:
+            jit = numba.njit(cache=True, nogil=True, fastmath=False)(fn)
+        finally:
+            numba.config.CACHE_DIR = saved
         return cast(Callable[..., Any], jit)
 
 
@@ -85,30 +107,6 @@ def _used_helpers(fn: Callable[..., Any]) -> list[Callable[..., Any]]:
                 used[id(obj)] = obj
                 stack.append(obj)
     return list(used.values())
-
-
-def _helpers_digest(fn: Callable[..., Any]) -> str:
-    """SHA-256 of the source files of :mod:`aquawalk.native` and of the modules defining the
-    helpers ``fn`` uses."""
-    import hashlib
-    import inspect
-
-    from . import native
-
-    files = {inspect.getsourcefile(native)} | {inspect.getsourcefile(h) for h in _used_helpers(fn)}
-    digest = hashlib.sha256()
-    for path in sorted(f for f in files if f):
-        with open(path, "rb") as fh:
-            digest.update(fh.read())
-    return digest.hexdigest()
-
-
-def _stamp_with_helpers(jit: Any, fn: Callable[..., Any]) -> None:
-    """Make the on-disk cache of ``jit`` stale when a helper's source changes (numba's source
-    stamp of the kernel's file, extended with :func:`_helpers_digest`)."""
-    cache_file = getattr(getattr(jit, "_cache", None), "_cache_file", None)
-    if cache_file is not None and hasattr(cache_file, "_source_stamp"):
-        cache_file._source_stamp = (cache_file._source_stamp, _helpers_digest(fn))
 
 
 def kernel(fn: F) -> F:

@@ -22,9 +22,8 @@ What failing means on this robot (the boom holds the trunk's pitch, so it cannot
   ``[outcome] pitch_limit_rad``; ``"foot_rolled"``, a loaded sole tilted more than
   ``[outcome] foot_roll_rad`` for ``[outcome] foot_roll_s`` without a break.
 
-The run stops at the first failure. The log is preallocated, one row per controller period; a
-tick copies the plant's raw buffers and the columns are derived a block of ticks at a time
-(:mod:`aquawalk.experiments.truth`), bit for bit the values of the per-row path.
+The run stops at the first failure. The log is preallocated, one row per controller period,
+each written by one compiled call with the outcome checks (:mod:`aquawalk.experiments.capture`).
 """
 
 from __future__ import annotations
@@ -34,27 +33,26 @@ import math
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from ..compiled import as_python, jit_disabled
-from ..control.controller import REFERENCE_COLUMNS, ControllerConfig, WalkingController
+from ..control.controller import ControllerConfig, WalkingController
 from ..errors import ParameterError, SimulationError, WorkspaceError
 from ..files import write_with
-from ..interface import Readings
-from ..native import Frame
+from ..interface import REFERENCE_COLUMNS, LoopController
 from ..params import Params
 from ..planning.gait import Gait
+from ..records import new_record
 from ..robot import ACTUATOR_NAMES, actuator_constants, check_walking
-from ..sim.simulator import Simulator
-from . import truth
-from . import truth_kernel as TK
+from ..sim.simulator import Simulator, sensor_address
+from . import capture as K
+from .capture import MAY_BE_UNDEFINED as MAY_BE_UNDEFINED
+from .capture import TRUTH_COLUMNS as TRUTH_COLUMNS
 from .smoothing import smoothed
-from .truth import MAY_BE_UNDEFINED as MAY_BE_UNDEFINED
-from .truth import TRUTH_COLUMNS as TRUTH_COLUMNS
-from .truth import TrunkUzmp, TruthRecorder
 
 FloatArray = NDArray[np.float64]
 
@@ -151,24 +149,6 @@ class RunLog:
         return write_with(path, write, binary=True)
 
 
-class LoopController(Protocol):
-    """What the run loop needs of a controller: :class:`WalkingController`, or a stand-in for one
-    (the network bridge's remote controller). ``reference`` fills the log's
-    :data:`REFERENCE_COLUMNS` (NaN where unknown)."""
-
-    period: float
-    reference: FloatArray
-    #: thruster commands for the plant's thrusters, or None (no thrust this period)
-    thrust_command: FloatArray | None
-    #: False when ``reference`` is not known (NaN: a remote controller does not send it), so the
-    #: loop does not take those NaN for a diverged run
-    references_known: bool
-
-    def reset(self, readings: Readings, com_x: float = 0.0) -> None: ...
-
-    def step(self, r: Readings) -> FloatArray: ...
-
-
 @dataclasses.dataclass(frozen=True)
 class LoopRun:
     """Outcome of a closed-loop run (SI units) and its log, whatever drove the controller."""
@@ -231,8 +211,8 @@ def run_loop(
 ) -> LoopRun:
     """Run ``ctrl`` on the twin (``true_params``) for ``duration_s`` s: :func:`run_closed_loop`'s loop.
 
-    A tick copies the plant's raw buffers (:class:`~.truth.TruthRecorder`); the log's columns are
-    derived a block of ticks at a time. The outcome checks run every tick on plain floats.
+    Each tick: the controller's command, the twin's step over one controller period (the water at
+    every physics step), the log row and the outcome checks (:class:`_TickWatch`).
     """
     if not (math.isfinite(duration_s) and 0.0 < duration_s <= MAX_RUN_S):
         raise ParameterError("duration_s", duration_s, f"must be in (0, {MAX_RUN_S:g}] s")
@@ -240,75 +220,44 @@ def run_loop(
     check_walking(true_params)
     decim = max(1, round(ctrl.period / sim.dt))
     n_ticks = math.floor(duration_s / (decim * sim.dt) + 1e-9) + 1
-    log = np.full((n_ticks, len(LOG_COLUMNS)), np.nan)
+    log = np.full(n_ticks, np.nan, dtype=K.log_row_type(len(REFERENCE_COLUMNS)))
     energy = np.zeros((n_ticks, len(ENERGY_COLUMNS)))
     thrusters = sim.thrusters
-    d = sim.data
     r = sim.reset()
-    ctrl.reset(r, com_x=float(d.qpos[0]))
-    act = actuator_constants(true_params)
-    fmax = np.array([act[n].max_force_n for n in ACTUATOR_NAMES])
-    rec = TruthRecorder(sim, true_params, len(REFERENCE_COLUMNS), truth.BLOCK_ROWS)
-    block = rec.block_rows
-    stance = (REFERENCE_COLUMNS.index("foot_1_stance"), REFERENCE_COLUMNS.index("foot_2_stance"))
-    watch = _TickWatch(sim, rec, true_params, 0.999 * fmax, ctrl.references_known, stance)
+    ctrl.reset(r, com_x=float(sim.data.qpos[0]))
+    watch = _TickWatch(sim, ctrl, true_params, log, energy)
     fell, reason, message = False, None, None
     progress_every = max(1, round(1.0 / (decim * sim.dt)))
     t0 = time.perf_counter()
     steps = 0
     n_rows = 0
-    first = 0  # the block's first tick
-    slow_rows: dict[int, FloatArray] = {}  # rows filled by the per-row path (a non-finite value)
-    u = sim.holding_command()
+    command: Any = sim.holding_command()
     interrupted = False
-    finite = np.array([c not in MAY_BE_UNDEFINED for c in LOG_COLUMNS])
-    if not ctrl.references_known:  # a remote controller: its references are NaN
-        finite[len(TRUTH_COLUMNS) :] = False
     # a numerical error anywhere in the loop is a documented fall ("diverged"), never a warning
     old_err = np.seterr(over="raise", divide="raise", invalid="raise")
     try:
         for tick in range(n_ticks):
             try:
-                u = ctrl.step(r).copy()
+                command = ctrl.step(r)
             except WorkspaceError as err:
                 fell, reason, message = True, "workspace", str(err)
-            if thrusters is not None and ctrl.thrust_command is not None:
-                thrusters.set_command(ctrl.thrust_command)
             if thrusters is not None:
                 _thrust_row(energy[tick], sim)
-            j = tick - first
-            ref = ctrl.reference
-            # the tick's raw buffers into the block, and the outcome checks on the plant's state
-            code = watch.capture(j, r, ref, fell)
+            code = watch.capture(tick, fell)
             n_rows = tick + 1
-            if code == TK.NOT_FINITE:  # the per-row path names the non-finite columns
-                row = log[tick]
-                rec.fill_row(row, r)
-                row[len(TRUTH_COLUMNS) :] = ref
-                slow_rows[tick] = row.copy()
-                if not fell and not np.isfinite(row[finite]).all():
-                    bad = [
-                        c
-                        for c, x, check in zip(LOG_COLUMNS, row, finite, strict=True)
-                        if check and not math.isfinite(x)
-                    ]
-                    fell, reason = True, "diverged"
-                    message = f"non-finite {', '.join(bad[:3])} at t = {row[0]:.4f} s"
-                code = watch.check(ref, fell)
-            if code != TK.OK:
+            if code == K.NOT_FINITE:
+                if not fell:
+                    fell, reason, message = True, "diverged", watch.not_finite(tick)
+                code = K.OK
+            if code != K.OK:
                 fell, reason, message = True, *watch.explain(code)
             if fell or tick == n_ticks - 1:
                 break
-            if j == block - 1:
-                watch.check_contacts()
-                rec.derive(log[first : tick + 1], energy[first : tick + 1], block)
-                first = tick + 1
             if progress is not None and tick % progress_every == 0:
-                progress(watch.time())
+                progress(float(log[tick]["t"]))
             try:
-                # one controller period: the hydrodynamic forces and the fluid sensor are held over it
-                # (multi-rate stepping, docs/simulation.md); contacts and actuators run every 1 ms
-                r = sim.step(u, decim)
+                # one controller period: the command held over it, the water at every physics step
+                r = sim.step(command, decim)
                 steps += decim
             except SimulationError as err:
                 fell, reason, message = True, "simulation", str(err)
@@ -316,48 +265,32 @@ def run_loop(
     except KeyboardInterrupt:  # keep what was simulated: the caller writes it
         interrupted = True
     except (FloatingPointError, RuntimeWarning) as err:
-        last = max(n_rows - 1, 0)  # the last row's time (NaN before the first)
-        t_last = rec.time(last - first) if last >= first and n_rows else log[last, 0]
+        t_last = float(log[n_rows - 1]["t"]) if n_rows else math.nan
         fell, reason, message = (True, "diverged", f"numerical failure at t = {t_last:.4f} s ({err})")
     finally:
         np.seterr(**old_err)
-    rec.derive(log[first:n_rows], energy[first:n_rows], n_rows - first)
-    for tick, row in slow_rows.items():
-        log[tick] = row
     wall = time.perf_counter() - t0
-    data = log[:n_rows]
+    data = log.view(np.float64).reshape(n_ticks, len(LOG_COLUMNS))[:n_rows]
+    mount = true_params.robot.mount
     if n_rows == 0:  # interrupted before the first period
         return LoopRun(
-            fell=False,
-            fall_reason=None,
-            fall_message=None,
-            duration_s=0.0,
-            wall_time_s=wall,
-            physics_steps=0,
-            max_foot_slip_m=0.0,
-            log=RunLog(LOG_COLUMNS, data),
-            interrupted=interrupted,
-            energy=energy[:0],
-            mount=true_params.robot.mount,
-        )
-    if n_rows < 3:  # (else _smooth_uzmp computes the column from the smoothed acceleration)
-        x, xd, xdd, vx, uz = (TRUTH_COLUMNS.index(c) for c in ("x", "xd", "xdd", "current_x", "uzmp_true"))
-        for k in range(n_rows):
-            if k not in slow_rows:
-                data[k, uz] = rec.uzmp(data[k, x], data[k, xd], data[k, xdd], data[k, vx])
-    _smooth_uzmp(data, rec.uzmp, true_params.control.period_s)
+            fell=False, fall_reason=None, fall_message=None, duration_s=0.0, wall_time_s=wall, physics_steps=0,
+            max_foot_slip_m=0.0, log=RunLog(LOG_COLUMNS, data), interrupted=interrupted, energy=energy[:0],
+            mount=mount,
+        )  # fmt: skip
+    _true_uzmp(data, TrunkUzmp(true_params), true_params.control.period_s)
     return LoopRun(
         fell=fell,
         fall_reason=reason,
         fall_message=message,
-        duration_s=float(log[n_rows - 1, 0]),
+        duration_s=float(data[n_rows - 1, 0]),
         wall_time_s=wall,
         physics_steps=steps,
         max_foot_slip_m=watch.max_slip(),
         log=RunLog(LOG_COLUMNS, data),
         interrupted=interrupted,
         energy=energy[:n_rows],
-        mount=true_params.robot.mount,
+        mount=mount,
     )
 
 
@@ -374,113 +307,136 @@ def _thrust_row(row: FloatArray, sim: Simulator) -> None:
 UZMP_ACCEL_WINDOW_S = 0.05
 
 
-def _smooth_uzmp(data: FloatArray, uzmp: TrunkUzmp, period_s: float) -> None:
-    if data.shape[0] < 3:
-        return
+class TrunkUzmp:
+    """Eq 8 of the true trunk (physical sign) for the experimenter's view of the Uzmp."""
+
+    def __init__(self, params: Params) -> None:
+        from ..hydro import UnderwaterPendulum
+
+        self.uip = UnderwaterPendulum.from_params(params)
+
+    def __call__(self, x: FloatArray, xd: FloatArray, xdd: FloatArray, v_fluid: FloatArray) -> FloatArray:
+        return np.asarray(self.uip.uzmp(x, xd, xdd, v_fluid))
+
+
+def _true_uzmp(data: FloatArray, uzmp: TrunkUzmp, period_s: float) -> None:
+    """The log's ``uzmp_true`` (Eq 8 of the true trunk) with the trunk's acceleration smoothed
+    over :data:`UZMP_ACCEL_WINDOW_S` (``xdd`` replaced by it; with fewer than 3 rows MuJoCo's)."""
     i = TRUTH_COLUMNS.index
-    t, xd = data[:, i("t")], data[:, i("xd")]
-    acc = smoothed(np.gradient(xd, t), max(1, round(UZMP_ACCEL_WINDOW_S / period_s)))
-    data[:, i("xdd")] = acc
-    data[:, i("uzmp_true")] = uzmp.uip.uzmp(data[:, i("x")], xd, acc, data[:, i("current_x")])
+    if data.shape[0] >= 3:
+        t, xd = data[:, i("t")], data[:, i("xd")]
+        data[:, i("xdd")] = smoothed(np.gradient(xd, t), max(1, round(UZMP_ACCEL_WINDOW_S / period_s)))
+    data[:, i("uzmp_true")] = uzmp(data[:, i("x")], data[:, i("xd")], data[:, i("xdd")], data[:, i("current_x")])
 
 
 class _TickWatch:
-    """The run loop's per-tick work on the plant, one compiled call
-    (:func:`.truth_kernel.capture_tick`): the tick's raw buffers into the recorder's block and
-    the outcome checks that keep a state from tick to tick (the feet's slip from where they were
-    anchored, the time without a loaded foot, each actuator's time at its force limit, on the
-    free mount the time each sole has been rolled); the failures' messages (see the module
-    docstring). With ``[control] compiled = false`` the kernels run as plain Python."""
+    """The run loop's per-tick work on the plant, one compiled call (:func:`.capture.capture`):
+    the log row and the outcome checks that keep a state from tick to tick (the feet's slip from
+    where they were anchored, the time without a loaded foot, each actuator's time at its force
+    limit, on the free mount the time each sole has been rolled); the failures' messages (see the
+    module docstring). With ``[control] compiled = false`` the kernel runs as plain Python."""
 
     def __init__(
-        self, sim: Simulator, rec: TruthRecorder, params: Params, force_limit_n: FloatArray,
-        references_known: bool, stance: tuple[int, int],
-    ) -> None:  # fmt: skip
+        self, sim: Simulator, ctrl: LoopController, params: Params, log: NDArray[np.void], energy: FloatArray
+    ) -> None:
         out = params.outcome
         self.params = params
         self.threshold = params.robot.sensor.contact_threshold
-        self._d = sim.data
-        self._f6 = np.zeros(6)
-        p = np.zeros(TK.P_SIZE)
-        p[TK.P_Z_MIN] = params.body.com_height - out.sink_m
-        p[TK.P_THRESHOLD], p[TK.P_SLIP], p[TK.P_SLIP_FOOT_DOWN] = self.threshold, out.slip_m, SLIP_FOOT_DOWN_M
-        p[TK.P_NO_CONTACT], p[TK.P_SATURATION] = NO_CONTACT_S, out.saturation_s
-        p[TK.P_PITCH_LIMIT], p[TK.P_ROLL] = out.pitch_limit_rad, out.foot_roll_rad
-        p[TK.P_ROLL_S] = out.foot_roll_s
-        p[TK.P_HIP_Z] = params.robot.hip_offset_z
-        p[TK.P_FORCE_LIMIT : TK.P_FORCE_LIMIT + 4] = force_limit_n
-        self.p = p
-        self.state = np.full(TK.S_SIZE, math.nan)
-        self.state[TK.S_MAX_SLIP] = 0.0
-        self.vals = np.zeros(TK.V_SIZE)
-        self.out = np.zeros(2)
-        self.calls = np.zeros(TK.CALL_SIZE, dtype=np.int64)
-        self.lay = rec.layout(references_known, stance, self._f6.ctypes.data)
-        self._rec = rec
-        items = (self.calls, self.lay, self.p, rec.raw, *rec.sources(), self._f6, self.vals, self.state,
-                 self.out)  # fmt: skip
-        self._frame = Frame(items, TK.CAPTURE_FRAME)
+        self.log = log
+        m, d = sim.model, sim.data
+        act = actuator_constants(params)
+        self.z_min = params.body.com_height - out.sink_m
+
+        def adr(*names: str) -> list[int]:
+            return [sensor_address(m, n) for n in names]
+
+        jq = {n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names}
+        jv = {n: int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names}
+        stance = (REFERENCE_COLUMNS.index("foot_1_stance"), REFERENCE_COLUMNS.index("foot_2_stance"))
+        consts = new_record(
+            K.CAPTURE_CONSTANTS,
+            {
+                "free": int(params.robot.mount == "free"), "references_known": int(ctrl.references_known),
+                "dof_x": jq["x"], "dof_z": jq["z"], "dof_pitch": jv.get("pitch", -1),
+                "joints": [jq[n] for n in ACTUATOR_NAMES],
+                "ankles": [jq.get("ankle1", -1), jq.get("ankle2", -1)],
+                "touch": adr("leg1_heel_touch", "leg1_toe_touch", "leg2_heel_touch", "leg2_toe_touch"),
+                "force": adr(*(f"{n}_force" for n in ACTUATOR_NAMES)),
+                "ankle_pos": adr("foot1_ankle", "foot2_ankle"), "sole_axis": adr("foot1_axis", "foot2_axis"),
+                "points": adr("leg1_heel_pos", "leg1_toe_pos", "leg2_heel_pos", "leg2_toe_pos"),
+                "floor_contact": sensor_address(m, "floor_contact"), "boom_moment": sensor_address(m, "boom_moment"),
+                "stance": stance, "z_min": self.z_min, "threshold": self.threshold, "slip": out.slip_m,
+                "slip_foot_down": SLIP_FOOT_DOWN_M, "no_contact": NO_CONTACT_S, "saturation": out.saturation_s,
+                "pitch_limit": out.pitch_limit_rad, "roll": out.foot_roll_rad, "roll_s": out.foot_roll_s,
+                "force_limit": [0.999 * act[n].max_force_n for n in ACTUATOR_NAMES],
+            },
+        )  # fmt: skip
+        self.state = new_record(K.CHECK_STATE)
+        st = self.state[0]
+        st["anchor"] = math.nan
+        st["unloaded_since"] = math.nan
+        st["saturated_since"] = math.nan
+        st["rolled_since"] = math.nan
+        self._references_known = ctrl.references_known
         compiled = params.control.compiled and not jit_disabled()
-        capture: Any = TK.capture_tick
-        check: Any = TK.check_tick
-        self._capture = capture if compiled else as_python(capture)
-        self._check = check if compiled else as_python(check)
-        if compiled:  # compile (or load) now, for the types of a tick's arguments
-            readings = (np.zeros((2, 2)), np.zeros(3), np.zeros(rec.n_reference))
-            capture.prepare(0.0, *readings, self._frame.array)
-            check.prepare(self.calls, self.lay, self.p, readings[2], self.vals, self.state, self.out)
-            self._capture, self._check = capture.machine(), check.machine()
+        self._bundle = K.CAPTURE_BUNDLE.make(
+            {
+                "consts": consts, "state": self.state, "log": log, "energy": energy, "qpos": d.qpos,
+                "qvel": d.qvel, "qacc": d.qacc, "sensordata": d.sensordata, "actuator_force": d.actuator_force,
+                "actuator_velocity": d.actuator_velocity, "readings": sim.readings_record,
+                "telemetry": ctrl.telemetry.record.view(np.float64), "constant": sim.water.constant,
+                "pulses": sim.water.pulses,
+            },
+            compiled,
+        )  # fmt: skip
+        kern: Any = K.capture
+        if compiled:  # compiled (or loaded) now, for the bundle's types
+            kern.prepare(self._bundle, 0, False)
+            self._capture = kern.machine()
+        else:
+            self._capture = as_python(kern)
 
-    def capture(self, j: int, r: Readings, reference: FloatArray, fell: bool) -> int:
-        """Tick ``j`` of the block: copy, check (``fell``: the tick failed already); the code."""
-        d = self._d
-        n = d.ncon
-        if n and not self.lay[TK.L_CONTACT]:
-            self.lay[TK.L_CONTACT : TK.L_CONTACT + 4] = self._rec.contact_layout()
-        calls = self.calls
-        calls[0], calls[1], calls[2] = j, n, fell
-        return int(self._capture(d.time, r.foot_force, r.fluid_velocity, reference, self._frame.array))
+    def capture(self, k: int, fell: bool) -> int:
+        """Row ``k`` of the log and the checks (``fell``: the tick failed already); the code."""
+        return int(self._capture(self._bundle, k, fell))
 
-    def check_contacts(self) -> None:
-        """Check that MuJoCo's contacts are still where the kernel reads them."""
-        if (
-            self._d.ncon
-            and self.lay[TK.L_CONTACT]
-            and self._rec.contact_layout()[0] != self.lay[TK.L_CONTACT]
-        ):
-            raise RuntimeError("MuJoCo's contact array moved: the run loop reads it in place")
+    def not_finite(self, k: int) -> str:
+        """The message of row ``k``, which holds a value that is not finite where it must be."""
+        row = self.log.view(np.float64).reshape(self.log.size, len(LOG_COLUMNS))[k]
+        known = bool(self._bundle_known())
+        bad = [
+            c
+            for j, c in enumerate(LOG_COLUMNS)
+            if (j < len(TRUTH_COLUMNS) or known) and c not in MAY_BE_UNDEFINED and c != "uzmp_true"
+            and not math.isfinite(row[j])
+        ]  # fmt: skip
+        return f"non-finite {', '.join(bad[:3])} at t = {row[0]:.4f} s"
 
-    def check(self, reference: FloatArray, fell: bool) -> int:
-        """The checks alone on the captured values (after a tick that was not finite)."""
-        self.calls[2] = fell
-        return int(self._check(self.calls, self.lay, self.p, reference, self.vals, self.state, self.out))
-
-    def time(self) -> float:
-        """The last captured tick's time, s."""
-        return float(self.vals[TK.V_T])
+    def _bundle_known(self) -> bool:
+        return bool(self._references_known)
 
     def max_slip(self) -> float:
         """The largest slip of a foot from its anchor so far, m."""
-        return float(self.state[TK.S_MAX_SLIP])
+        return float(self.state[0]["max_slip"])
 
     def explain(self, code: int) -> tuple[str, str]:
-        """``(fall_reason, fall_message)`` of a kernel's failure code."""
-        a, b = self.out.tolist()
+        """``(fall_reason, fall_message)`` of a failure code."""
+        a, b = self.state[0]["out"].tolist()
         out = self.params.outcome
-        if code == TK.SANK:
-            return "sank", f"trunk at z = {a:.3f} m, below {self.p[TK.P_Z_MIN]:.3f} m"
-        if code == TK.SLIP:
+        if code == K.SANK:
+            return "sank", f"trunk at z = {a:.3f} m, below {self.z_min:.3f} m"
+        if code == K.SLIP:
             return "slip", f"foot {int(a) + 1} slid {b:.3f} m"
-        if code == TK.NO_CONTACT:
+        if code == K.NO_CONTACT:
             return (
                 "no_contact",
                 f"no foot has carried more than robot.sensor.contact_threshold = {self.threshold:g} N "
                 f"for {NO_CONTACT_S:g} s",
             )
-        if code == TK.TIPPED_PITCH:
+        if code == K.TIPPED_PITCH:
             return "tipped", f"trunk pitch {a:.3f} rad, past {out.pitch_limit_rad:g} rad"
-        if code == TK.TIPPED_LEAN:
+        if code == K.TIPPED_LEAN:
             return "tipped", f"robot lean {a:.3f} rad over its soles, past {out.pitch_limit_rad:g} rad"
-        if code == TK.FOOT_ROLLED:
+        if code == K.FOOT_ROLLED:
             return "foot_rolled", f"sole {int(a) + 1} tilted {b:.3f} rad under load for {out.foot_roll_s:g} s"
         return "force", f"actuator {ACTUATOR_NAMES[int(a)]} at its force limit for {out.saturation_s} s"

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from .layout import Field, FloatArray, Layout
+from .message import Message, table
 
 #: Actuator and joint order used everywhere (valve commands, encoders, logs).
 ACTUATOR_NAMES: tuple[str, str, str, str] = ("Q1", "Q2", "L1", "L2")
@@ -32,44 +33,37 @@ THRUST_SLOTS = 16
 #: and max_reverse_n: the controller's commands are clamped to those)
 THRUST_LIMIT_N = 1000.0
 
+
+class Command(Message):
+    """What the controller commands the plant to do in one period (see the module docstring)."""
+
+    __slots__ = ()
+
+    valve_command = Field(
+        (4,), "f8", "1", -1.0, 1.0, "valve commands (spool positions) Q1, Q2, L1, L2",
+        elements=tuple(f"valve_{n}" for n in ACTUATOR_NAMES),
+    )  # fmt: skip
+    ankle_command = Field(
+        (2,), "f8", "1", -1.0, 1.0,
+        "ankle valve commands (free mount; status ANKLES): spool positions, the cylinders' law; 0 without ankles",
+        elements=tuple(f"valve_{n}" for n in ANKLE_NAMES),
+    )  # fmt: skip
+    thrust_command = Field(
+        (THRUST_SLOTS,), "f8", "N", -THRUST_LIMIT_N, THRUST_LIMIT_N,
+        "thrust commands (status THRUST) in the order of [robot.thrusters]; 0 beyond the robot's thrusters, "
+        "and all 0 without thrusters",
+        elements=tuple(f"thrust_{i + 1}" for i in range(THRUST_SLOTS)),
+    )  # fmt: skip
+
+    def actuators(self, n_actuators: int) -> FloatArray:
+        """The valve commands of the first ``n_actuators`` actuators in ctrl order (4: the
+        cylinders; 6: and the ankles), a new array."""
+        r = self.record[0]
+        return np.concatenate([r["valve_command"], r["ankle_command"]])[:n_actuators]
+
+
 #: the command's layout table
-COMMAND_LAYOUT: Layout = Layout(
-    "command",
-    (
-        Field(
-            (4,),
-            "f8",
-            "1",
-            -1.0,
-            1.0,
-            "valve commands (spool positions) Q1, Q2, L1, L2",
-            elements=tuple(f"valve_{n}" for n in ACTUATOR_NAMES),
-            name="valve_command",
-        ),
-        Field(
-            (2,),
-            "f8",
-            "1",
-            -1.0,
-            1.0,
-            "ankle valve commands (free mount; status ANKLES): spool positions, the cylinders' law; "
-            "0 without ankles",
-            elements=tuple(f"valve_{n}" for n in ANKLE_NAMES),
-            name="ankle_command",
-        ),
-        Field(
-            (THRUST_SLOTS,),
-            "f8",
-            "N",
-            -THRUST_LIMIT_N,
-            THRUST_LIMIT_N,
-            "thrust commands (status THRUST) in the order of [robot.thrusters]; 0 beyond the "
-            "robot's thrusters, and all 0 without thrusters",
-            elements=tuple(f"thrust_{i + 1}" for i in range(THRUST_SLOTS)),
-            name="thrust_command",
-        ),
-    ),
-)
+COMMAND_LAYOUT: Layout = table(Command, "command")
 
 #: the safe state of the valves: every spool centred
 SAFE_COMMAND: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
@@ -88,5 +82,6 @@ __all__ = [
     "SAFE_COMMAND",
     "THRUST_LIMIT_N",
     "THRUST_SLOTS",
+    "Command",
     "safe_command",
 ]

@@ -39,7 +39,9 @@ def _per_element(name: str, what: str, value: Any, n: int) -> tuple[Any, ...]:
 
 
 class Field(Generic[T]):
-    """One row of a layout table; on a message class, also the descriptor reading the value.
+    """One row of a layout table; on a message class, also the descriptor reading the value
+    (the class's ``field_value(field)``: a view of the message's record for an array, a float for
+    a scalar).
 
     ``shape``: ``()`` for a scalar. ``dtype``: ``"f8"`` or ``"u1"``. ``unit``, ``low``, ``high``:
     one value for every element or one per element (C order). ``elements``: a name per
@@ -104,10 +106,8 @@ class Field(Generic[T]):
     def __get__(self, obj: object, owner: type | None = None) -> Field[T] | T:
         if obj is None:
             return self
-        rec: Any = obj
-        if rec._refresh is not None:
-            rec._refresh()
-        value: T = rec._values[self.index]
+        msg: Any = obj
+        value: T = msg.field_value(self)
         return value
 
     def empty(self) -> Any:
@@ -187,6 +187,12 @@ class Layout:
     @property
     def names(self) -> tuple[str, ...]:
         return tuple(f.name for f in self.fields)
+
+    @property
+    def dtype(self) -> np.dtype[Any]:
+        """The layout as a structured dtype (a record of its fields: ``f8`` floats, ``u1`` flags),
+        what the compiled kernels read and write by field name."""
+        return np.dtype([(f.name, f.dtype, f.shape) if f.shape else (f.name, f.dtype) for f in self.fields])
 
     def elements(self) -> Iterator[Element]:
         """Every scalar of the layout in wire order (fields in order, each in C order)."""

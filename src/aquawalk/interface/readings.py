@@ -1,27 +1,26 @@
 """What the controller may see: :class:`Readings`, whose class body is the readings' layout table.
 
-To add a sensor, add one row (a field) to the class body below, and fill it where readings are
-made (the twin's sensor code in :mod:`aquawalk.sim.simulator`, or your robot's loop). Its
-name, shape, unit and valid range then reach :data:`READINGS_LAYOUT`, the network protocol
-(:mod:`aquawalk.bridge`) and ``docs/protocol.md`` (a test checks the document against this table).
+To add a sensor, add one row (a field) to the class body below, fill it where readings are
+made (the twin's sensor law, :mod:`aquawalk.sim.sensing`, or your robot's loop) and read it where
+the controller needs it: three files (``docs/add-a-sensor.md``). Its name, shape, unit and valid
+range then reach :data:`READINGS_LAYOUT`, the record the kernels read by name
+(``READINGS_LAYOUT.dtype``), the network protocol (:mod:`aquawalk.bridge`) and
+``docs/protocol.md`` (a test checks the document against this table).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any, ClassVar, Self
-
-import numpy as np
 
 from .command import ACTUATOR_NAMES
-from .layout import BoolArray, Field, FloatArray, Layout, flags, scalar, vector
+from .layout import BoolArray, FloatArray, Layout, flags, scalar, vector
+from .message import Message, table
 
 #: upper bound of a reading's time (s): 11.6 days, beyond any run (the runs' limit is 24 h)
 MAX_TIME_S = 1.0e6
 
 
-class Readings:
+class Readings(Message):
     """What the controller may see (the prototype's sensors, Fig 9), SI units.
 
     - ``t``: time, s.
@@ -41,15 +40,13 @@ class Readings:
     - ``ankle_angle`` (2,), ``ankle_velocity`` (2,): ankle encoders (free mount; noise on the boom).
     - ``foot_force`` (2, 2): heel and toe load cells ``[foot 1|2, heel|toe]``, normal force, N.
 
-    Construct with every field by keyword (or positionally in table order). A producer that
-    fills readings in place (the simulator) sets :attr:`stale` to a callable: the first read of
-    any field then calls it once (lazy fill), so an array taken from a field is refreshed when
-    a field is next read, not when the producer marks it stale (the simulator's compiled step
-    writes the arrays at the step itself and leaves only the scalars to the lazy fill: keep a
-    copy of an array, not the array, to compare it with the next readings).
+    Construct with every field by keyword (or positionally in table order), or over a record
+    with :meth:`of_record`. A producer that fills readings in place (the simulator) writes the
+    record at each step: an array read from a field is a view of it, so keep a copy of an
+    array, not the array, to compare it with the next readings.
     """
 
-    __slots__ = ("_refresh", "_values")
+    __slots__ = ()
 
     # ---- the layout table: one row per field (name, shape, type, unit, valid range, meaning)
     t = scalar("s", 0.0, MAX_TIME_S, "time of the readings (since the reset)")
@@ -127,25 +124,6 @@ class Readings:
     )
     # ---- end of the table
 
-    #: the table above, in order (filled in below the class)
-    layout: ClassVar[Layout]
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        fields = self.layout.fields
-        if len(args) > len(fields):
-            raise TypeError(f"Readings takes at most {len(fields)} positional fields")
-        values: list[Any] = list(args)
-        for f in fields[len(args) :]:
-            try:
-                values.append(kwargs.pop(f.name))
-            except KeyError:
-                raise TypeError(f"Readings: missing field {f.name!r}") from None
-        if kwargs:
-            raise TypeError(f"Readings: unknown field(s) {', '.join(map(repr, kwargs))}")
-        self._values = values
-        #: called (once) before the next read when the values are stale; None when up to date
-        self._refresh: Callable[[], None] | None = None
-
     @property
     def leg_angle(self) -> FloatArray:
         return self.joint_position[0:2]
@@ -154,52 +132,8 @@ class Readings:
     def leg_length(self) -> FloatArray:
         return self.joint_position[2:4]
 
-    # ---- for producers that fill readings in place
-    def storage(self) -> list[Any]:
-        """The value list itself, in table order (no refresh): a producer writes into it (floats
-        by item, arrays in place) and then marks the readings stale with :meth:`mark_stale`."""
-        return self._values
-
-    def current(self) -> list[Any]:
-        """The value list in table order, filled first if stale (read only: one refresh check
-        for all fields, for a consumer that reads them all every period)."""
-        if self._refresh is not None:
-            self._refresh()
-        return self._values
-
-    def mark_stale(self, refresh: Callable[[], None] | None) -> None:
-        """Make the next read of any field call ``refresh`` first (None: the values are current)."""
-        self._refresh = refresh
-
-    # ---- construction and copies
-    @classmethod
-    def empty(cls) -> Self:
-        """All zeros (and no contact)."""
-        return cls(*(f.empty() for f in cls.layout.fields))
-
-    def copy(self) -> Self:
-        """A detached copy (filled first if stale)."""
-        if self._refresh is not None:
-            self._refresh()
-        return type(self)(*(v.copy() if isinstance(v, np.ndarray) else v for v in self._values))
-
-    def as_dict(self) -> dict[str, Any]:
-        """Field name -> value (the arrays themselves, not copies)."""
-        if self._refresh is not None:
-            self._refresh()
-        return dict(zip(self.layout.names, self._values, strict=True))
-
-    def __repr__(self) -> str:
-        body = ", ".join(f"{k}={v!r}" for k, v in self.as_dict().items())
-        return f"{type(self).__name__}({body})"
-
-
-def _table(cls: type) -> Layout:
-    return Layout("readings", [v for v in vars(cls).values() if isinstance(v, Field)])
-
 
 #: the readings' layout table (the fields of :class:`Readings`, in order)
-READINGS_LAYOUT: Layout = _table(Readings)
-Readings.layout = READINGS_LAYOUT
+READINGS_LAYOUT: Layout = table(Readings, "readings")
 
 __all__ = ["MAX_TIME_S", "READINGS_LAYOUT", "BoolArray", "FloatArray", "Readings"]

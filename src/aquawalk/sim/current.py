@@ -1,94 +1,65 @@
 """The current: uniform in space, given in time (constant part plus plate-push pulses).
 
-Each pulse (start ``t0``, rise ``tr``, duration ``T``, peak velocity vector ``p``) has the shape
-
-    s(t) = (1 - cos(pi (t - t0) / tr)) / 2        for t0 <= t < t0 + tr          (rise)
-         = 1                                      for t0 + tr <= t < t0 + T - tr (hold)
-         = (1 + cos(pi (t - t0 - T + tr) / tr)) / 2  for t0 + T - tr <= t < t0 + T (fall)
-         = 0                                      otherwise
-
-and contributes ``p s(t)`` to the velocity and ``p s'(t)`` to the acceleration (continuous
-velocity, bounded acceleration: a push of water by a plate, paper Section 3.2, Fig 24).
+The law is :func:`aquawalk.water.law.current_at` (Fig 24's half-cosine pulses), the one the
+water inside MuJoCo's step evaluates at every physics step; :class:`CurrentField` evaluates the
+same law from Python (its compiled form) for the sensors that sample the current and for the
+experimenter's log.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import NDArray
 
+from ..compiled import as_python, kernel
 from ..params import CurrentParams
+from ..water.law import PULSE, current_at
 
 FloatArray = NDArray[np.float64]
 
 
+@kernel
+def evaluate_current(constant: FloatArray, pulses: NDArray[np.void], t: float, out: FloatArray) -> None:
+    """:func:`~aquawalk.water.law.current_at` as a kernel of its own."""
+    current_at(constant, pulses, t, out)
+
+
+def pulse_records(params: CurrentParams) -> NDArray[np.void]:
+    """The pulses of ``params`` as :data:`~aquawalk.water.law.PULSE` records."""
+    pulses = np.zeros(params.n_pulses, dtype=PULSE)
+    for k in range(params.n_pulses):
+        pulses[k]["start"], pulses[k]["rise"] = params.pulse_start[k], params.pulse_rise[k]
+        pulses[k]["duration"] = params.pulse_duration[k]
+        pulses[k]["peak"] = (params.pulse_peak_x[k], params.pulse_peak_y[k], params.pulse_peak_z[k])
+    return pulses
+
+
 class CurrentField:
-    """Fluid velocity ``v(t)`` (m/s, world x, y, z) and its time derivative (m/s^2)."""
+    """Fluid velocity ``v(t)`` (m/s, world x, y, z) and its time derivative (m/s^2).
 
-    def __init__(self, params: CurrentParams) -> None:
+    ``compiled = False``: the law's Python source (the same source)."""
+
+    def __init__(self, params: CurrentParams, compiled: bool = True) -> None:
         self.params = params
-        self._const = tuple(params.velocity)
-        self._pulses = [
-            (
-                params.pulse_start[k],
-                params.pulse_rise[k],
-                params.pulse_duration[k],
-                (params.pulse_peak_x[k], params.pulse_peak_y[k], params.pulse_peak_z[k]),
-            )
-            for k in range(params.n_pulses)
-        ]
-        self.is_constant = not self._pulses
-
-    @staticmethod
-    def _shape(t: float, t0: float, tr: float, duration: float) -> tuple[float, float]:
-        """Pulse shape s(t) and its derivative s'(t) (1/s)."""
-        tau = t - t0
-        if tau < 0.0 or tau >= duration:
-            return 0.0, 0.0
-        if tr <= 0.0:
-            return 1.0, 0.0
-        if tau < tr:
-            return 0.5 * (1.0 - math.cos(math.pi * tau / tr)), 0.5 * math.pi / tr * math.sin(
-                math.pi * tau / tr
-            )
-        fall = duration - tr
-        if tau < fall:
-            return 1.0, 0.0
-        phase = math.pi * (tau - fall) / tr
-        return 0.5 * (1.0 + math.cos(phase)), -0.5 * math.pi / tr * math.sin(phase)
+        self.constant = np.array(params.velocity, dtype=float)
+        self.pulses = pulse_records(params)
+        self.is_constant = params.n_pulses == 0
+        self._out = np.zeros(6)
+        self._fn = evaluate_current if compiled else as_python(evaluate_current)
 
     def at(self, t: float) -> tuple[float, float, float, float, float, float]:
         """``(vx, vy, vz, ax, ay, az)`` at time ``t`` s as plain floats (m/s, m/s^2)."""
-        vx, vy, vz = self._const
-        ax = ay = az = 0.0
-        for t0, tr, duration, (px, py, pz) in self._pulses:
-            s, ds = self._shape(t, t0, tr, duration)
-            vx += px * s
-            vy += py * s
-            vz += pz * s
-            ax += px * ds
-            ay += py * ds
-            az += pz * ds
+        self._fn(self.constant, self.pulses, float(t), self._out)
+        vx, vy, vz, ax, ay, az = self._out.tolist()
         return vx, vy, vz, ax, ay, az
-
-    def evaluate(self, t: float, velocity_out: FloatArray, acceleration_out: FloatArray) -> None:
-        """Write ``v(t)`` and ``dv/dt(t)`` into the given (3,) arrays (no allocation)."""
-        vx, vy, vz, ax, ay, az = self.at(t)
-        velocity_out[0], velocity_out[1], velocity_out[2] = vx, vy, vz
-        acceleration_out[0], acceleration_out[1], acceleration_out[2] = ax, ay, az
 
     def velocity(self, t: float) -> FloatArray:
         """Fluid velocity at time ``t`` s, shape (3,), m/s."""
-        v, a = np.zeros(3), np.zeros(3)
-        self.evaluate(t, v, a)
-        return v
+        return np.array(self.at(t)[:3])
 
     def acceleration(self, t: float) -> FloatArray:
         """Fluid acceleration at time ``t`` s, shape (3,), m/s^2."""
-        v, a = np.zeros(3), np.zeros(3)
-        self.evaluate(t, v, a)
-        return a
+        return np.array(self.at(t)[3:])
 
 
 def paper_pushes(params: CurrentParams | None = None) -> CurrentParams:

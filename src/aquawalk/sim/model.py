@@ -332,7 +332,25 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
             add(f'    <jointvel name="{name}_vel" joint="{name}"/>')
         for name in ("ankle1", "ankle2"):
             add(f'    <actuatorfrc name="{name}_force" actuator="{name}"/>')
+    # the experimenter's sensors (the run log's truth columns; the controller never reads them)
+    add('    <contact name="floor_contact" geom1="floor" data="found force pos" reduce="netforce"/>')
+    for i in (1, 2):
+        sole = f"leg{i}_foot" if free else f"leg{i}_lower"
+        add(
+            f'    <contact name="foot{i}_contact" geom1="floor" subtree2="leg{i}_lower" data="found force pos" '
+            'reduce="netforce"/>'
+        )
+        add(f'    <framepos name="foot{i}_ankle" objtype="xbody" objname="{sole}"/>')
+        add(f'    <framexaxis name="foot{i}_axis" objtype="xbody" objname="{sole}"/>')
+        for part in ("heel", "toe"):
+            add(f'    <framepos name="leg{i}_{part}_pos" objtype="site" objname="leg{i}_{part}"/>')
+    if not free:
+        add('    <torque name="boom_moment" site="imu"/>')
     add("  </sensor>")
+    from ..water.mjcf import body_elements
+    from .hydrodynamics import water_bodies
+
+    lines.extend(body_elements(water_bodies(params)))
     add("</mujoco>")
     return "\n".join(lines) + "\n"
 
@@ -350,11 +368,21 @@ def scene_xml(params: Params, robot_file: str = "robot.xml") -> str:
     """The scene file (``scene.xml``): includes the robot; floor with ``body.friction``, light, the
     water as a translucent visual-only volume, a side camera ``side`` that frames the walk and the
     keyframe ``standing`` (the pose :meth:`~aquawalk.sim.simulator.Simulator.reset` starts from)."""
+    from ..water.mjcf import current_elements
+
     mu = params.body.friction
     lo = standing_leg_length(params)
     cx = WALK_FRAMED_M / 2
+    cur = params.current
+    pulses = [
+        (cur.pulse_start[k], cur.pulse_rise[k], cur.pulse_duration[k], cur.pulse_peak_x[k], cur.pulse_peak_y[k],
+         cur.pulse_peak_z[k])
+        for k in range(cur.n_pulses)
+    ]  # fmt: skip
+    current = "\n".join(current_elements(cur.velocity, pulses))
     return f"""<mujoco model="aquawalk_scene">
   <include file="{robot_file}"/>
+{current}
   <statistic center="0 0 0.45" extent="1.2"/>
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>

@@ -14,72 +14,170 @@ nothing; their standard deviations are ``[robot.sensor]``.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..compiled import jitable
 from ..params import Params
+from ..records import f8, new_record, record_type
 
 FloatArray = NDArray[np.float64]
 
-#: Noise channels, in column order of :class:`NoiseBank`.
-NOISE_CHANNELS: tuple[str, ...] = (
-    "imu_accel_x",
-    "imu_accel_y",
-    "imu_accel_z",
-    "imu_velocity_x",
-    "imu_velocity_z",
-    "leg_angle_1",
-    "leg_angle_2",
-    "leg_length_1",
-    "leg_length_2",
-    "joint_velocity_Q1",
-    "joint_velocity_Q2",
-    "joint_velocity_L1",
-    "joint_velocity_L2",
-    "deflection_x",
-    "deflection_y",
-    "deflection_z",
-    "sphere_accel_x",
-    "sphere_accel_y",
-    "sphere_accel_z",
+#: one row of the trunk and leg sensors' noise (:class:`NoiseBank`), in the order it is drawn
+NOISE = record_type(
+    (
+        f8("imu_accel", 3, "accelerometer, m/s^2"),
+        f8("imu_velocity", 2, "trunk velocity x, z, m/s"),
+        f8("joint_position", 4, "Q1, Q2 (rad), L1, L2 (m)"),
+        f8("joint_velocity", 4, "Q1d, Q2d (rad/s), L1d, L2d (m/s)"),
+        f8("deflection", 3, "the fluid sensor's deflection, m"),
+        f8("sphere_accel", 3, "the fluid sensor's sphere IMU, m/s^2"),
+    )
+)
+#: one row of the noise of the sensors added for the free mount (their own stream)
+EXTRA_NOISE = record_type(
+    (
+        f8("pitch", doc="trunk IMU pitch, rad"),
+        f8("pitch_rate", doc="trunk gyro, rad/s"),
+        f8("ankle_angle", 2, "ankle encoders, rad"),
+        f8("ankle_velocity", 2, "ankle encoder rates, rad/s"),
+        f8("foot_force", 4, "load cells heel 1, toe 1, heel 2, toe 2, N"),
+    )
 )
 
-#: Columns of the fluid sensor's noises (3 deflection, 3 sphere acceleration) in a noise row.
-SENSOR_NOISE_SLICE = slice(13, 19)
+#: the fluid sensor's constants (:class:`FluidVelocitySensor`)
+FLUID_SENSOR_CONSTANTS = record_type(
+    (
+        f8("mass_kg", doc="the sphere's mass with its added mass, M = rho V (1 + C_m)"),
+        f8("k", doc="spring stiffness per axis, N/m"),
+        f8("c", doc="spring damping per axis, N s/m"),
+        f8("drag_gain", doc="1/2 rho C_d A, N s^2/m^2"),
+        f8("dt", doc="the step the low-pass gain alpha is for, s"),
+        f8("alpha", doc="the read-back low-pass gain over dt"),
+        f8("filter_time", doc="the read-back low-pass time constant, s"),
+        f8("blend_time", doc="the Morison observer's blend time constant, s (0: drag-only read-back)"),
+    )
+)
+#: the fluid sensor's state (x, y, z each)
+FLUID_SENSOR_STATE = record_type(
+    (
+        f8("s", 3, "sphere displacement from its mount, m"),
+        f8("sd", 3, "sphere velocity relative to its mount, m/s"),
+        f8("ff", 3, "low-passed read-back force k s + c s' + M a_sphere, N"),
+        f8("sf", 3, "low-passed measured deflection, m"),
+        f8("rate", 3, "rate of the low-passed deflection, m/s"),
+        f8("acc", 3, "low-passed sphere IMU, m/s^2"),
+        f8("wr", 3, "the Morison observer's flow relative to the sphere, m/s"),
+        f8("est", 3, "the estimate: the fluid velocity relative to the trunk, m/s"),
+        f8("started", doc="1 once the observer has started"),
+    )
+)
 
-#: Rows of :attr:`FluidVelocitySensor.state`: sphere displacement from its mount (m), its rate
-#: (m/s), the low-passed read-back force (N), the low-passed deflection (m), the rate of the
-#: low-passed deflection (m/s), the low-passed sphere IMU (m/s^2), the Morison observer's flow
-#: relative to the sphere (m/s), the estimate (m/s).
-SENSOR_STATE_ROWS: tuple[str, ...] = ("s", "sd", "ff", "sf", "rate", "acc", "wr", "est")
+
+@jitable
+def fluid_sensor_advance(
+    c: NDArray[np.void], st: NDArray[np.void], v_trunk_x: float, v_trunk_z: float, a_trunk_x: float,
+    a_trunk_z: float, flow: FloatArray, deflection_noise: FloatArray, accel_noise: FloatArray, dt: float,
+    noise_scale: float,
+) -> None:  # fmt: skip
+    """Advance the Fig 11 sensor (constants ``c[0]``, state ``st[0]``) over ``dt`` s (semi-implicit
+    Euler): ``M s'' = -k s - c s' + 1/2 rho C_d A |w| w + M (a_fluid - a_trunk)``, the
+    low-passed read-back and the Morison observer (see :class:`FluidVelocitySensor`). ``flow``
+    (6,): the current's velocity (m/s) and acceleration (m/s^2); ``deflection_noise`` (3, m) and
+    ``accel_noise`` (3, m/s^2), times ``noise_scale``. A ``dt`` other than ``c.dt`` (the multi-rate step)
+    gives the low-pass the gain ``dt / (filter_time + dt)``, the same first-order filter."""
+    k0 = c[0]
+    m, k, cd, gain = k0["mass_kg"], k0["k"], k0["c"], k0["drag_gain"]
+    alpha = k0["alpha"] if dt == k0["dt"] else dt / (k0["filter_time"] + dt)
+    r = st[0]
+    s, sd, ff, sf, rate, acc, wr, est = (
+        r["s"], r["sd"], r["ff"], r["sf"], r["rate"], r["acc"], r["wr"], r["est"]
+    )  # fmt: skip
+    w0 = flow[0] - v_trunk_x - sd[0]
+    w1 = flow[1] - sd[1]
+    w2 = flow[2] - v_trunk_z - sd[2]
+    g = gain * math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    fsq = 0.0
+    for i in range(3):
+        wi = w0 if i == 0 else (w1 if i == 1 else w2)
+        ati = a_trunk_x if i == 0 else (0.0 if i == 1 else a_trunk_z)
+        sdd = (-k * s[i] - cd * sd[i] + g * wi) / m + flow[3 + i] - ati
+        sd[i] += dt * sdd
+        s[i] += dt * sd[i]
+        s_meas = s[i] + deflection_noise[i] * noise_scale
+        step_s = alpha * (s_meas - sf[i])
+        sf[i] += step_s
+        rate[i] = step_s / dt
+        # every term through the same low-pass: filter(k s + c s' + M a) = k sf + c sf' + M af
+        # (the filter is linear and commutes with d/dt, so the inertial terms cancel as they
+        # do in the unfiltered balance; filtering c s' a second time would not)
+        acc[i] += alpha * (ati + sdd + accel_noise[i] * noise_scale - acc[i])
+        f = k * sf[i] + cd * rate[i] + m * acc[i]
+        ff[i] = f
+        fsq += f * f
+    fn = math.sqrt(fsq)
+    scale = 1.0 / math.sqrt(gain * fn) if fn > 0.0 else 0.0
+    blend = k0["blend_time"]
+    if blend <= 0.0:
+        for i in range(3):
+            wr[i] = ff[i] * scale
+    else:
+        # Morison observer: M (dw/dt + a_sphere) = F - g |w| w, blended towards the steady drag
+        # inversion w_qs = F / sqrt(g |F|) with time constant `blend` (see FluidVelocitySensor)
+        if r["started"] == 0.0:  # the observer starts from the first drag inversion
+            for i in range(3):
+                wr[i] = ff[i] * scale
+            r["started"] = 1.0
+        wn = math.sqrt(wr[0] * wr[0] + wr[1] * wr[1] + wr[2] * wr[2])
+        for i in range(3):
+            w_qs = ff[i] * scale
+            dw = (ff[i] - gain * wn * wr[i]) / m - acc[i] + (w_qs - wr[i]) / blend
+            wr[i] += dt * dw
+    for i in range(3):
+        est[i] = wr[i] + rate[i]
 
 
 class NoiseBank:
-    """Scaled Gaussian noise drawn ``block`` samples at a time; :meth:`next` returns one row (a view).
+    """Scaled Gaussian noise drawn ``block`` rows of ``dtype`` (:data:`NOISE`, :data:`EXTRA_NOISE`)
+    at a time, every field ``sigma`` times a standard normal (in field order, C order within).
 
-    :meth:`draw` advances one row and returns its index into :attr:`block_array` without making
-    a view; :attr:`sensor_rows` holds the same block's last six channels (the fluid sensor's) as
-    Python floats, so the per-step sensor update touches no numpy scalar.
+    :meth:`draw` advances one row and returns its index into :attr:`block_array`; the compiled
+    step reads the row itself. ``sigma``: one standard deviation per float of a row.
     """
 
-    def __init__(self, params: Params, rng: np.random.Generator, block: int = 4096) -> None:
-        s = params.robot.sensor
-        self.sigma = np.array(
-            [s.imu_accel_noise] * 3
-            + [s.imu_velocity_noise] * 2
-            + [s.leg_angle_noise] * 2
-            + [s.leg_length_noise] * 2
-            + [s.joint_velocity_noise] * 4
-            + [s.deflection_noise] * 3
-            + [s.sphere_accel_noise] * 3
-        )
+    def __init__(
+        self, sigma: ArrayLike, rng: np.random.Generator, dtype: np.dtype[np.void] = NOISE, block: int = 4096
+    ) -> None:
+        self.sigma = np.asarray(sigma, dtype=float).reshape(-1)
+        if self.sigma.size != dtype.itemsize // 8:
+            raise ValueError(f"{self.sigma.size} standard deviations for rows of {dtype.itemsize // 8} floats")
         self.rng = rng
         self.block = block
-        self.block_array: FloatArray = np.empty((block, self.sigma.size))
-        self.sensor_rows: list[list[float]] = []
+        self.block_array: NDArray[np.void] = np.zeros(block, dtype=dtype)
+        self._floats = self.block_array.view(np.float64).reshape(block, self.sigma.size)
         self._k = block
+
+    @classmethod
+    def for_sensors(cls, params: Params, rng: np.random.Generator, block: int = 4096) -> NoiseBank:
+        """The trunk and leg sensors' noise (:data:`NOISE`) of ``[robot.sensor]``."""
+        s = params.robot.sensor
+        sigma = (
+            [s.imu_accel_noise] * 3 + [s.imu_velocity_noise] * 2 + [s.leg_angle_noise] * 2
+            + [s.leg_length_noise] * 2 + [s.joint_velocity_noise] * 4 + [s.deflection_noise] * 3
+            + [s.sphere_accel_noise] * 3
+        )  # fmt: skip
+        return cls(sigma, rng, NOISE, block)
+
+    @classmethod
+    def for_extra_sensors(cls, params: Params, rng: np.random.Generator, block: int = 1024) -> NoiseBank:
+        """The pitch IMU's, ankle encoders' and load cells' noise (:data:`EXTRA_NOISE`)."""
+        s = params.robot.sensor
+        sigma = (
+            [s.pitch_noise, s.pitch_rate_noise] + [s.ankle_angle_noise] * 2 + [s.joint_velocity_noise] * 2
+            + [s.load_cell_noise] * 4
+        )  # fmt: skip
+        return cls(sigma, rng, EXTRA_NOISE, block)
 
     def draw(self) -> int:
         """Advance one row; returns its index in :attr:`block_array` (valid until the next draw)."""
@@ -91,16 +189,14 @@ class NoiseBank:
         """The index the next :meth:`draw` returns, without advancing (a used-up block is drawn
         anew first, as :meth:`draw` would: the same numbers in the same order)."""
         if self._k >= self.block:
-            buf = self.block_array
-            self.rng.standard_normal(out=buf)
-            buf *= self.sigma
-            self.sensor_rows = buf[:, SENSOR_NOISE_SLICE].tolist()
+            buf = self._floats
+            buf[:] = self.rng.standard_normal(buf.shape) * self.sigma
             self._k = 0
         return self._k
 
-    def next(self) -> FloatArray:
-        row: FloatArray = self.block_array[self.draw()]
-        return row
+    def next(self) -> NDArray[np.void]:
+        """The next row (a view)."""
+        return self.block_array[self.draw() : self._k]
 
 
 class FluidVelocitySensor:
@@ -139,175 +235,84 @@ class FluidVelocitySensor:
         rho = params.fluid.density
         r = 0.5 * s.sphere_diameter
         volume = 4.0 / 3.0 * math.pi * r**3
-        self.mass_kg = rho * volume * (1.0 + s.sphere_added_mass_coefficient)
-        self.drag_gain = 0.5 * rho * s.sphere_drag_coefficient * math.pi * r * r  # N s^2/m^2
-        self.k = s.spring_stiffness
-        self.c = s.spring_damping
+        #: the constants (:data:`FLUID_SENSOR_CONSTANTS`) and the state (:data:`FLUID_SENSOR_STATE`),
+        #: records the compiled simulator step advances in place
+        self.constants = new_record(
+            FLUID_SENSOR_CONSTANTS,
+            {
+                "mass_kg": rho * volume * (1.0 + s.sphere_added_mass_coefficient),
+                "drag_gain": 0.5 * rho * s.sphere_drag_coefficient * math.pi * r * r,
+                "k": s.spring_stiffness,
+                "c": s.spring_damping,
+                "dt": dt,
+                "alpha": dt / (s.fluid_filter_time + dt),
+                "filter_time": s.fluid_filter_time,
+                "blend_time": s.morison_blend_time,
+            },
+        )
+        self.state = new_record(FLUID_SENSOR_STATE)
         self.dt = dt
-        self.filter_time = s.fluid_filter_time
-        self.alpha = dt / (s.fluid_filter_time + dt)
-        self.blend_time = s.morison_blend_time
-        #: the state (x, y, z per row, rows :data:`SENSOR_STATE_ROWS`; row 8 holds the observer's
-        #: started flag in its first element): one array, which the compiled simulator step
-        #: (:func:`aquawalk.sim.step_kernel.sensor_advance`) advances in place as well
-        self.state: FloatArray = np.zeros((len(SENSOR_STATE_ROWS) + 1, 3))
 
-    # read-only copies of the state (m, m/s, N, m/s^2)
+    def _field(self, name: str) -> FloatArray:
+        out: FloatArray = self.state[0][name].copy()
+        return out
+
+    @property
+    def mass_kg(self) -> float:
+        return float(self.constants[0]["mass_kg"])
+
+    @property
+    def drag_gain(self) -> float:
+        return float(self.constants[0]["drag_gain"])
+
     @property
     def s(self) -> FloatArray:
         """Sphere displacement from its mount, m (a copy)."""
-        out: FloatArray = self.state[0].copy()
-        return out
+        return self._field("s")
 
     @property
     def sd(self) -> FloatArray:
         """Sphere velocity relative to its mount, m/s (a copy)."""
-        out: FloatArray = self.state[1].copy()
-        return out
+        return self._field("sd")
 
     @property
     def force_filtered(self) -> FloatArray:
         """Low-passed read-back force ``k s + c s' + M a_sphere``, N (a copy)."""
-        out: FloatArray = self.state[2].copy()
-        return out
-
-    @property
-    def deflection_filtered(self) -> FloatArray:
-        """Low-passed measured deflection, m (a copy)."""
-        out: FloatArray = self.state[3].copy()
-        return out
-
-    @property
-    def deflection_rate(self) -> FloatArray:
-        """Rate of the low-passed deflection, m/s (a copy)."""
-        out: FloatArray = self.state[4].copy()
-        return out
-
-    @property
-    def accel_filtered(self) -> FloatArray:
-        """Low-passed sphere IMU, m/s^2 (a copy)."""
-        out: FloatArray = self.state[5].copy()
-        return out
-
-    @property
-    def relative_flow(self) -> FloatArray:
-        """Morison observer's flow relative to the sphere, m/s (a copy)."""
-        out: FloatArray = self.state[6].copy()
-        return out
+        return self._field("ff")
 
     @property
     def estimate(self) -> FloatArray:
         """Fluid velocity relative to the trunk, m/s (a copy)."""
-        out: FloatArray = self.state[7].copy()
-        return out
-
-    def estimate_floats(self) -> tuple[float, float, float]:
-        """The estimate as plain floats (m/s), no allocation of an array."""
-        e = self.state[7].tolist()
-        return e[0], e[1], e[2]
+        return self._field("est")
 
     def reset(self, relative_velocity: ArrayLike | None = None) -> None:
         """Rest state; with ``relative_velocity`` (3,), the steady state in that flow."""
-        st = self.state
-        st[:] = 0.0
+        self.state[:] = np.zeros(1, dtype=FLUID_SENSOR_STATE)
         if relative_velocity is None:
             return
-        st[8, 0] = 1.0  # the observer starts from this steady state
+        st = self.state[0]
+        st["started"] = 1.0  # the observer starts from this steady state
         w = np.asarray(relative_velocity, dtype=float).reshape(3)
         force = self.drag_gain * float(np.linalg.norm(w)) * w
-        st[6] = w  # wr
-        st[0] = force / self.k  # s
-        st[3] = st[0]  # sf
-        st[2] = force  # ff
-        st[7] = w  # est
+        st["wr"] = w
+        st["s"] = force / float(self.constants[0]["k"])
+        st["sf"] = st["s"]
+        st["ff"] = force
+        st["est"] = w
 
     def step(
-        self,
-        v_trunk_x: float,
-        v_trunk_z: float,
-        a_trunk_x: float,
-        a_trunk_z: float,
-        v_fluid: ArrayLike,
-        a_fluid: ArrayLike,
-        noise: ArrayLike,
-    ) -> FloatArray:
-        """Advance one ``dt``; ``noise`` = 3 deflection then 3 acceleration noises. Returns the estimate."""
-        self.advance(
-            float(v_trunk_x),
-            float(v_trunk_z),
-            float(a_trunk_x),
-            float(a_trunk_z),
-            np.asarray(v_fluid, dtype=float).reshape(3).tolist(),
-            np.asarray(a_fluid, dtype=float).reshape(3).tolist(),
-            np.asarray(noise, dtype=float).reshape(6).tolist(),
-            self.dt,
-        )
-        out: FloatArray = self.state[7].copy()
-        return out
-
-    def advance(
-        self,
-        v_trunk_x: float,
-        v_trunk_z: float,
-        a_trunk_x: float,
-        a_trunk_z: float,
-        v_fluid: Sequence[float],
-        a_fluid: Sequence[float],
-        noise: Sequence[float],
-        dt: float,
+        self, v_trunk_x: float, v_trunk_z: float, a_trunk_x: float, a_trunk_z: float,
+        v_fluid: ArrayLike, a_fluid: ArrayLike, noise: ArrayLike, dt: float | None = None,
         noise_scale: float = 1.0,
-    ) -> None:
-        """:meth:`step` on plain floats over ``dt`` s (no allocation of arrays), noise times ``noise_scale``.
-
-        The simulator's fast path; ``v_fluid``, ``a_fluid`` (3 each) and ``noise`` (6) are
-        sequences of floats. ``dt`` other than the constructor's (the multi-rate option of
-        :meth:`aquawalk.sim.Simulator.step`) changes the filter's discrete gain to
-        ``dt / (fluid_filter_time + dt)``, the same first-order low-pass.
-        """
-        m, k, c, gain = self.mass_kg, self.k, self.c, self.drag_gain
-        alpha = self.alpha if dt == self.dt else dt / (self.filter_time + dt)
-        state = self.state.tolist()
-        s, sd, ff, sf, rate, acc, wr, est, flags = state
-        w0 = v_fluid[0] - v_trunk_x - sd[0]
-        w1 = v_fluid[1] - sd[1]
-        w2 = v_fluid[2] - v_trunk_z - sd[2]
-        w = (w0, w1, w2)
-        g = gain * math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-        at = (a_trunk_x, 0.0, a_trunk_z)
-        fsq = 0.0
-        for i in range(3):
-            sdd = (-k * s[i] - c * sd[i] + g * w[i]) / m + a_fluid[i] - at[i]
-            sd[i] += dt * sdd
-            s[i] += dt * sd[i]
-            s_meas = s[i] + noise[i] * noise_scale
-            step_s = alpha * (s_meas - sf[i])
-            sf[i] += step_s
-            rate[i] = step_s / dt
-            # every term through the same low-pass: filter(k s + c s' + M a) = k sf + c sf' + M af
-            # (the filter is linear and commutes with d/dt, so the inertial terms cancel as they
-            # do in the unfiltered balance; filtering c s' a second time would not)
-            acc[i] += alpha * (at[i] + sdd + noise[3 + i] * noise_scale - acc[i])
-            f = k * sf[i] + c * rate[i] + m * acc[i]
-            ff[i] = f
-            fsq += f * f
-        fn = math.sqrt(fsq)
-        scale = 1.0 / math.sqrt(gain * fn) if fn > 0.0 else 0.0
-        blend = self.blend_time
-        if blend <= 0.0:
-            for i in range(3):
-                wr[i] = ff[i] * scale
-        else:
-            # Morison observer: M (dw/dt + a_sphere) = F - g |w| w, blended towards the steady
-            # drag inversion w_qs = F / sqrt(g |F|) with time constant `blend` (see the docstring)
-            if flags[0] == 0.0:  # the observer starts from the first drag inversion
-                for i in range(3):
-                    wr[i] = ff[i] * scale
-                flags[0] = 1.0
-            wn = math.sqrt(wr[0] * wr[0] + wr[1] * wr[1] + wr[2] * wr[2])
-            for i in range(3):
-                w_qs = ff[i] * scale
-                dw = (ff[i] - gain * wn * wr[i]) / m - acc[i] + (w_qs - wr[i]) / blend
-                wr[i] += dt * dw
-        for i in range(3):
-            est[i] = wr[i] + rate[i]
-        self.state[:] = state
+    ) -> FloatArray:  # fmt: skip
+        """Advance over ``dt`` (default: the constructor's) with the trunk's x, z velocity and
+        acceleration, the current's velocity and acceleration (3 each) and ``noise`` (3 deflection
+        then 3 acceleration noises): :func:`fluid_sensor_advance`. Returns the estimate."""
+        flow = np.concatenate(
+            [np.asarray(v_fluid, dtype=float).reshape(3), np.asarray(a_fluid, dtype=float).reshape(3)]
+        )
+        fluid_sensor_advance(
+            self.constants, self.state, float(v_trunk_x), float(v_trunk_z), float(a_trunk_x), float(a_trunk_z),
+            flow, np.asarray(noise, dtype=float).reshape(6), self.dt if dt is None else float(dt), float(noise_scale),
+        )  # fmt: skip
+        return self.estimate

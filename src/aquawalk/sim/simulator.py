@@ -1,9 +1,11 @@
-"""The simulator: the MuJoCo twin stepped with valve commands, returning sensor readings.
+"""The simulator: the MuJoCo twin stepped with commands, returning sensor readings.
 
 A controller sees only :class:`~aquawalk.interface.Readings` (what the prototype's sensors give,
-with noise); the :meth:`Simulator.truth` and :attr:`Simulator.log` are for logging and
-evaluation. Order of the four actuators everywhere: ``Q1, Q2, L1, L2``
-(:data:`aquawalk.interface.ACTUATOR_NAMES`).
+with noise); :meth:`Simulator.truth` and :attr:`Simulator.log` are for logging and evaluation.
+The water is inside MuJoCo's own step (:mod:`aquawalk.water`: buoyancy, added mass, drag,
+Morison, the current, every physics step); a step here is ``mujoco.mj_step`` over the call, then
+the sensors (:func:`aquawalk.sim.sensing.sense`). Order of the four cylinders everywhere:
+``Q1, Q2, L1, L2`` (:data:`aquawalk.interface.ACTUATOR_NAMES`), then the free mount's ankles.
 """
 
 from __future__ import annotations
@@ -16,14 +18,15 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .. import water
+from ..compiled import as_python
 from ..errors import ParameterError, SimulationError
-from ..interface import Readings
-from ..native import Frame
+from ..interface import Command, Readings
 from ..params import Params
+from ..records import new_record
 from ..robot import actuator_constants, check_robot, mass_properties, standing_leg_length
-from ._buffers import bool_view, float_view
+from . import sensing
 from .current import CurrentField
-from .hydrodynamics import make_fluid_forces
 from .log import LOG_COLUMNS, SimLog
 from .model import JOINT_NAMES, actuator_names, compile_model, joint_names
 from .sensors import FluidVelocitySensor, NoiseBank
@@ -47,17 +50,22 @@ def _check_substeps(substeps: object) -> None:
         raise ParameterError("substeps", substeps, "must be an integer >= 1")
 
 
+def sensor_address(model: mujoco.MjModel, name: str) -> int:
+    """The ``sensordata`` address of sensor ``name`` (-1 if the model has none)."""
+    k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+    return -1 if k < 0 else int(model.sensor_adr[k])
+
+
 class Simulator:
-    """The robot in water: ``reset()``, then ``step(valve_command)`` -> :class:`Readings`.
+    """The robot in water: ``reset()``, then ``step(command)`` -> :class:`Readings`.
 
     ``params``: the true robot and water. ``seed``: sensor noise. ``dt``: MuJoCo time step, s.
     ``n_steps``: log capacity (grown in chunks if exceeded). ``log_every``: log one step in that
     many (0: no log). ``copy_readings``: return a fresh :class:`Readings` each step (default);
-    with ``False`` the same object is overwritten in place by every step (faster; the compiled
-    step writes its arrays at the step, the Python step at their first read).
+    with ``False`` the same object is overwritten in place by every step (faster).
     ``locked``: joints held by constraints (for checks), see :func:`compile_model`.
-    ``compiled``: run :meth:`step` as one compiled call (:mod:`.step_kernel`, numba; the same
-    numbers as the Python step, its oracle); ``None`` (the default) follows ``[control] compiled``.
+    ``compiled``: run the water and the sensors compiled (the default follows ``[control]
+    compiled``) or as their Python source (the same laws).
     """
 
     def __init__(
@@ -81,115 +89,104 @@ class Simulator:
         check_robot(params)
         self.params = params
         self.dt = float(dt)
+        self.compiled = bool(params.control.compiled if compiled is None else compiled)
         self.model = compile_model(params, locked=locked)
         self.model.opt.timestep = self.dt
         self.data = mujoco.MjData(self.model)
-        self.rng = np.random.default_rng(seed)
+        water.attach(self.model, self.data, self.compiled)
+        wm = water.model_water(self.model)
+        assert wm is not None, "the twin's model carries its water"
+        self.water = wm
         self._seed = seed
-        self.current = CurrentField(params.current)
-        self.fluid = make_fluid_forces(params, self.model)
+        self.rng = np.random.default_rng(seed)
+        self.current = CurrentField(params.current, self.compiled)
         #: ``robot.mount``; the model's joints (qpos order) and actuators (ctrl order)
         self.mount = params.robot.mount
         self.joint_names = joint_names(params)
         self.actuator_names = actuator_names(params)
         self.state_keys = self.joint_names + tuple(f"{n}d" for n in self.joint_names)
-        self._jid = {n: k for k, n in enumerate(self.joint_names)}
+        m = self.model
+        self._jid = {n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in self.joint_names}
+        self._dof = {n: int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in self.joint_names}
         self._foot_bodies = tuple(
-            int(
-                self.model.geom_bodyid[
-                    mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, f"leg{i}_heel")
-                ]
-            )
-            for i in (1, 2)
+            int(m.site_bodyid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"leg{i}_heel")]) for i in (1, 2)
         )
-        self._floor = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor"))
-        self._trunk = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "trunk"))
-        self._trunk_root = int(self.model.body_rootid[self._trunk])
-        self._f6 = np.zeros(6)
-        self._f6_view = float_view(self._f6)
-        self._geom_body: list[int] = self.model.geom_bodyid.tolist()
+        self._water_trunk = self.water.names.index("trunk")
         self.sensor = FluidVelocitySensor(params, self.dt)
         # its own generator (seeded from the run's seed, stream 2), so the other sensors' noise is unchanged
         self.upstream = UpstreamFlowSensor(params, self.current, np.random.default_rng([seed, 2]))
-        self.noise = NoiseBank(params, self.rng)
-        # the pitch IMU, ankle encoders and load cells draw from their own stream, so that adding
-        # them left the boom mount's noise (and its results) as they were
-        sp = params.robot.sensor
-        self._extra_rng = np.random.default_rng([seed, 1])
-        self._extra_sigma = np.array(
-            [sp.pitch_noise, sp.pitch_rate_noise]
-            + [sp.ankle_angle_noise] * 2
-            + [sp.joint_velocity_noise] * 2
-            + [sp.load_cell_noise] * 4
-        )
-        self._extra_noise = np.zeros((1024, self._extra_sigma.size))
-        self._extra_k = self._extra_noise.shape[0]
+        self.noise = NoiseBank.for_sensors(params, self.rng)
+        # the pitch IMU, ankle encoders and load cells draw from their own stream (seed, 1)
+        self.extra_noise = NoiseBank.for_extra_sensors(params, np.random.default_rng([seed, 1]))
         self.copy_readings = copy_readings
         self.log_every = log_every
         self.log = SimLog(n_steps // max(log_every, 1) + 2 if log_every else 1)
         self.actuators = actuator_constants(params)
-        self._contact_threshold = params.robot.sensor.contact_threshold
-        m = self.model
-        for k, name in enumerate(self.joint_names):
-            jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
-            assert m.jnt_qposadr[jid] == k and m.jnt_dofadr[jid] == k, "joint layout changed"
-        sd = self.data.sensordata
-        adr = int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "imu_accel")])
-        # the free mount appends pitch (1), gyro (3) and the ankles' position, velocity, torque (6)
-        assert adr == 0 and sd.size == 3 + 4 * 4 + (10 if self.mount == "free" else 0)
-        self._sd = sd
-        self._sd_accel = sd[0:3]
-        self._sd_pos = sd[3:7]
-        self._sd_vel = sd[7:11]
-        self._sd_force = sd[11:15]
-        self._sd_touch = sd[15:19]
-        self._sd_tail = sd[3:19]
-        self._qpos = self.data.qpos
-        self._qvel = self.data.qvel
-        self._qacc = self.data.qacc
-        # the four cylinders (thrusters, when enabled, follow them: sim/thrusters.py)
-        # (the free mount's two ankles come after the cylinders, before any thruster)
         n_valves = len(self.actuator_names)
-        self._ctrl = self.data.ctrl[:n_valves]
-        self._act = self.data.act[:n_valves]
-        self.thrusters = ThrusterBank(params, self.model, self.data) if thrusters_enabled(params) else None
-        self._warning_number = self.data.warning.number  # a view into MjData
-        assert np.shares_memory(self._warning_number, self.data.warning.number)
-        self._vf = np.zeros(3)
-        self._af = np.zeros(3)
-        self._current_floats = (0.0,) * 6
+        self._n_act = n_valves
+        self.thrusters = ThrusterBank(params, m, self.data) if thrusters_enabled(params) else None
         self._readings = Readings.empty()
-        r = self._readings
-        # memoryviews of the readings' own arrays: element writes of plain floats, no temporaries
-        lay = r.layout
-        self._r_values = vals = r.storage()
-        self._r_t = lay["t"].index
-        self._r_up_t, self._r_up_v = lay["upstream_time"].index, lay["upstream_velocity"].index
-        self._mv_accel = float_view(vals[lay["imu_accel"].index])
-        self._mv_velocity = float_view(vals[lay["imu_velocity"].index])
-        self._mv_position = float_view(vals[lay["joint_position"].index])
-        self._mv_joint_velocity = float_view(vals[lay["joint_velocity"].index])
-        self._mv_contacts = bool_view(vals[lay["contacts"].index])
-        self._mv_fluid = float_view(vals[lay["fluid_velocity"].index])
-        self._r_pitch, self._r_pitch_rate = lay["pitch"].index, lay["pitch_rate"].index
-        self._mv_ankle = float_view(vals[lay["ankle_angle"].index])
-        self._mv_ankle_rate = float_view(vals[lay["ankle_velocity"].index])
-        self._mv_load = float_view(vals[lay["foot_force"].index])
-        self._fill = self._fill_readings  # bound once
-        self._noise_k = 0
-        assert (
-            int(mujoco.mjtWarning.mjWARN_BADQPOS),
-            int(mujoco.mjtWarning.mjWARN_BADQVEL),
-            int(mujoco.mjtWarning.mjWARN_BADQACC),
-        ) == (3, 4, 5)
+        self._command = Command.empty()
+        self._consts = self._constants()
+        self._call = new_record(sensing.SIM_CALL)
+        self._saved_qpos = np.zeros(m.nq)
+        self._saved_qvel = np.zeros(m.nv)
+        self._saved_act = np.zeros(m.na)
+        d = self.data
+        self._bundle = sensing.SENSE_BUNDLE.make(
+            {
+                "consts": self._consts, "call": self._call, "sensor_constants": self.sensor.constants,
+                "sensor_state": self.sensor.state, "constant": self.water.constant, "pulses": self.water.pulses,
+                "noise": self.noise.block_array, "extra": self.extra_noise.block_array, "qpos": d.qpos,
+                "qvel": d.qvel, "qacc": d.qacc, "sensordata": d.sensordata, "warning": d.warning.number,
+                "readings": self._readings.record, "command": self._command.record, "ctrl": d.ctrl, "act": d.act,
+                "saved_qpos": self._saved_qpos, "saved_qvel": self._saved_qvel, "saved_act": self._saved_act,
+            },
+            self.compiled,
+        )  # fmt: skip
+        kernels = (sensing.apply_command, sensing.save_state, sensing.sense)
+        if self.compiled:  # compiled (or loaded) now: the first step does not wait
+            b = self._bundle
+            for kern, a in zip(kernels, ((b, 0.0), (b, 0.0), (b, 0, 0, 0, 0.0)), strict=True):
+                kern.prepare(*a)  # type: ignore[attr-defined]
+            self._apply, self._save, self._sense = (k.machine() for k in kernels)  # type: ignore[attr-defined]
+        else:
+            self._apply, self._save, self._sense = (as_python(k) for k in kernels)
         self._step_count = 0
-        self._refresh = self._fill_readings  # the readings' lazy fill (see step)
-        if compiled is None:
-            compiled = bool(params.control.compiled)
-        self.compiled = bool(compiled)
-        if self.compiled:
-            self._setup_kernel()
         self.reset()
+
+    def _constants(self) -> NDArray[np.void]:
+        m = self.model
+
+        def adr(*names: str) -> list[int]:
+            return [sensor_address(m, n) for n in names]
+
+        free = self.mount == "free"
+        return new_record(
+            sensing.SIM_CONSTANTS,
+            {
+                "dt": self.dt,
+                "contact_threshold": self.params.robot.sensor.contact_threshold,
+                "divergence_position": DIVERGENCE_POSITION_M,
+                "divergence_speed": DIVERGENCE_SPEED_MPS,
+                "free": int(free),
+                "dof_x": self._dof["x"],
+                "dof_z": self._dof["z"],
+                "adr_accel": sensor_address(m, "imu_accel"),
+                "adr_joint_pos": adr("Q1_pos", "Q2_pos", "L1_pos", "L2_pos"),
+                "adr_joint_vel": adr("Q1_vel", "Q2_vel", "L1_vel", "L2_vel"),
+                "adr_touch": adr("leg1_heel_touch", "leg1_toe_touch", "leg2_heel_touch", "leg2_toe_touch"),
+                "adr_pitch": sensor_address(m, "pitch_pos"),
+                "adr_gyro": sensor_address(m, "imu_gyro"),
+                "adr_ankle_pos": adr("ankle1_pos", "ankle2_pos"),
+                "adr_ankle_vel": adr("ankle1_vel", "ankle2_vel"),
+                "n_act": self._n_act,
+                "n_thrusters": 0 if self.thrusters is None else self.thrusters.n,
+                "thruster_ctrl": np.resize(np.array([] if self.thrusters is None else self.thrusters.ids, dtype=np.int64), 16)
+                if self.thrusters is not None
+                else np.zeros(16, dtype=np.int64),
+            },
+        )
 
     # ------------------------------------------------------------------ state set-up
     def standing_state(self) -> dict[str, float]:
@@ -200,7 +197,8 @@ class Simulator:
         return state
 
     def holding_command(self) -> FloatArray:
-        """Valve commands (Q1, Q2, L1, L2) holding the standing pose statically (spool = this).
+        """Valve commands (Q1, Q2, L1, L2; the ankles' 0 after them) holding the standing pose
+        statically (spool = this).
 
         Each leg cylinder carries half the net weight of trunk, boom and both barrels:
         ``u = F / (P_s A)`` at zero speed; the hips carry nothing (0).
@@ -223,307 +221,127 @@ class Simulator:
         reset to t = 0, the sensor sphere to its steady state in the current at t = 0.
         """
         state = self.standing_state()
-        if q_init is not None:
-            for key, value in q_init.items():
-                if key not in state:
-                    raise ParameterError(
-                        f"q_init.{key}", value, f"unknown key (known: {', '.join(self.state_keys)})"
-                    )
-                if not isinstance(value, (int, float)) or not math.isfinite(value):
-                    raise ParameterError(f"q_init.{key}", value, "must be a finite number")
-                state[key] = float(value)
+        for key, value in (q_init or {}).items():
+            if key not in state:
+                raise ParameterError(f"q_init.{key}", value, f"unknown key (known: {', '.join(self.state_keys)})")
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ParameterError(f"q_init.{key}", value, "must be a finite number")
+            state[key] = float(value)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        self._extra_rng = np.random.default_rng([self._seed, 1])
-        self._extra_k = self._extra_noise.shape[0]
-        for k, name in enumerate(self.joint_names):
-            d.qpos[k] = state[name]
-            d.qvel[k] = state[name + "d"]
+        for name in self.joint_names:
+            d.qpos[self._jid[name]] = state[name]
+            d.qvel[self._dof[name]] = state[name + "d"]
         if hold:
-            self._act[:] = self.holding_command()
-            self._ctrl[:] = self._act
-        self.fluid.external_trunk_force[:] = 0.0
-        self._set_current(0.0)
+            d.act[: self._n_act] = self.holding_command()
+            d.ctrl[: self._n_act] = d.act[: self._n_act]
         mujoco.mj_forward(m, d)
-        rel = self._vf.copy()
-        rel[0] -= d.qvel[0]
-        rel[2] -= d.qvel[1]
+        vf = self.current.at(0.0)
+        rel = np.array([vf[0] - d.qvel[self._dof["x"]], vf[1], vf[2] - d.qvel[self._dof["z"]]])
         self.sensor.reset(rel)
         self.upstream.reset()
         self._step_count = 0
         self.log.clear()
-        self._noise_k = self.noise.draw()
-        self._fill_readings()
+        self._save(self._bundle, d.time)
+        self._sense(self._bundle, 0, self.noise.draw(), self.extra_noise.draw(), d.time)
+        r = self._readings.record[0]
+        r["upstream_time"], r["upstream_velocity"] = self.upstream.latest(d.time)
         if self.log_every:
             self._log_row()
         return self._readings.copy() if self.copy_readings else self._readings
 
     # ------------------------------------------------------------------ stepping
     @property
+    def readings_record(self) -> NDArray[np.void]:
+        """The record the readings are made in (the same array every step)."""
+        return self._readings.record
+
+    @property
     def time(self) -> float:
         return float(self.data.time)
 
     def set_external_force(self, force_n: ArrayLike) -> None:
-        """A force (N, world x, y, z) on the trunk's centre of mass, held until changed (tow, push)."""
+        """A force (N, world x, y, z) on the trunk's centre of mass, held until changed (tow, push):
+        MuJoCo's ``xfrc_applied`` of the trunk."""
         f = np.asarray(force_n, dtype=float).reshape(3)
         if not np.all(np.isfinite(f)):
             raise ParameterError("external_force", f.tolist(), "must be finite")
-        self.fluid.external_trunk_force[:] = f
+        trunk = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
+        self.data.xfrc_applied[trunk, :3] = f
 
-    def _set_current(self, t: float) -> tuple[float, float, float, float, float, float]:
-        """Evaluate the current at ``t`` into ``_vf``/``_af`` (element writes); returns the floats."""
-        cur = self.current.at(t)
-        if cur != self._current_floats:
-            self._current_floats = cur
-            vf, af = self._vf, self._af
-            vf[0], vf[1], vf[2], af[0], af[1], af[2] = cur
-        return cur
+    def _set_valves(self, command: ArrayLike) -> None:
+        """Valve commands given as numbers (the actuators in ctrl order) into ``ctrl``."""
+        d, n = self.data, self._n_act
+        try:
+            d.ctrl[:n] = command
+        except (ValueError, TypeError) as err:
+            raise ParameterError(
+                "valve_command", command, f"must be {n} numbers ({', '.join(self.actuator_names)})"
+            ) from err
+        values = d.ctrl[:n].tolist()
+        if not math.isfinite(sum(values)):
+            raise ParameterError("valve_command", values, f"must be {n} finite numbers in [-1, 1]")
+        self._save(self._bundle, d.time)
 
-    def step(self, valve_command: ArrayLike, substeps: int = 1) -> Readings:
-        """Advance ``substeps`` steps of ``dt`` with valve commands ``(Q1, Q2, L1, L2)`` in [-1, 1] (clipped).
+    def step(self, command: Command | ArrayLike, substeps: int = 1) -> Readings:
+        """Advance ``substeps`` steps of ``dt`` with ``command``: a :class:`Command` (valves,
+        ankles, thrust) or the actuators' valve commands in ctrl order (in [-1, 1], clipped).
 
-        ``substeps = 1`` (the default): one step; the hydrodynamic forces are evaluated from the
-        state at its start, the fluid sensor advances one ``dt``.
-
-        ``substeps = n > 1``, the multi-rate option (docs/simulation.md, "Multi-rate stepping"):
-        the hydrodynamic forces (and the current) are evaluated once from the state at the start
-        and held over the ``n`` steps (explicit zero-order hold, ``mujoco.mj_step(..., nstep=n)``;
-        the valve command is held as well, as a controller running every ``n dt`` holds it); the
-        fluid sensor's ODE advances once over ``n dt`` with the trunk's mean acceleration over the
-        call and its measurement noise scaled by ``1/sqrt(n)`` (the average of ``n`` samples, so
-        that its low-passed reading keeps the noise of ``n`` single steps). Readings, the
-        divergence check and the log row are taken at the end of the call (a log row when the
-        call crosses a multiple of ``log_every``).
+        The water is computed by MuJoCo at every physics step. ``substeps = n > 1`` (a controller
+        running every ``n dt``): the command is held over the ``n`` steps
+        (``mujoco.mj_step(..., nstep=n)``); the fluid sensor's ODE advances once over ``n dt`` with
+        the trunk's mean acceleration over the call and its measurement noise scaled by
+        ``1/sqrt(n)`` (the average of ``n`` samples), with the current at the call's start.
+        Readings, the divergence check and the log row are taken at the end of the call (a log
+        row when the call crosses a multiple of ``log_every``).
         """
         if type(substeps) is not int or substeps < 1:  # (a bool is not an int here)
             _check_substeps(substeps)
         d = self.data
-        ctrl = self._ctrl
-        try:
-            ctrl[:] = valve_command
-        except (ValueError, TypeError) as err:
-            raise ParameterError(
-                "valve_command",
-                valve_command,
-                f"must be {len(self.actuator_names)} numbers ({', '.join(self.actuator_names)})",
-            ) from err
-        if not math.isfinite(sum(ctrl.tolist())):
-            raise ParameterError(
-                "valve_command",
-                ctrl.tolist(),
-                f"must be {len(self.actuator_names)} finite numbers in [-1, 1]",
-            )
         t0 = d.time
-        cur = self._current_floats if self.current.is_constant else self._set_current(t0)
-        if self.compiled:
-            return self._step_compiled(t0, cur, substeps)
-        qpos0 = self._qpos.tolist()
-        qvel0 = self._qvel.tolist()
-        self.fluid.apply_state(d, qpos0, qvel0, cur[0], cur[2], cur[3], cur[5])
-        act0 = self._act.tolist()
-        if substeps == 1:
-            mujoco.mj_step(self.model, d)
+        if isinstance(command, Command):
+            self._command.copy_from(command)
+            if self._apply(self._bundle, t0) != sensing.OK:
+                n = self._n_act
+                raise ParameterError(
+                    "valve_command", command.actuators(n).tolist(), f"must be {n} finite numbers in [-1, 1]"
+                )
         else:
-            mujoco.mj_step(self.model, d, substeps)
+            self._set_valves(command)
+        mujoco.mj_step(self.model, d, substeps)
+        t = d.time
+        if self._sense(self._bundle, substeps, self.noise.peek(), self.extra_noise.peek(), t) != sensing.OK:
+            raise self._diverged(t0, substeps)
+        self.noise.draw()
+        self.extra_noise.draw()
+        r = self._readings.record[0]
+        r["upstream_time"], r["upstream_velocity"] = self.upstream.latest(t)
         before = self._step_count
         self._step_count = before + substeps
-        qp = self._qpos.tolist()
-        qv = self._qvel.tolist()
-        x, z, xd, zd = qp[0], qp[1], qv[0], qv[1]
-        wn = self._warning_number.tolist()
-        bad = wn[3] + wn[4] + wn[5]  # mjWARN_BADQPOS, BADQVEL, BADQACC
-        if (
-            bad
-            or not math.isfinite(x + z + xd + zd)
-            or abs(x) > DIVERGENCE_POSITION_M
-            or abs(z) > DIVERGENCE_POSITION_M
-            or abs(xd) + abs(zd) > DIVERGENCE_SPEED_MPS
-        ):
-            raise self._diverged(t0, qpos0, qvel0, act0, cur, substeps)
-        k = self.noise.draw()
-        self._noise_k = k
-        nz = self.noise.sensor_rows[k]
-        if substeps == 1:
-            qa = self._qacc.tolist()
-            self.sensor.advance(xd, zd, qa[0], qa[1], cur[0:3], cur[3:6], nz, self.dt)
-        else:
-            h = substeps * self.dt
-            self.sensor.advance(
-                xd,
-                zd,
-                (xd - qvel0[0]) / h,
-                (zd - qvel0[1]) / h,
-                cur[0:3],
-                cur[3:6],
-                nz,
-                h,
-                1.0 / math.sqrt(substeps),
-            )
-        r = self._readings
-        r.mark_stale(self._fill)
         every = self.log_every
         if every and before // every != self._step_count // every:
             self._log_row()
-        return r.copy() if self.copy_readings else r
+        return self._readings.copy() if self.copy_readings else self._readings
 
-    def _diverged(
-        self,
-        t0: float,
-        qpos0: list[float],
-        qvel0: list[float],
-        act0: list[float],
-        cur: tuple[float, ...],
-        substeps: int,
-    ) -> SimulationError:
+    def _diverged(self, t0: float, substeps: int) -> SimulationError:
         return SimulationError(
             "simulation diverged (MuJoCo reported a bad state, NaN, or the trunk left "
             f"|x|, |z| <= {DIVERGENCE_POSITION_M} m, |v| <= {DIVERGENCE_SPEED_MPS} m/s)",
             float(t0),
             {
                 "joint_names": list(self.joint_names),
-                "qpos_before": qpos0,
-                "qvel_before": qvel0,
-                "spool_before": act0,
-                "valve_command": self._ctrl.tolist(),
-                "current_velocity": list(cur[0:3]),
+                "qpos_before": self._saved_qpos.tolist(),
+                "qvel_before": self._saved_qvel.tolist(),
+                "spool_before": self._saved_act[: self._n_act].tolist(),
+                "valve_command": self.data.ctrl[: self._n_act].tolist(),
+                "current_velocity": list(self.current.at(t0)[0:3]),
                 "substeps": substeps,
                 "mujoco_warnings": self.warnings(),
             },
         )
 
-    # ------------------------------------------------------------------ the compiled step
-    def _setup_kernel(self) -> None:
-        """The arrays of :func:`.step_kernel.sim_step` (constants, views of MjData and of the
-        readings), and its machine code compiled or loaded now (a first step must not wait)."""
-        from . import step_kernel as K
-
-        m, d = self.model, self.data
-        fl = self.fluid
-        sensor = self.sensor
-        p = np.zeros(K.P_SIZE)
-        p[K.P_UPPER_COM], p[K.P_LOWER_COM] = fl.upper_com_m, fl.lower_com_m
-        p[K.P_PITCH_LINEAR] = getattr(fl, "pitch_linear", 0.0)
-        p[K.P_PITCH_QUADRATIC] = getattr(fl, "pitch_quadratic", 0.0)
-        p[K.P_SENSOR_MASS], p[K.P_SENSOR_K], p[K.P_SENSOR_C] = sensor.mass_kg, sensor.k, sensor.c
-        p[K.P_SENSOR_GAIN], p[K.P_SENSOR_ALPHA], p[K.P_SENSOR_DT] = sensor.drag_gain, sensor.alpha, sensor.dt
-        p[K.P_SENSOR_FILTER], p[K.P_SENSOR_BLEND] = sensor.filter_time, sensor.blend_time
-        p[K.P_DT], p[K.P_CONTACT_THRESHOLD] = self.dt, self._contact_threshold
-        p[K.P_DIVERGENCE_POSITION], p[K.P_DIVERGENCE_SPEED] = DIVERGENCE_POSITION_M, DIVERGENCE_SPEED_MPS
-        self._k_p = p
-
-        def bid(name: str) -> int:
-            return int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name))
-
-        names = ("trunk", "boom", "leg1_upper", "leg1_lower", "leg2_upper", "leg2_lower")
-        self._k_bodies = np.array([bid(n) for n in names], dtype=np.int64)
-        self._k_coef_src: tuple[float, ...] | None = None
-        self._k_coef = np.zeros(20)
-        # the trunk's hydrodynamic force (x, z) and pitch moment: the fluid's trunk_force is a view
-        self._k_trunk = np.zeros(3)
-        self._k_trunk[:2] = fl.trunk_force
-        fl.trunk_force = self._k_trunk[:2]
-        self._k_saved = np.zeros((3, max(m.nv, m.nq, self._act.size)))
-        self._k_v6 = np.zeros(6)
-        self._k_scalars = np.zeros(2)
-        self._k_ptrs = (int(m._address), int(d._address))
-        self._k_free = self.mount == "free"
-        lay = self._readings.layout
-        vals = self._r_values
-        self._k_readings = tuple(
-            vals[lay[name].index]
-            for name in (
-                "imu_accel", "imu_velocity", "joint_position", "joint_velocity", "contacts",
-                "fluid_velocity", "ankle_angle", "ankle_velocity", "foot_force",
-            )
-        )  # fmt: skip
-        self._refresh = self._refresh_compiled
-        self._k_calls = np.zeros(3, dtype=np.int64)
-        self._k_ok = K.OK
-        self._k_args = self._kernel_args()
-        kern = K.sim_step
-        prepare = getattr(kern, "prepare", None)
-        if prepare is not None:  # None: the kernel was replaced by its Python source (tests)
-            self._k_calls[0] = 1
-            prepare(*self._k_args)
-            kern = kern.machine()  # type: ignore[attr-defined]
-        self._kernel = kern
-
-    def _kernel_args(self) -> tuple[Any, ...]:
-        """The kernel's arguments (arrays whose contents change, not the arrays themselves, except
-        the extra sensors' noise block and the fluid's coefficients: then they are built anew),
-        most of them in one frame (:class:`aquawalk.native.Frame`)."""
-        d = self.data
-        fl = self.fluid
-        if fl._coef is not self._k_coef_src:  # the fluid's coefficients were assigned anew
-            self._k_coef[:] = fl._coef
-            self._k_coef_src = fl._coef
-        self._k_extra_src = self._extra_noise
-        from .step_kernel import STEP_FRAME
-
-        items = (
-            *self._k_ptrs, self._k_calls, self._k_p, self._k_coef, self._k_bodies,
-            self._vf, self._af, fl.external_trunk_force,
-            self._qpos, self._qvel, self._qacc, self._act, d.xfrc_applied, d.xmat,
-            self._sd, self._k_trunk, self._k_saved, self._k_v6,
-            self.sensor.state, self.noise.block_array, self._extra_noise,
-            *self._k_readings, self._k_scalars,
-        )  # fmt: skip
-        self._k_frame = Frame(items, STEP_FRAME)
-        return (self._k_free, self._warning_number, self._k_frame.array)
-
-    def _step_compiled(self, t0: float, cur: tuple[float, ...], substeps: int) -> Readings:
-        """:meth:`step` after its checks, as one call of :func:`.step_kernel.sim_step`."""
-        noise = self.noise
-        k = noise.peek()  # drawn (advanced) once the step did not diverge, as in the Python step
-        ek = self._extra_k
-        if ek >= self._extra_noise.shape[0]:  # the block the next readings' fill would draw
-            self._extra_noise = self._extra_rng.standard_normal(self._extra_noise.shape) * self._extra_sigma
-            self._extra_k = ek = 0
-        if self._extra_noise is not self._k_extra_src or self.fluid._coef is not self._k_coef_src:
-            self._k_args = self._kernel_args()
-        calls = self._k_calls
-        calls[0], calls[1], calls[2] = substeps, k, ek
-        code = self._kernel(*self._k_args)
-        before = self._step_count
-        self._step_count = before + substeps
-        if code != self._k_ok:
-            saved = self._k_saved
-            nq, nv = self.model.nq, self.model.nv
-            raise self._diverged(
-                t0,
-                saved[0, :nq].tolist(),
-                saved[1, :nv].tolist(),
-                saved[2, : self._act.size].tolist(),
-                cur,
-                substeps,
-            )
-        noise.draw()
-        self._noise_k = k
-        if self._k_free:
-            self.fluid.trunk_pitch_moment = float(self._k_trunk[2])  # type: ignore[attr-defined]
-        r = self._readings
-        r.mark_stale(self._refresh)
-        every = self.log_every
-        if every and before // every != self._step_count // every:
-            self._log_row()
-        return r.copy() if self.copy_readings else r
-
-    def _refresh_compiled(self) -> None:
-        """The readings' lazy fill after a compiled step: the arrays are written by the kernel; here
-        the scalars and the draws that the Python fill makes at its first read (the upstream sensor's
-        sample, the extra sensors' noise row), so that both fills draw the same numbers."""
-        r = self._readings
-        r.mark_stale(None)
-        vals = self._r_values
-        t = self.data.time
-        vals[self._r_t] = t
-        vals[self._r_up_t], vals[self._r_up_v] = self.upstream.latest(t)
-        self._extra_k += 1
-        sc = self._k_scalars.tolist()
-        vals[self._r_pitch], vals[self._r_pitch_rate] = sc[0], sc[1]
-
-    def run(self, valve_command: ArrayLike, n_steps: int, *, substeps: int = 1) -> Readings:
-        """``n_steps`` physics steps with a constant valve command, in calls of ``substeps``.
+    def run(self, valve_command: Command | ArrayLike, n_steps: int, *, substeps: int = 1) -> Readings:
+        """``n_steps`` physics steps with a constant command, in calls of ``substeps``.
 
         The last call is shorter when ``substeps`` does not divide ``n_steps``. Returns the last
         readings.
@@ -539,64 +357,35 @@ class Simulator:
             r = self.step(valve_command, rest)
         return r
 
-    def _fill_readings(self) -> None:
-        """Fill :attr:`_readings` from the last step's sensor data, velocities and noise row."""
-        self._readings.mark_stale(None)
-        self._r_values[self._r_t] = self.data.time
-        sd = self._sd.tolist()
-        nz = self.noise.block_array[self._noise_k].tolist()
-        qv = self._qvel.tolist()
-        a = self._mv_accel
-        a[0] = sd[0] + nz[0]
-        a[1] = sd[1] + nz[1]
-        a[2] = sd[2] + nz[2]
-        v = self._mv_velocity
-        v[0] = qv[0] + nz[3]
-        v[1] = qv[1] + nz[4]
-        p, jv, c = self._mv_position, self._mv_joint_velocity, self._mv_contacts
-        thr = self._contact_threshold
-        for i in range(4):
-            p[i] = sd[3 + i] + nz[5 + i]
-            jv[i] = sd[7 + i] + nz[9 + i]
-            c[i] = sd[15 + i] > thr
-        f = self._mv_fluid
-        f[0], f[1], f[2] = self.sensor.estimate_floats()
-        vals = self._r_values
-        vals[self._r_up_t], vals[self._r_up_v] = self.upstream.latest(vals[self._r_t])
-        # the free mount's IMU pitch, ankle encoders and every foot's load cells (own noise stream)
-        k = self._extra_k
-        if k >= self._extra_noise.shape[0]:
-            self._extra_noise = self._extra_rng.standard_normal(self._extra_noise.shape) * self._extra_sigma
-            k = 0
-        self._extra_k = k + 1
-        ne = self._extra_noise[k].tolist()
-        vals, an, ar, ff = self._r_values, self._mv_ankle, self._mv_ankle_rate, self._mv_load
-        if self.mount == "free":
-            vals[self._r_pitch], vals[self._r_pitch_rate] = sd[19] + ne[0], sd[21] + ne[1]
-            an[0], an[1], ar[0], ar[1] = sd[23] + ne[2], sd[24] + ne[3], sd[25] + ne[4], sd[26] + ne[5]
-        else:
-            vals[self._r_pitch], vals[self._r_pitch_rate] = ne[0], ne[1]
-            an[0], an[1], ar[0], ar[1] = ne[2], ne[3], ne[4], ne[5]
-        ff[0], ff[1], ff[2], ff[3] = sd[15] + ne[6], sd[16] + ne[7], sd[17] + ne[8], sd[18] + ne[9]
+    def trunk_fluid_wrench(self) -> FloatArray:
+        """The water's last wrench on the trunk (force N, torque N m, world axes, at its CoM)."""
+        w = water.body_wrenches(self.data, self.water.bodies.size)
+        return np.array(w[self._water_trunk])
 
     def _log_row(self) -> None:
         row = self.log.next_row()
-        qp = self._qpos.tolist()
-        qv = self._qvel.tolist()
-        tf = self.fluid.trunk_force.tolist()
+        d, r = self.data, self._readings
+        sd = d.sensordata
+        m = self.model
+        names = ("Q1", "Q2", "L1", "L2")
+        tw = self.trunk_fluid_wrench()
+        cur = self.current.at(d.time)
         row[:] = [
-            self.data.time,
-            qp[0],
-            qp[1],
-            qv[0],
-            qv[1],
-            *self._sd_tail.tolist(),
-            *self._ctrl.tolist()[:4],
-            *self._act.tolist()[:4],
-            *self._current_floats[0:3],
-            *self.sensor.estimate_floats(),
-            tf[0],
-            tf[1],
+            d.time,
+            d.qpos[self._jid["x"]],
+            d.qpos[self._jid["z"]],
+            d.qvel[self._dof["x"]],
+            d.qvel[self._dof["z"]],
+            *(sd[sensor_address(m, f"{n}_pos")] for n in names),
+            *(sd[sensor_address(m, f"{n}_vel")] for n in names),
+            *(sd[sensor_address(m, f"{n}_force")] for n in names),
+            *(sd[sensor_address(m, f"leg{i}_{p}_touch")] for i in (1, 2) for p in ("heel", "toe")),
+            *d.ctrl[:4].tolist(),
+            *d.act[:4].tolist(),
+            *cur[0:3],
+            *r.fluid_velocity.tolist(),
+            tw[0],
+            tw[2],
         ]
 
     # ------------------------------------------------------------------ ground truth
@@ -609,27 +398,18 @@ class Simulator:
                 out.append(f"{mujoco.mjtWarning(i).name}: {n}")
         return out
 
+    def _sensor(self, name: str, size: int) -> FloatArray:
+        a = sensor_address(self.model, name)
+        return np.array(self.data.sensordata[a : a + size])
+
     def foot_contact_forces(self) -> FloatArray:
-        """Floor force on each foot, ``[foot, (fx, fz)]`` in N, world frame."""
-        m, d = self.model, self.data
+        """Floor force on each foot, ``[foot, (fx, fz)]`` in N, world frame (the feet's contact
+        sensors: their net force)."""
         out = np.zeros((2, 2))
-        f6 = np.zeros(6)
-        floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
-        feet = {self.foot_body(0): 0, self.foot_body(1): 1}
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if floor not in (c.geom1, c.geom2):
-                continue
-            other = c.geom2 if c.geom1 == floor else c.geom1
-            foot = feet.get(int(m.geom_bodyid[other]))
-            if foot is None:
-                continue
-            mujoco.mj_contactForce(m, d, i, f6)
-            world = c.frame.reshape(3, 3).T @ f6[:3]  # force on geom2 from geom1
-            if c.geom2 != other:
-                world = -world
-            out[foot, 0] += world[0]
-            out[foot, 1] += world[2]
+        for i in range(2):
+            found, fx, _fy, fz = self._sensor(f"foot{i + 1}_contact", 4)
+            if found > 0:
+                out[i] = fx, fz
         return out
 
     def foot_body(self, foot: int) -> int:
@@ -637,63 +417,24 @@ class Simulator:
         return self._foot_bodies[foot]
 
     def contact_cop_x(self) -> tuple[float, float]:
-        """Centre of pressure on the floor from MuJoCo's contact forces: ``(x, total normal force)``.
-
-        ``x = sum(f_n,i x_i) / sum(f_n,i)`` over the floor's contacts with either foot, ``x_i``
-        the contact point (m, world); NaN when nothing touches.
-        """
-        m, d = self.model, self.data
-        n = d.ncon
-        if n == 0:
-            return math.nan, 0.0
-        floor = self._floor
-        feet = self._foot_bodies
-        bodies = self._geom_body
-        f6, fn0 = self._f6, self._f6_view
-        c = d.contact
-        g1, g2, px = c.geom1.tolist(), c.geom2.tolist(), c.pos[:, 0].tolist()
-        num = den = 0.0
-        for i in range(n):
-            if g1[i] == floor:
-                other = g2[i]
-            elif g2[i] == floor:
-                other = g1[i]
-            else:
-                continue
-            if bodies[other] not in feet:
-                continue
-            mujoco.mj_contactForce(m, d, i, f6)
-            fn = fn0[0]
-            num += fn * px[i]
-            den += fn
-        return (num / den if den > 0 else math.nan), den
+        """Centre of pressure on the floor from MuJoCo's contact sensor (``floor_contact``, the
+        force-weighted centroid of the floor's contacts): ``(x, total normal force)``; NaN when
+        nothing touches."""
+        found, _fx, _fy, fz, px, _py, _pz = self._sensor("floor_contact", 7)
+        return (float(px) if found > 0 else math.nan), (float(fz) if found > 0 else 0.0)
 
     def sole_tilt(self) -> tuple[float, float]:
         """Tilt of each sole (rad, about -y like Q: positive lifts the toe), world frame."""
-        xm = self.data.xmat
-        a, b = self._foot_bodies
-        # the body's x axis: (xm[0], xm[6])
-        return math.atan2(float(xm[a, 6]), float(xm[a, 0])), math.atan2(float(xm[b, 6]), float(xm[b, 0]))
+        a1, a2 = self._sensor("foot1_axis", 3), self._sensor("foot2_axis", 3)
+        return math.atan2(float(a1[2]), float(a1[0])), math.atan2(float(a2[2]), float(a2[0]))
 
     def boom_pitch_moment(self) -> float:
-        """Pitch moment (N m, about +y at the trunk's centre of mass) that the boom supplies.
-
-        On the boom mount the trunk has no pitch joint: the rig holds it. The moment is the y
-        torque of the trunk's interaction wrench with the world (``cfrc_int`` from
-        ``mj_rnePostConstraint``, expressed about the subtree's centre of mass), moved to the trunk's
-        centre of mass, where the x and z slide forces (added mass, water) act with no arm. Zero
-        on the free mount (nothing holds the pitch).
-        """
+        """Pitch moment (N m, about +y at the trunk's centre of mass) that the boom supplies: the
+        torque sensor ``boom_moment`` at the trunk's centre of mass (the trunk's interaction
+        torque with the rig). Zero on the free mount (nothing holds the pitch)."""
         if self.mount == "free":
             return 0.0
-        m, d = self.model, self.data
-        mujoco.mj_rnePostConstraint(m, d)
-        trunk = self._trunk
-        tau = d.cfrc_int[trunk, 0:3]
-        force = d.cfrc_int[trunk, 3:6]
-        p = d.subtree_com[self._trunk_root]
-        r = p - d.xipos[trunk]  # torque about the trunk's CoM = tau_P + (P - C) x F
-        return float(tau[1] + r[2] * force[0] - r[0] * force[2])
+        return float(self._sensor("boom_moment", 3)[1])
 
     def mechanical_energy(self) -> float:
         """Kinetic energy (added mass included) + potential energy of the net weights, J."""
@@ -709,32 +450,26 @@ class Simulator:
     def truth(self) -> Truth:
         """Ground truth at the current time (allocates; call it when logging, not in tight loops)."""
         d = self.data
-        qp, qv = d.qpos, d.qvel
-        hz = self.params.robot.hip_offset_z
-        j = self._jid
-        pitch = float(qp[j["pitch"]]) if "pitch" in j else 0.0
-        feet = np.zeros((2, 2))
-        for k in range(2):
-            iq, il = j[f"Q{k + 1}"], j[f"L{k + 1}"]
-            phi = qp[iq] - pitch  # the leg's angle in the world
-            hx = qp[0] + hz * math.sin(pitch)
-            feet[k, 0] = hx + qp[il] * math.sin(phi)
-            feet[k, 1] = qp[1] + hz * math.cos(pitch) - qp[il] * math.cos(phi)
-        idx = [j["Q1"], j["Q2"], j["L1"], j["L2"]]
+        j, v = self._jid, self._dof
+        idx = [j[n] for n in ("Q1", "Q2", "L1", "L2")]
+        vdx = [v[n] for n in ("Q1", "Q2", "L1", "L2")]
+        feet = np.array([self._sensor(f"foot{i}_ankle", 3)[[0, 2]] for i in (1, 2)])
+        cur = self.current.at(d.time)
+        tw = self.trunk_fluid_wrench()
         return Truth(
             t=float(d.time),
-            trunk_position=qp[0:2].copy(),
-            trunk_velocity=qv[0:2].copy(),
-            trunk_acceleration=d.qacc[0:2].copy(),
-            joint_position=qp[idx].copy(),
-            joint_velocity=qv[idx].copy(),
+            trunk_position=np.array([d.qpos[j["x"]], d.qpos[j["z"]]]),
+            trunk_velocity=np.array([d.qvel[v["x"]], d.qvel[v["z"]]]),
+            trunk_acceleration=np.array([d.qacc[v["x"]], d.qacc[v["z"]]]),
+            joint_position=d.qpos[idx].copy(),
+            joint_velocity=d.qvel[vdx].copy(),
             foot_position=feet,
             contact_force=self.foot_contact_forces(),
-            current_velocity=self._vf.copy(),
-            current_acceleration=self._af.copy(),
-            actuator_force=self._sd_force.copy(),
-            valve_spool=self._act.copy(),
-            trunk_fluid_force=self.fluid.trunk_force.copy(),
+            current_velocity=np.array(cur[0:3]),
+            current_acceleration=np.array(cur[3:6]),
+            actuator_force=np.array([self._sensor(f"{n}_force", 1)[0] for n in ("Q1", "Q2", "L1", "L2")]),
+            valve_spool=d.act[:4].copy(),
+            trunk_fluid_force=tw[[0, 2]],
             sensor_deflection=self.sensor.s,
             mechanical_energy_j=self.mechanical_energy(),
         )
@@ -763,4 +498,5 @@ __all__ = [
     "Simulator",
     "Truth",
     "measured_cop_x",
+    "sensor_address",
 ]

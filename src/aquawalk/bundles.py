@@ -1,0 +1,83 @@
+"""Bundles: everything one kernel works on, as one named, typed argument.
+
+A kernel (:mod:`aquawalk.compiled`) that reads a dozen arrays (MuJoCo's buffers, the records of
+:mod:`aquawalk.records`) takes them as one *bundle*: a numba ``StructRef`` whose fields are
+named and typed (numba checks each field by name when the bundle is built and when the kernel
+is compiled for it). Crossing into machine code then costs one argument's conversion, about
+1 us, where a dozen separate arrays cost about 3 us. The kernel reads ``bundle.field``; the
+same source run as plain Python (``fn.py_func``, ``[control] compiled = false``,
+``NUMBA_DISABLE_JIT=1``) gets a :class:`types.SimpleNamespace` with the same fields. A
+bundle's arrays are references, not copies: views of ``mjData`` stay views.
+
+:class:`BundleKind` declares a kind of bundle by its field names; :meth:`BundleKind.make`
+builds one from a mapping that must name exactly those fields.
+"""
+
+from __future__ import annotations
+
+import sys
+import types as pytypes
+from collections.abc import Mapping
+from typing import Any
+
+from .compiled import jit_disabled
+
+
+class BundleKind:
+    """A kind of bundle: its ``name`` (a valid identifier, unique in ``module``) and its fields.
+
+    The numba types are made at the first compiled :meth:`make` (numba is imported then) and
+    set as attributes of ``module`` (``<name>Type``, ``<name>``), so that numba's on-disk cache
+    of a kernel taking this bundle finds them again in a later process.
+    """
+
+    def __init__(self, name: str, fields: tuple[str, ...], module: str) -> None:
+        if (
+            not name.isidentifier()
+            or len(set(fields)) != len(fields)
+            or not all(f.isidentifier() for f in fields)
+        ):
+            raise ValueError(f"bundle {name!r}: a valid name and unique identifier fields are needed")
+        self.name = name
+        self.fields = fields
+        self.module = module
+        self._proxy: Any = None
+
+    def _numba_proxy(self) -> Any:
+        if self._proxy is None:
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                from numba.core import types
+                from numba.experimental import structref
+
+                def preprocess_fields(self: Any, fields: Any) -> Any:
+                    return tuple((n, types.unliteral(t)) for n, t in fields)
+
+                mod = sys.modules[self.module]
+                struct = type(
+                    f"{self.name}Type", (types.StructRef,), {"preprocess_fields": preprocess_fields}
+                )
+                struct.__module__ = self.module
+                struct = structref.register(struct)
+                proxy = type(self.name, (structref.StructRefProxy,), {"__module__": self.module})
+                structref.define_proxy(proxy, struct, list(self.fields))
+                setattr(mod, struct.__name__, struct)
+                setattr(mod, proxy.__name__, proxy)
+                self._proxy = proxy
+        return self._proxy
+
+    def make(self, values: Mapping[str, Any], compiled: bool = True) -> Any:
+        """A bundle of ``values`` (exactly the kind's fields): a numba ``StructRef`` when
+        ``compiled`` (and numba's JIT is on), else a ``SimpleNamespace`` for the Python source."""
+        missing = [f for f in self.fields if f not in values]
+        extra = [k for k in values if k not in self.fields]
+        if missing or extra:
+            raise TypeError(f"bundle {self.name}: missing {missing}, unknown {extra}")
+        if not compiled or jit_disabled():
+            return pytypes.SimpleNamespace(**{f: values[f] for f in self.fields})
+        return self._numba_proxy()(*(values[f] for f in self.fields))
+
+
+__all__ = ["BundleKind"]

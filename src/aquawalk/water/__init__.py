@@ -1,0 +1,32 @@
+"""The water of a legged robot, computed inside MuJoCo's own step.
+
+- :mod:`aquawalk.water.law`: the water's wrench on each body (Eq 4 with the Morison term, drag
+  per body axis or across a cylinder, rotational damping, the buoyancy's moment) and the current;
+- :mod:`aquawalk.water.mjcf`: how a model carries its water (``<custom>`` fields, ``userdata``);
+- :mod:`aquawalk.water.callback`: MuJoCo's passive-force callback that applies it.
+
+To step a watered model (``aquawalk model --out DIR``, then ``DIR/scene.xml``) with plain MuJoCo::
+
+    import aquawalk.water, mujoco
+    aquawalk.water.install()
+    m = mujoco.MjModel.from_xml_path("scene.xml")
+    d = mujoco.MjData(m)
+    mujoco.mj_step(m, d)        # buoyancy, added mass, drag, Morison and the current included
+"""
+
+from __future__ import annotations
+
+from .callback import attach, body_wrenches, install, installed, model_water, water_state
+from .mjcf import WaterModel, read_water, water_elements
+
+__all__ = [
+    "WaterModel",
+    "attach",
+    "body_wrenches",
+    "install",
+    "installed",
+    "model_water",
+    "read_water",
+    "water_elements",
+    "water_state",
+]
