@@ -33,7 +33,7 @@ from aquawalk.experiments.runner import TRUTH_COLUMNS
 from aquawalk.experiments.walk import run_walk, walking_gait
 from aquawalk.hil.control_node import ControllerNode
 from aquawalk.hil.sim_robot import run_sim_robot
-from aquawalk.interface import READINGS_LAYOUT, SAFE_COMMAND, Readings
+from aquawalk.interface import SAFE_COMMAND, Readings
 from aquawalk.params import Params
 from aquawalk.sim import Simulator
 
@@ -197,7 +197,7 @@ def test_controller_watchdog_trips_then_resumes(params: Params, mount: str, thru
         ep = _raw_robot(addr)
         try:
             for k in range(3):
-                r.storage()[READINGS_LAYOUT["t"].index] = k * 0.004
+                r.record[0]["t"] = k * 0.004
                 status = ReadingsStatus.START if k == 0 else 0
                 last_sent = time.monotonic()
                 ep.send(codec.encode_readings(r, k, status=status, timestamp_ns=5))
@@ -219,7 +219,7 @@ def test_controller_watchdog_trips_then_resumes(params: Params, mount: str, thru
             thrust_safe = codec.thrust_values(m)
             assert (thrust_safe is not None and not thrust_safe.any()) if thrust else thrust_safe is None
             # readings again: control resumes with a normal command answering them
-            r.storage()[READINGS_LAYOUT["t"].index] = 3 * 0.004
+            r.record[0]["t"] = 3 * 0.004
             ep.send(codec.encode_readings(r, 3))
             end = time.monotonic() + 1.0
             got = []

@@ -67,7 +67,8 @@ def test_editing_a_helper_recompiles_the_kernel_that_calls_it(tmp_path: Path) ->
         "from aquawalk.compiled import kernel\nfrom .helper import value\n\n"
         "@kernel\ndef run(x: float) -> float:\n    return value(x)\n"
     )
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(SRC)])}
+    cache = tmp_path / "cache"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(SRC)]), "NUMBA_CACHE_DIR": str(cache)}
     code = "from kpkg.kern import run; print(run(1.0))"
 
     def result() -> str:
@@ -77,7 +78,7 @@ def test_editing_a_helper_recompiles_the_kernel_that_calls_it(tmp_path: Path) ->
         return out.stdout.strip()
 
     assert result() == "2.0"
-    assert list((pkg / "__pycache__").glob("kern.run-*.nbi"))  # cached on disk
+    assert list(cache.rglob("kern.run-*.nbi"))  # cached on disk, under NUMBA_CACHE_DIR
     assert result() == "2.0"
     helper.write_text(helper.read_text().replace("x + 1.0", "x + 5.0"))
     assert result() == "6.0"

@@ -8,10 +8,14 @@ import mujoco
 import numpy as np
 import pytest
 
+from aquawalk import water
+from aquawalk.control.controller import WalkingController
 from aquawalk.control.inverse_dynamics import InverseDynamics
+from aquawalk.control.sole_qp import FootWrenchQP
 from aquawalk.control.legs import LegKinematics
 from aquawalk.errors import WorkspaceError
 from aquawalk.params import Params
+from aquawalk.planning.gait import Gait
 from aquawalk.robot import foot_position
 from aquawalk.sim.simulator import Simulator
 
@@ -71,38 +75,44 @@ def _plant_mid_motion(params: Params) -> Simulator:
 
 def test_generalized_force_equals_the_plant_forward_dynamics() -> None:
     """Eq 15 on the controller's model (believed = true) reproduces what acts in the plant:
-    M qdd + C + D + g = actuator forces + contact forces, with the plant's own qacc."""
+    M qdd + C + D + g = actuator forces + contact forces, with the plant's own qacc (its water
+    computed by MuJoCo in a steady current, the controller's given that current)."""
     p = Params().with_overrides(current={"velocity": [-0.12, 0.0, 0.03]})
     sim = _plant_mid_motion(p)
     m, d = sim.model, sim.data
-    sim.current.evaluate(d.time, sim._vf, sim._af)
-    sim.fluid.apply(d, sim._vf, sim._af)
-    mujoco.mj_forward(m, d)  # qacc, actuator and constraint forces of this state
+    mujoco.mj_forward(m, d)  # qacc, actuator and constraint forces of this state, the water included
     assert d.ncon > 0 and np.linalg.norm(d.qvel) > 1e-3
     idy = InverseDynamics(p)
-    tau = idy.generalized_force(d.qpos.copy(), d.qvel.copy(), d.qacc.copy(), sim._vf.copy())
+    tau = idy.generalized_force(d.qpos.copy(), d.qvel.copy(), d.qacc.copy(), sim.current.velocity(d.time))
     expected = d.qfrc_actuator + d.qfrc_constraint
     np.testing.assert_allclose(tau, expected, rtol=1e-6, atol=1e-6 * np.abs(expected).max())
 
 
-def test_generalized_force_equals_mj_inverse_on_the_plant() -> None:
+def test_generalized_force_holds_the_waters_drag() -> None:
+    """With contacts off and no actuators, Eq 15's left-hand side less the dry robot's is minus the
+    water's generalized force: J^T of each body's wrench (MuJoCo's mj_applyFT of the law's
+    wrenches), the drag opposing the motion in still water."""
     p = Params()
     sim = _plant_mid_motion(p)
-    m, d = sim.model, sim.data
+    d = sim.data
     rng = np.random.default_rng(1)
-    qacc = rng.normal(scale=0.3, size=m.nv)
+    qacc = rng.normal(scale=0.3, size=sim.model.nv)
     idy = InverseDynamics(p)
-    still = np.zeros(3)
-    tau = idy.generalized_force(d.qpos.copy(), d.qvel.copy(), qacc, still)
-    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    d.qacc[:] = qacc
-    mujoco.mj_inverse(m, d)
-    hydro = np.zeros(m.nv)
-    d.xfrc_applied[:] = 0.0
-    sim.fluid.apply(d, still, still)
-    for b in range(1, m.nbody):
-        mujoco.mj_applyFT(m, d, d.xfrc_applied[b, :3].copy(), np.zeros(3), d.xipos[b], b, hydro)
-    np.testing.assert_allclose(tau, d.qfrc_inverse - hydro, rtol=1e-9, atol=1e-9)
+    tau = idy.generalized_force(d.qpos.copy(), d.qvel.copy(), qacc, np.zeros(3))
+    m2, d2 = idy.model, idy.data
+    wrenches = water.body_wrenches(d2, idy.water.bodies.size)
+    hydro = np.zeros(m2.nv)
+    for w, body in zip(wrenches, idy.water.bodies["body"], strict=True):
+        mujoco.mj_applyFT(m2, d2, w[:3].copy(), w[3:].copy(), d2.xipos[body].copy(), int(body), hydro)
+    water.detach(d2)  # the dry robot: the same model, no water
+    try:
+        d2.qacc[:] = qacc
+        mujoco.mj_inverse(m2, d2)
+        dry = d2.qfrc_inverse.copy()
+    finally:
+        water.attach(m2, d2)
+    np.testing.assert_allclose(tau, dry - hydro, rtol=1e-9, atol=1e-9)
+    assert float(hydro @ d.qvel) < 0.0  # still water: the drag takes energy out
 
 
 def test_believed_added_mass_changes_the_inertial_force() -> None:
@@ -116,19 +126,38 @@ def test_believed_added_mass_changes_the_inertial_force() -> None:
 
 
 def test_actuator_forces_hold_the_standing_robot() -> None:
-    """Standing still: the leg cylinders carry the weight above them, the hips nothing."""
+    """Standing still: the leg cylinders carry the weight above them, the hips nothing. Eq 15 on the
+    controller's model at the standing pose, the ground wrench asked under the CoM (the ankles)
+    and spread over both flat soles by the sole QP (Eq 16-18), its efforts over the actuators'
+    moment arms."""
     p = Params()
-    # the centre of pressure asked under the CoM, with a weight that makes the QP meet it
-    idy = InverseDynamics(p, moment_weight=10.0)
+    idy = InverseDynamics(p)
     sim = Simulator(p, n_steps=1, log_every=0)
     q = np.array([0.0, 0.7, 0.0, 0.7, 0.0, 0.7])
-    res = idy.solve(q, np.zeros(6), np.zeros(6), np.zeros(3), np.ones(4, dtype=bool), 0.0)
+    tau = idy.generalized_force(q, np.zeros(6), np.zeros(6), np.zeros(3))
+    m, d = idy.model, idy.data
+    feet = [int(m.site_bodyid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"leg{i}_heel")]) for i in (1, 2)]
+    ankles = np.array([[d.xpos[b, 0] - q[0], d.xpos[b, 2] - q[1]] for b in feet])
+    extent = np.array([[-p.robot.leg.heel, p.robot.leg.toe]] * 2)
+    wrench = np.array([tau[0], tau[1], -q[1] * tau[0]])  # the centre of pressure at x = 0
+    qp = FootWrenchQP(2, p.body.friction, moment_weight=10.0)
+    sol = qp.solve(ankles, extent, np.ones(2, dtype=bool), wrench)
+    effort = tau.copy()
+    for b, (fx, fz, mo) in zip(feet, sol.wrenches, strict=True):
+        mujoco.mj_applyFT(m, d, np.array([-fx, 0.0, -fz]), np.array([0.0, mo, 0.0]), d.xpos[b].copy(), b, effort)
+    mujoco.mj_forward(m, d)  # the actuators' moment arms at this pose
+    force = []
+    for k, name in enumerate(("Q1", "Q2", "L1", "L2")):
+        dof = idy.dof[name]
+        start, nnz = int(d.moment_rowadr[k]), int(d.moment_rownnz[k])
+        cols = list(d.moment_colind[start : start + nnz])
+        force.append(effort[dof] / float(d.actuator_moment[start + cols.index(dof)]))
     hold = sim.holding_command() * np.array([1, 1, 226.2, 226.2])
-    np.testing.assert_allclose(res.actuator_force_n[2:], hold[2:], rtol=2e-3)
+    np.testing.assert_allclose(force[2:], hold[2:], rtol=2e-3)
     # the hips only carry what the QP's regularization (eps |f|^2) leaves of the moment row:
     # millinewtons against a capacity of P_s A = 402 N
-    np.testing.assert_allclose(res.actuator_force_n[:2], 0.0, atol=0.05)
-    assert np.allclose(res.contact.wrench_error[:2], 0.0, atol=0.01)
+    np.testing.assert_allclose(force[:2], 0.0, atol=0.05)
+    assert np.allclose(sol.wrench_error[:2], 0.0, atol=0.01)
 
 
 @pytest.mark.parametrize("model", ["full", "damping-only", "terrestrial"])

@@ -8,11 +8,13 @@ import mujoco
 import numpy as np
 import pytest
 
+from aquawalk import water
 from aquawalk.analysis import analyze
 from aquawalk.control.controller import ControllerConfig
 from aquawalk.experiments.recover import run_recover
 from aquawalk.experiments.runner import RunLog, run_closed_loop
 from aquawalk.experiments.walk import gait_start_x
+from aquawalk.interface import TELEMETRY_LAYOUT, Telemetry
 from aquawalk.params import Params
 from aquawalk.planning.gait import Gait
 from aquawalk.robot import net_weight_n, trunk_pitch_hydrodynamics, trunk_pitch_inertia
@@ -128,10 +130,9 @@ def test_cop_moves_downstream_by_the_moment_balance_in_a_steady_current() -> Non
     log = run.log
     fin = {n: float(log[n][-1]) for n in ("x", "z", "Q1", "Q2", "L1", "L2", "pitch", "ankle1", "ankle2")}
     sim.reset(fin | {"xd": float(log["xd"][-1]), "zd": float(log["zd"][-1])})
-    sim.fluid.apply(d, sim._vf, sim._af)
-    mujoco.mj_forward(sim.model, d)
-    for b in range(1, sim.model.nbody):
-        moment += float(d.xfrc_applied[b, 0]) * float(d.xipos[b, 2])
+    mujoco.mj_forward(sim.model, d)  # the water of this state (MuJoCo's passive forces)
+    for w, b in zip(water.body_wrenches(d, sim.water.bodies.size), sim.water.bodies["body"], strict=True):
+        moment += float(w[0]) * float(d.xipos[b, 2])
     normal = float(np.mean(log["touch_1_heel"][-250:] + log["touch_1_toe"][-250:]))
     normal += float(np.mean(log["touch_2_heel"][-250:] + log["touch_2_toe"][-250:]))
     expected_shift = moment / normal
@@ -189,7 +190,6 @@ def test_limp_robot_falls_tipped_in_the_run_loop(monkeypatch: pytest.MonkeyPatch
     5 mm/s nudge forward) in the experiments' loop: it falls with ``fall_reason`` "tipped", its lean
     growing at 0.5-0.8 of ``pendulum_rate_per_s`` (the factor of the test above), and at the time
     that growth gives for the lean limit (within 20 %; measured 4.61 s against 4.08 s)."""
-    from aquawalk.control.controller import REFERENCE_COLUMNS
     from aquawalk.experiments import runner
 
     class LimpSimulator(Simulator):
@@ -209,8 +209,7 @@ def test_limp_robot_falls_tipped_in_the_run_loop(monkeypatch: pytest.MonkeyPatch
         """The valves at the holding command, no feedback (a LoopController)."""
 
         period = FREE.control.period_s
-        reference = np.full(len(REFERENCE_COLUMNS), np.nan)
-        thrust_command = None
+        telemetry = Telemetry.of_record(np.full(1, np.nan, dtype=TELEMETRY_LAYOUT.dtype))
         references_known = False
 
         def reset(self, readings: object, com_x: float = 0.0) -> None:

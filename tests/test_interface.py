@@ -169,21 +169,23 @@ def test_readings_keyword_positional_copy_and_repr() -> None:
         Readings(**values, yaw=0.0)
 
 
-def test_readings_lazy_fill_runs_once_before_the_next_read() -> None:
+def test_readings_are_one_record_their_arrays_views_of_it() -> None:
+    """A field read is a view of the record (a kernel's write is seen), a copy is detached, and
+    two messages compare by their bytes."""
     r = Readings.empty()
-    calls: list[int] = []
-
-    def refresh() -> None:
-        calls.append(1)
-        r.mark_stale(None)
-        r.storage()[READINGS_LAYOUT["t"].index] = 2.0
-        r.storage()[READINGS_LAYOUT["imu_accel"].index][2] = 9.81
-
-    r.mark_stale(refresh)
-    assert calls == []
-    assert r.imu_accel[2] == 9.81 and r.t == 2.0 and r.contacts.shape == (2, 2)
-    assert calls == [1]
-
+    r.record[0]["t"] = 2.0
+    r.record[0]["imu_accel"][2] = 9.81
+    accel = r.imu_accel
+    assert r.t == 2.0 and accel[2] == 9.81
+    r.record[0]["imu_accel"][0] = 1.5
+    assert accel[0] == 1.5  # a view of the record
+    c = r.copy()
+    assert c == r
+    r.record[0]["contacts"][1, 0] = 1
+    assert c != r and r.contacts.dtype == np.bool_ and bool(r.contacts[1, 0])
+    c.copy_from(r)
+    assert c == r and c.record is not r.record
+    assert READINGS_LAYOUT.dtype == r.record.dtype
 
 def test_a_field_added_to_a_table_reaches_its_layout() -> None:
     """Adding a sensor is one row: the layout (and so the protocol) picks it up."""

@@ -28,7 +28,8 @@ from aquawalk.sim import LOG_COLUMNS, CurrentField, Simulator, compile_model, wr
 from aquawalk.sim.actuators import cylinder_force, valve_command_for
 from aquawalk.sim.checks import check_energy, run_checks
 from aquawalk.sim.current import paper_pushes
-from aquawalk.sim.hydrodynamics import FluidForces, body_coefficients
+from aquawalk.sim import hydrodynamics
+from aquawalk.sim.hydrodynamics import body_coefficients
 from aquawalk.sim.sensors import FluidVelocitySensor
 
 VARIANTS = {
@@ -208,14 +209,17 @@ def test_sim_check_quantities_match_their_expectations() -> None:
 
 def test_energy_check_catches_a_fluid_that_adds_energy(monkeypatch: pytest.MonkeyPatch) -> None:
     """With the paper's printed (anti-damping) sign the same check reports an energy gain."""
-    original = FluidForces.__init__
+    original = hydrodynamics.water_bodies
 
-    def flipped(self: FluidForces, params: Params, model: mujoco.MjModel) -> None:
-        original(self, params, model)
-        t = self.trunk
-        self.trunk = dataclasses.replace(t, linear_x=-t.linear_x, quadratic_x=0.0)
+    def flipped(params: Params) -> dict[str, dict[str, object]]:
+        bodies = original(params)
+        lin = bodies["trunk"]["linear"]
+        assert isinstance(lin, tuple)
+        bodies["trunk"]["linear"] = (-lin[0], lin[1], lin[2])
+        bodies["trunk"]["quadratic"] = (0.0, 0.0, 0.0)
+        return bodies
 
-    monkeypatch.setattr(FluidForces, "__init__", flipped)
+    monkeypatch.setattr(hydrodynamics, "water_bodies", flipped)
     gain, _ = check_energy(Params(), duration=1.0)
     assert gain > 0.01
 

@@ -15,12 +15,18 @@ builds one from a mapping that must name exactly those fields.
 
 from __future__ import annotations
 
+import hashlib
 import sys
 import types as pytypes
 from collections.abc import Mapping
 from typing import Any
 
 from .compiled import jit_disabled
+
+
+def _factory_template(*values: Any) -> Any:
+    """Builds a bundle in machine code (copied per kind, with ``_PROXY`` its numba class)."""
+    return _PROXY(*values)  # type: ignore[name-defined]  # noqa: F821
 
 
 class BundleKind:
@@ -42,6 +48,22 @@ class BundleKind:
         self.fields = fields
         self.module = module
         self._proxy: Any = None
+        self._factory: Any = None
+
+    def _numba_factory(self) -> Any:
+        """A compiled function building this kind's bundle, cached on disk like a kernel (numba's
+        own constructor of a ``StructRef`` is compiled anew in every process: about a second for a
+        bundle of fifty fields)."""
+        if self._factory is None:
+            import numba
+
+            proxy = self._numba_proxy()
+            digest = hashlib.sha256(repr((self.name, self.fields)).encode()).hexdigest()[:12]
+            fn = pytypes.FunctionType(_factory_template.__code__, {"_PROXY": proxy}, f"new_{self.name}_{digest}")
+            fn.__qualname__ = fn.__name__
+            fn.__module__ = __name__
+            self._factory = numba.njit(cache=True)(fn)
+        return self._factory
 
     def _numba_proxy(self) -> Any:
         if self._proxy is None:
@@ -77,7 +99,11 @@ class BundleKind:
             raise TypeError(f"bundle {self.name}: missing {missing}, unknown {extra}")
         if not compiled or jit_disabled():
             return pytypes.SimpleNamespace(**{f: values[f] for f in self.fields})
-        return self._numba_proxy()(*(values[f] for f in self.fields))
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # numba's notes never reach the user's stderr
+            return self._numba_factory()(*(values[f] for f in self.fields))
 
 
 __all__ = ["BundleKind"]

@@ -339,16 +339,14 @@ class Codec:
         return "?"
 
     def fill_readings(self, msg: Message, into: Readings) -> Readings:
-        """Write a readings message's values into ``into`` (in place) and return it."""
-        vals = into.storage()
-        into.mark_stale(None)
+        """Write a readings message's values into ``into`` (its record, in place) and return it."""
+        rec = into.record[0]
         for f, is_float, sl in self._slices[Kind.READINGS]:
             block = msg.floats if is_float else msg.flags
             if not f.shape:
-                vals[f.index] = float(block[sl.start])
+                rec[f.name] = float(block[sl.start])
             else:
-                target = vals[f.index]
-                target.reshape(-1)[:] = block[sl]
+                rec[f.name] = np.asarray(block[sl]).reshape(f.shape)
         return into
 
     def _command_field(self, msg: Message, name: str) -> FloatArray:

@@ -151,10 +151,10 @@ class WalkingController:
         self._bundle_src: tuple[Any, ...] = ()
         self._bundle: Any = None
         self._refresh_bundle()
-        kernels = (K.tick_flow, K.tick_references, K.tick_wrench, K.tick_command, K.reference_window, K.advance_plan)
+        kernels = (K.tick_flow, K.tick_references, K.tick_command, K.reference_window, K.advance_plan)
         if self.compiled:  # compiled (or loaded) now, for the bundle's types: the first period does not wait
             b = self._bundle
-            args: tuple[tuple[Any, ...], ...] = ((b,), (b, 0.0, 0.0, 0.0, False, 0.0), (b,), (b,), (b, 0.0, 0.0), (b, 0.0, 0.0))
+            args: tuple[tuple[Any, ...], ...] = ((b,), (b, 0.0, 0.0, 0.0, False, 0.0), (b,), (b, 0.0, 0.0), (b, 0.0, 0.0))
             for kern, a in zip(kernels, args, strict=True):
                 kern.prepare(*a)  # type: ignore[attr-defined]
             self._kernels: tuple[Any, ...] = tuple(k.machine() for k in kernels)  # type: ignore[attr-defined]
@@ -298,7 +298,7 @@ class WalkingController:
         """The :class:`Command` (valves, ankles, thrust) for the readings ``r``; the telemetry of
         the period in :attr:`telemetry`."""
         self.readings.copy_from(r)
-        flow, refs, wrench, command = self._kernels[:4]
+        flow, refs, command = self._kernels[:3]
         b = self._bundle
         t, v_world_x = flow(b)
         self._plan_due = False
@@ -318,12 +318,10 @@ class WalkingController:
         if code != K.OK:
             raise self._workspace(code)
         mujoco.mj_inverse(self.model, self.data)
-        if wrench(b) != K.OK:
+        if command(b) != K.OK:
             raise ParameterError(
                 "wrench", self._st["wrench"].tolist(), "must be finite (ankle points, soles and wrench)"
             )
-        self._in["qp_exitflag"] = self.qp.solve_arrays(bool(self._st["error"][5]))
-        command(b)
         self.telemetry.record[0]["fluid_world_est_x"] = v_world_x
         return self.command
 
@@ -347,11 +345,11 @@ class WalkingController:
     def _reference_window(self, t: float, offset: float) -> None:
         """The Uzmp reference window plus ``offset`` and the support bounds, into the work arrays."""
         self._refresh_bundle()
-        self._kernels[4](self._bundle, t, offset)
+        self._kernels[3](self._bundle, t, offset)
 
     def _advance(self, t: float, jerk: float) -> None:
         """Hold ``jerk`` (m/s^3) from ``t``: the CoM reference's segment and the next planning time."""
-        self._kernels[5](self._bundle, t, float(jerk))
+        self._kernels[4](self._bundle, t, float(jerk))
 
     def _standing_shift(self, grid: GaitGrid) -> FloatArray:
         """Shift of the Uzmp reference per grid sample: to the ankles while the feet stand side by

@@ -52,7 +52,12 @@ class InverseDynamics:
         m = compile_model(params)
         m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         self.model, self.data = m, mujoco.MjData(m)
-        water.attach(m, self.data, bool(params.control.compiled if compiled is None else compiled))
+        self.compiled = bool(params.control.compiled if compiled is None else compiled)
+        water.attach(m, self.data, self.compiled)
+        wm = water.model_water(m)
+        assert wm is not None, "the twin's model carries its water"
+        #: the water the controller believes in (its bodies' records) and its state (the sensed flow)
+        self.water = wm
         self.water_state = water.water_state(self.data)
         self.joint_names = joint_names(params)
         #: each joint's qvel address, by name

@@ -46,10 +46,6 @@ class GaitGrid:
         self.foot_ax = np.empty((2, n))
         self.foot_az = np.empty((2, n))
         self._fill(0)
-        self._offsets_key: tuple[float, int] | None = None
-        self._offsets = np.zeros(0)
-        self._idx_f = np.zeros(0)
-        self._idx = np.zeros(0, dtype=np.intp)
         assert (LEFT, RIGHT) == (0, 1)
 
     def _length(self, gait: Gait) -> int:
@@ -150,25 +146,6 @@ class GaitGrid:
         """Grid index of time ``t_s`` (clamped to the grid)."""
         k = round(t_s / self.dt)
         return 0 if k < 0 else (self.n - 1 if k >= self.n else k)
-
-    def window_indices(self, t_s: float, step_s: float, length: int) -> NDArray[np.intp]:
-        """Grid indices of ``t_s + i step_s`` for ``i < length`` (clamped to the grid)."""
-        key = (step_s, length)
-        if self._offsets_key != key:
-            self._offsets = np.arange(length, dtype=float) * (step_s / self.dt)
-            self._idx_f = np.empty(length)
-            self._idx = np.empty(length, dtype=np.intp)
-            self._offsets_key = key
-        np.add(self._offsets, t_s / self.dt, out=self._idx_f)
-        np.rint(self._idx_f, out=self._idx_f)
-        np.minimum(self._idx_f, self.n - 1, out=self._idx_f)
-        self._idx[:] = self._idx_f
-        return self._idx
-
-    def window(self, t_s: float, step_s: float, length: int, out: FloatArray) -> FloatArray:
-        """Uzmp reference at ``t_s + i step_s`` for ``i < length`` into ``out`` (held past the end)."""
-        np.take(self.uzmp_ref, self.window_indices(t_s, step_s, length), out=out)
-        return out
 
 
 def _gradient_from(src: FloatArray, dst: FloatArray, start: int, dt: float) -> None:

@@ -23,9 +23,9 @@ away): when the wrench asks for a centre of pressure outside the loaded soles th
 nearest feasible one and the residual (``wrench_error``), and the robot, on the plant, rolls on
 its sole's edge — a fall the experiments detect, never hidden by the solver.
 
-The law is three compiled helpers (:func:`sole_qp_objective`, :func:`sole_qp_bounds`,
-:func:`sole_qp_clean`) that the controller's tick runs in its kernels; :class:`FootWrenchQP`
-runs them from Python around daqp's hot-started ``Model`` (the one solver of both).
+The law is :func:`sole_qp` (the objective, the sole rows and bounds, the solve by the small
+dual active-set solver of :mod:`~aquawalk.control.qp`, the clean-up), which the controller's
+compiled tick runs; :class:`FootWrenchQP` runs the same from Python (a kernel of its own).
 """
 
 from __future__ import annotations
@@ -33,13 +33,13 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import daqp
 import numpy as np
 from numpy.typing import NDArray
 
-from ..compiled import jitable
+from ..compiled import jitable, kernel
 from ..errors import ParameterError
 from ..numerics import clip, larger
+from .qp import QP_OPTIMAL, qp_solve
 
 FloatArray = NDArray[np.float64]
 
@@ -114,6 +114,39 @@ def sole_qp_clean(x: FloatArray, on: FloatArray, extent: FloatArray, mu: float) 
         x[j + 2] = clip(x[j + 2], extent[i, 0] * x[j + 1], extent[i, 1] * x[j + 1])
 
 
+#: the most iterations of the solver (each adds or drops one constraint; a solve takes a few)
+QP_MAX_ITERATIONS = 100
+
+
+@jitable
+def sole_qp(
+    g: FloatArray, h0: FloatArray, h: FloatArray, f: FloatArray, a: FloatArray, bu: FloatArray,
+    bl: FloatArray, wf: float, wm: float, mu: float, rel: FloatArray, extent: FloatArray, on: FloatArray,
+    w: FloatArray, x: FloatArray,
+) -> int:  # fmt: skip
+    """The sole wrenches of the module docstring into ``x`` (f_x, f_z, m per foot) for the ankle
+    points ``rel`` (n, 2; m, from the CoM), the loaded extents (n, 2), the loaded feet ``on`` (n,)
+    and the wrench ``w`` (3,); the solver's exit flag (a failed solve gives no force)."""
+    sole_qp_objective(g, h0, wf, wm, rel, w, h, f)
+    sole_qp_bounds(a, bu, bl, extent, on, MAX_WRENCH)
+    flag = qp_solve(h, f, a, bu, bl, x, QP_MAX_ITERATIONS)
+    if flag < QP_OPTIMAL:
+        for k in range(x.size):
+            x[k] = 0.0
+    sole_qp_clean(x, on, extent, mu)
+    return flag
+
+
+@kernel
+def solve_sole_qp(
+    g: FloatArray, h0: FloatArray, h: FloatArray, f: FloatArray, a: FloatArray, bu: FloatArray,
+    bl: FloatArray, weights: FloatArray, rel: FloatArray, extent: FloatArray, on: FloatArray,
+    w: FloatArray, x: FloatArray,
+) -> int:  # fmt: skip
+    """:func:`sole_qp` as a kernel of its own (``weights``: w_f, w_m, mu)."""
+    return sole_qp(g, h0, h, f, a, bu, bl, weights[0], weights[1], weights[2], rel, extent, on, w, x)
+
+
 def sole_qp_matrices(
     n_feet: int, friction: float, force_weight: float, moment_weight: float, regularization: float
 ) -> dict[str, FloatArray]:
@@ -161,8 +194,7 @@ class FootWrenchSolution:
 
 
 class FootWrenchQP:
-    """The QP of the module docstring for ``n_feet`` flat soles: its arrays and a daqp ``Model``
-    (set up on the first solve, hot-started after)."""
+    """The QP of the module docstring for ``n_feet`` flat soles: its arrays and :func:`sole_qp`."""
 
     def __init__(
         self,
@@ -179,27 +211,9 @@ class FootWrenchQP:
         arrays = sole_qp_matrices(n_feet, friction, force_weight, moment_weight, regularization)
         self.a, self.bu, self.bl = arrays["a"], arrays["bu"], arrays["bl"]
         self.g, self.h0, self.h, self.f = arrays["g"], arrays["h0"], arrays["h"], arrays["f"]
-        #: the last solution (cleaned), flat: (f_x, f_z, m) per foot
+        self._weights = np.array([force_weight, moment_weight, friction])
+        #: the last solution, flat: (f_x, f_z, m) per foot
         self.x = np.zeros(STRIDE * n_feet)
-        self._model = daqp.Model()
-        self._setup = False
-
-    def solve_arrays(self, a_changed: bool) -> int:
-        """Solve the QP set up in the arrays (``h``, ``f``, ``a``, ``bu``, ``bl``) into :attr:`x`
-        (not cleaned); daqp's exit flag. A failed solve gives no force (always feasible)."""
-        if not self._setup:
-            self._model.setup(self.h, self.f, self.a, self.bu, self.bl)
-            self._setup = True
-        elif a_changed:
-            self._model.update(H=self.h, f=self.f, A=self.a, bupper=self.bu, blower=self.bl)
-        else:
-            self._model.update(H=self.h, f=self.f, bupper=self.bu, blower=self.bl)
-        x, _fval, exitflag, _info = self._model.solve()
-        if exitflag < 1:
-            self.x[:] = 0.0
-        else:
-            self.x[:] = x
-        return int(exitflag)
 
     def solve(
         self, ankle_rel_com: FloatArray, extent: FloatArray, active: NDArray[np.bool_], wrench: FloatArray
@@ -213,22 +227,26 @@ class FootWrenchQP:
         pts = np.ascontiguousarray(ankle_rel_com, dtype=float).reshape(self.n, 2)
         ext = np.ascontiguousarray(extent, dtype=float).reshape(self.n, 2)
         on = np.asarray(active, dtype=bool).reshape(self.n).astype(float)
-        w = np.asarray(wrench, dtype=float).reshape(3)
+        w = np.ascontiguousarray(wrench, dtype=float).reshape(3)
         if not (math.isfinite(float(pts.sum() + ext.sum())) and math.isfinite(float(w.sum()))):
             raise ParameterError("wrench", w.tolist(), "must be finite (ankle points, soles and wrench)")
-        sole_qp_objective(self.g, self.h0, self.force_weight, self.moment_weight, pts, w, self.h, self.f)
-        changed = sole_qp_bounds(self.a, self.bu, self.bl, ext, on, MAX_WRENCH)
-        exitflag = self.solve_arrays(changed)
-        sole_qp_clean(self.x, on, ext, self.mu)
+        exitflag = solve_sole_qp(
+            self.g, self.h0, self.h, self.f, self.a, self.bu, self.bl, self._weights, pts, ext, on, w, self.x
+        )
         x = self.x.reshape(self.n, STRIDE).copy()
         achieved = self.g @ self.x
-        return FootWrenchSolution(wrenches=x, wrench=achieved, wrench_error=achieved - w, exitflag=exitflag)
+        return FootWrenchSolution(
+            wrenches=x, wrench=achieved, wrench_error=achieved - w, exitflag=int(exitflag)
+        )
 
 
 __all__ = [
     "MAX_WRENCH",
+    "QP_MAX_ITERATIONS",
     "FootWrenchQP",
     "FootWrenchSolution",
+    "solve_sole_qp",
+    "sole_qp",
     "sole_qp_bounds",
     "sole_qp_clean",
     "sole_qp_matrices",

@@ -10,11 +10,11 @@ balance strategy has run:
    MuJoCo model, and the sensed flow into its water;
 2. ``mujoco.mj_inverse`` on that model: Eq 15's left-hand side, the water it believes in
    included (:mod:`aquawalk.water`, with the sensed flow);
-3. :func:`tick_wrench` — the loaded soles and the ground wrench the motion needs, into the sole
-   QP of Eq 16-18 (:mod:`~aquawalk.control.sole_qp`), which daqp then solves;
-4. :func:`tick_command` — the sole wrenches back into joint efforts (``J^T``), the actuators'
-   forces, the PI with dynamic compensation of Fig 6 (:func:`~aquawalk.control.pi.pi_law`), the
-   free mount's pitch loop and ankle bounds: the :class:`~aquawalk.interface.Command`.
+3. :func:`tick_command` — the loaded soles and the ground wrench the motion needs, distributed
+   over the soles by the QP of Eq 16-18 (:mod:`~aquawalk.control.sole_qp`), the sole wrenches
+   back into joint efforts (``J^T``), the actuators' forces, the PI with dynamic compensation of
+   Fig 6 (:func:`~aquawalk.control.pi.pi_law`), the free mount's pitch loop and ankle bounds: the
+   :class:`~aquawalk.interface.Command`.
 
 Each stage is a :func:`~aquawalk.compiled.kernel` on one :data:`~.records.TICK_BUNDLE` (the
 records of :mod:`~aquawalk.control.records`, the gait grids, the model's buffers); with
@@ -32,9 +32,11 @@ from numpy.typing import NDArray
 from ..compiled import jitable, kernel
 from ..kinematics import add_wrench
 from ..numerics import clip, larger, smaller
+from ..planning.mpc import mpc_jerk
+from ..planning.planner import jerk_step
 from .legs import IK_LENGTH, IK_OK, leg_ik
 from .pi import pi_law
-from .sole_qp import sole_qp_bounds, sole_qp_clean, sole_qp_objective
+from .sole_qp import sole_qp
 
 FloatArray = NDArray[np.float64]
 
@@ -80,12 +82,9 @@ def advance_segment(st: Any, t: float, jerk: float, step: float) -> None:
     """Hold ``jerk`` (m/s^3) from ``t`` (s) for ``step`` s: the CoM reference's segment starts at
     the planner's state, which steps exactly over it (Eq 10-11), and the next planning time."""
     ps, ss = st["plan_state"], st["seg_state"]
-    x, xd, xdd = ps[0], ps[1], ps[2]
-    ss[0], ss[1], ss[2] = x, xd, xdd
+    ss[0], ss[1], ss[2] = ps[0], ps[1], ps[2]
     st["seg_t0"], st["seg_jerk"] = t, jerk
-    ps[0] = x + step * xd + 0.5 * step * step * xdd + math.pow(step, 3.0) / 6.0 * jerk
-    ps[1] = xd + step * xdd + 0.5 * step * step * jerk
-    ps[2] = xdd + step * jerk
+    ps[0], ps[1], ps[2] = jerk_step(ps[0], ps[1], ps[2], jerk, step)
     st["next_plan_t"] = t + step
 
 
@@ -137,7 +136,7 @@ def plan_sample(b: Any, t: float, shift: float) -> None:
         b.upper, b.window, b.lower_w, b.upper_w,
     )  # fmt: skip
     st = b.state[0]
-    jerk = c["gain_const"] + np.dot(b.gain_ref, b.window) - np.dot(b.gain_state, st["plan_state"])
+    jerk = mpc_jerk(c["gain_const"], b.gain_ref, b.window, b.gain_state, st["plan_state"])
     advance_segment(st, t, jerk, c["replan_s"])
 
 
@@ -345,12 +344,12 @@ def sole_extents(b: Any) -> tuple[float, float, bool]:
     return lo, hi, any_foot
 
 
-@kernel
-def tick_wrench(b: Any) -> int:
-    """Stage 3: the ground wrench of the motion (Eq 15's trunk rows less the thrust) about the
-    CoM, with the centre of pressure at the planned Uzmp held inside the loaded soles, into the
-    sole QP's arrays; :data:`OK`, or :data:`ERR_WRENCH` for a value that is not finite. Returns
-    with the QP's ``A`` changed flag in ``state.error[5]``."""
+@jitable
+def sole_wrenches(b: Any) -> int:
+    """The ground wrench of the motion (Eq 15's trunk rows less the thrust) about the CoM, with the
+    centre of pressure at the planned Uzmp held inside the loaded soles, distributed over the soles
+    (Eq 16-18, :func:`~aquawalk.control.sole_qp.sole_qp`) into ``qp_x``: :data:`OK`, or
+    :data:`ERR_WRENCH` for a value that is not finite."""
     c, st, tl, inp = b.consts[0], b.state[0], b.telemetry[0], b.inp[0]
     lo, hi, any_foot = sole_extents(b)
     cop = smaller(larger(tl["uzmp_plan"], lo), hi) if any_foot else tl["uzmp_plan"]
@@ -372,9 +371,10 @@ def tick_wrench(b: Any) -> int:
     if not (math.isfinite(total) and math.isfinite(w[0] + w[1] + w[2])):
         st["error"][0] = ERR_WRENCH
         return ERR_WRENCH
-    sole_qp_objective(b.qp_g, b.qp_h0, c["force_weight"], c["moment_weight"], rel, w, b.qp_h, b.qp_f)
-    changed = sole_qp_bounds(b.qp_a, b.qp_bu, b.qp_bl, ext, st["feet_on"], c["max_wrench"])
-    st["error"][5] = 1.0 if changed else 0.0
+    inp["qp_exitflag"] = sole_qp(
+        b.qp_g, b.qp_h0, b.qp_h, b.qp_f, b.qp_a, b.qp_bu, b.qp_bl, c["force_weight"], c["moment_weight"],
+        c["mu"], rel, ext, st["feet_on"], w, b.qp_x,
+    )  # fmt: skip
     return OK
 
 
@@ -436,14 +436,12 @@ def measured_joints(b: Any) -> None:
 
 @kernel
 def tick_command(b: Any) -> int:
-    """Stage 4 (see the module docstring), after daqp solved the sole QP into ``qp_x``: the
-    command; :data:`OK`."""
-    c, st, inp, tl, r = b.consts[0], b.state[0], b.inp[0], b.telemetry[0], b.readings[0]
+    """Stages 3-4 (see the module docstring), after ``mj_inverse``: the sole wrenches, the efforts
+    and the command; :data:`OK`, or :data:`ERR_WRENCH` (then no command was made)."""
+    c, st, tl, r = b.consts[0], b.state[0], b.telemetry[0], b.readings[0]
+    if sole_wrenches(b) != OK:
+        return ERR_WRENCH
     x = b.qp_x
-    ext = np.empty((2, 2))
-    for i in range(2):
-        ext[i, 0], ext[i, 1] = st["extent"][2 * i], st["extent"][2 * i + 1]
-    sole_qp_clean(x, st["feet_on"], ext, c["mu"])
     ach0, ach1 = 0.0, 0.0
     for a in range(x.size):
         ach0 += b.qp_g[0, a] * x[a]
@@ -524,5 +522,4 @@ __all__ = [
     "tick_command",
     "tick_flow",
     "tick_references",
-    "tick_wrench",
 ]

@@ -228,8 +228,11 @@ class ControllerNode:
                     c0 = time.perf_counter_ns()
                     status = 0
                     try:
-                        u = self.ctrl.step(r)
-                        thrust = self.ctrl.thrust_command if safe_thrust is not None else None
+                        command = self.ctrl.step(r)
+                        u = command.actuators(len(safe))
+                        thrust = (
+                            command.thrust_command[: safe_thrust.size].copy() if safe_thrust is not None else None
+                        )
                     except WorkspaceError as err:
                         u, thrust, status = safe, safe_thrust, int(CommandStatus.FAULT)
                         rep.faults += 1

@@ -32,10 +32,9 @@ from numpy.typing import NDArray
 
 from ..bridge.link import RobotLink
 from ..bridge.protocol import CommandStatus, ReadingsStatus
-from ..control.controller import REFERENCE_COLUMNS
 from ..errors import AquawalkError, ParameterError, WorkspaceError
 from ..experiments.runner import LoopRun, run_loop
-from ..interface import ACTUATOR_NAMES, Readings, safe_command
+from ..interface import ACTUATOR_NAMES, Command, Readings, Telemetry, safe_command
 from ..params import Params
 from .control_node import command_columns
 
@@ -83,7 +82,9 @@ class RemoteController:
         self.connect_timeout_s = params.bridge.connect_timeout_s
         self.notify = notify or (lambda _msg: None)
         #: the controller's references are not sent over the link: NaN in the log
-        self.reference = np.full(len(REFERENCE_COLUMNS), np.nan)
+        self.telemetry = Telemetry.of_record(np.full(1, np.nan, dtype=Telemetry.layout.dtype))
+        #: the command applied over the next period (valves, ankles, thrust)
+        self.command = Command.empty()
         #: so the run loop does not take those NaN references for a diverged controller
         self.references_known = False
         #: the robot's actuators (4 valves; 6 with the free mount's ankles) and thrusters (0: none)
@@ -133,7 +134,7 @@ class RemoteController:
         self._held_ack = -1
         self._last_valid = time.monotonic()
 
-    def step(self, r: Readings) -> FloatArray:
+    def step(self, r: Readings) -> Command:
         status = ReadingsStatus.START if self._first else ReadingsStatus(0)
         if self._safe or self._lost:
             status |= ReadingsStatus.ROBOT_SAFE
@@ -168,7 +169,12 @@ class RemoteController:
         self.ticks += 1
         if safe:
             self.safe_ticks += 1
-        return u
+        c = self.command.record[0]
+        c["valve_command"] = u[:4]
+        c["ankle_command"][: na - 4] = u[4:na]
+        if self.thrust_command is not None:
+            c["thrust_command"][:nt] = self.thrust_command
+        return self.command
 
     # ------------------------------------------------------------------ waiting
     def _check_matches(self, status: int) -> None:

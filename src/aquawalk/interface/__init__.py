@@ -30,11 +30,8 @@ from .readings import READINGS_LAYOUT, Readings
 from .telemetry import REFERENCE_COLUMNS, TELEMETRY_LAYOUT, Telemetry
 
 #: every layout table of the seam, by message kind
-LAYOUTS: dict[str, Layout] = {
-    "readings": READINGS_LAYOUT,
-    "command": COMMAND_LAYOUT,
-    "telemetry": TELEMETRY_LAYOUT,
-}
+#: (the wire's: the telemetry, :data:`TELEMETRY_LAYOUT`, stays with the controller and its log)
+LAYOUTS: dict[str, Layout] = {"readings": READINGS_LAYOUT, "command": COMMAND_LAYOUT}
 
 __all__ = [
     "ACTUATOR_NAMES",

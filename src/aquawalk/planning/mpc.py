@@ -22,6 +22,7 @@ import dataclasses
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..compiled import jitable
 from ..errors import ParameterError
 from ..params import MpcParams
 from .planner import FloatArray, JerkModel, Planner
@@ -114,6 +115,12 @@ def spectral_radius(matrix: FloatArray) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(matrix))))
 
 
+@jitable
+def mpc_jerk(gain_const: float, gain_ref: FloatArray, window: FloatArray, gain_state: FloatArray, state: FloatArray) -> float:
+    """The unconstrained MPC's first jerk (m/s^3): ``gain_const + gain_ref . window - gain_state . state``."""
+    return float(gain_const + np.dot(gain_ref, window) - np.dot(gain_state, state))
+
+
 class MpcPlanner(Planner):
     """The paper's MPC (Np, Nc from ``[mpc]``), unconstrained: a precomputed linear gain."""
 
@@ -151,7 +158,7 @@ class MpcPlanner(Planner):
         lower_window: FloatArray | None = None,
         upper_window: FloatArray | None = None,
     ) -> float:
-        return float(self.gain_const + self.gain_ref.dot(ref_window) - self.gain_state.dot(state))
+        return mpc_jerk(self.gain_const, self.gain_ref, ref_window, self.gain_state, state)
 
     def free_inputs(self, state: ArrayLike, ref_window: ArrayLike) -> FloatArray:
         """All ``Nc`` optimal free jerks ``v*`` (not only the first); for analysis and tests."""

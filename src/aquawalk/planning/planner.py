@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+import math
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..compiled import jitable
 from ..errors import ParameterError
 from ..hydro import UnderwaterPendulum
 from ..params import Params
@@ -43,6 +45,17 @@ def planner_pendulum(params: Params, model: str = "full") -> UnderwaterPendulum:
         return uip.terrestrial()
     raise ParameterError(
         "planner model", model, "must be one of " + ", ".join(repr(m) for m in PLANNER_MODELS)
+    )
+
+
+@jitable
+def jerk_step(x: float, xd: float, xdd: float, jerk: float, dt: float) -> tuple[float, float, float]:
+    """The exact zero-order-hold step of the CoM's jerk model (Eq 10-11): ``(x, xd, xdd)`` after
+    ``dt`` s of the constant ``jerk`` (m/s^3)."""
+    return (
+        x + dt * xd + 0.5 * dt * dt * xdd + math.pow(dt, 3.0) / 6.0 * jerk,
+        xd + dt * xdd + 0.5 * dt * dt * jerk,
+        xdd + dt * jerk,
     )
 
 
@@ -126,11 +139,9 @@ class Planner(abc.ABC):
 
         ``dt`` defaults to the planner's sample time; a shorter one interpolates within a sample.
         """
-        x, xd, xdd = float(state[0]), float(state[1]), float(state[2])
-        dt = self.dt if dt is None else dt
-        out[0] = x + dt * xd + 0.5 * dt * dt * xdd + dt**3 / 6.0 * jerk
-        out[1] = xd + dt * xdd + 0.5 * dt * dt * jerk
-        out[2] = xdd + dt * jerk
+        out[0], out[1], out[2] = jerk_step(
+            float(state[0]), float(state[1]), float(state[2]), float(jerk), self.dt if dt is None else dt
+        )
         return out
 
     def output(self, state: FloatArray) -> float:

@@ -53,6 +53,12 @@ class CurrentField:
         vx, vy, vz, ax, ay, az = self._out.tolist()
         return vx, vy, vz, ax, ay, az
 
+    def evaluate(self, t: float, velocity_out: FloatArray, acceleration_out: FloatArray) -> None:
+        """Write ``v(t)`` and ``dv/dt(t)`` into the given (3,) arrays."""
+        self._fn(self.constant, self.pulses, float(t), self._out)
+        velocity_out[:] = self._out[:3]
+        acceleration_out[:] = self._out[3:]
+
     def velocity(self, t: float) -> FloatArray:
         """Fluid velocity at time ``t`` s, shape (3,), m/s."""
         return np.array(self.at(t)[:3])

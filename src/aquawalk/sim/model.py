@@ -380,6 +380,9 @@ def scene_xml(params: Params, robot_file: str = "robot.xml") -> str:
         for k in range(cur.n_pulses)
     ]  # fmt: skip
     current = "\n".join(current_elements(cur.velocity, pulses))
+    names = joint_names(params)
+    pose = {"z": params.body.com_height, "L1": lo, "L2": lo}
+    standing = [pose.get(n, 0.0) for n in names]
     return f"""<mujoco model="aquawalk_scene">
   <include file="{robot_file}"/>
 {current}
@@ -407,8 +410,8 @@ def scene_xml(params: Params, robot_file: str = "robot.xml") -> str:
     <camera name="side" mode="fixed" pos="{_v(cx, -CAMERA_DISTANCE_M, 0.55)}" xyaxes="1 0 0 0 0 1"/>
   </worldbody>
   <keyframe>
-    <!-- standing: feet flat under the hips, trunk at body.com_height (qpos: x z Q1 L1 Q2 L2) -->
-    <key name="standing" qpos="0 {_f(params.body.com_height)} 0 {_f(lo)} 0 {_f(lo)}"/>
+    <!-- standing: feet flat under the hips, trunk at body.com_height (qpos: {" ".join(names)}) -->
+    <key name="standing" qpos="{_v(*standing)}"/>
   </keyframe>
 </mujoco>
 """

@@ -308,11 +308,11 @@ class FluidVelocitySensor:
         """Advance over ``dt`` (default: the constructor's) with the trunk's x, z velocity and
         acceleration, the current's velocity and acceleration (3 each) and ``noise`` (3 deflection
         then 3 acceleration noises): :func:`fluid_sensor_advance`. Returns the estimate."""
-        flow = np.concatenate(
-            [np.asarray(v_fluid, dtype=float).reshape(3), np.asarray(a_fluid, dtype=float).reshape(3)]
-        )
+        flow = np.concatenate([np.ravel(v_fluid), np.ravel(a_fluid)]).astype(float)
+        nz = np.asarray(noise, dtype=float).reshape(6)
+        h = self.dt if dt is None else float(dt)
         fluid_sensor_advance(
-            self.constants, self.state, float(v_trunk_x), float(v_trunk_z), float(a_trunk_x), float(a_trunk_z),
-            flow, np.asarray(noise, dtype=float).reshape(6), self.dt if dt is None else float(dt), float(noise_scale),
+            self.constants, self.state, float(v_trunk_x), float(v_trunk_z), float(a_trunk_x),
+            float(a_trunk_z), flow, nz[:3], nz[3:], h, float(noise_scale),
         )  # fmt: skip
         return self.estimate

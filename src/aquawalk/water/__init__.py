@@ -16,13 +16,15 @@ To step a watered model (``aquawalk model --out DIR``, then ``DIR/scene.xml``) w
 
 from __future__ import annotations
 
-from .callback import attach, body_wrenches, install, installed, model_water, water_state
+from .callback import attach, attached, body_wrenches, detach, install, installed, model_water, water_state
 from .mjcf import WaterModel, read_water, water_elements
 
 __all__ = [
     "WaterModel",
     "attach",
+    "attached",
     "body_wrenches",
+    "detach",
     "install",
     "installed",
     "model_water",

@@ -50,6 +50,7 @@ _models: weakref.WeakKeyDictionary[mujoco.MjModel, WaterModel | None] = weakref.
 _attached: dict[int, tuple[Any, Any, weakref.ref[mujoco.MjData]]] = {}
 _pending: list[tuple[Any, Any, weakref.ref[mujoco.MjData]]] = []
 _learnt: list[int] = []
+_pointers: weakref.WeakKeyDictionary[mujoco.MjData, int] = weakref.WeakKeyDictionary()
 _pending_thread: list[int] = [0]
 _lock = threading.Lock()
 _installed: list[Any] = []
@@ -143,8 +144,24 @@ def attach(model: mujoco.MjModel, data: mujoco.MjData, compiled: bool = True) ->
         if len(_learnt) != 1:
             raise AquawalkError("the water could not attach to the simulation (MuJoCo ran no passive callback)")
     pointer = _learnt[0]
-    weakref.finalize(data, _attached.pop, pointer, None)
+    if data not in _pointers:
+        weakref.finalize(data, _attached.pop, pointer, None)
+    _pointers[data] = pointer
     return True
+
+
+def detach(data: mujoco.MjData) -> None:
+    """Stop computing the water of ``data`` (a simulation of a watered model becomes the dry robot;
+    :func:`attach` puts the water back)."""
+    pointer = _pointers.pop(data, None)
+    if pointer is not None:
+        _attached.pop(pointer, None)
+
+
+def attached(data: mujoco.MjData) -> bool:
+    """Whether MuJoCo computes the water of ``data``."""
+    pointer = _pointers.get(data)
+    return pointer is not None and pointer in _attached
 
 
 def _passive(model_pointer: int, data_pointer: int) -> None:
@@ -181,6 +198,8 @@ def installed() -> bool:
 __all__ = [
     "WATER_BUNDLE",
     "attach",
+    "attached",
+    "detach",
     "body_wrenches",
     "install",
     "installed",
