@@ -34,6 +34,7 @@ Damping and the Morison inertia of a time-varying current are applied as forces 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import functools
 from collections.abc import Mapping
 from pathlib import Path
@@ -101,49 +102,86 @@ def _rod_inertia(mass: float, length: float, diameter: float) -> str:
     return _v(max(transverse, 1e-9), max(transverse, 1e-9), axial)
 
 
+@dataclasses.dataclass(frozen=True)
+class _Dims:
+    """The masses, inertias and lengths :func:`robot_xml` writes (from the parameters)."""
+
+    trunk_h: float
+    trunk_inertia: str
+    boom_len: float
+    boom_inertia: str
+    m_up: float
+    m_foot: float
+    m_lo: float
+    gc_up: float
+    gc_lo: float
+    leg_d: float
+    l0: float
+
+    @classmethod
+    def of(cls, params: Params) -> _Dims:
+        r, leg, body = params.robot, params.robot.leg, params.body
+        mp = mass_properties(params)
+        trunk_h = 2.0 * (r.height - body.com_height)
+        trunk_inertia = _v(
+            body.mass * (r.width**2 + trunk_h**2) / 12.0,
+            body.mass * (r.trunk_length**2 + trunk_h**2) / 12.0,
+            body.mass * (r.trunk_length**2 + r.width**2) / 12.0,
+        )
+        boom_len = max(r.boom.wetted_length, 1e-3)
+        m_up = mp.upper_leg_mass_kg + mp.upper_leg_added_mass_kg
+        # free mount: the sole plate (its own body below the ankle) takes robot.leg.foot_mass out of
+        # the rod + foot's dry mass; its net weight m g lambda is kept by its gravcomp (no added mass)
+        m_foot = min(leg.foot_mass, 0.5 * mp.lower_leg_mass_kg) if r.mount == "free" else 0.0
+        m_lo_dry = mp.lower_leg_mass_kg - m_foot
+        m_lo = m_lo_dry + mp.lower_leg_added_mass_kg
+        return cls(
+            trunk_h=trunk_h,
+            trunk_inertia=trunk_inertia,
+            boom_len=boom_len,
+            boom_inertia=_rod_inertia(max(r.boom.mass, 1e-6), boom_len, r.boom.diameter),
+            m_up=m_up,
+            m_foot=m_foot,
+            m_lo=m_lo,
+            gc_up=1.0 - mp.upper_leg_mass_kg * leg.buoyancy_factor / m_up if m_up > 0 else 0.0,
+            gc_lo=1.0 - m_lo_dry * leg.buoyancy_factor / m_lo if m_lo > 0 else 0.0,
+            leg_d=max(leg.diameter, 0.005),
+            l0=standing_leg_length(params),
+        )
+
+
 def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> str:
-    """The robot file (``robot.xml``): bodies, joints, actuators, sensors, default classes.
+    """The robot file (``robot.xml``): bodies, joints, actuators, sensors, default classes, and
+    its water (:mod:`aquawalk.water.mjcf`).
 
     ``locked`` (for tests and checks): joint name -> value held by a near-hard equality
     constraint (impedance 0.9999), e.g. ``{"z": 0.7, "Q1": 0.0}``.
     """
+    from ..water.mjcf import body_elements
+    from .hydrodynamics import water_bodies
+
     check_robot(params)
-    r, leg, body = params.robot, params.robot.leg, params.body
-    free = r.mount == "free"
-    mp = mass_properties(params)
-    act = actuator_constants(params)
-    a = r.actuator
-    z0 = body.com_height
-    l0 = standing_leg_length(params)
-    mu = body.friction
-    rc = leg.contact_radius
+    dims = _Dims.of(params)
+    lines = ['<mujoco model="aquawalk_biped">', '  <compiler angle="radian" autolimits="true"/>']
+    lines += _defaults(params)
+    lines += _trunk(params, dims)
+    for i, y in ((1, params.robot.hip_spacing / 2), (2, -params.robot.hip_spacing / 2)):
+        lines += _leg(params, dims, i, y)
+    lines += ["    </body>", "  </worldbody>"]
+    lines += _contacts_and_locks(params, dims, locked)
+    lines += _actuators(params)
+    lines += _sensors(params)
+    lines += body_elements(water_bodies(params))
+    lines.append("</mujoco>")
+    return "\n".join(lines) + "\n"
 
-    trunk_h = 2.0 * (r.height - z0)
-    trunk_inertia = _v(
-        body.mass * (r.width**2 + trunk_h**2) / 12.0,
-        body.mass * (r.trunk_length**2 + trunk_h**2) / 12.0,
-        body.mass * (r.trunk_length**2 + r.width**2) / 12.0,
-    )
-    boom_len = max(r.boom.wetted_length, 1e-3)
-    boom_inertia = _rod_inertia(max(r.boom.mass, 1e-6), boom_len, r.boom.diameter)
-    gc_trunk = 1.0 - body.buoyancy_factor
-    gc_boom = 1.0 - r.boom.buoyancy_factor
 
-    m_up = mp.upper_leg_mass_kg + mp.upper_leg_added_mass_kg
-    # free mount: the sole plate (its own body below the ankle) takes robot.leg.foot_mass out of the
-    # rod + foot's dry mass; its net weight m g lambda is kept by its gravcomp (no added mass)
-    m_foot = min(leg.foot_mass, 0.5 * mp.lower_leg_mass_kg) if free else 0.0
-    m_lo_dry = mp.lower_leg_mass_kg - m_foot
-    m_lo = m_lo_dry + mp.lower_leg_added_mass_kg
-    gc_up = 1.0 - mp.upper_leg_mass_kg * leg.buoyancy_factor / m_up if m_up > 0 else 0.0
-    gc_lo = 1.0 - m_lo_dry * leg.buoyancy_factor / m_lo if m_lo > 0 else 0.0
-    gc_foot = 1.0 - leg.buoyancy_factor
-    leg_d = max(leg.diameter, 0.005)
-
+def _defaults(params: Params) -> list[str]:
+    """``<option>`` and the default classes."""
+    rc, mu = params.robot.leg.contact_radius, params.body.friction
+    a = params.robot.actuator
     lines: list[str] = []
     add = lines.append
-    add('<mujoco model="aquawalk_biped">')
-    add('  <compiler angle="radian" autolimits="true"/>')
     add(
         f'  <option timestep="{_f(DEFAULT_TIMESTEP_S)}" integrator="{INTEGRATOR}" '
         f'gravity="0 0 {_f(-params.fluid.gravity)}" density="0" viscosity="0" '
@@ -171,6 +209,25 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
     add("      </default>")
     add("    </default>")
     add("  </default>")
+    return lines
+
+
+def _trunk(params: Params, dims: _Dims) -> list[str]:
+    """The trunk (its slides, on the free mount its pitch) and the boom; the trunk's body stays open."""
+    r, body = params.robot, params.body
+    mp = mass_properties(params)
+    z0 = body.com_height
+    free = r.mount == "free"
+    gc_trunk = 1.0 - body.buoyancy_factor
+    gc_boom = 1.0 - r.boom.buoyancy_factor
+    trunk_h, trunk_inertia, boom_len, boom_inertia = (
+        dims.trunk_h,
+        dims.trunk_inertia,
+        dims.boom_len,
+        dims.boom_inertia,
+    )
+    lines: list[str] = []
+    add = lines.append
     add("  <worldbody>")
     add(f'    <body name="trunk" childclass="biped" pos="0 0 {_f(z0)}" gravcomp="{_f(gc_trunk)}">')
     arm_x = mp.trunk_added_mass_x_kg + mp.boom_added_mass_kg
@@ -202,73 +259,91 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
         f'size="{_v(max(r.boom.diameter, 0.005) / 2, boom_len / 2)}" zaxis="0 1 0" rgba="0.6 0.6 0.6 1"/>'
     )
     add("      </body>")
-    for i, y in ((1, r.hip_spacing / 2), (2, -r.hip_spacing / 2)):
-        hz = r.hip_offset_z
-        # Fig 10 slider: cylinder fixed on the trunk along x, pin at radius r on the leg.
-        add(
-            f'      <site name="hip{i}_slider" pos="{_v(-a.hip_rod_length, y, hz - a.hip_lever_arm)}" '
-            'zaxis="1 0 0" size="0.005"/>'
+    return lines
+
+
+def _leg(params: Params, dims: _Dims, i: int, y: float) -> list[str]:
+    """Leg ``i`` at ``y``: barrel, rod, sole (on the free mount the ankle and its sole plate)."""
+    r, leg = params.robot, params.robot.leg
+    a = r.actuator
+    free = r.mount == "free"
+    rc, l0 = leg.contact_radius, dims.l0
+    m_up, m_lo, m_foot, leg_d = dims.m_up, dims.m_lo, dims.m_foot, dims.leg_d
+    gc_up, gc_lo, gc_foot = dims.gc_up, dims.gc_lo, 1.0 - leg.buoyancy_factor
+    lines: list[str] = []
+    add = lines.append
+    hz = r.hip_offset_z
+    # Fig 10 slider: cylinder fixed on the trunk along x, pin at radius r on the leg.
+    add(
+        f'      <site name="hip{i}_slider" pos="{_v(-a.hip_rod_length, y, hz - a.hip_lever_arm)}" '
+        'zaxis="1 0 0" size="0.005"/>'
+    )
+    add(f'      <body name="leg{i}_upper" pos="{_v(0.0, y, hz)}" gravcomp="{_f(gc_up)}">')
+    add(
+        f'        <joint name="Q{i}" type="hinge" axis="0 -1 0" range="{_v(-leg.max_angle, leg.max_angle)}"/>'
+    )
+    add(
+        f'        <inertial pos="0 0 {_f(-leg.upper_length / 2)}" mass="{_f(max(m_up, 1e-6))}" '
+        f'diaginertia="{_rod_inertia(max(m_up, 1e-6), leg.upper_length, leg_d)}"/>'
+    )
+    add(
+        f'        <geom name="leg{i}_barrel" class="visual" type="capsule" size="{_f(leg_d * 0.75)}" '
+        f'fromto="0 0 0 0 0 {_f(-leg.upper_length)}"/>'
+    )
+    add(f'        <site name="hip{i}_crank" pos="0 0 {_f(-a.hip_lever_arm)}" size="0.005"/>')
+    add(f'        <body name="leg{i}_lower" pos="0 0 {_f(-l0)}" gravcomp="{_f(gc_lo)}">')
+    add(
+        f'          <joint name="L{i}" type="slide" axis="0 0 -1" ref="{_f(l0)}" '
+        f'range="{_v(leg.min_length, leg.max_length)}"/>'
+    )
+    add(
+        f'          <inertial pos="0 0 {_f(leg.lower_length / 2)}" mass="{_f(max(m_lo, 1e-6))}" '
+        f'diaginertia="{_rod_inertia(max(m_lo, 1e-6), leg.lower_length, leg_d)}"/>'
+    )
+    add(
+        f'          <geom name="leg{i}_rod" class="visual" type="capsule" size="{_f(leg_d / 2)}" '
+        f'fromto="0 0 {_f(rc)} 0 0 {_f(leg.lower_length)}" rgba="0.7 0.7 0.75 1"/>'
+    )
+    foot_len = leg.heel + leg.toe
+    pad = "          "
+    if free:
+        # the ankle: a hinge at the sole's ankle point (the leg's kinematics are the boom
+        # mount's), about -y like Q (a positive angle lifts the toe relative to the leg)
+        pad = "            "
+        foot_inertia = _v(
+            m_foot * (0.04**2 + rc**2) / 12.0,
+            m_foot * (foot_len**2 + rc**2) / 12.0,
+            m_foot * (foot_len**2 + 0.04**2) / 12.0,
         )
-        add(f'      <body name="leg{i}_upper" pos="{_v(0.0, y, hz)}" gravcomp="{_f(gc_up)}">')
+        add(f'          <body name="leg{i}_foot" pos="0 0 0" gravcomp="{_f(gc_foot)}">')
         add(
-            f'        <joint name="Q{i}" type="hinge" axis="0 -1 0" '
-            f'range="{_v(-leg.max_angle, leg.max_angle)}"/>'
+            f'            <joint name="ankle{i}" type="hinge" axis="0 -1 0" '
+            f'range="{_v(-a.ankle_range, a.ankle_range)}"/>'
         )
         add(
-            f'        <inertial pos="0 0 {_f(-leg.upper_length / 2)}" mass="{_f(max(m_up, 1e-6))}" '
-            f'diaginertia="{_rod_inertia(max(m_up, 1e-6), leg.upper_length, leg_d)}"/>'
+            f'            <inertial pos="{_v((leg.toe - leg.heel) / 2, 0.0, rc)}" mass="{_f(m_foot)}" '
+            f'diaginertia="{foot_inertia}"/>'
         )
-        add(
-            f'        <geom name="leg{i}_barrel" class="visual" type="capsule" size="{_f(leg_d * 0.75)}" '
-            f'fromto="0 0 0 0 0 {_f(-leg.upper_length)}"/>'
-        )
-        add(f'        <site name="hip{i}_crank" pos="0 0 {_f(-a.hip_lever_arm)}" size="0.005"/>')
-        add(f'        <body name="leg{i}_lower" pos="0 0 {_f(-l0)}" gravcomp="{_f(gc_lo)}">')
-        add(
-            f'          <joint name="L{i}" type="slide" axis="0 0 -1" ref="{_f(l0)}" '
-            f'range="{_v(leg.min_length, leg.max_length)}"/>'
-        )
-        add(
-            f'          <inertial pos="0 0 {_f(leg.lower_length / 2)}" mass="{_f(max(m_lo, 1e-6))}" '
-            f'diaginertia="{_rod_inertia(max(m_lo, 1e-6), leg.lower_length, leg_d)}"/>'
-        )
-        add(
-            f'          <geom name="leg{i}_rod" class="visual" type="capsule" size="{_f(leg_d / 2)}" '
-            f'fromto="0 0 {_f(rc)} 0 0 {_f(leg.lower_length)}" rgba="0.7 0.7 0.75 1"/>'
-        )
-        foot_len = leg.heel + leg.toe
-        pad = "          "
-        if free:
-            # the ankle: a hinge at the sole's ankle point (the leg's kinematics are the boom
-            # mount's), about -y like Q (a positive angle lifts the toe relative to the leg)
-            pad = "            "
-            foot_inertia = _v(
-                m_foot * (0.04**2 + rc**2) / 12.0,
-                m_foot * (foot_len**2 + rc**2) / 12.0,
-                m_foot * (foot_len**2 + 0.04**2) / 12.0,
-            )
-            add(f'          <body name="leg{i}_foot" pos="0 0 0" gravcomp="{_f(gc_foot)}">')
-            add(
-                f'            <joint name="ankle{i}" type="hinge" axis="0 -1 0" '
-                f'range="{_v(-a.ankle_range, a.ankle_range)}"/>'
-            )
-            add(
-                f'            <inertial pos="{_v((leg.toe - leg.heel) / 2, 0.0, rc)}" mass="{_f(m_foot)}" '
-                f'diaginertia="{foot_inertia}"/>'
-            )
-        add(
-            f'{pad}<geom name="leg{i}_foot" class="visual" type="box" '
-            f'size="{_v(foot_len / 2, 0.02, rc / 2)}" pos="{_v((leg.toe - leg.heel) / 2, 0.0, rc)}"/>'
-        )
-        for part, px in (("heel", -leg.heel), ("toe", leg.toe)):
-            add(f'{pad}<geom name="leg{i}_{part}" class="foot_contact" pos="{_v(px, 0.0, rc)}"/>')
-            add(f'{pad}<site name="leg{i}_{part}" class="touch" pos="{_v(px, 0.0, rc)}"/>')
-        if free:
-            add("          </body>")
-        add("        </body>")
-        add("      </body>")
-    add("    </body>")
-    add("  </worldbody>")
+    add(
+        f'{pad}<geom name="leg{i}_foot" class="visual" type="box" '
+        f'size="{_v(foot_len / 2, 0.02, rc / 2)}" pos="{_v((leg.toe - leg.heel) / 2, 0.0, rc)}"/>'
+    )
+    for part, px in (("heel", -leg.heel), ("toe", leg.toe)):
+        add(f'{pad}<geom name="leg{i}_{part}" class="foot_contact" pos="{_v(px, 0.0, rc)}"/>')
+        add(f'{pad}<site name="leg{i}_{part}" class="touch" pos="{_v(px, 0.0, rc)}"/>')
+    if free:
+        add("          </body>")
+    add("        </body>")
+    add("      </body>")
+    return lines
+
+
+def _contacts_and_locks(params: Params, dims: _Dims, locked: Mapping[str, float] | None) -> list[str]:
+    """The legs' excluded contacts and the locked joints' equalities."""
+    free = params.robot.mount == "free"
+    z0, l0 = params.body.com_height, dims.l0
+    lines: list[str] = []
+    add = lines.append
     add('  <contact><exclude body1="leg1_lower" body2="leg2_lower"/></contact>')
     if free:
         add('  <contact><exclude body1="leg1_foot" body2="leg2_foot"/></contact>')
@@ -286,6 +361,16 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
                 'solimp="0.9999 0.9999 0.001 0.5 2"/>'
             )
         add("  </equality>")
+    return lines
+
+
+def _actuators(params: Params) -> list[str]:
+    """The cylinders (the hips' slider-cranks of Fig 10, the legs'), the free mount's ankles, the thrusters."""
+    a = params.robot.actuator
+    act = actuator_constants(params)
+    free = params.robot.mount == "free"
+    lines: list[str] = []
+    add = lines.append
     add("  <actuator>")
     for i in (1, 2):
         c = act[f"Q{i}"]
@@ -311,6 +396,14 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
             )
     lines.extend(thrusters.actuator_lines(params))  # none unless [thrust] enabled
     add("  </actuator>")
+    return lines
+
+
+def _sensors(params: Params) -> list[str]:
+    """The prototype's sensors (Fig 9), then the experimenter's (the run log's truth columns)."""
+    free = params.robot.mount == "free"
+    lines: list[str] = []
+    add = lines.append
     add("  <sensor>")
     add('    <accelerometer name="imu_accel" site="imu"/>')
     for name in ("Q1", "Q2", "L1", "L2"):
@@ -347,12 +440,7 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
     if not free:
         add('    <torque name="boom_moment" site="imu"/>')
     add("  </sensor>")
-    from ..water.mjcf import body_elements
-    from .hydrodynamics import water_bodies
-
-    lines.extend(body_elements(water_bodies(params)))
-    add("</mujoco>")
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 #: the stretch of floor the scene's camera frames, m (the paper's walk: 54 s at about 0.02 m/s)
