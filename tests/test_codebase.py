@@ -134,5 +134,7 @@ def test_no_private_attribute_of_mujoco_numba_or_daqp() -> None:
 def test_the_private_attribute_check_finds_one() -> None:
     assert _private_uses(ast.parse("import mujoco\nx = m._address\n")) == ["_address"]
     assert "mujoco._structs.MjData" in _private_uses(ast.parse("import mujoco\nmujoco._structs.MjData\n"))
-    assert _private_uses(ast.parse("from numba.core import _helperlib\n")) == ["from numba.core import _helperlib"]
+    assert _private_uses(ast.parse("from numba.core import _helperlib\n")) == [
+        "from numba.core import _helperlib"
+    ]
     assert _private_uses(ast.parse("import numba\nnumba.config.CACHE_DIR\n")) == []

@@ -68,7 +68,11 @@ def test_editing_a_helper_recompiles_the_kernel_that_calls_it(tmp_path: Path) ->
         "@kernel\ndef run(x: float) -> float:\n    return value(x)\n"
     )
     cache = tmp_path / "cache"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(SRC)]), "NUMBA_CACHE_DIR": str(cache)}
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(tmp_path), str(SRC)]),
+        "NUMBA_CACHE_DIR": str(cache),
+    }
     code = "from kpkg.kern import run; print(run(1.0))"
 
     def result() -> str:

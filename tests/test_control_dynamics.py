@@ -9,13 +9,11 @@ import numpy as np
 import pytest
 
 from aquawalk import water
-from aquawalk.control.controller import WalkingController
 from aquawalk.control.inverse_dynamics import InverseDynamics
-from aquawalk.control.sole_qp import FootWrenchQP
 from aquawalk.control.legs import LegKinematics
+from aquawalk.control.sole_qp import FootWrenchQP
 from aquawalk.errors import WorkspaceError
 from aquawalk.params import Params
-from aquawalk.planning.gait import Gait
 from aquawalk.robot import foot_position
 from aquawalk.sim.simulator import Simulator
 
@@ -136,7 +134,9 @@ def test_actuator_forces_hold_the_standing_robot() -> None:
     q = np.array([0.0, 0.7, 0.0, 0.7, 0.0, 0.7])
     tau = idy.generalized_force(q, np.zeros(6), np.zeros(6), np.zeros(3))
     m, d = idy.model, idy.data
-    feet = [int(m.site_bodyid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"leg{i}_heel")]) for i in (1, 2)]
+    feet = [
+        int(m.site_bodyid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"leg{i}_heel")]) for i in (1, 2)
+    ]
     ankles = np.array([[d.xpos[b, 0] - q[0], d.xpos[b, 2] - q[1]] for b in feet])
     extent = np.array([[-p.robot.leg.heel, p.robot.leg.toe]] * 2)
     wrench = np.array([tau[0], tau[1], -q[1] * tau[0]])  # the centre of pressure at x = 0
@@ -144,7 +144,9 @@ def test_actuator_forces_hold_the_standing_robot() -> None:
     sol = qp.solve(ankles, extent, np.ones(2, dtype=bool), wrench)
     effort = tau.copy()
     for b, (fx, fz, mo) in zip(feet, sol.wrenches, strict=True):
-        mujoco.mj_applyFT(m, d, np.array([-fx, 0.0, -fz]), np.array([0.0, mo, 0.0]), d.xpos[b].copy(), b, effort)
+        mujoco.mj_applyFT(
+            m, d, np.array([-fx, 0.0, -fz]), np.array([0.0, mo, 0.0]), d.xpos[b].copy(), b, effort
+        )
     mujoco.mj_forward(m, d)  # the actuators' moment arms at this pose
     force = []
     for k, name in enumerate(("Q1", "Q2", "L1", "L2")):

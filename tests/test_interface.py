@@ -187,6 +187,7 @@ def test_readings_are_one_record_their_arrays_views_of_it() -> None:
     assert c == r and c.record is not r.record
     assert READINGS_LAYOUT.dtype == r.record.dtype
 
+
 def test_a_field_added_to_a_table_reaches_its_layout() -> None:
     """Adding a sensor is one row: the layout (and so the protocol) picks it up."""
 

@@ -24,11 +24,10 @@ from aquawalk.robot import (
     mass_properties,
     net_weight_n,
 )
-from aquawalk.sim import LOG_COLUMNS, CurrentField, Simulator, compile_model, write_model
+from aquawalk.sim import LOG_COLUMNS, CurrentField, Simulator, compile_model, hydrodynamics, write_model
 from aquawalk.sim.actuators import cylinder_force, valve_command_for
 from aquawalk.sim.checks import check_energy, run_checks
 from aquawalk.sim.current import paper_pushes
-from aquawalk.sim import hydrodynamics
 from aquawalk.sim.hydrodynamics import body_coefficients
 from aquawalk.sim.sensors import FluidVelocitySensor
 

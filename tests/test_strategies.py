@@ -119,7 +119,7 @@ def _rows(cells: list[tuple[str, str, float, float, int, bool, float | None, str
 
 
 def test_the_sweep_strategy_table_takes_the_strongest_push_with_every_weaker_one_in_every_seed() -> None:
-    from aquawalk.experiments.strategies import sweep_strategy_table, sweep_table_markdown
+    from aquawalk.sweep.strategy_table import sweep_strategy_table, sweep_table_markdown
 
     rows = _rows(
         [

@@ -172,8 +172,9 @@ def test_models_compile_while_the_water_is_installed() -> None:
     water.install()
     m = mujoco.MjModel.from_xml_string(
         '<mujoco><worldbody><body><joint type="hinge"/><geom type="capsule" size=".1" fromto="0 0 0 0 0 1"/>'
-        '</body></worldbody><actuator><motor joint="0"/></actuator></mujoco>'.replace('joint="0"', 'joint="j"')
-        .replace('type="hinge"', 'name="j" type="hinge"')
+        '</body></worldbody><actuator><motor joint="0"/></actuator></mujoco>'.replace(
+            'joint="0"', 'joint="j"'
+        ).replace('type="hinge"', 'name="j" type="hinge"')
     )
     d = mujoco.MjData(m)
     assert not water.attach(m, d)  # no water in that model

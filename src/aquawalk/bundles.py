@@ -59,7 +59,9 @@ class BundleKind:
 
             proxy = self._numba_proxy()
             digest = hashlib.sha256(repr((self.name, self.fields)).encode()).hexdigest()[:12]
-            fn = pytypes.FunctionType(_factory_template.__code__, {"_PROXY": proxy}, f"new_{self.name}_{digest}")
+            fn = pytypes.FunctionType(
+                _factory_template.__code__, {"_PROXY": proxy}, f"new_{self.name}_{digest}"
+            )
             fn.__qualname__ = fn.__name__
             fn.__module__ = __name__
             self._factory = numba.njit(cache=True)(fn)
@@ -72,10 +74,13 @@ class BundleKind:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 from numba.core import types
-                from numba.experimental import structref
+                from numba.experimental import structref as _structref
+
+                structref: Any = _structref
 
                 def preprocess_fields(self: Any, fields: Any) -> Any:
-                    return tuple((n, types.unliteral(t)) for n, t in fields)
+                    unliteral: Any = types.unliteral
+                    return tuple((n, unliteral(t)) for n, t in fields)
 
                 mod = sys.modules[self.module]
                 struct = type(

@@ -59,7 +59,9 @@ def _cache_dir(fn: Callable[..., Any]) -> str:
         with open(path, "rb") as fh:
             digest.update(fh.read())
     base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "aquawalk", "numba"
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+        "aquawalk",
+        "numba",
     )
     return os.path.join(base, digest.hexdigest()[:16])
 
@@ -75,12 +77,13 @@ def _njit(fn: Callable[..., Any]) -> Callable[..., Any]:
                 register_jitable(h)
                 _registered.add(id(h))
         # numba.config.CACHE_DIR (NUMBA_CACHE_DIR) is read when a dispatcher sets up its cache
-        saved = numba.config.CACHE_DIR
-        numba.config.CACHE_DIR = _cache_dir(fn)
+        config: Any = numba.config
+        saved = config.CACHE_DIR
+        config.CACHE_DIR = _cache_dir(fn)
         try:
             jit = numba.njit(cache=True, nogil=True, fastmath=False)(fn)
         finally:
-            numba.config.CACHE_DIR = saved
+            config.CACHE_DIR = saved
         return cast(Callable[..., Any], jit)
 
 
@@ -145,6 +148,17 @@ def kernel(fn: F) -> F:
     call.prepare = prepare  # type: ignore[attr-defined]
     call.machine = machine  # type: ignore[attr-defined]
     return cast(F, call)
+
+
+def ready(fn: Callable[..., Any], *args: Any, compiled: bool = True) -> Callable[..., Any]:
+    """The kernel ``fn`` ready to run: compiled (or loaded) now for the types of ``args`` and its
+    machine code returned (a first call must not wait), or, ``compiled = False``, its source run as
+    plain Python (:func:`as_python`)."""
+    if not compiled:
+        return as_python(fn)
+    k: Any = fn
+    k.prepare(*args)
+    return cast(Callable[..., Any], k.machine())
 
 
 def jit_disabled() -> bool:

@@ -71,8 +71,9 @@ def add_wrench(
     cdof: FloatArray, subtree_com: FloatArray, qfrc: FloatArray,
 ) -> None:  # fmt: skip
     """``qfrc += J^T (force, torque)`` for ``force`` (N) at ``point`` (m, world) and ``torque``
-    (N m) on the body of record ``b`` (any record with the :data:`CHAIN` fields): MuJoCo's ``mj_jac`` columns ``cdof_lin + cdof_ang x (point - subtree_com)``,
-    ``cdof_ang`` over the body's chain of degrees of freedom (what ``mj_applyFT`` adds)."""
+    (N m) on the body of record ``b`` (any record with the :data:`CHAIN` fields): MuJoCo's
+    ``mj_jac`` columns ``cdof_lin + cdof_ang x (point - subtree_com)``, ``cdof_ang`` over the
+    body's chain of degrees of freedom (what ``mj_applyFT`` adds)."""
     root = b["root"]
     ox = point[0] - subtree_com[root, 0]
     oy = point[1] - subtree_com[root, 1]
@@ -105,6 +106,13 @@ def body_velocity(
     out[5] = cvel[body, 5] + wx * oy - wy * ox
 
 
-
-
-__all__ = ["CHAIN", "CHAIN_SLOTS", "MAX_CHAIN", "add_wrench", "body_velocity", "chain_records", "dof_chain", "fill_chain"]
+__all__ = [
+    "CHAIN",
+    "CHAIN_SLOTS",
+    "MAX_CHAIN",
+    "add_wrench",
+    "body_velocity",
+    "chain_records",
+    "dof_chain",
+    "fill_chain",
+]

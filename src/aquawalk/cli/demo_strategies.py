@@ -7,15 +7,13 @@ from typing import Any
 
 from ..experiments.strategies import (
     StrategyRow,
-    SweepStrategyRow,
     cop_figure,
     cop_window,
     recoverable_push_figure,
     run_strategy_comparison,
-    run_strategy_grid,
-    sweep_strategy_table,
 )
 from ..params import Params
+from ..sweep.strategy_table import SweepStrategyRow, run_strategy_grid, sweep_strategy_table
 from . import signals
 from .demo_context import DemoContext
 from .progress import progress_bar, simulated_time_bar

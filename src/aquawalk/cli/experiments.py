@@ -392,10 +392,9 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
         cop_window,
         recoverable_push_figure,
         run_strategy_comparison,
-        sweep_strategy_table,
-        sweep_table_markdown,
     )
     from ..sweep.store import RowStore
+    from ..sweep.strategy_table import sweep_strategy_table, sweep_table_markdown
 
     sweep_summaries: list[dict[str, Any]] = []
     sweep_rows = []

@@ -4,7 +4,6 @@ MuJoCo's interactive viewer with the water on."""
 from __future__ import annotations
 
 import argparse
-
 from typing import Any
 
 from ..params import Params
@@ -38,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
 def register_view(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "view",
-        help="open MuJoCo's interactive viewer on the twin, the water on (buoyancy, added mass, drag, current)",
+        help="open MuJoCo's interactive viewer on the twin with its water (buoyancy, drag, the current)",
     )
     add_params_argument(p)
     add_mount_argument(p)
@@ -52,7 +51,9 @@ def run_view(args: argparse.Namespace) -> int:
     from ..errors import ParameterError
 
     params = params_from_args(args)
-    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
         raise ParameterError("DISPLAY", "", "must name a display: the viewer opens a window (none here)")
     model, data = viewer_model(params)
     import mujoco.viewer

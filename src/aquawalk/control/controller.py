@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import water
-from ..compiled import as_python
+from ..compiled import ready
 from ..errors import ParameterError
 from ..interface import Command, Readings, Telemetry
 from ..interface.telemetry import REFERENCE_COLUMNS
@@ -144,22 +144,23 @@ class WalkingController:
         #: the paper's strategy with the unconstrained MPC and no thrusters (the defaults): its
         #: planner sample runs inside the tick's first stage
         self._plan_in_tick = (
-            type(self.strategy).__name__ == "PaperStrategy" and type(self.planner) is MpcPlanner and self.thrust is None
+            type(self.strategy).__name__ == "PaperStrategy"
+            and type(self.planner) is MpcPlanner
+            and self.thrust is None
         )
         self._set_planner_constants()
         self._plan_due, self._plan_shift = False, 0.0
         self._bundle_src: tuple[Any, ...] = ()
         self._bundle: Any = None
         self._refresh_bundle()
-        kernels = (K.tick_flow, K.tick_references, K.tick_command, K.reference_window, K.advance_plan)
-        if self.compiled:  # compiled (or loaded) now, for the bundle's types: the first period does not wait
-            b = self._bundle
-            args: tuple[tuple[Any, ...], ...] = ((b,), (b, 0.0, 0.0, 0.0, False, 0.0), (b,), (b, 0.0, 0.0), (b, 0.0, 0.0))
-            for kern, a in zip(kernels, args, strict=True):
-                kern.prepare(*a)  # type: ignore[attr-defined]
-            self._kernels: tuple[Any, ...] = tuple(k.machine() for k in kernels)  # type: ignore[attr-defined]
-        else:
-            self._kernels = tuple(as_python(k) for k in kernels)
+        b = self._bundle  # the kernels compiled (or loaded) now: the first period does not wait
+        self._kernels: tuple[Any, ...] = (
+            ready(K.tick_flow, b, compiled=self.compiled),
+            ready(K.tick_references, b, 0.0, 0.0, 0.0, False, 0.0, compiled=self.compiled),
+            ready(K.tick_command, b, compiled=self.compiled),
+            ready(K.reference_window, b, 0.0, 0.0, compiled=self.compiled),
+            ready(K.advance_plan, b, 0.0, 0.0, compiled=self.compiled),
+        )
 
     # ------------------------------------------------------------------ set-up
     def _build_model(self) -> None:
@@ -181,7 +182,9 @@ class WalkingController:
         n_act = len(names)
         ankle = [a.ankle_max_torque] * (n_act - 4)
         max_force = [act[n].max_force_n for n in ("Q1", "Q2", "L1", "L2")] + ankle
-        max_speed = [act[n].max_speed_mps for n in ("Q1", "Q2", "L1", "L2")] + [a.ankle_max_speed] * (n_act - 4)
+        max_speed = [act[n].max_speed_mps for n in ("Q1", "Q2", "L1", "L2")] + [a.ankle_max_speed] * (
+            n_act - 4
+        )
 
         def pad(xs: list[float], fill: float = 0.0) -> list[float]:
             return xs + [fill] * (MAX_ACTUATORS - len(xs))
@@ -231,7 +234,14 @@ class WalkingController:
         rg, fg = self.ref_grid, self.feet_grid
         src = (rg.uzmp_ref, fg.foot_x, fg.contact, self._shift_grid, self._standing)
         old = self._bundle_src
-        if old and src[0] is old[0] and src[1] is old[1] and src[2] is old[2] and src[3] is old[3] and src[4] is old[4]:
+        if (
+            old
+            and src[0] is old[0]
+            and src[1] is old[1]
+            and src[2] is old[2]
+            and src[3] is old[3]
+            and src[4] is old[4]
+        ):
             return False
         self._bundle_src = src
         d, qp = self.data, self.qp
@@ -246,8 +256,9 @@ class WalkingController:
                 "lower_w": self._lower, "upper_w": self._upper, "gain_ref": self._gain_ref,
                 "gain_state": self._gain_state, "qpos": d.qpos, "qvel": d.qvel, "qacc": d.qacc,
                 "qfrc_inverse": d.qfrc_inverse, "xpos": d.xpos, "site_xpos": d.site_xpos, "cdof": d.cdof,
-                "subtree_com": d.subtree_com, "moment_rowadr": d.moment_rowadr, "moment_rownnz": d.moment_rownnz,
-                "moment_colind": d.moment_colind, "actuator_moment": d.actuator_moment,
+                "subtree_com": d.subtree_com, "moment_rowadr": d.moment_rowadr,
+                "moment_rownnz": d.moment_rownnz, "moment_colind": d.moment_colind,
+                "actuator_moment": d.actuator_moment,
                 "water": water.water_state(d), "qp_h": qp.h, "qp_f": qp.f, "qp_a": qp.a, "qp_bu": qp.bu,
                 "qp_bl": qp.bl, "qp_g": qp.g, "qp_h0": qp.h0, "qp_x": qp.x,
             },

@@ -50,7 +50,9 @@ class InverseDynamics:
     def __init__(self, params: Params, *, compiled: bool | None = None) -> None:
         self.params = params
         m = compile_model(params)
-        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(
+            mujoco.mjtDisableBit.mjDSBL_SENSOR
+        )
         self.model, self.data = m, mujoco.MjData(m)
         self.compiled = bool(params.control.compiled if compiled is None else compiled)
         water.attach(m, self.data, self.compiled)

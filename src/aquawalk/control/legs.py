@@ -55,7 +55,14 @@ def leg_ik(
 
 
 def workspace_error(
-    name: str, code: int, dx: float, dz: float, value: float, min_length: float, max_length: float, max_angle: float
+    name: str,
+    code: int,
+    dx: float,
+    dz: float,
+    value: float,
+    min_length: float,
+    max_length: float,
+    max_angle: float,
 ) -> WorkspaceError:
     """The error of a :func:`leg_ik` failure ``code`` for leg ``name``."""
     if code == IK_LENGTH:

@@ -45,7 +45,10 @@ TICK_CONSTANTS = record_type(
         f8("grid_dt", doc="the gait grids' sample time, s"),
         f8("replan_s", doc="how often the MPC is solved, s"),
         f8("gain_const", doc="the MPC's constant jerk term, m/s^3"),
-        f8("alpha_sensor", doc="the fluid sensor's low-pass gain over one period (the trunk velocity's alike)"),
+        f8(
+            "alpha_sensor",
+            doc="the fluid sensor's low-pass gain over one period (the trunk velocity's alike)",
+        ),
         i8("free", doc="1 on the free mount"),
         i8("pitch_servo", doc="1: a stance hip servos the trunk upright"),
         i8("clip", doc="1: the Uzmp reference is held inside the planned support"),

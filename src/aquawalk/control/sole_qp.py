@@ -245,10 +245,10 @@ __all__ = [
     "QP_MAX_ITERATIONS",
     "FootWrenchQP",
     "FootWrenchSolution",
-    "solve_sole_qp",
     "sole_qp",
     "sole_qp_bounds",
     "sole_qp_clean",
     "sole_qp_matrices",
     "sole_qp_objective",
+    "solve_sole_qp",
 ]

@@ -184,11 +184,16 @@ def light_foot(b: Any, i: int) -> bool:
     st = b.state[0]
     load = st["foot_load"]
     total = load[0] + load[1]
-    return st["was_stance"][1 - i] != 0.0 and total > 0.0 and load[i] < b.consts[0]["light_share"] * total
+    light: bool = (
+        st["was_stance"][1 - i] != 0.0 and total > 0.0 and load[i] < b.consts[0]["light_share"] * total
+    )
+    return light
 
 
 @jitable
-def leg_targets(b: Any, i: int, k: int, stance: bool, cx: float, cxd: float, cxdd: float, ik: FloatArray) -> int:
+def leg_targets(
+    b: Any, i: int, k: int, stance: bool, cx: float, cxd: float, cxdd: float, ik: FloatArray
+) -> int:
     """Foot ``i``'s sole target and the leg's inverse kinematics into ``ik``, the reference pose
     and the joint references; a code (:data:`OK` or a leg's workspace error)."""
     c, st, tl = b.consts[0], b.state[0], b.telemetry[0]
@@ -229,9 +234,17 @@ def leg_targets(b: Any, i: int, k: int, stance: bool, cx: float, cxd: float, cxd
     st["q_ref"][i], st["q_ref"][2 + i] = ik[0], ik[1]
     st["qd_ref"][i], st["qd_ref"][2 + i] = ik[2], ik[3]
     if i == 0:
-        tl["foot_1_ref_x"], tl["foot_1_ref_z"], tl["foot_1_stance"] = fx + c["ankle_offset"], fz, 1.0 if stance else 0.0
+        tl["foot_1_ref_x"], tl["foot_1_ref_z"], tl["foot_1_stance"] = (
+            fx + c["ankle_offset"],
+            fz,
+            1.0 if stance else 0.0,
+        )
     else:
-        tl["foot_2_ref_x"], tl["foot_2_ref_z"], tl["foot_2_stance"] = fx + c["ankle_offset"], fz, 1.0 if stance else 0.0
+        tl["foot_2_ref_x"], tl["foot_2_ref_z"], tl["foot_2_stance"] = (
+            fx + c["ankle_offset"],
+            fz,
+            1.0 if stance else 0.0,
+        )
     return OK
 
 
@@ -517,8 +530,8 @@ __all__ = [
     "advance_plan",
     "advance_segment",
     "fill_window",
-    "reference_window",
     "index_of",
+    "reference_window",
     "tick_command",
     "tick_flow",
     "tick_references",

@@ -38,7 +38,9 @@ TRUTH_COLUMNS: tuple[str, ...] = (
     "cop_contact_x",
 )  # fmt: skip
 #: log columns that are NaN by design where they are undefined (no foot on the floor)
-MAY_BE_UNDEFINED: frozenset[str] = frozenset({"cop_x", "cop_contact_x", "support_true_lower", "support_true_upper"})
+MAY_BE_UNDEFINED: frozenset[str] = frozenset(
+    {"cop_x", "cop_contact_x", "support_true_lower", "support_true_upper"}
+)
 
 
 def log_row_type(n_reference: int) -> np.dtype[Any]:
@@ -52,7 +54,9 @@ CAPTURE_CONSTANTS = record_type(
     (
         i8("free", doc="1 on the free mount"),
         i8("references_known", doc="1: the telemetry is checked for finite values"),
-        i8("dof_x"), i8("dof_z"), i8("dof_pitch", doc="-1: none"),
+        i8("dof_x"),
+        i8("dof_z"),
+        i8("dof_pitch", doc="-1: none"),
         i8("joints", 4, "qpos addresses of Q1, Q2, L1, L2"),
         i8("ankles", 2, "qpos addresses of ankle1, ankle2 (-1: none)"),
         i8("touch", 4, "sensordata of leg1_heel_touch, leg1_toe_touch, leg2_heel_touch, leg2_toe_touch"),
@@ -120,12 +124,22 @@ def truth_row(b: Any, row: Any) -> None:
     j = c["joints"]
     row["Q1"], row["Q2"], row["L1"], row["L2"] = qp[j[0]], qp[j[1]], qp[j[2]], qp[j[3]]
     a1, a2 = c["ankle_pos"][0], c["ankle_pos"][1]
-    row["foot_1_x"], row["foot_1_z"], row["foot_2_x"], row["foot_2_z"] = sd[a1], sd[a1 + 2], sd[a2], sd[a2 + 2]
+    row["foot_1_x"], row["foot_1_z"], row["foot_2_x"], row["foot_2_z"] = (
+        sd[a1],
+        sd[a1 + 2],
+        sd[a2],
+        sd[a2 + 2],
+    )
     tc = c["touch"]
     row["touch_1_heel"], row["touch_1_toe"] = sd[tc[0]], sd[tc[1]]
     row["touch_2_heel"], row["touch_2_toe"] = sd[tc[2]], sd[tc[3]]
     fc = c["force"]
-    row["force_Q1"], row["force_Q2"], row["force_L1"], row["force_L2"] = sd[fc[0]], sd[fc[1]], sd[fc[2]], sd[fc[3]]
+    row["force_Q1"], row["force_Q2"], row["force_L1"], row["force_L2"] = (
+        sd[fc[0]],
+        sd[fc[1]],
+        sd[fc[2]],
+        sd[fc[3]],
+    )
     flow = np.empty(6)
     current_at(b.constant, b.pulses, row["t"], flow)
     row["current_x"], row["current_y"], row["current_z"] = flow[0], flow[1], flow[2]
@@ -199,11 +213,12 @@ def capture(b: Any, k: int, fell: bool) -> int:
     b.energy[k, 3] = power
     c = b.consts[0]
     finite = math.isfinite(
-        row["t"] + row["x"] + row["z"] + row["xd"] + row["zd"] + row["xdd"] + row["Q1"] + row["Q2"] + row["L1"]
-        + row["L2"] + row["foot_1_x"] + row["foot_1_z"] + row["foot_2_x"] + row["foot_2_z"] + row["force_Q1"]
-        + row["force_Q2"] + row["force_L1"] + row["force_L2"] + row["sensed_fluid_x"] + row["sensed_fluid_z"]
-        + row["pitch"] + row["pitch_rate"] + row["ankle1"] + row["ankle2"] + row["sole_1_tilt"]
-        + row["sole_2_tilt"] + row["lean"] + row["boom_pitch_moment"]
+        row["t"] + row["x"] + row["z"] + row["xd"] + row["zd"] + row["xdd"] + row["Q1"] + row["Q2"]
+        + row["L1"] + row["L2"] + row["foot_1_x"] + row["foot_1_z"] + row["foot_2_x"] + row["foot_2_z"]
+        + row["force_Q1"] + row["force_Q2"] + row["force_L1"] + row["force_L2"] + row["sensed_fluid_x"]
+        + row["sensed_fluid_z"] + row["pitch"] + row["pitch_rate"] + row["ankle1"] + row["ankle2"]
+        + row["sole_1_tilt"] + row["sole_2_tilt"] + row["lean"] + row["boom_pitch_moment"]
+        + row["touch_1_heel"] + row["touch_1_toe"] + row["touch_2_heel"] + row["touch_2_toe"]
     )  # fmt: skip
     if c["references_known"] != 0:
         for i in range(tel.size):
@@ -274,7 +289,11 @@ def feet_slip(b: Any, row: Any, stance1: bool, stance2: bool) -> tuple[int, floa
     for i in range(2):
         x = row["foot_1_x"] if i == 0 else row["foot_2_x"]
         zf = row["foot_1_z"] if i == 0 else row["foot_2_z"]
-        load = (row["touch_1_heel"] + row["touch_1_toe"]) if i == 0 else (row["touch_2_heel"] + row["touch_2_toe"])
+        load = (
+            (row["touch_1_heel"] + row["touch_1_toe"])
+            if i == 0
+            else (row["touch_2_heel"] + row["touch_2_toe"])
+        )
         stance = stance1 if i == 0 else stance2
         down = zf < c["slip_foot_down"]
         if load > c["threshold"] or (stance and down and not math.isnan(anchor[i])):

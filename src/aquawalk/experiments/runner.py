@@ -39,7 +39,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from ..compiled import as_python, jit_disabled
+from ..compiled import jit_disabled, ready
 from ..control.controller import ControllerConfig, WalkingController
 from ..errors import ParameterError, SimulationError, WorkspaceError
 from ..files import write_with
@@ -274,9 +274,9 @@ def run_loop(
     mount = true_params.robot.mount
     if n_rows == 0:  # interrupted before the first period
         return LoopRun(
-            fell=False, fall_reason=None, fall_message=None, duration_s=0.0, wall_time_s=wall, physics_steps=0,
-            max_foot_slip_m=0.0, log=RunLog(LOG_COLUMNS, data), interrupted=interrupted, energy=energy[:0],
-            mount=mount,
+            fell=False, fall_reason=None, fall_message=None, duration_s=0.0, wall_time_s=wall,
+            physics_steps=0, max_foot_slip_m=0.0, log=RunLog(LOG_COLUMNS, data), interrupted=interrupted,
+            energy=energy[:0], mount=mount,
         )  # fmt: skip
     _true_uzmp(data, TrunkUzmp(true_params), true_params.control.period_s)
     return LoopRun(
@@ -326,7 +326,9 @@ def _true_uzmp(data: FloatArray, uzmp: TrunkUzmp, period_s: float) -> None:
     if data.shape[0] >= 3:
         t, xd = data[:, i("t")], data[:, i("xd")]
         data[:, i("xdd")] = smoothed(np.gradient(xd, t), max(1, round(UZMP_ACCEL_WINDOW_S / period_s)))
-    data[:, i("uzmp_true")] = uzmp(data[:, i("x")], data[:, i("xd")], data[:, i("xdd")], data[:, i("current_x")])
+    data[:, i("uzmp_true")] = uzmp(
+        data[:, i("x")], data[:, i("xd")], data[:, i("xdd")], data[:, i("current_x")]
+    )
 
 
 class _TickWatch:
@@ -350,8 +352,12 @@ class _TickWatch:
         def adr(*names: str) -> list[int]:
             return [sensor_address(m, n) for n in names]
 
-        jq = {n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names}
-        jv = {n: int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names}
+        jq = {
+            n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names
+        }
+        jv = {
+            n: int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names
+        }
         stance = (REFERENCE_COLUMNS.index("foot_1_stance"), REFERENCE_COLUMNS.index("foot_2_stance"))
         consts = new_record(
             K.CAPTURE_CONSTANTS,
@@ -364,9 +370,11 @@ class _TickWatch:
                 "force": adr(*(f"{n}_force" for n in ACTUATOR_NAMES)),
                 "ankle_pos": adr("foot1_ankle", "foot2_ankle"), "sole_axis": adr("foot1_axis", "foot2_axis"),
                 "points": adr("leg1_heel_pos", "leg1_toe_pos", "leg2_heel_pos", "leg2_toe_pos"),
-                "floor_contact": sensor_address(m, "floor_contact"), "boom_moment": sensor_address(m, "boom_moment"),
+                "floor_contact": sensor_address(m, "floor_contact"),
+                "boom_moment": sensor_address(m, "boom_moment"),
                 "stance": stance, "z_min": self.z_min, "threshold": self.threshold, "slip": out.slip_m,
-                "slip_foot_down": SLIP_FOOT_DOWN_M, "no_contact": NO_CONTACT_S, "saturation": out.saturation_s,
+                "slip_foot_down": SLIP_FOOT_DOWN_M, "no_contact": NO_CONTACT_S,
+                "saturation": out.saturation_s,
                 "pitch_limit": out.pitch_limit_rad, "roll": out.foot_roll_rad, "roll_s": out.foot_roll_s,
                 "force_limit": [0.999 * act[n].max_force_n for n in ACTUATOR_NAMES],
             },
@@ -382,19 +390,15 @@ class _TickWatch:
         self._bundle = K.CAPTURE_BUNDLE.make(
             {
                 "consts": consts, "state": self.state, "log": log, "energy": energy, "qpos": d.qpos,
-                "qvel": d.qvel, "qacc": d.qacc, "sensordata": d.sensordata, "actuator_force": d.actuator_force,
+                "qvel": d.qvel, "qacc": d.qacc, "sensordata": d.sensordata,
+                "actuator_force": d.actuator_force,
                 "actuator_velocity": d.actuator_velocity, "readings": sim.readings_record,
                 "telemetry": ctrl.telemetry.record.view(np.float64), "constant": sim.water.constant,
                 "pulses": sim.water.pulses,
             },
             compiled,
         )  # fmt: skip
-        kern: Any = K.capture
-        if compiled:  # compiled (or loaded) now, for the bundle's types
-            kern.prepare(self._bundle, 0, False)
-            self._capture = kern.machine()
-        else:
-            self._capture = as_python(kern)
+        self._capture = ready(K.capture, self._bundle, 0, False, compiled=compiled)
 
     def capture(self, k: int, fell: bool) -> int:
         """Row ``k`` of the log and the checks (``fell``: the tick failed already); the code."""

@@ -231,7 +231,9 @@ class ControllerNode:
                         command = self.ctrl.step(r)
                         u = command.actuators(len(safe))
                         thrust = (
-                            command.thrust_command[: safe_thrust.size].copy() if safe_thrust is not None else None
+                            command.thrust_command[: safe_thrust.size].copy()
+                            if safe_thrust is not None
+                            else None
                         )
                     except WorkspaceError as err:
                         u, thrust, status = safe, safe_thrust, int(CommandStatus.FAULT)

@@ -39,16 +39,17 @@ class Command(Message):
 
     __slots__ = ()
 
-    valve_command = Field(
+    valve_command: Field[FloatArray] = Field(
         (4,), "f8", "1", -1.0, 1.0, "valve commands (spool positions) Q1, Q2, L1, L2",
         elements=tuple(f"valve_{n}" for n in ACTUATOR_NAMES),
     )  # fmt: skip
-    ankle_command = Field(
+    ankle_command: Field[FloatArray] = Field(
         (2,), "f8", "1", -1.0, 1.0,
-        "ankle valve commands (free mount; status ANKLES): spool positions, the cylinders' law; 0 without ankles",
+        "ankle valve commands (free mount; status ANKLES): spool positions, the cylinders' law; "
+        "0 without ankles",
         elements=tuple(f"valve_{n}" for n in ANKLE_NAMES),
     )  # fmt: skip
-    thrust_command = Field(
+    thrust_command: Field[FloatArray] = Field(
         (THRUST_SLOTS,), "f8", "N", -THRUST_LIMIT_N, THRUST_LIMIT_N,
         "thrust commands (status THRUST) in the order of [robot.thrusters]; 0 beyond the robot's thrusters, "
         "and all 0 without thrusters",

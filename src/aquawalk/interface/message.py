@@ -89,7 +89,11 @@ class Message:
         return {f.name: self.field_value(f) for f in self.layout.fields}
 
     def __eq__(self, other: object) -> bool:
-        return type(other) is type(self) and bool(np.array_equal(self.raw, other.raw))  # type: ignore[attr-defined]
+        return (
+            isinstance(other, Message)
+            and type(other) is type(self)
+            and bool(np.array_equal(self.raw, other.raw))
+        )
 
     __hash__ = None  # type: ignore[assignment]
 

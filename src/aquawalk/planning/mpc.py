@@ -116,7 +116,9 @@ def spectral_radius(matrix: FloatArray) -> float:
 
 
 @jitable
-def mpc_jerk(gain_const: float, gain_ref: FloatArray, window: FloatArray, gain_state: FloatArray, state: FloatArray) -> float:
+def mpc_jerk(
+    gain_const: float, gain_ref: FloatArray, window: FloatArray, gain_state: FloatArray, state: FloatArray
+) -> float:
     """The unconstrained MPC's first jerk (m/s^3): ``gain_const + gain_ref . window - gain_state . state``."""
     return float(gain_const + np.dot(gain_ref, window) - np.dot(gain_state, state))
 

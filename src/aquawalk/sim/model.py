@@ -365,7 +365,8 @@ def _contacts_and_locks(params: Params, dims: _Dims, locked: Mapping[str, float]
 
 
 def _actuators(params: Params) -> list[str]:
-    """The cylinders (the hips' slider-cranks of Fig 10, the legs'), the free mount's ankles, the thrusters."""
+    """The cylinders (the hips' slider-cranks of Fig 10, the legs'), the free mount's ankles and
+    the thrusters."""
     a = params.robot.actuator
     act = actuator_constants(params)
     free = params.robot.mount == "free"
@@ -430,8 +431,8 @@ def _sensors(params: Params) -> list[str]:
     for i in (1, 2):
         sole = f"leg{i}_foot" if free else f"leg{i}_lower"
         add(
-            f'    <contact name="foot{i}_contact" geom1="floor" subtree2="leg{i}_lower" data="found force pos" '
-            'reduce="netforce"/>'
+            f'    <contact name="foot{i}_contact" geom1="floor" subtree2="leg{i}_lower" '
+            'data="found force pos" reduce="netforce"/>'
         )
         add(f'    <framepos name="foot{i}_ankle" objtype="xbody" objname="{sole}"/>')
         add(f'    <framexaxis name="foot{i}_axis" objtype="xbody" objname="{sole}"/>')
@@ -463,8 +464,8 @@ def scene_xml(params: Params, robot_file: str = "robot.xml") -> str:
     cx = WALK_FRAMED_M / 2
     cur = params.current
     pulses = [
-        (cur.pulse_start[k], cur.pulse_rise[k], cur.pulse_duration[k], cur.pulse_peak_x[k], cur.pulse_peak_y[k],
-         cur.pulse_peak_z[k])
+        (cur.pulse_start[k], cur.pulse_rise[k], cur.pulse_duration[k],
+         cur.pulse_peak_x[k], cur.pulse_peak_y[k], cur.pulse_peak_z[k])
         for k in range(cur.n_pulses)
     ]  # fmt: skip
     current = "\n".join(current_elements(cur.velocity, pulses))

@@ -151,7 +151,9 @@ class NoiseBank:
     ) -> None:
         self.sigma = np.asarray(sigma, dtype=float).reshape(-1)
         if self.sigma.size != dtype.itemsize // 8:
-            raise ValueError(f"{self.sigma.size} standard deviations for rows of {dtype.itemsize // 8} floats")
+            raise ValueError(
+                f"{self.sigma.size} standard deviations for rows of {dtype.itemsize // 8} floats"
+            )
         self.rng = rng
         self.block = block
         self.block_array: NDArray[np.void] = np.zeros(block, dtype=dtype)

@@ -12,14 +12,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import water
-from ..compiled import as_python
+from ..compiled import ready
 from ..errors import ParameterError, SimulationError
 from ..interface import Command, Readings
 from ..params import Params
@@ -106,8 +105,13 @@ class Simulator:
         self.actuator_names = actuator_names(params)
         self.state_keys = self.joint_names + tuple(f"{n}d" for n in self.joint_names)
         m = self.model
-        self._jid = {n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in self.joint_names}
-        self._dof = {n: int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in self.joint_names}
+        self._jid = {
+            n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)])
+            for n in self.joint_names
+        }
+        self._dof = {
+            n: int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in self.joint_names
+        }
         self._foot_bodies = tuple(
             int(m.site_bodyid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"leg{i}_heel")]) for i in (1, 2)
         )
@@ -136,22 +140,20 @@ class Simulator:
         self._bundle = sensing.SENSE_BUNDLE.make(
             {
                 "consts": self._consts, "call": self._call, "sensor_constants": self.sensor.constants,
-                "sensor_state": self.sensor.state, "constant": self.water.constant, "pulses": self.water.pulses,
+                "sensor_state": self.sensor.state, "constant": self.water.constant,
+                "pulses": self.water.pulses,
                 "noise": self.noise.block_array, "extra": self.extra_noise.block_array, "qpos": d.qpos,
                 "qvel": d.qvel, "qacc": d.qacc, "sensordata": d.sensordata, "warning": d.warning.number,
-                "readings": self._readings.record, "command": self._command.record, "ctrl": d.ctrl, "act": d.act,
+                "readings": self._readings.record, "command": self._command.record, "ctrl": d.ctrl,
+                "act": d.act,
                 "saved_qpos": self._saved_qpos, "saved_qvel": self._saved_qvel, "saved_act": self._saved_act,
             },
             self.compiled,
         )  # fmt: skip
-        kernels = (sensing.apply_command, sensing.save_state, sensing.sense)
-        if self.compiled:  # compiled (or loaded) now: the first step does not wait
-            b = self._bundle
-            for kern, a in zip(kernels, ((b, 0.0), (b, 0.0), (b, 0, 0, 0, 0.0)), strict=True):
-                kern.prepare(*a)  # type: ignore[attr-defined]
-            self._apply, self._save, self._sense = (k.machine() for k in kernels)  # type: ignore[attr-defined]
-        else:
-            self._apply, self._save, self._sense = (as_python(k) for k in kernels)
+        b, c = self._bundle, self.compiled  # compiled (or loaded) now: the first step does not wait
+        self._apply = ready(sensing.apply_command, b, 0.0, compiled=c)
+        self._save = ready(sensing.save_state, b, 0.0, compiled=c)
+        self._sense = ready(sensing.sense, b, 0, 0, 0, 0.0, compiled=c)
         self._step_count = 0
         self.reset()
 
@@ -182,7 +184,9 @@ class Simulator:
                 "adr_ankle_vel": adr("ankle1_vel", "ankle2_vel"),
                 "n_act": self._n_act,
                 "n_thrusters": 0 if self.thrusters is None else self.thrusters.n,
-                "thruster_ctrl": np.resize(np.array([] if self.thrusters is None else self.thrusters.ids, dtype=np.int64), 16)
+                "thruster_ctrl": np.resize(
+                    np.array([] if self.thrusters is None else self.thrusters.ids, dtype=np.int64), 16
+                )
                 if self.thrusters is not None
                 else np.zeros(16, dtype=np.int64),
             },
@@ -223,7 +227,9 @@ class Simulator:
         state = self.standing_state()
         for key, value in (q_init or {}).items():
             if key not in state:
-                raise ParameterError(f"q_init.{key}", value, f"unknown key (known: {', '.join(self.state_keys)})")
+                raise ParameterError(
+                    f"q_init.{key}", value, f"unknown key (known: {', '.join(self.state_keys)})"
+                )
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ParameterError(f"q_init.{key}", value, "must be a finite number")
             state[key] = float(value)

@@ -106,7 +106,8 @@ def water_state(data: mujoco.MjData) -> NDArray[np.void]:
 def body_wrenches(data: mujoco.MjData, n_bodies: int) -> FloatArray:
     """The water's last wrench on each of the model's ``n_bodies`` water bodies (a view of
     ``data.userdata``, shape (n, 6): force N, torque N m, world axes, at the centre of mass)."""
-    return data.userdata[HEAD_SIZE : HEAD_SIZE + 6 * n_bodies].reshape(n_bodies, 6)
+    out: FloatArray = data.userdata[HEAD_SIZE : HEAD_SIZE + 6 * n_bodies].reshape(n_bodies, 6)
+    return out
 
 
 def water_bundle(model: mujoco.MjModel, data: mujoco.MjData, compiled: bool = True) -> Any:
@@ -142,7 +143,9 @@ def attach(model: mujoco.MjModel, data: mujoco.MjData, compiled: bool = True) ->
         finally:
             _pending.clear()
         if len(_learnt) != 1:
-            raise AquawalkError("the water could not attach to the simulation (MuJoCo ran no passive callback)")
+            raise AquawalkError(
+                "the water could not attach to the simulation (MuJoCo ran no passive callback)"
+            )
     pointer = _learnt[0]
     if data not in _pointers:
         weakref.finalize(data, _attached.pop, pointer, None)
@@ -199,8 +202,8 @@ __all__ = [
     "WATER_BUNDLE",
     "attach",
     "attached",
-    "detach",
     "body_wrenches",
+    "detach",
     "install",
     "installed",
     "model_water",

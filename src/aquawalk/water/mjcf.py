@@ -25,8 +25,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from ..records import record_type
 from ..kinematics import fill_chain
+from ..records import record_type
 from .law import COEFFICIENT_NAMES, PULSE, WATER_BODY, WATER_COEFFICIENTS, WATER_STATE_HEAD
 
 FloatArray = NDArray[np.float64]
@@ -170,7 +170,8 @@ def read_water(model: mujoco.MjModel) -> WaterModel | None:
         fill_chain(model, body, bodies[k])
     if model.nuserdata < userdata_size(len(names)):
         raise ValueError(
-            f"the model's nuserdata = {model.nuserdata} is below the {userdata_size(len(names))} its water needs"
+            f"the model's nuserdata = {model.nuserdata} is below the {userdata_size(len(names))} "
+            "its water needs"
         )
     cur = current if current is not None else np.zeros(3)
     pulses = np.zeros((cur.size - 3) // 6, dtype=PULSE)
