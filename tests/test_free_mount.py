@@ -17,7 +17,7 @@ from aquawalk.experiments.walk import gait_start_x
 from aquawalk.interface import TELEMETRY_LAYOUT, Telemetry
 from aquawalk.params import Params
 from aquawalk.planning.gait import Gait
-from aquawalk.robot import net_weight_n, trunk_pitch_hydrodynamics, trunk_pitch_inertia
+from aquawalk.robot import net_weight_n, trunk_box_height, trunk_pitch_hydrodynamics
 from aquawalk.sim.model import FREE_ACTUATORS, FREE_JOINT_NAMES, compile_model
 from aquawalk.sim.simulator import Simulator
 
@@ -43,7 +43,9 @@ def test_the_free_model_has_pitch_ankles_and_the_boom_models_masses() -> None:
     assert hydro.added_inertia_kgm2 == pytest.approx(4.2 * 0.2 / 12)
     assert m.dof_armature[m.jnt_dofadr[pitch]] == pytest.approx(hydro.added_inertia_kgm2)
     trunk = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "trunk")
-    assert m.body_inertia[trunk][1] == pytest.approx(trunk_pitch_inertia(FREE)) == pytest.approx(4 * 0.2 / 12)
+    h, length = trunk_box_height(FREE), FREE.robot.trunk_length
+    rigid = FREE.body.mass * (length * length + h * h) / 12.0  # a box's pitch inertia about its CoM
+    assert m.body_inertia[trunk][1] == pytest.approx(rigid) == pytest.approx(4 * 0.2 / 12)
     # the sole plates come out of the rods: the same net weight and apparent mass as the boom mount
     boom = compile_model(Params())
     net = (m.body_mass * (1 - m.body_gravcomp)).sum()

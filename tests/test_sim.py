@@ -10,17 +10,14 @@ import mujoco
 import numpy as np
 import pandas as pd
 import pytest
+from numpy.typing import NDArray
 
 from aquawalk.cli.main import main
 from aquawalk.errors import ParameterError, SimulationError
 from aquawalk.params import CurrentParams, Params
 from aquawalk.robot import (
     actuator_constants,
-    contact_points,
     foot_position,
-    hip_moment_arm,
-    leg_inverse_kinematics,
-    leg_jacobian,
     mass_properties,
     net_weight_n,
 )
@@ -63,6 +60,47 @@ def _locked(params: Params, x_free: bool = True) -> Simulator:
 
 # --------------------------------------------------------------------------- model
 @pytest.mark.parametrize("name", sorted(VARIANTS))
+
+# the analytical geometry the model is held to (the references of the tests below)
+def contact_points(angle_rad: float, length_m: float, heel_m: float, toe_m: float) -> NDArray[np.float64]:
+    """Heel and toe points relative to the hip, shape (2, 2): rows heel, toe; columns dx, dz (m).
+
+    The foot is perpendicular to the leg: its forward axis is ``(cos Q, sin Q)`` in (x, z).
+    These are the points on the sole; the contact spheres sit one radius above them.
+    """
+    s, c = math.sin(angle_rad), math.cos(angle_rad)
+    ax, az = length_m * s, -length_m * c
+    return np.array([[ax - heel_m * c, az - heel_m * s], [ax + toe_m * c, az + toe_m * s]])
+
+
+def leg_inverse_kinematics(dx_m: float, dz_m: float) -> tuple[float, float]:
+    """``(Q, L)`` putting the sole at ``(dx, dz)`` from the hip (``dz < 0``: below it)."""
+    return math.atan2(dx_m, -dz_m), math.hypot(dx_m, dz_m)
+
+
+def leg_jacobian(angle_rad: float, length_m: float) -> NDArray[np.float64]:
+    """``d(dx, dz)/d(Q, L)`` of :func:`foot_position`, shape (2, 2)."""
+    s, c = math.sin(angle_rad), math.cos(angle_rad)
+    return np.array([[length_m * c, s], [length_m * s, -c]])
+
+
+def hip_moment_arm(params: Params, angle_rad: float) -> float:
+    """Lever arm of the hip cylinder (m), exactly as in the MuJoCo model: torque = force x arm.
+
+    The Fig 10 slider is a scotch yoke, arm ``r cos(Q)``; the model realises it as a MuJoCo
+    slider-crank with a long connecting rod ``l`` (``robot.actuator.hip_rod_length``), whose arm is
+
+        r cos Q + r^2 (1 - cos Q) sin Q / sqrt(l^2 - r^2 (1 - cos Q)^2)
+
+    (within 0.5 % of ``r cos Q`` for |Q| <= 0.7 rad with the defaults). The rod speed is
+    ``arm x Qdot``.
+    """
+    a = params.robot.actuator
+    r, rod = a.hip_lever_arm, a.hip_rod_length
+    s, c = math.sin(angle_rad), math.cos(angle_rad)
+    return r * c + r * r * (1.0 - c) * s / math.sqrt(rod * rod - (r * (1.0 - c)) ** 2)
+
+
 def test_every_model_compiles_and_steps_without_warning(name: str) -> None:
     sim = Simulator(VARIANTS[name], n_steps=500)
     u = sim.holding_command()

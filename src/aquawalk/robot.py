@@ -38,45 +38,6 @@ def foot_position(angle_rad: float, length_m: float) -> tuple[float, float]:
     return length_m * math.sin(angle_rad), -length_m * math.cos(angle_rad)
 
 
-def contact_points(angle_rad: float, length_m: float, heel_m: float, toe_m: float) -> FloatArray:
-    """Heel and toe points relative to the hip, shape (2, 2): rows heel, toe; columns dx, dz (m).
-
-    The foot is perpendicular to the leg: its forward axis is ``(cos Q, sin Q)`` in (x, z).
-    These are the points on the sole; the contact spheres sit one radius above them.
-    """
-    s, c = math.sin(angle_rad), math.cos(angle_rad)
-    ax, az = length_m * s, -length_m * c
-    return np.array([[ax - heel_m * c, az - heel_m * s], [ax + toe_m * c, az + toe_m * s]])
-
-
-def leg_inverse_kinematics(dx_m: float, dz_m: float) -> tuple[float, float]:
-    """``(Q, L)`` putting the sole at ``(dx, dz)`` from the hip (``dz < 0``: below it)."""
-    return math.atan2(dx_m, -dz_m), math.hypot(dx_m, dz_m)
-
-
-def leg_jacobian(angle_rad: float, length_m: float) -> FloatArray:
-    """``d(dx, dz)/d(Q, L)`` of :func:`foot_position`, shape (2, 2)."""
-    s, c = math.sin(angle_rad), math.cos(angle_rad)
-    return np.array([[length_m * c, s], [length_m * s, -c]])
-
-
-def hip_moment_arm(params: Params, angle_rad: float) -> float:
-    """Lever arm of the hip cylinder (m), exactly as in the MuJoCo model: torque = force x arm.
-
-    The Fig 10 slider is a scotch yoke, arm ``r cos(Q)``; the model realises it as a MuJoCo
-    slider-crank with a long connecting rod ``l`` (``robot.actuator.hip_rod_length``), whose arm is
-
-        r cos Q + r^2 (1 - cos Q) sin Q / sqrt(l^2 - r^2 (1 - cos Q)^2)
-
-    (within 0.5 % of ``r cos Q`` for |Q| <= 0.7 rad with the defaults). The rod speed is
-    ``arm x Qdot``.
-    """
-    a = params.robot.actuator
-    r, rod = a.hip_lever_arm, a.hip_rod_length
-    s, c = math.sin(angle_rad), math.cos(angle_rad)
-    return r * c + r * r * (1.0 - c) * s / math.sqrt(rod * rod - (r * (1.0 - c)) ** 2)
-
-
 def standing_leg_length(params: Params) -> float:
     """Leg length with the trunk at ``body.com_height`` and the foot flat under the hip, m."""
     return params.body.com_height + params.robot.hip_offset_z
@@ -195,12 +156,6 @@ class PitchHydrodynamics:
 def trunk_box_height(params: Params) -> float:
     """Height of the trunk's box, m: it reaches ``robot.height`` and is centred on the CoM."""
     return 2.0 * (params.robot.height - params.body.com_height)
-
-
-def trunk_pitch_inertia(params: Params) -> float:
-    """Rigid pitch inertia of the trunk about its centre of mass, kg m^2: ``m (l^2 + h^2) / 12``."""
-    h, length = trunk_box_height(params), params.robot.trunk_length
-    return params.body.mass * (length * length + h * h) / 12.0
 
 
 def trunk_pitch_hydrodynamics(params: Params) -> PitchHydrodynamics:
