@@ -14,7 +14,7 @@ or 1; numba has no boolean sub-arrays in records). A shape of ``()`` is a scalar
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -78,15 +78,6 @@ def new_record(dtype: np.dtype[Any], values: Mapping[str, Any] | None = None) ->
     return rec
 
 
-def check_record(rec: NDArray[Any], dtype: np.dtype[Any], what: str) -> None:
-    """Raise ``TypeError`` unless ``rec`` is a one-element C-contiguous record array of ``dtype``."""
-    if not isinstance(rec, np.ndarray) or rec.dtype != dtype or rec.shape != (1,):
-        got = getattr(rec, "dtype", type(rec).__name__)
-        raise TypeError(f"{what}: a one-element record of the layout {dtype.names}, not {got}")
-    if not rec.flags.c_contiguous:
-        raise TypeError(f"{what}: the record must be C-contiguous")
-
-
 def float_record_view(buffer: NDArray[np.float64], dtype: np.dtype[Any]) -> NDArray[Any]:
     """The first ``dtype.itemsize / 8`` doubles of ``buffer`` as a one-element record of ``dtype``
     (every field float64): a view, so writes reach ``buffer`` (e.g. ``mjData.userdata``)."""
@@ -98,24 +89,10 @@ def float_record_view(buffer: NDArray[np.float64], dtype: np.dtype[Any]) -> NDAr
     return buffer[:n].view(dtype)
 
 
-def field_names(dtype: np.dtype[Any]) -> tuple[str, ...]:
-    """The field names of a record type, in order."""
-    return tuple(dtype.names or ())
-
-
-def as_floats(rec: NDArray[Any], names: Sequence[str]) -> tuple[float, ...]:
-    """The scalar float fields ``names`` of ``rec`` as Python floats (for messages and logs)."""
-    r = rec[0]
-    return tuple(float(r[n]) for n in names)
-
-
 __all__ = [
     "RECORD_TYPES",
     "Slot",
-    "as_floats",
-    "check_record",
     "f8",
-    "field_names",
     "float_record_view",
     "i8",
     "new_record",

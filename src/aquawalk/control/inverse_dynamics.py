@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import water
 from ..params import Params
-from ..sim.model import compile_model, joint_names
+from ..sim.model import compile_model, joint_dof_index, joint_names
 
 FloatArray = NDArray[np.float64]
 
@@ -63,9 +63,7 @@ class InverseDynamics:
         self.water_state = water.water_state(self.data)
         self.joint_names = joint_names(params)
         #: each joint's qvel address, by name
-        self.dof = {
-            n: int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in self.joint_names
-        }
+        self.dof = {n: joint_dof_index(m, n) for n in self.joint_names}
 
     def generalized_force(
         self, qpos: ArrayLike, qvel: ArrayLike, qacc: ArrayLike, v_fluid_world: ArrayLike

@@ -35,7 +35,6 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
@@ -48,6 +47,7 @@ from ..params import Params
 from ..planning.gait import Gait
 from ..records import new_record
 from ..robot import ACTUATOR_NAMES, actuator_constants, check_walking
+from ..sim.model import joint_dof_index, joint_qpos_index
 from ..sim.simulator import Simulator, sensor_address
 from . import capture as K
 from .capture import MAY_BE_UNDEFINED as MAY_BE_UNDEFINED
@@ -352,12 +352,8 @@ class _TickWatch:
         def adr(*names: str) -> list[int]:
             return [sensor_address(m, n) for n in names]
 
-        jq = {
-            n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names
-        }
-        jv = {
-            n: int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in sim.joint_names
-        }
+        jq = {n: joint_qpos_index(m, n) for n in sim.joint_names}
+        jv = {n: joint_dof_index(m, n) for n in sim.joint_names}
         stance = (REFERENCE_COLUMNS.index("foot_1_stance"), REFERENCE_COLUMNS.index("foot_2_stance"))
         consts = new_record(
             K.CAPTURE_CONSTANTS,

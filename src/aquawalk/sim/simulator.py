@@ -27,7 +27,7 @@ from ..robot import actuator_constants, check_robot, mass_properties, standing_l
 from . import sensing
 from .current import CurrentField
 from .log import LOG_COLUMNS, SimLog
-from .model import JOINT_NAMES, actuator_names, compile_model, joint_names
+from .model import JOINT_NAMES, actuator_names, compile_model, joint_dof_index, joint_names, joint_qpos_index
 from .sensors import FluidVelocitySensor, NoiseBank
 from .thrusters import ThrusterBank, thrusters_enabled
 from .truth import Truth
@@ -105,13 +105,8 @@ class Simulator:
         self.actuator_names = actuator_names(params)
         self.state_keys = self.joint_names + tuple(f"{n}d" for n in self.joint_names)
         m = self.model
-        self._jid = {
-            n: int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)])
-            for n in self.joint_names
-        }
-        self._dof = {
-            n: int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in self.joint_names
-        }
+        self._jid = {n: joint_qpos_index(m, n) for n in self.joint_names}
+        self._dof = {n: joint_dof_index(m, n) for n in self.joint_names}
         self._foot_bodies = tuple(
             int(m.site_bodyid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"leg{i}_heel")]) for i in (1, 2)
         )
@@ -481,19 +476,6 @@ class Simulator:
         )
 
 
-def measured_cop_x(readings: Readings, heel_x: FloatArray, toe_x: FloatArray) -> tuple[float, float]:
-    """Centre of pressure (m) from the load cells and where they are, and the total normal force (N).
-
-    ``heel_x``, ``toe_x`` (2,): x of each foot's heel and toe load cell (the contact points) in the
-    world; the load cells read the normal force under each. ``x = sum(f_i x_i) / sum(f_i)``;
-    NaN when the feet carry less than the contact threshold in all.
-    """
-    f = readings.foot_force
-    num = float(f[0, 0] * heel_x[0] + f[0, 1] * toe_x[0] + f[1, 0] * heel_x[1] + f[1, 1] * toe_x[1])
-    den = float(f.sum())
-    return (num / den if den > 0.5 else math.nan), den
-
-
 __all__ = [
     "DIVERGENCE_POSITION_M",
     "DIVERGENCE_SPEED_MPS",
@@ -503,6 +485,5 @@ __all__ = [
     "SimLog",
     "Simulator",
     "Truth",
-    "measured_cop_x",
     "sensor_address",
 ]

@@ -33,7 +33,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -289,8 +289,3 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: str | Path | None = N
 def load_sweep_config(path: str | Path) -> SweepConfig:
     """Read and check a sweep file (TOML with one ``[sweep]`` table, every key optional)."""
     return config_from_mapping(read_toml(path, "sweep file"), base_dir=Path(path).parent)
-
-
-def axis_values(config: SweepConfig) -> dict[str, Sequence[Any]]:
-    """The axes of the grid in their fixed order (the order of the case table's columns)."""
-    return {name: getattr(config, name) for name in AXES}

@@ -102,11 +102,6 @@ class Scenario:
     check: CheckFn | None = None
 
 
-def preflight(name: str) -> None:
-    """Raise :class:`~aquawalk.errors.AquawalkError` now if scenario ``name`` is unknown."""
-    get_scenario(name)
-
-
 _REGISTRY: dict[str, Scenario] = {
     "recover": Scenario(run_recover, seconds_per_case=1.0, check=check_recover),
     "pendulum": Scenario(run_pendulum_case, seconds_per_case=0.001, check=check_pendulum_sweep),
