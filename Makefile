@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup setup-browser test lint typecheck demo bench clean
+.PHONY: setup setup-browser test test-fast lint typecheck demo bench clean
 
 setup: $(STAMP)
 
@@ -32,6 +32,10 @@ typecheck: setup
 
 test: setup setup-browser lint typecheck
 	$(BIN)/python -m pytest
+
+# the unit and physics tests without the end-to-end runs (processes, closed loops of many seconds)
+test-fast: setup lint typecheck
+	$(BIN)/python -m pytest -m "not slow"
 
 demo: setup
 	$(BIN)/aquawalk demo --out results/demo

@@ -12,7 +12,8 @@ command for ``N_STEPS`` physics steps (dt = 1 ms) from the same reset state,
 
 and the closed loop, ``run_closed_loop`` walking ``WALK_S`` s with the default gait (the controller
 every ``control.period_s``, the twin, the log and the outcome checks): physics steps per CPU
-second against the bare loop's (``closed_loop_ratio_to_bare``); the same walk as a bare
+second of the loop (``LoopRun.cpu_time_s``, the set-up before the first period left out) against
+the bare loop's (``closed_loop_ratio_to_bare``); the same walk as a bare
 controller + simulator loop, each part's CPU time a tick (``controller_us_per_tick``,
 ``simulator_us_per_tick``, ``runner_us_per_tick`` the closed loop's time a tick less theirs);
 ``controller_python_us_per_tick``: the controller with ``[control] compiled = false`` (the same
@@ -109,9 +110,8 @@ def _mount(params: Params, prefix: str) -> dict[str, Any]:
 
     t_sim = _best(stepped)
     bare_rate = N_STEPS / t_bare
-    c0 = time.process_time()
     res = run_closed_loop(params, params, _gait(params), WALK_S)
-    cpu = time.process_time() - c0
+    cpu = res.cpu_time_s  # the loop's, its set-up left out
     t_ctrl, t_step, n_ticks = _parts(params, WALK_S)
     t_py, _t, n_py = _parts(params.with_overrides(control={"compiled": False}), 2.0)
     loop_rate = res.physics_steps / cpu

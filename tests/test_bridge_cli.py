@@ -20,6 +20,9 @@ from aquawalk.cli.main import main
 from aquawalk.control.controller import REFERENCE_COLUMNS
 from aquawalk.experiments.runner import TRUTH_COLUMNS
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 CLI = [sys.executable, "-m", "aquawalk.cli.main"]
 
 

@@ -37,6 +37,9 @@ from aquawalk.interface import SAFE_COMMAND, Readings
 from aquawalk.params import Params
 from aquawalk.sim import Simulator
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 LOCAL = ("127.0.0.1", 0)
 
 

@@ -13,6 +13,9 @@ import aquawalk
 from aquawalk.cli.app import build_parser as _build
 from aquawalk.cli.main import COMMAND_MODULES
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 
 def build_parser() -> argparse.ArgumentParser:
     return _build(COMMAND_MODULES)

@@ -17,6 +17,9 @@ from aquawalk.experiments.walk import run_walk, steps_for_duration
 from aquawalk.params import Params
 from aquawalk.sweep.cases import Case
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def short_walk():  # type: ignore[no-untyped-def]

@@ -13,6 +13,9 @@ import pytest
 from aquawalk.errors import ParameterError
 from aquawalk.figures import check_format, columns, envelope, new_figure, save_figure, support_band, trace
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 _CHECK = """
 import importlib, pkgutil, sys
 import matplotlib
@@ -24,6 +27,7 @@ for m in pkgutil.walk_packages(aquawalk.__path__, "aquawalk."):
     importlib.import_module(m.name)
 from aquawalk.analysis import plot_analysis
 from aquawalk.params import Params
+
 fig = plot_analysis(Params())
 print(matplotlib.get_backend(), "matplotlib.pyplot" in sys.modules, type(fig).__name__)
 """

@@ -9,6 +9,9 @@ from pathlib import Path
 
 import pytest
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

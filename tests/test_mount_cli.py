@@ -14,6 +14,9 @@ from aquawalk.experiments.mounts import ClaimRow, on_mount, run_push_table, time
 from aquawalk.experiments.speed import stepping_speed_mps
 from aquawalk.params import Params
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 BALANCE_KEYS = {
     "mount",
     "cop_inside_support_fraction",

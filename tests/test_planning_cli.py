@@ -11,6 +11,9 @@ import pytest
 
 from aquawalk.cli.main import main
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 KEYS = {
     "method",
     "dt_s",

@@ -23,6 +23,9 @@ from hypothesis import strategies as st
 
 from aquawalk.cli.main import main
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 SETTINGS = settings(
     derandomize=True,
     deadline=None,

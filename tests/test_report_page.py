@@ -17,6 +17,9 @@ from aquawalk.experiments.recover import run_recover, with_default_pushes
 from aquawalk.experiments.video import VideoError, render_video
 from aquawalk.params import Params
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 #: appended to a copy of the page: waits for every image and video, then writes what it found
 _CHECK_SCRIPT = """
 <script>

@@ -16,6 +16,9 @@ import pytest
 
 from aquawalk.cli.main import main
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 AQUAWALK = [sys.executable, "-m", "aquawalk.cli.main"]
 
 

@@ -101,6 +101,7 @@ def hip_moment_arm(params: Params, angle_rad: float) -> float:
     return r * c + r * r * (1.0 - c) * s / math.sqrt(rod * rod - (r * (1.0 - c)) ** 2)
 
 
+@pytest.mark.parametrize("name", sorted(VARIANTS))
 def test_every_model_compiles_and_steps_without_warning(name: str) -> None:
     sim = Simulator(VARIANTS[name], n_steps=500)
     u = sim.holding_command()

@@ -21,6 +21,9 @@ from aquawalk.planning.footstep_mpc import MIN_JERK_PEAK
 from aquawalk.sweep.cases import build_cases
 from aquawalk.sweep.config import config_from_mapping
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 
 def test_the_command_line_offers_exactly_the_strategies() -> None:
     assert CLI_STRATEGIES == STRATEGIES == ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle")

@@ -26,6 +26,9 @@ from aquawalk.sweep import (
     summarize,
 )
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 SMALL = {
     "scenario": "pendulum",
     "peak_velocity_mps": [-0.05, -0.15, -0.3],

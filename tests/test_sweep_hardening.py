@@ -31,6 +31,9 @@ from aquawalk.sweep.engines import MAX_WORKERS
 from aquawalk.sweep.runner import execute_chunk, make_chunks
 from aquawalk.sweep.scenarios import run_recover
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 SWEEP = """\
 [sweep]
 scenario = "pendulum"
@@ -92,6 +95,7 @@ def test_unreadable_row_files_are_moved_aside_and_their_cases_run_again(tmp_path
 _HOLD = """
 import sys, time
 from aquawalk.sweep.lock import SweepLock
+
 lock = SweepLock(sys.argv[1]); lock.acquire(); print("held", flush=True); time.sleep(60)
 """
 

@@ -21,6 +21,9 @@ import pytest
 
 from aquawalk.sweep import RowStore, build_cases, load_sweep_config
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 # 240 cases of about 30 ms each (the compiled pendulum, 600 s simulated): a few seconds on two workers.
 SWEEP = """\
 [sweep]

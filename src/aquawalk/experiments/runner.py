@@ -168,6 +168,8 @@ class LoopRun:
     energy: FloatArray | None = None
     #: ``robot.mount`` of the twin
     mount: str = "boom"
+    #: the loop's CPU time (this process's, the set-up before the first period left out), s
+    cpu_time_s: float = 0.0
 
     @property
     def real_time_factor(self) -> float:
@@ -228,7 +230,7 @@ def run_loop(
     watch = _TickWatch(sim, ctrl, true_params, log, energy)
     fell, reason, message = False, None, None
     progress_every = max(1, round(1.0 / (decim * sim.dt)))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     steps = 0
     n_rows = 0
     command: Any = sim.holding_command()
@@ -269,14 +271,14 @@ def run_loop(
         fell, reason, message = (True, "diverged", f"numerical failure at t = {t_last:.4f} s ({err})")
     finally:
         np.seterr(**old_err)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     data = log.view(np.float64).reshape(n_ticks, len(LOG_COLUMNS))[:n_rows]
     mount = true_params.robot.mount
     if n_rows == 0:  # interrupted before the first period
         return LoopRun(
             fell=False, fall_reason=None, fall_message=None, duration_s=0.0, wall_time_s=wall,
             physics_steps=0, max_foot_slip_m=0.0, log=RunLog(LOG_COLUMNS, data), interrupted=interrupted,
-            energy=energy[:0], mount=mount,
+            energy=energy[:0], mount=mount, cpu_time_s=cpu,
         )  # fmt: skip
     _true_uzmp(data, TrunkUzmp(true_params), true_params.control.period_s)
     return LoopRun(
@@ -291,6 +293,7 @@ def run_loop(
         interrupted=interrupted,
         energy=energy[:n_rows],
         mount=mount,
+        cpu_time_s=cpu,
     )
 
 

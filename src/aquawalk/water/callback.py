@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..bundles import BundleKind
-from ..compiled import as_python, kernel
+from ..compiled import kernel, ready
 from ..errors import AquawalkError
 from ..records import float_record_view
 from .law import current_at, water_forces
@@ -61,7 +61,7 @@ _PASSIVE = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 WATER_BUNDLE = BundleKind(
     "WaterBundle",
     (
-        "bodies", "constant", "pulses", "head", "wrenches",
+        "bodies", "constant", "pulses", "head", "wrenches", "scratch",
         "xipos", "xmat", "cvel", "subtree_com", "cdof", "qfrc_passive",
     ),
     __name__,
@@ -74,7 +74,7 @@ def water_step(w: Any, t: float) -> None:
     the model's current unless the state's ``given``), every body's wrench into ``w.wrenches`` and
     its generalized force added to ``w.qfrc_passive`` (see :mod:`aquawalk.water.law`)."""
     h = w.head[0]
-    flow = np.empty(6)
+    flow, vel = w.scratch[0:6], w.scratch[6:12]
     if h["given"] != 0.0:
         for i in range(3):
             flow[i] = h["velocity"][i]
@@ -84,7 +84,9 @@ def water_step(w: Any, t: float) -> None:
         for i in range(3):
             h["velocity"][i] = flow[i]
             h["acceleration"][i] = flow[3 + i]
-    water_forces(w.bodies, flow, w.xipos, w.xmat, w.cvel, w.subtree_com, w.cdof, w.qfrc_passive, w.wrenches)
+    water_forces(
+        w.bodies, flow, w.xipos, w.xmat, w.cvel, w.subtree_com, w.cdof, w.qfrc_passive, w.wrenches, vel
+    )
 
 
 def model_water(model: mujoco.MjModel) -> WaterModel | None:
@@ -118,8 +120,9 @@ def water_bundle(model: mujoco.MjModel, data: mujoco.MjData, compiled: bool = Tr
     d = data
     values = {
         "bodies": water.bodies, "constant": water.constant, "pulses": water.pulses, "head": water_state(d),
-        "wrenches": body_wrenches(d, water.bodies.size), "xipos": d.xipos, "xmat": d.xmat, "cvel": d.cvel,
-        "subtree_com": d.subtree_com, "cdof": d.cdof, "qfrc_passive": d.qfrc_passive,
+        "wrenches": body_wrenches(d, water.bodies.size), "scratch": np.zeros(12), "xipos": d.xipos,
+        "xmat": d.xmat, "cvel": d.cvel, "subtree_com": d.subtree_com, "cdof": d.cdof,
+        "qfrc_passive": d.qfrc_passive,
     }  # fmt: skip
     return WATER_BUNDLE.make(values, compiled)
 
@@ -133,7 +136,7 @@ def attach(model: mujoco.MjModel, data: mujoco.MjData, compiled: bool = True) ->
     bundle = water_bundle(model, data, compiled)
     if bundle is None:
         return False
-    entry = (water_step if compiled else as_python(water_step), bundle, weakref.ref(data))
+    entry = (ready(water_step, bundle, 0.0, compiled=compiled), bundle, weakref.ref(data))
     with _lock:
         _pending.append(entry)
         _pending_thread[:] = [threading.get_ident()]

@@ -177,11 +177,11 @@ def body_wrench(
 @jitable
 def water_forces(
     bodies: NDArray[np.void], flow: FloatArray, xipos: FloatArray, xmat: FloatArray, cvel: FloatArray,
-    subtree_com: FloatArray, cdof: FloatArray, qfrc: FloatArray, wrenches: FloatArray,
+    subtree_com: FloatArray, cdof: FloatArray, qfrc: FloatArray, wrenches: FloatArray, vel: FloatArray,
 ) -> None:  # fmt: skip
     """Every water body's wrench (:func:`body_wrench`) into ``wrenches`` (n, 6) and its generalized
-    force added to ``qfrc`` (:func:`add_wrench`), for the flow ``flow`` (6,) and MuJoCo's state."""
-    vel = np.zeros(6)
+    force added to ``qfrc`` (:func:`add_wrench`), for the flow ``flow`` (6,) and MuJoCo's state
+    (``vel``: a scratch of 6)."""
     for k in range(bodies.size):
         b = bodies[k]
         body = b["body"]
