@@ -16,9 +16,10 @@ if TYPE_CHECKING:
     from .config import DEFAULTS, SweepConfig, config_from_mapping, load_sweep_config
     from .engines import DaskEngine, Engine, LocalPoolEngine, default_workers
     from .pendulum import PushTrajectory, run_pendulum_case, simulate_push
+    from .rowfile import COLUMNS, ROW_SCHEMA
     from .runner import StopRequest, SweepRun, check_outcome, execute_case, run_sweep
     from .scenarios import OUTCOME_COLUMNS, ScenarioFn, get_scenario, register_scenario, scenario_names
-    from .store import COLUMNS, ROW_SCHEMA, RowStore
+    from .store import RowStore
     from .summary import plot_robustness, summarize, write_summary
 
 #: where each name of the API lives: imported at its first use, so that a sweep's worker process,
@@ -32,7 +33,8 @@ _WHERE = {
     **dict.fromkeys(
         ("OUTCOME_COLUMNS", "ScenarioFn", "get_scenario", "register_scenario", "scenario_names"), ".scenarios"
     ),
-    **dict.fromkeys(("COLUMNS", "ROW_SCHEMA", "RowStore"), ".store"),
+    **dict.fromkeys(("COLUMNS", "ROW_SCHEMA"), ".rowfile"),
+    "RowStore": ".store",
     **dict.fromkeys(("plot_robustness", "summarize", "write_summary"), ".summary"),
 }
 

@@ -35,7 +35,7 @@ from .lock import SweepLock
 from .scenarios import OPTIONAL_OUTCOME_COLUMNS, OUTCOME_COLUMNS, ScenarioFn, scenario_info
 
 if TYPE_CHECKING:
-    from .store import RowStore
+    from .store import Moved, RowStore
 
 #: work (s, by the scenario's estimate) a worker gets in one chunk: what ``kill -9`` may lose
 CHUNK_TARGET_S = 1.0
@@ -137,7 +137,8 @@ class SweepRun:
     interrupted: bool
     lost_errors: tuple[str, ...]
     summary: dict[str, Any]
-    #: unreadable row files moved aside at the start, ``(from, to)``: their cases ran again
+    #: row files moved aside at the start, ``(from, to)``: unreadable ones (their cases ran again)
+    #: and those that held duplicate or foreign rows (their other rows written again)
     moved_aside: tuple[tuple[str, str], ...] = ()
     #: cases per chunk sent to the workers
     chunk_size: int = 1
@@ -211,10 +212,10 @@ def _run_sweep(
         if lock.notice:
             notice(lock.notice)
         store.prepare(config.to_dict(), resume=resume)
-        moved = store.load() if resume else []
-        for src, dst in moved:
-            notice(f"unreadable row file {src} moved to {dst}; its cases run again")
         cases = build_cases(config)
+        moved = store.load({c.case_id for c in cases}) if resume else []
+        for m in moved:
+            notice(_moved_notice(m))
         finished = store.finished_ids()
         todo = [c for c in cases if c.case_id not in finished]
         skipped = len(cases) - len(todo)
@@ -237,9 +238,18 @@ def _run_sweep(
         interrupted=interrupted or stop.count > 0,
         lost_errors=tuple(line for _, line in lost_errors),
         summary=summary,
-        moved_aside=tuple((str(a), str(b)) for a, b in moved),
+        moved_aside=tuple((str(m.source), str(m.target)) for m in moved),
         chunk_size=size,
     )
+
+
+def _moved_notice(m: Moved) -> str:
+    """The line that tells what a resume did with a row file it moved aside."""
+    if m.dropped is None:
+        return f"unreadable row file {m.source} moved to {m.target}; its cases run again"
+    why = " and ".join(f"{n} {reason}" for reason, n in m.dropped.items() if n)
+    kept = f"; its other rows are in {m.rewritten}" if m.rewritten is not None else ""
+    return f"row file {m.source}: {why} row(s) dropped (moved to {m.target}){kept}"
 
 
 def _drive(

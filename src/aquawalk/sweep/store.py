@@ -7,6 +7,7 @@ Layout of the output folder ``DIR``::
     DIR/rows/NAME.parquet   the rows of one batch of finished cases (a chunk a worker ran);
                             NAME = the first row's case_id, "-", the number of rows
     DIR/rows-unreadable/    row files that could not be read, moved aside by a resume
+    DIR/rows-dropped/       row files holding rows a resume dropped (their other rows rewritten)
     DIR/summary.json        written by :mod:`aquawalk.sweep.summary`
     DIR/robustness.png
 
@@ -15,70 +16,55 @@ into place with :func:`os.replace` (atomic on POSIX), so a reader never sees a p
 whenever the writing process is killed (files are not fsync'ed: a power cut is another matter);
 Parquet readers skip dot files, and :meth:`RowStore.clean_partial` removes the leftovers of a
 killed run. The finished cases are the rows of the ``*.parquet`` files (each case in one file):
-resuming skips them. Files of one row named ``CASE_ID.parquet`` (the layout before batches) are
-read the same way.
+resuming skips them. Files written before the rows had digests are not trusted: a resume moves
+them aside as unreadable and runs their cases again.
 
+Every row file carries Parquet page checksums and a digest per row (:mod:`aquawalk.sweep.rowfile`).
 A resume reads every row file once (:meth:`RowStore.load`). A file that cannot be read as rows of
-:data:`ROW_SCHEMA` (truncated, empty, another table) is moved to ``DIR/rows-unreadable/`` and
-its cases, no longer finished, run again. New rows are kept in memory as they are written, so the
-summary at the end reads nothing back.
+:data:`ROW_SCHEMA` (truncated, empty, another table) or fails a check (a bit changed on disk) is
+moved to ``DIR/rows-unreadable/`` and its cases, no longer finished, run again. A row of a case
+already read from another file (a copied file) is dropped as a ``duplicate``, and one of a case
+that is not in the sweep as ``foreign``: the file is moved to ``DIR/rows-dropped/`` and the rows
+it had left are written again as a file of their own, so that ``DIR/rows`` holds every case
+once (:attr:`RowStore.dropped` counts them; the summary reports them). New rows are kept in
+memory as they are written, so the summary at the end reads nothing back.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from ..errors import DataError
 from ..files import dumps, write_bytes_atomic
-from .cases import INPUT_COLUMNS
-
-#: Arrow type of every column of a row, in table order.
-ROW_SCHEMA = pa.schema(
-    [
-        ("case_id", pa.string()),
-        ("scenario", pa.string()),
-        ("peak_velocity_mps", pa.float64()),
-        ("duration_s", pa.float64()),
-        ("added_mass_scale", pa.float64()),
-        ("damping_scale", pa.float64()),
-        ("buoyancy_scale", pa.float64()),
-        ("reaction", pa.bool_()),
-        ("mount", pa.string()),
-        ("planner_model", pa.string()),
-        ("seed", pa.int64()),
-        ("duration_after_s", pa.float64()),
-        ("params_digest", pa.string()),
-        ("strategy", pa.string()),
-        ("walk_speed_mps", pa.float64()),
-        ("thrust", pa.bool_()),
-        ("fell", pa.bool_()),
-        ("fall_reason", pa.string()),
-        ("recovered_at_s", pa.float64()),
-        ("step_back_m", pa.float64()),
-        ("max_uzmp_error_m", pa.float64()),
-        ("max_slip_m", pa.float64()),
-        ("wall_time_s", pa.float64()),
-        ("trunk_speed_mps", pa.float64()),
-        ("error", pa.string()),
-    ]
-)
-COLUMNS: tuple[str, ...] = tuple(ROW_SCHEMA.names)
-assert COLUMNS[1 : 1 + len(INPUT_COLUMNS)] == INPUT_COLUMNS
-
+from .rowfile import COLUMNS, ROW_SCHEMA, encode_row_file, read_row_file, row_table
 
 #: files and folders a sweep keeps in its output folder (anything else: not a sweep folder)
-SWEEP_ENTRIES = frozenset(
-    {"sweep.json", "sweep.lock", "rows", "rows-unreadable", "summary.json", "robustness.png"}
-)
 UNREADABLE_DIR = "rows-unreadable"
+DROPPED_DIR = "rows-dropped"
+SWEEP_ENTRIES = frozenset(
+    {"sweep.json", "sweep.lock", "rows", UNREADABLE_DIR, DROPPED_DIR, "summary.json", "robustness.png"}
+)
+#: why a resume drops a row
+DROP_REASONS = ("duplicate", "foreign")
+
+
+@dataclasses.dataclass(frozen=True)
+class Moved:
+    """A row file a resume moved aside: to ``DIR/rows-unreadable/`` (``dropped`` None), or to
+    ``DIR/rows-dropped/`` with the rows dropped by reason and the file its other rows went to."""
+
+    source: Path
+    target: Path
+    dropped: Mapping[str, int] | None = None
+    rewritten: Path | None = None
 
 
 class RowStore:
@@ -88,10 +74,15 @@ class RowStore:
         self.out_dir = Path(out_dir)
         self.rows_dir = self.out_dir / "rows"
         self.unreadable_dir = self.out_dir / UNREADABLE_DIR
+        self.dropped_dir = self.out_dir / DROPPED_DIR
         self.meta_path = self.out_dir / "sweep.json"
         self._tables: list[pa.Table] = []
         self._ids: set[str] = set()
         self._loaded = False
+        #: rows the last :meth:`load` dropped, by reason (:data:`DROP_REASONS`)
+        self.dropped: dict[str, int] = dict.fromkeys(DROP_REASONS, 0)
+        #: row files the last :meth:`load` moved aside as unreadable
+        self.unreadable = 0
 
     def is_empty(self) -> bool:
         """True when the folder does not exist or holds nothing (a lock file and an empty rows/ aside)."""
@@ -160,36 +151,48 @@ class RowStore:
             return []
         return sorted(p for p in self.rows_dir.glob("*.parquet") if not p.name.startswith("."))
 
-    def load(self) -> list[tuple[Path, Path]]:
-        """Read every row file once; move the unreadable ones aside. Return ``(from, to)`` per move.
-
-        A case found in two files (which a sweep never writes) counts once, from the first file.
+    def load(self, expected: Collection[str] | None = None) -> list[Moved]:
+        """Read every row file once; move the unreadable ones aside, drop the rows of a case read
+        already (``duplicate``) or not in ``expected`` (``foreign``; None: every case belongs).
+        Returns what was moved, one :class:`Moved` per file.
         """
         self._tables, self._ids, moved = [], set(), []
+        self.dropped, self.unreadable = dict.fromkeys(DROP_REASONS, 0), 0
         for f in self.row_files():
             try:
-                table = _read_row_file(f)
+                table = read_row_file(f)
             except DataError:
-                moved.append((f, self._move_aside(f)))
+                moved.append(Moved(f, self._move_aside(f, self.unreadable_dir)))
+                self.unreadable += 1
                 continue
             ids = table.column("case_id").to_pylist()
-            if self._ids.isdisjoint(ids) and len(set(ids)) == len(ids):
-                self._ids.update(ids)
-                self._tables.append(table)
-                continue
-            keep = [i for i, cid in enumerate(ids) if cid not in self._ids and cid not in ids[:i]]
-            table = table.take(keep)
-            self._ids.update(table.column("case_id").to_pylist())
+            keep, dropped = [], dict.fromkeys(DROP_REASONS, 0)
+            for i, cid in enumerate(ids):
+                if expected is not None and cid not in expected:
+                    dropped["foreign"] += 1
+                elif cid in self._ids:
+                    dropped["duplicate"] += 1
+                else:
+                    keep.append(i)
+                    self._ids.add(cid)
+            if len(keep) < len(ids):
+                for reason, n in dropped.items():
+                    self.dropped[reason] += n
+                rewritten = self._write_table(table.take(keep)) if keep else None
+                moved.append(Moved(f, self._move_aside(f, self.dropped_dir), dropped, rewritten))
+                if not keep:
+                    continue
+                table = table.take(keep)
             self._tables.append(table)
         self._loaded = True
         return moved
 
-    def _move_aside(self, f: Path) -> Path:
-        self.unreadable_dir.mkdir(parents=True, exist_ok=True)
-        target = self.unreadable_dir / f.name
+    def _move_aside(self, f: Path, folder: Path) -> Path:
+        folder.mkdir(parents=True, exist_ok=True)
+        target = folder / f.name
         k = 1
         while target.exists():
-            target = self.unreadable_dir / f"{f.name}.{k}"
+            target = folder / f"{f.name}.{k}"
             k += 1
         os.replace(f, target)
         return target
@@ -204,19 +207,21 @@ class RowStore:
         """Write a batch of rows atomically as one file ``rows/<first case_id>-<n>.parquet``."""
         if not rows:
             raise DataError("rows", "a batch needs at least one row")
-        for row in rows:
-            missing = [c for c in COLUMNS if c not in row]
-            extra = [c for c in row if c not in ROW_SCHEMA.names]
-            if missing or extra:
-                raise DataError("row", f"missing columns {missing}, unknown columns {extra}")
-        table = pa.Table.from_pylist([{c: row[c] for c in COLUMNS} for row in rows], schema=ROW_SCHEMA)
-        path = self.rows_dir / f"{rows[0]['case_id']}-{len(rows)}.parquet"
-        sink = pa.BufferOutputStream()
-        pq.write_table(table, sink)
-        _write_atomic(path, sink.getvalue().to_pybytes())
+        table = row_table(rows)
+        path = self._write_table(table)
         if self._loaded:
             self._tables.append(table)
             self._ids.update(str(row["case_id"]) for row in rows)
+        return path
+
+    def _write_table(self, table: pa.Table) -> Path:
+        """Write ``table`` as ``rows/<first case_id>-<n>.parquet`` (``-<n>.<k>.parquet`` when that
+        name is taken: never over another file)."""
+        stem = f"{table.column('case_id')[0].as_py()}-{table.num_rows}"
+        path, k = self.rows_dir / f"{stem}.parquet", 1
+        while path.exists():
+            path, k = self.rows_dir / f"{stem}.{k}.parquet", k + 1
+        _write_atomic(path, encode_row_file(table))
         return path
 
     def write_row(self, row: Mapping[str, Any]) -> Path:
@@ -237,25 +242,8 @@ class RowStore:
         return read_row_files(self.row_files())
 
 
-def _read_row_file(f: Path) -> pa.Table:
-    """The rows of one file, checked against :data:`ROW_SCHEMA`; :class:`DataError` if unreadable."""
-    try:
-        table = pq.read_table(f)
-    except (OSError, pa.ArrowException) as err:
-        raise DataError(str(f), f"unreadable row file ({err})") from err
-    if table.schema.names != list(COLUMNS):
-        raise DataError(str(f), "unreadable row file (not the columns of a sweep row)")
-    try:
-        table = table.cast(ROW_SCHEMA)
-    except (pa.ArrowException, ValueError) as err:
-        raise DataError(str(f), f"unreadable row file ({err})") from err
-    if table.num_rows == 0 or table.column("case_id").null_count:
-        raise DataError(str(f), "unreadable row file (no rows, or a row without case_id)")
-    return table
-
-
 def read_row_files(files: Iterable[Path]) -> pd.DataFrame:
-    return _frame([_read_row_file(f) for f in files])
+    return _frame([read_row_file(f) for f in files])
 
 
 def _frame(tables: Sequence[pa.Table]) -> pd.DataFrame:
@@ -271,3 +259,16 @@ def _comparable(meta: Mapping[str, Any]) -> dict[str, Any]:
 
 def _write_atomic(path: Path, data: bytes) -> None:
     write_bytes_atomic(path, data)
+
+
+__all__ = [
+    "COLUMNS",
+    "DROPPED_DIR",
+    "DROP_REASONS",
+    "ROW_SCHEMA",
+    "SWEEP_ENTRIES",
+    "UNREADABLE_DIR",
+    "Moved",
+    "RowStore",
+    "read_row_files",
+]

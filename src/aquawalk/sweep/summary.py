@@ -18,6 +18,10 @@ Definitions (every count over the cases of the grid):
   the highest ``trunk_speed_mps`` (the trunk's mean speed over the full steps) of a walk that did
   not fall, per thrust setting (a gait the legs do not follow walks slower than its speed);
   ``fastest_walk_by_setting`` both per combination of the other axes swept (mount, thrust, ...).
+* ``rows_dropped``: the rows this invocation's resume dropped, by reason (``duplicate``: a case
+  stored twice; ``foreign``: a case that is not in the sweep); ``row_files_unreadable``: the row
+  files it moved aside as unreadable (truncated, not a row file, or changed on disk: their cases
+  ran again). Both 0 for a new sweep.
 """
 
 from __future__ import annotations
@@ -246,6 +250,8 @@ def write_summary(store: RowStore, config: SweepConfig, cases: Sequence[Case]) -
     """
     rows = store.rows()
     summary = summarize(rows, config, cases)
+    summary["rows_dropped"] = dict(store.dropped)
+    summary["row_files_unreadable"] = store.unreadable
     write_json(store.out_dir / "summary.json", summary)
     save_figure(plot_robustness(rows, config), store.out_dir / "robustness.png")
     return summary
