@@ -130,6 +130,58 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         raise
 
 
+class LatchedFile:
+    """A binary file for a library that writes through a file object and reports each failed
+    write on its own (an MCAP writer logs every message after a failure as failed too): the
+    first error is kept in :attr:`error` and every write after it is skipped, so that the
+    library sees none; :meth:`check` (the owner's, once the library is done) raises it.
+
+    ``name`` is the file's name in the error (:func:`atomic_path` puts the target's in place of
+    the temporary's).
+    """
+
+    def __init__(self, fh: IO[bytes], name: str | Path) -> None:
+        self.fh = fh
+        self.name = str(name)
+        self.error: OSError | None = None
+        self._pos = 0
+        self._size = 0
+
+    def _guard(self, op: Callable[[], object]) -> None:
+        if self.error is None:
+            try:
+                op()
+            except OSError as err:
+                self.error = err
+
+    def write(self, data: bytes | bytearray) -> int:
+        self._guard(lambda: self.fh.write(data))
+        self._pos += len(data)
+        self._size = max(self._size, self._pos)
+        return len(data)
+
+    def seek(self, offset: int, whence: int = os.SEEK_SET) -> int:
+        base = {os.SEEK_SET: 0, os.SEEK_CUR: self._pos, os.SEEK_END: self._size}[whence]
+        self._pos = base + offset
+        self._guard(lambda: self.fh.seek(self._pos))
+        return self._pos
+
+    def tell(self) -> int:
+        return self._pos
+
+    def flush(self) -> None:
+        self._guard(self.fh.flush)
+
+    def check(self) -> None:
+        """Flush, then raise the first error (naming :attr:`name`), if there was one."""
+        self.flush()
+        if self.error is not None:
+            err = self.error
+            raise OSError(
+                err.errno if err.errno is not None else errno.EIO, err.strerror or str(err), self.name
+            )
+
+
 def write_with(path: str | Path, write: Callable[[IO[Any]], object], *, binary: bool = False) -> Path:
     """Write ``path`` atomically by calling ``write`` on an open file (text UTF-8, or ``binary``)."""
     target = Path(path)

@@ -30,7 +30,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ..files import atomic_path
+from ..files import LatchedFile, atomic_path
 from ..params import Params
 from .runner import JOINTS, RunLog
 
@@ -146,121 +146,130 @@ def _robot_entities(model: Any, body_names: list[str]) -> Any:
     return SceneUpdate(entities=entities)
 
 
+class _Kinematics:
+    """The twin's body poses for a row of the log (its joint angles through ``mj_kinematics``)."""
+
+    def __init__(self, params: Params, log: RunLog) -> None:
+        import mujoco
+
+        from ..sim.model import compile_model
+
+        self.mujoco = mujoco
+        self.model = compile_model(params)
+        self.data = mujoco.MjData(self.model)
+        m, obj = self.model, mujoco.mjtObj
+        self.body_names = [mujoco.mj_id2name(m, obj.mjOBJ_BODY, b) or f"body{b}" for b in range(1, m.nbody)]
+        self.qadr = [int(m.jnt_qposadr[mujoco.mj_name2id(m, obj.mjOBJ_JOINT, j)]) for j in JOINTS]
+        self.q_cols = [log[j] for j in JOINTS]
+
+    def transforms(self, k: int, stamp: Any) -> Any:
+        from foxglove.messages import FrameTransform, FrameTransforms, Quaternion, Vector3
+
+        for a, col in zip(self.qadr, self.q_cols, strict=True):
+            self.data.qpos[a] = col[k]
+        self.mujoco.mj_kinematics(self.model, self.data)
+        out = []
+        for b, name in enumerate(self.body_names, start=1):
+            p, q = self.data.xpos[b], self.data.xquat[b]
+            out.append(
+                FrameTransform(
+                    timestamp=stamp,
+                    parent_frame_id="world",
+                    child_frame_id=name,
+                    translation=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
+                    rotation=Quaternion(x=float(q[1]), y=float(q[2]), z=float(q[3]), w=float(q[0])),
+                )
+            )
+        return FrameTransforms(transforms=out)
+
+
+def _json_channels(ctx: Any) -> dict[str, Any]:
+    import foxglove
+
+    return {
+        topic: foxglove.Channel(
+            topic,
+            schema=foxglove.Schema(
+                name=f"aquawalk.{topic.strip('/').title().replace('_', '')}",
+                encoding="jsonschema",
+                data=json.dumps(_json_schema(fields)).encode(),
+            ),
+            message_encoding="json",
+            context=ctx,
+        )
+        for topic, fields in JSON_CHANNELS.items()
+    }
+
+
+#: rows written between two looks at the file's state (a failed write stops the loop)
+_CHECK_EVERY = 256
+
+
 def write_mcap(
     log: RunLog, path: str | Path, params: Params, metadata: Mapping[str, Any] | None = None
 ) -> Path:
-    """Write ``log`` (a closed-loop run of the twin built from ``params``) as MCAP to ``path``."""
+    """Write ``log`` (a closed-loop run of the twin built from ``params``) as MCAP to ``path``.
+
+    The writer writes through a :class:`~aquawalk.files.LatchedFile`: a failed write (a full
+    disk) stops the writing and raises one :class:`OSError` naming ``path``, instead of the
+    writer's error for every message after it; the partial file is removed."""
     import foxglove
-    import mujoco
+
+    target = Path(path)
+    kin = _Kinematics(params, log)
+    ctx = foxglove.Context()
+    with atomic_path(target) as tmp, open(tmp, "wb") as fh:
+        sink = LatchedFile(fh, tmp)
+        with foxglove.open_mcap(sink, context=ctx) as writer:
+            _write_messages(ctx, sink, log, kin)
+            if metadata and sink.error is None:
+                writer.write_metadata(
+                    "aquawalk", {str(k): "" if v is None else str(v) for k, v in metadata.items()}
+                )
+        sink.check()
+    return target
+
+
+def _write_messages(ctx: Any, sink: LatchedFile, log: RunLog, kin: _Kinematics) -> None:
+    """Every message of ``log`` on the channels of :data:`TOPICS` (until a write of ``sink`` fails)."""
     from foxglove.channels import (
         FrameTransformsChannel,
         JointStatesChannel,
         Point3InFrameChannel,
         SceneUpdateChannel,
     )
-    from foxglove.messages import (
-        FrameTransform,
-        FrameTransforms,
-        JointState,
-        JointStates,
-        Point3,
-        Point3InFrame,
-        Quaternion,
-        Vector3,
-    )
+    from foxglove.messages import JointState, JointStates, Point3, Point3InFrame
 
-    from ..sim.model import compile_model
-
-    target = Path(path)
-    model = compile_model(params)
-    data = mujoco.MjData(model)
-    body_names = [
-        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}" for b in range(1, model.nbody)
-    ]
-    qadr = [int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]) for j in JOINTS]
-    q_cols = [log[j] for j in JOINTS]
-    ctx = foxglove.Context()
-    with atomic_path(target) as tmp, foxglove.open_mcap(tmp, allow_overwrite=True, context=ctx) as writer:
-        tf = FrameTransformsChannel("/tf", context=ctx)
-        robot = SceneUpdateChannel("/robot", context=ctx)
-        joints = JointStatesChannel("/joint_states", context=ctx)
-        com = Point3InFrameChannel("/com", context=ctx)
-        uzmp = Point3InFrameChannel("/uzmp", context=ctx)
-        json_channels = {
-            topic: (
-                foxglove.Channel(
-                    topic,
-                    schema=foxglove.Schema(
-                        name=f"aquawalk.{topic.strip('/').title().replace('_', '')}",
-                        encoding="jsonschema",
-                        data=json.dumps(_json_schema(fields)).encode(),
-                    ),
-                    message_encoding="json",
-                    context=ctx,
-                ),
-                fields,
-            )
-            for topic, fields in JSON_CHANNELS.items()
-        }
-        json_cols = {
-            topic: {k: log[c] for k, (c, _) in fields.items()} for topic, fields in JSON_CHANNELS.items()
-        }
-        t_col, x_col, z_col, u_col = log["t"], log["x"], log["z"], log["uzmp_true"]
-        js_cols = [(n, log[n], log[f]) for n, f in JOINT_STATE_COLUMNS]
-        robot.log(_robot_entities(model, body_names), log_time=0)
-        for k in range(t_col.size):
-            t = float(t_col[k])
-            ns = round(t * 1e9)
-            stamp = _stamp(t)
-            for a, col in zip(qadr, q_cols, strict=True):
-                data.qpos[a] = col[k]
-            mujoco.mj_kinematics(model, data)
-            transforms = []
-            for b, name in enumerate(body_names, start=1):
-                p, q = data.xpos[b], data.xquat[b]
-                transforms.append(
-                    FrameTransform(
-                        timestamp=stamp,
-                        parent_frame_id="world",
-                        child_frame_id=name,
-                        translation=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                        rotation=Quaternion(x=float(q[1]), y=float(q[2]), z=float(q[3]), w=float(q[0])),
-                    )
-                )
-            tf.log(FrameTransforms(transforms=transforms), log_time=ns)
-            joints.log(
-                JointStates(
-                    timestamp=stamp,
-                    joints=[
-                        JointState(name=n, position=float(p[k]), effort=float(f[k])) for n, p, f in js_cols
-                    ],
-                ),
-                log_time=ns,
-            )
-            com.log(
-                Point3InFrame(
-                    timestamp=stamp,
-                    frame_id="world",
-                    point=Point3(x=float(x_col[k]), y=0.0, z=float(z_col[k])),
-                ),
-                log_time=ns,
-            )
-            if math.isfinite(u_col[k]):
-                uzmp.log(
-                    Point3InFrame(
-                        timestamp=stamp, frame_id="world", point=Point3(x=float(u_col[k]), y=0.0, z=0.0)
-                    ),
-                    log_time=ns,
-                )
-            for topic, (channel, _) in json_channels.items():
-                msg: dict[str, float | None] = {"t": t}
-                msg |= {name: _num(col[k]) for name, col in json_cols[topic].items()}
-                channel.log(msg, log_time=ns)
-        if metadata:
-            writer.write_metadata(
-                "aquawalk", {str(k): "" if v is None else str(v) for k, v in metadata.items()}
-            )
-    return target
+    tf = FrameTransformsChannel("/tf", context=ctx)
+    robot = SceneUpdateChannel("/robot", context=ctx)
+    joints = JointStatesChannel("/joint_states", context=ctx)
+    com = Point3InFrameChannel("/com", context=ctx)
+    uzmp = Point3InFrameChannel("/uzmp", context=ctx)
+    channels = _json_channels(ctx)
+    json_cols = {
+        topic: {k: log[c] for k, (c, _) in fields.items()} for topic, fields in JSON_CHANNELS.items()
+    }
+    t_col, x_col, z_col, u_col = log["t"], log["x"], log["z"], log["uzmp_true"]
+    js_cols = [(n, log[n], log[f]) for n, f in JOINT_STATE_COLUMNS]
+    robot.log(_robot_entities(kin.model, kin.body_names), log_time=0)
+    for k in range(t_col.size):
+        if k % _CHECK_EVERY == 0 and sink.error is not None:
+            return
+        t = float(t_col[k])
+        ns = round(t * 1e9)
+        stamp = _stamp(t)
+        tf.log(kin.transforms(k, stamp), log_time=ns)
+        states = [JointState(name=n, position=float(p[k]), effort=float(f[k])) for n, p, f in js_cols]
+        joints.log(JointStates(timestamp=stamp, joints=states), log_time=ns)
+        point = Point3(x=float(x_col[k]), y=0.0, z=float(z_col[k]))
+        com.log(Point3InFrame(timestamp=stamp, frame_id="world", point=point), log_time=ns)
+        if math.isfinite(u_col[k]):
+            foot = Point3(x=float(u_col[k]), y=0.0, z=0.0)
+            uzmp.log(Point3InFrame(timestamp=stamp, frame_id="world", point=foot), log_time=ns)
+        for topic, channel in channels.items():
+            msg: dict[str, float | None] = {"t": t}
+            msg |= {name: _num(col[k]) for name, col in json_cols[topic].items()}
+            channel.log(msg, log_time=ns)
 
 
 def read_mcap_channels(path: str | Path) -> dict[str, int]:
