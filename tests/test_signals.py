@@ -206,3 +206,70 @@ def test_a_signal_swallowed_by_a_callback_is_delivered_again() -> None:
         assert signals.received() == signal.SIGINT
     finally:
         restore()
+
+
+_SIGNAL_IN_IMPORT = """
+import signal, sys
+fired = []
+
+
+def hook(event, args):  # the signal lands while MuJoCo's compiled bindings initialize
+    if event == "import" and args[0] == "mujoco._enums" and not fired:
+        fired.append(True)
+        signal.raise_signal(signal.SIGTERM)
+
+
+sys.addaudithook(hook)
+from aquawalk.cli.main import main
+
+sys.argv = ["aquawalk", *sys.argv[1:]]
+code = main()
+assert fired, "mujoco was not imported"
+sys.exit(code)
+"""
+
+
+@pytest.mark.parametrize("command", ["params", "walk"])
+def test_a_signal_while_mujoco_is_imported_is_one_line(tmp_path: Path, command: str) -> None:
+    """The loader turns the handler's exception into ``ImportError: initialization failed``; the
+    command still ends as interrupted, in one line, with 143."""
+    params = tmp_path / "p.toml"
+    params.write_text("")
+    argv = (
+        ["params", "--check", str(params)]
+        if command == "params"
+        else ["walk", "--duration", "1", "--out", str(tmp_path / "o")]
+    )
+    r = subprocess.run(
+        [sys.executable, "-c", _SIGNAL_IN_IMPORT, *argv], capture_output=True, text=True, timeout=180
+    )
+    assert r.returncode == 143, r.stderr
+    assert _stderr_lines(r.stderr) == ["aquawalk: interrupted (SIGTERM)"], r.stderr
+
+
+_SIGNAL_AT_THE_END = """
+import atexit, os, signal, sys
+from aquawalk.cli.main import main
+
+sys.argv = ["aquawalk", "params", "--defaults"]
+code = main()
+where, signum = os.environ["WHERE"], int(os.environ["SIG"])
+if where == "returned":
+    os.kill(os.getpid(), signum)  # once the command has chosen its exit code
+else:
+    atexit.register(os.kill, os.getpid(), signum)  # in an exit handler of the interpreter's
+sys.exit(code)
+"""
+
+
+@pytest.mark.parametrize("where", ["returned", "exit_handler"])
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+def test_a_signal_in_the_last_instructions_is_one_line(where: str, sig: int, code: int) -> None:
+    env = {**os.environ, "WHERE": where, "SIG": str(int(sig))}
+    r = subprocess.run(
+        [sys.executable, "-c", _SIGNAL_AT_THE_END], capture_output=True, text=True, timeout=120, env=env
+    )
+    assert r.stdout.startswith("#")  # the command's output is complete
+    assert r.returncode == code, r.stderr
+    (line,) = _stderr_lines(r.stderr)
+    assert line.startswith(f"aquawalk: interrupted ({signal.Signals(sig).name})"), line

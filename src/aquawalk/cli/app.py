@@ -95,6 +95,8 @@ def _run(argv: Sequence[str] | None, command_modules: Sequence[str]) -> int:
     except (signals.Interrupted, KeyboardInterrupt):
         raise
     except Exception as err:
+        if signals.interruption(err) is not None:  # a signal inside an import (cli/main.py)
+            raise
         # MuJoCo loads the OpenGL back-end named by MUJOCO_GL when it is imported; a back-end that
         # cannot load breaks every command, so say so instead of a traceback from inside it
         backend = os.environ.get("MUJOCO_GL")
@@ -122,27 +124,35 @@ def _run(argv: Sequence[str] | None, command_modules: Sequence[str]) -> int:
     try:
         code: int = args.func(args)
         sys.stdout.flush()
-    except signals.Interrupted as err:
+    except BaseException as err:
+        return _ended(prefix, err)
+    return code
+
+
+def _ended(prefix: str, err: BaseException) -> int:
+    """The exit code of a command that raised ``err``, after its one line on stderr."""
+    intr = signals.interruption(err)
+    if intr is not None:
         signals.hold()
-        _err(f"{prefix}: interrupted ({err.name}); what was computed is kept")
-        return err.exit_code
-    except KeyboardInterrupt:
+        _err(f"{prefix}: interrupted ({intr.name}); what was computed is kept")
+        return intr.exit_code
+    if isinstance(err, KeyboardInterrupt):
         signals.hold()
         _err(f"{prefix}: interrupted; what was computed is kept")
         return signals.exit_code()
-    except BrokenPipeError:
-        raise
-    except AquawalkError as err:
+    if isinstance(err, BrokenPipeError):
+        raise err
+    if isinstance(err, AquawalkError):
         _err(f"{prefix}: error: {one_line(str(err))}")
         return 2
-    except OSError as err:  # a path given on the command line that cannot be read or written
+    if isinstance(err, OSError):  # a path given on the command line that cannot be read or written
         where = f"{err.filename}: " if err.filename else ""
         _err(f"{prefix}: error: {where}{one_line(err.strerror or str(err))}")
         return 2
-    except (RuntimeWarning, FloatingPointError, OverflowError) as err:
+    if isinstance(err, (RuntimeWarning, FloatingPointError, OverflowError)):
         _err(
             f"{prefix}: error: numerical failure ({one_line(str(err))}): an input is outside the range "
             "the model can compute (check the magnitudes in the parameter file and the inputs)"
         )
         return 2
-    return code
+    raise err

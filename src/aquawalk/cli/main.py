@@ -43,17 +43,36 @@ def _err(line: str) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command of ``argv`` (None: the process's own command line, and then this is the
+    process's end: see :func:`aquawalk.cli.signals.settle`) and return its exit code."""
+    process = argv is None
     restore = signals.install()  # first: a signal during the imports below is handled too
+    if process:
+        signals.guard_exit()
+    try:
+        code = _dispatch(argv)
+        if process:
+            code = signals.settle(code)
+    except signals.Interrupted as err:  # landed after the command's end, before settle
+        signals.hold()
+        _err(f"aquawalk: interrupted ({err.name})")
+        code = signals.settle(err.exit_code) if process else err.exit_code
+    finally:
+        if not process:
+            restore()
+    return code
+
+
+def _dispatch(argv: Sequence[str] | None) -> int:
     try:
         from .app import run
 
         return run(argv, COMMAND_MODULES)
-    except signals.Interrupted as err:
+    except KeyboardInterrupt as err:
         signals.hold()
-        _err(f"aquawalk: interrupted ({err.name})")
-        return err.exit_code
-    except KeyboardInterrupt:
-        signals.hold()
+        if isinstance(err, signals.Interrupted):
+            _err(f"aquawalk: interrupted ({err.name})")
+            return err.exit_code
         _err("aquawalk: interrupted")
         return 130
     except BrokenPipeError:
@@ -62,8 +81,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         stdout_gone()
         return 0
-    finally:
-        restore()
+    except BaseException as err:
+        # a signal inside the import of a compiled module comes back as the loader's own error
+        # (MuJoCo's ``ImportError: initialization failed``), the handler's exception in its chain
+        intr = signals.interruption(err)
+        if intr is None:
+            raise
+        signals.hold()
+        _err(f"aquawalk: interrupted ({intr.name})")
+        return intr.exit_code
 
 
 if __name__ == "__main__":

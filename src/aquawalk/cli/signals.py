@@ -18,14 +18,30 @@ that a second signal cannot land in the middle of the code that saves what the f
 stopped; once :func:`hold` is called (the process reports and exits) signals are only recorded. Inside
 :func:`deferred` (the writing of ``summary.json``, a log) a signal is recorded and raised when
 the block ends.
+
+A signal can land inside an import of a compiled module (MuJoCo's bindings, NumPy), whose
+loader turns the handler's exception into its own (``ImportError: initialization failed``):
+:func:`interruption` finds the :class:`Interrupted` in an exception's chain, so that the command
+ends as interrupted, in one line.
+
+Until the last instruction: the process's own ``main`` calls :func:`guard_exit` first and
+:func:`settle` with its exit code last. From :func:`settle` on a signal is only recorded, and
+one received after the command had chosen its exit code, up to the end of the interpreter's
+exit handlers, still ends the process with 128 + its number and one line (the handler of
+:func:`guard_exit`, the last exit handler to run, ends the process itself: Python's own
+finalization would put the signals' default actions back, and a signal then would end the
+process without a word).
 """
 
 from __future__ import annotations
 
+# only the standard library's smallest modules at run time: this module is imported before the
+# handlers are in
+import atexit
+import os
 import signal
 import sys
 
-# only ``signal`` and ``sys`` at run time: this module is imported before the handlers are in
 TYPE_CHECKING = False
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -59,6 +75,9 @@ class _State:
         self.held = False
         self.depth = 0
         self.pending: int | None = None
+        #: the process's exit code chosen by :func:`settle`, and the signals it had seen then
+        self.exit_code: int | None = None
+        self.settled = 0
 
 
 _state = _State()
@@ -179,3 +198,75 @@ class _Deferred:
 def deferred() -> _Deferred:
     """Hold a signal that arrives inside the block until its end (a file being written)."""
     return _Deferred()
+
+
+def pending() -> int | None:
+    """A signal recorded inside :func:`deferred` and not raised yet, or None (a loop inside the
+    block polls it to stop at a point of its choosing)."""
+    return _state.pending
+
+
+def interruption(err: BaseException) -> Interrupted | None:
+    """The :class:`Interrupted` that ``err`` is, or that caused it (its ``__cause__`` or
+    ``__context__``, at any depth), or None."""
+    seen: set[int] = set()
+    cur: BaseException | None = err
+    while cur is not None and id(cur) not in seen:
+        if isinstance(cur, Interrupted):
+            return cur
+        seen.add(id(cur))
+        cur = cur.__cause__ or cur.__context__
+    return None
+
+
+def _is_signal_code(code: int) -> bool:
+    return any(code == 128 + int(s) for s in HANDLED)
+
+
+def _say(line: str) -> None:
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
+
+
+def settle(code: int) -> int:
+    """The process's exit code, once its command has ended with ``code``: from now on signals are
+    only recorded, and one received that the command did not report makes it 128 + that signal,
+    with one line on stderr. See the module docstring."""
+    hold()
+    if _state.received and not _is_signal_code(code):
+        signum = _state.received[0]
+        _say(f"aquawalk: interrupted ({signal_name(signum)}) as the command ended; its results are kept")
+        code = 128 + signum
+    _state.exit_code = code
+    _state.settled = len(_state.received)
+    return code
+
+
+def _last_word() -> None:
+    code = _state.exit_code
+    if code is None:  # the process did not reach :func:`settle` (a traceback): Python's own exit
+        return
+    hold()
+    handled = {int(s) for s in HANDLED}
+    if hasattr(signal, "pthread_sigmask"):  # from here one stays pending, seen below
+        signal.pthread_sigmask(signal.SIG_BLOCK, handled)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    late = _state.received[_state.settled :]
+    if hasattr(signal, "sigpending"):
+        late += sorted(int(s) for s in signal.sigpending() if int(s) in handled)
+    if late and not _is_signal_code(code):
+        _say(f"aquawalk: interrupted ({signal_name(late[0])}) as the process exited; its results are kept")
+        code = 128 + late[0]
+    os._exit(code)
+
+
+def guard_exit() -> None:
+    """Register the handler that ends the process after every other exit handler (see the module
+    docstring); call it first, before any library registers its own."""
+    atexit.register(_last_word)
