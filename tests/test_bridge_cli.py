@@ -66,7 +66,7 @@ def test_lockstep_processes_give_the_walk_and_the_report(tmp_path: Path, mount: 
         assert r.returncode == 0, r.stderr
         proc.send_signal(signal.SIGTERM)
         out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 0, err
+    assert proc.returncode == 143, err  # stopped by the signal, like every command
     report = json.loads(out)
     for key in ("ticks", "late_ticks", "compute_us_p50", "compute_us_p99", "compute_us_max", "rejected"):
         assert key in report
@@ -156,3 +156,64 @@ def test_bad_bridge_arguments_are_one_line(
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
     assert len([line for line in err.splitlines() if "error" in line]) == 1
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+def test_a_signal_keeps_the_controllers_report_and_log(tmp_path: Path, sig: int, code: int) -> None:
+    from aquawalk.bridge import Codec, ReadingsStatus
+    from aquawalk.bridge.transport import UdpEndpoint, parse_address
+    from aquawalk.interface import READINGS_LAYOUT, Readings
+
+    codec, ticks = Codec(), 40
+    r = Readings.empty()
+    r.joint_position[:] = (0.0, 0.0, 0.4, 0.4)
+    r.imu_accel[2] = 9.81
+    with control("--log", str(tmp_path / "ctl"), "--json") as (proc, addr):
+        with UdpEndpoint(peer=parse_address(addr, "addr")) as robot:
+            for k in range(ticks):  # a run of 40 readings, each answered before the next
+                r.storage()[READINGS_LAYOUT["t"].index] = 0.004 * k
+                status = ReadingsStatus.START if k == 0 else 0
+                robot.send(codec.encode_readings(r, k, status=status, timestamp_ns=7))
+                end = time.monotonic() + 30
+                answered = False
+                while not answered and time.monotonic() < end:
+                    answered = any(codec.decode(d).ack == k for d, _ in robot.receive(end))
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, err
+    assert "Traceback" not in err
+    assert err.splitlines()[-1] == (
+        f"aquawalk control: interrupted ({signal.Signals(sig).name}); what was computed is kept"
+    )
+    report = json.loads(out)
+    assert report["ticks"] == ticks and report["interrupted"] is True
+    saved = json.loads((tmp_path / "ctl" / "summary.json").read_text())
+    assert saved["ticks"] == ticks and saved["interrupted"] is True
+    log = pd.read_csv(tmp_path / "ctl" / "log.csv")
+    assert len(log) == ticks and log["readings_sequence"].tolist() == list(range(ticks))
+
+
+def test_a_busy_address_and_a_log_file_are_one_line_naming_the_option(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as busy:
+        busy.bind(("127.0.0.1", 0))
+        address = f"127.0.0.1:{busy.getsockname()[1]}"
+        assert main(["control", "--listen", address, "--max-ticks", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.splitlines() == [
+        f"aquawalk control: error: --listen = '{address}': cannot listen on this address "
+        "(Address already in use)"
+    ]
+    log = tmp_path / "log.csv"
+    log.write_text("")
+    assert main(["control", "--listen", "127.0.0.1:0", "--log", str(log)]) == 2
+    err = capsys.readouterr().err
+    assert err.splitlines() == [f"aquawalk control: error: {log}: --log must be a folder, and this is a file"]
+    assert main(["sim-robot", "--connect", "nohost.invalid:9870", "--out", str(tmp_path / "o")]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith(
+        "aquawalk sim-robot: error: --connect = 'nohost.invalid:9870': cannot find this host"
+    )

@@ -37,6 +37,18 @@ def parse_address(text: str, flag: str) -> Address:
     return host.strip("[]"), port
 
 
+def resolve(address: Address, flag: str, text: str) -> Address:
+    """The numeric address of ``address`` (its host name looked up, for UDP), as a receiver sees
+    its peer's; a :class:`ParameterError` naming ``flag`` (given as ``text``) if it has none."""
+    host, port = address
+    try:
+        info = socket.getaddrinfo(host, port, type=socket.SOCK_DGRAM)
+    except OSError as err:  # socket.gaierror: an unknown host
+        raise ParameterError(flag, text, f"cannot find this host ({err.strerror or err})") from err
+    numeric = info[0][4]
+    return str(numeric[0]), int(numeric[1])
+
+
 class UdpEndpoint:
     """A UDP socket: ``bind`` (the controller listens) or ``connect`` (the robot's peer)."""
 
@@ -252,4 +264,4 @@ class FaultyEndpoint(UdpEndpoint):
                 select.select([self.sock], [], [], wait)
 
 
-__all__ = ["Address", "FaultCounts", "Faults", "FaultyEndpoint", "UdpEndpoint", "parse_address"]
+__all__ = ["Address", "FaultCounts", "Faults", "FaultyEndpoint", "UdpEndpoint", "parse_address", "resolve"]

@@ -5,14 +5,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import signal
 import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
-from types import FrameType
 from typing import Any
 
 from ..errors import ParameterError
+from . import signals
 from .common import (
     add_figure_format_argument,
     add_mount_argument,
@@ -180,22 +177,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.set_defaults(func=run_sim_robot_cmd, mode="realtime")
 
 
-@contextmanager
-def _stop_on_signals() -> Iterator[list[bool]]:
-    """A flag set by SIGINT or SIGTERM (the previous handlers are restored after)."""
-    flag = [False]
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        flag[0] = True
-
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield flag
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
-
-
 def _say(command: str) -> Any:
     def notify(message: str) -> None:
         print(f"aquawalk {command}: {message}", file=sys.stderr, flush=True)
@@ -212,32 +193,40 @@ def run_control_cmd(args: argparse.Namespace) -> int:
     params = walk_params(args)
     address = parse_address(args.listen, "--listen")
     duration = _duration("--duration", args.duration)
-    log_dir = ensure_out_dir(args.log) if args.log else None
+    log_dir = ensure_out_dir(args.log, "--log") if args.log else None
     gait = walking_gait(params, duration, walk_steps(args))
     config = controller_config(args)
-    link = ControllerLink(address)
-    say = _say("control")
     try:
-        node = ControllerNode(
-            params, gait, config, link, max_ticks=args.max_ticks, log=log_dir is not None, notify=say
-        )
-        host, port = link.endpoint.address
-        say(f"listening on {host}:{port} (period {params.control.period_s:g} s)")
-        with _stop_on_signals() as stop:
-            report = node.serve(lambda: stop[0])
-    finally:
-        link.close()
-    summary = report.to_json_dict()
-    if log_dir is not None:
-        run_log = node.run_log()
-        assert run_log is not None
-        summary["logs"] = [str(run_log.to_csv(log_dir / "log.csv"))]
-        write_json(log_dir / "summary.json", summary)
-    if args.json:
-        print(dumps(summary))
-    else:
-        for key, value in summary.items():
-            print(f"{key:20s} {value}")
+        link = ControllerLink(address)
+    except OSError as err:  # the address is in use, not this machine's, or a name without an address
+        why = err.strerror or str(err)
+        raise ParameterError("--listen", args.listen, f"cannot listen on this address ({why})") from err
+    say = _say("control")
+    # SIGINT, SIGTERM or SIGHUP stops the serving at the next datagram or poll; the report and the
+    # log are written, then the signal ends the command (128 + its number, one line)
+    with signals.deferred():
+        try:
+            node = ControllerNode(
+                params, gait, config, link, max_ticks=args.max_ticks, log=log_dir is not None, notify=say
+            )
+            host, port = link.endpoint.address
+            say(f"listening on {host}:{port} (period {params.control.period_s:g} s)")
+            report = node.serve(lambda: signals.pending() is not None)
+        finally:
+            link.close()
+        summary = report.to_json_dict()
+        summary["interrupted"] = signals.pending() is not None
+        if log_dir is not None:
+            summary["logs"] = [str(log_dir / "log.csv")]
+            write_json(log_dir / "summary.json", summary)
+            run_log = node.run_log()
+            assert run_log is not None
+            run_log.to_csv(log_dir / "log.csv")
+        if args.json:
+            print(dumps(summary), flush=True)
+        else:
+            for key, value in summary.items():
+                print(f"{key:20s} {value}", flush=True)
     return 0
 
 
@@ -245,7 +234,7 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..bridge.link import RobotLink
-    from ..bridge.transport import Faults, FaultyEndpoint, UdpEndpoint, parse_address
+    from ..bridge.transport import Faults, FaultyEndpoint, UdpEndpoint, parse_address, resolve
     from ..control.controller import ControllerConfig
     from ..experiments.plots import walk_figures
     from ..experiments.runner import RunLog
@@ -268,6 +257,7 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
         reorder_hold_ms=1000.0 * params.control.period_s,
         seed=args.fault_seed,
     )
+    peer = resolve(peer, "--connect", args.connect)  # the address its commands come from
     out = ensure_out_dir(args.out)
     endpoint = FaultyEndpoint(faults, peer=peer) if faults.active else UdpEndpoint(peer=peer)
     link = RobotLink(peer, endpoint=endpoint)

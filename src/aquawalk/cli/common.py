@@ -47,13 +47,14 @@ def params_from_args(args: argparse.Namespace) -> Params:
     return params
 
 
-def ensure_out_dir(path: str | Path) -> Path:
-    """Create the output folder ``path`` (and its parents); a clear error if that is impossible."""
+def ensure_out_dir(path: str | Path, flag: str = "--out") -> Path:
+    """Create the output folder ``path`` (and its parents) given by option ``flag``; a clear error
+    naming it if that is impossible."""
     if not str(path).strip():
-        raise DataError(repr(str(path)), "--out must name a folder (use --out . for this one)")
+        raise DataError(repr(str(path)), f"{flag} must name a folder (use {flag} . for this one)")
     p = Path(path)
     if p.exists() and not p.is_dir():
-        raise DataError(str(p), "--out must be a folder, and this is a file")
+        raise DataError(str(p), f"{flag} must be a folder, and this is a file")
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as err:
