@@ -28,6 +28,13 @@ REFUSED: list[tuple[str, str]] = [
     ("[control]\nperiod_s = 0.05\n[mpc]\ndt = 0.02\n", "control.period_s"),  # slower than the planner
     ("[robot.sensor]\nsphere_diameter = 0.005\n", "robot.sensor.sphere_diameter"),  # sensor unstable
     ("[robot.sensor]\ncontact_threshold = 30.0\n", "robot.sensor.contact_threshold"),  # never closes
+    # wrong in two ways (an unstable MPC, contact switches that never close): both name the first
+    # that walk meets, the MPC of its controller
+    (
+        "[body]\nbuoyancy_factor = 1e-06\n[robot.boom]\nbuoyancy_factor = 1e-06\n"
+        "[robot.leg]\nbuoyancy_factor = 1e-06\n",
+        "body.buoyancy_factor",
+    ),
 ]
 
 
@@ -44,6 +51,21 @@ def test_check_refuses_what_walk_refuses(
     assert main(["walk", "--params", str(f), "--duration", "1", "--out", str(tmp_path / "out")]) == 2
     walk = capsys.readouterr().err.strip().splitlines()
     assert walk == [check[0].replace("aquawalk params:", "aquawalk walk:", 1)]
+
+
+def test_horizons_beyond_what_a_check_builds_quickly_are_refused_by_both(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    f = tmp_path / "p.toml"
+    f.write_text("[mpc]\nprediction_horizon = 2000\ncontrol_horizon = 2000\n")
+    assert main(["params", "--check", str(f)]) == 2
+    check = capsys.readouterr().err.strip().splitlines()
+    assert check == ["aquawalk params: error: mpc.prediction_horizon = 2000: must be in [2, 500]"]
+    assert main(["walk", "--params", str(f), "--duration", "1", "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [check[0].replace("params:", "walk:", 1)]
+    # the longest horizons allowed are checked (the seven planners built) and pass
+    f.write_text("[mpc]\nprediction_horizon = 500\ncontrol_horizon = 500\n")
+    assert main(["params", "--check", str(f)]) == 0
 
 
 def test_the_defaults_and_the_examples_pass() -> None:

@@ -12,7 +12,10 @@ message naming the key to change:
 - the walk's gait and the walking controller (its period against the planner's sample time);
 - the MuJoCo model, compiled.
 
-Building them takes a fraction of a second; nothing is simulated.
+They are built in the order ``walk`` builds them (its controller first, then the twin), so that a
+file wrong in several ways names the key ``walk`` names. Building them takes about a second at
+most (the MPC horizons are bounded, :data:`aquawalk.params.planner.MAX_HORIZON`, for this);
+nothing is simulated.
 """
 
 from __future__ import annotations
@@ -30,13 +33,15 @@ def check_params(params: Params) -> None:
     from .robot import check_robot, check_walking
     from .sim.model import compile_model
 
+    # in the order ``walk`` builds them, so that a file wrong in several ways names the key walk
+    # names: the controller (its planner), the twin (the simulator's robot checks), the contacts
+    WalkingController(params, walking_gait(params, 54.0))
     check_robot(params)
     check_walking(params)
     for method in METHODS:
         make_planner(params, method)
     for model in PLANNER_MODELS:
         make_planner(params, "mpc", model)
-    WalkingController(params, walking_gait(params, 54.0))
     try:
         compile_model(params)
     except ValueError as err:  # MuJoCo's compiler: a model it cannot build from these numbers

@@ -5,6 +5,9 @@ from __future__ import annotations
 from ..errors import ParameterError
 from .base import Section, section, spec
 
+#: the longest MPC horizon, samples (:class:`MpcParams`)
+MAX_HORIZON = 500
+
 
 @section
 class MpcParams(Section):
@@ -18,8 +21,11 @@ class MpcParams(Section):
     SECTION = "mpc"
 
     dt: float = spec(0.05, unit="s", doc="MPC sample time", low=0.005, high=0.2)
-    prediction_horizon: int = spec(90, doc="Np, samples predicted", low=2, high=2000)
-    control_horizon: int = spec(20, doc="Nc, free input samples (held after); <= Np", low=1, high=2000)
+    #: at most :data:`MAX_HORIZON` samples: building an MPC costs about Np^2 Nc, and a
+    #: parameter check builds seven (``params --check`` takes about a second at 500 / 500,
+    #: six at 1000 / 1000)
+    prediction_horizon: int = spec(90, doc="Np, samples predicted", low=2, high=MAX_HORIZON)
+    control_horizon: int = spec(20, doc="Nc, free input samples (held after); <= Np", low=1, high=MAX_HORIZON)
     linearization_speed: float = spec(
         0.02,
         unit="m/s",
