@@ -217,3 +217,55 @@ def test_a_busy_address_and_a_log_file_are_one_line_naming_the_option(
     assert line.startswith(
         "aquawalk sim-robot: error: --connect = 'nohost.invalid:9870': cannot find this host"
     )
+
+
+def test_both_ends_with_a_key_file_walk_and_a_keyless_robot_is_refused(tmp_path: Path) -> None:
+    key = tmp_path / "bridge.key"
+    key.write_bytes(os.urandom(32))
+    robot = [*CLI, "sim-robot", "--lockstep", "--duration", "0.3", "--json"]
+    with control("--key-file", str(key), "--duration", "0.3", "--json") as (proc, addr):
+        params = tmp_path / "p.toml"
+        params.write_text("[bridge]\nconnect_timeout_s = 0.5\n")
+        keyless = subprocess.run(
+            [*robot, "--connect", addr, "--params", str(params), "--out", str(tmp_path / "k")],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        keyed = subprocess.run(
+            [*robot, "--connect", addr, "--key-file", str(key), "--out", str(tmp_path / "r")],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=60)
+    assert keyless.returncode == 2 and "no controller answered" in keyless.stderr
+    assert keyed.returncode == 0, keyed.stderr
+    s = json.loads(keyed.stdout)
+    assert s["commands_missing"] == 0 and not s["fell"]
+    report = json.loads(out)
+    assert report["runs"] == 1 and report["rejected"]["unauthenticated"] > 0  # the keyless robot's
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (None, "': cannot read the key file (No such file or directory)"),
+        (b"short", "': must hold a key of 16 to 4096 bytes (it holds 5 bytes)"),
+    ],
+    ids=["missing", "short"],
+)
+def test_a_bad_key_file_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], content: bytes | None, message: str
+) -> None:
+    key = tmp_path / "bridge.key"
+    if content is not None:
+        key.write_bytes(content)
+    for argv in (
+        ["control", "--listen", "127.0.0.1:0", "--key-file", str(key)],
+        ["sim-robot", "--connect", "127.0.0.1:9", "--key-file", str(key), "--out", str(tmp_path / "o")],
+    ):
+        assert main(argv) == 2
+        (line,) = capsys.readouterr().err.splitlines()  # the path, shortened if long, then why
+        assert line.startswith(f"aquawalk {argv[0]}: error: --key-file = '") and line.endswith(message)

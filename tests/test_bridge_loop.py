@@ -10,7 +10,6 @@ import threading
 import time
 import zlib
 from collections.abc import Iterator
-from typing import Any
 
 import numpy as np
 import pytest
@@ -28,7 +27,6 @@ from aquawalk.bridge import (
 from aquawalk.bridge.link import ControllerLink
 from aquawalk.bridge.transport import UdpEndpoint
 from aquawalk.control.controller import ControllerConfig
-from aquawalk.errors import ParameterError
 from aquawalk.experiments.runner import TRUTH_COLUMNS
 from aquawalk.experiments.walk import run_walk, walking_gait
 from aquawalk.hil.control_node import ControllerNode
@@ -284,28 +282,6 @@ def test_realtime_walk_through_a_lossy_link(
     assert st["commands_missing"] + st["commands_late"] > 0  # the faults were felt
     assert node.report.ticks > 0.5 * remote.ticks
     assert math.isfinite(run.log.data[-1, 1])
-
-
-@pytest.mark.parametrize(
-    ("controller_side", "robot_side", "field"),
-    [
-        ({"robot": {"mount": "boom"}}, {"robot": {"mount": "free"}}, "robot.mount"),
-        ({"robot": {"mount": "free"}}, {"robot": {"mount": "boom"}}, "robot.mount"),
-        ({"thrust": {"enabled": True}}, {}, "thrust.enabled"),
-    ],
-    ids=["boom-controller-free-robot", "free-controller-boom-robot", "thrust-controller-robot-without"],
-)
-def test_a_command_for_another_robot_stops_the_run_naming_the_parameter(
-    params: Params, controller_side: dict[str, Any], robot_side: dict[str, Any], field: str
-) -> None:
-    with controller(params.with_overrides(**controller_side), 0.5) as (_node, addr):
-        link = RobotLink(addr)
-        try:
-            with pytest.raises(ParameterError) as info:
-                run_sim_robot(params.with_overrides(**robot_side), link, 0.5, mode="lockstep")
-        finally:
-            link.close()
-    assert info.value.name == field
 
 
 def _bad_commands(codec: Codec) -> list[tuple[bytes, str]]:

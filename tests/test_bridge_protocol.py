@@ -196,6 +196,17 @@ def test_crc_is_zlibs_iso_hdlc() -> None:
     assert zlib.crc32(b"123456789") == 0xCBF43926  # the check value the document gives
 
 
+def test_the_tag_is_hmac_sha256_with_the_documents_check_value() -> None:
+    from aquawalk.bridge import auth
+
+    check = "181026c91c79ab53a522713bb5b2e5751d769fe3ad6f346ab418b304aa7b0708"
+    assert auth.tag(b"0123456789abcdef", b"123456789").hex() == check
+    assert f"`{check}`" in DOC.read_text(encoding="utf-8")
+    codec = Codec(key=b"0123456789abcdef")
+    data = codec.encode_readings(_readings(), 5)
+    assert data[-32:] == auth.tag(b"0123456789abcdef", data[:-32])  # over every byte before it
+
+
 def test_the_document_matches_the_code() -> None:
     text = DOC.read_text(encoding="utf-8")
     part = generated_part(text)

@@ -14,6 +14,8 @@ import sys
 from pathlib import Path
 
 from ..errors import DataError
+from .auth import TAG_SIZE
+from .peer import TIME_SLACK_S, WINDOW_BASE, WINDOW_PER_PERIOD
 from .protocol import (
     HEADER_SIZE,
     MAGIC,
@@ -42,17 +44,28 @@ HEADER_ROWS: tuple[tuple[int, int, str, str, str], ...] = (
 )
 
 REASON_TEXT: dict[str, str] = {
+    "foreign": "from another address than the peer of the run (the robot pins the controller it "
+    "sends its readings to; the controller the robot whose readings start a run, until that robot "
+    "sends `END` or is silent for `[bridge] watchdog_s`)",
     "short": "shorter than a header and trailer, or than its kind's size",
     "long": "longer than its kind's size",
     "bad_magic": "the first 4 bytes are not the magic",
     "bad_version": "a version other than this one",
     "bad_kind": "an unknown kind, or a kind this end does not receive",
+    "unauthenticated": "with a key: the size of its kind without a key (a CRC-32, not a tag)",
     "bad_checksum": "the CRC-32 does not match",
+    "bad_tag": "with a key: the HMAC-SHA256 tag does not match (another key, or the datagram changed)",
     "nan": "a float element is NaN",
     "inf": "a float element is infinite",
     "out_of_range": "an element outside its valid range (a flag byte other than 0 or 1)",
+    "mismatch": "a command for another robot: `ANKLES` or `THRUST` set where the robot has no ankles "
+    "or thrusters, or clear where it has them (counted, never applied)",
     "duplicate": "the sequence of the last message accepted (answered again, not acted on twice)",
-    "stale": "a sequence older than the last accepted (reordered or late)",
+    "stale": "a sequence behind the last accepted (reordered or late), with wrap-around: up to 2^31 behind",
+    "out_of_window": f"a sequence further ahead of the last accepted than the peer can have sent: more "
+    f"than {WINDOW_BASE} + {WINDOW_PER_PERIOD} per control period elapsed since",
+    "time_jump": "readings whose `t` goes back, or forward by more than the periods their sequence "
+    f"advanced plus the time elapsed since the last readings plus {TIME_SLACK_S:g} s",
 }
 
 
@@ -78,7 +91,11 @@ def payload_table(m: MessageLayout) -> list[str]:
         name, doc = (f"`{f.name}`{shape}", _cell(f.doc)) if k == 0 else ("", "")
         lines.append(f"| {offset} | {wire} | {name} | `{f.elements[k]}` | {f.units[k]} | {rng} | {doc} |")
     end = m.size - TRAILER_SIZE
-    lines.append(f"| {end} | u32 | crc32 | | | | CRC-32 of bytes 0 to {end - 1} |")
+    lines.append(f"| {end} | u32 | crc32 | | | | CRC-32 of bytes 0 to {end - 1} (without a key) |")
+    lines.append(
+        f"| {end} | u8[{TAG_SIZE}] | hmac_sha256 | | | | with a key, in place of the CRC: the "
+        f"HMAC-SHA256 tag of bytes 0 to {end - 1} |"
+    )
     return lines
 
 
@@ -103,9 +120,11 @@ _FLAG_DOCS: dict[str, dict[str, str]] = {
         "FAULT": "the controller could not compute a command: the safe state; the run should stop",
         "REPEAT": "the answer to readings already answered (the same command again)",
         "ANKLES": "`ankle_command` holds the ankles' commands (the free mount); without it the "
-        "controller commands no ankles (0 there) and a robot with ankles stops with an error",
+        "controller commands no ankles (0 there); a robot rejects a command whose bit does not "
+        "match its ankles (`mismatch`)",
         "THRUST": "`thrust_command` holds the thrusters' commands (`[thrust] enabled`); without it "
-        "the controller commands no thrust (0 there) and a robot with thrusters stops with an error",
+        "the controller commands no thrust (0 there); a robot rejects a command whose bit does not "
+        "match its thrusters (`mismatch`)",
     },
 }
 
@@ -124,8 +143,8 @@ def c_structs() -> list[str]:
             ctype = "double" if f.dtype == "f8" else "uint8_t"
             dims = "".join(f"[{d}]" for d in f.shape)
             lines.append(f"    {ctype} {f.name}{dims};")
-        lines.append("    uint32_t crc32;")
-        lines.append(f"}};  /* {m.size} bytes */")
+        lines.append(f"    uint32_t crc32;  /* with a key: uint8_t hmac_sha256[{TAG_SIZE}]; */")
+        lines.append(f"}};  /* {m.size} bytes ({m.size - TRAILER_SIZE + TAG_SIZE} with a key) */")
     lines.append("#pragma pack(pop)")
     return lines
 
@@ -137,7 +156,9 @@ def render_tables() -> str:
         BEGIN,
         "",
         f"Protocol version **{PROTOCOL_VERSION}**. All fields little-endian, no padding.",
-        f"Readings message: **{r.size} bytes**; command message: **{c.size} bytes**.",
+        f"Readings message: **{r.size} bytes**; command message: **{c.size} bytes** (with a key, "
+        f"{r.size - TRAILER_SIZE + TAG_SIZE} and {c.size - TRAILER_SIZE + TAG_SIZE}: a {TAG_SIZE}-byte "
+        "tag in place of the CRC).",
         "",
         f"### Header ({HEADER_SIZE} bytes, every message)",
         "",
@@ -167,7 +188,7 @@ def render_tables() -> str:
         *c_structs(),
         "```",
         "",
-        "### Reasons a datagram is rejected (checked in this order)",
+        "### Reasons a datagram is rejected (checked in this order; an end counts each)",
         "",
         "| reason | when |",
         "|---|---|",

@@ -13,15 +13,20 @@ Every datagram is a 32-byte header, a payload and a CRC-32 trailer::
     24     8    u64      timestamp_ns  the sender's monotonic clock when it first sent the message, ns
     32     ...           payload       the message's float64 elements, then its byte elements
     end-4  4    u32      crc32         CRC-32 (zlib, ISO-HDLC) of every byte before it
+                                       (with a key: 32 bytes, the HMAC-SHA256 tag, :mod:`.auth`)
 
 The payload of each kind is generated from the seam's layout tables
 (:data:`aquawalk.interface.LAYOUTS`): the fields in table order, each flattened in C order;
 first every ``f8`` element, then every ``u1`` element, so that each float sits on an 8-byte
-boundary. A receiver checks, in this order: size at least a header and trailer (``short``),
+boundary. A :class:`Codec` checks, in this order: size at least a header and trailer (``short``),
 magic (``bad_magic``), version (``bad_version``), kind (``bad_kind``), the kind's exact size
-(``short``/``long``), the CRC (``bad_checksum``), then every value: NaN (``nan``), an
-infinity (``inf``), outside its range (``out_of_range``). A rejected datagram is counted by
-reason and never reaches the controller or the plant.
+(``short``/``long``; with a key, a datagram of the size without a tag is ``unauthenticated``),
+the CRC (``bad_checksum``) or the tag (``bad_tag``), then every value: NaN (``nan``), an
+infinity (``inf``), outside its range (``out_of_range``). The ends of a link
+(:mod:`~aquawalk.bridge.link`) check the sender (``foreign``, first), the parts a command holds
+(``mismatch``), the sequence (``duplicate``, ``stale``, ``out_of_window``) and the readings'
+time (``time_jump``). A rejected datagram is counted by reason and never reaches the controller
+or the plant.
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..interface import COMMAND_LAYOUT, READINGS_LAYOUT, THRUST_SLOTS, Layout, Readings
+from . import auth
 
 FloatArray = NDArray[np.float64]
 
@@ -110,20 +116,27 @@ class CommandStatus(enum.IntFlag):
     THRUST = 0x10
 
 
-#: every reason a datagram is rejected, in the order they are checked; then the sequence
-#: checks of an endpoint (``duplicate``: the sequence already seen; ``stale``: older)
+#: every reason a datagram is rejected, in the order they are checked: the sender (an end of a
+#: link), the datagram (:meth:`Codec.decode`), then what the end knows of its peer (the parts a
+#: command holds, the sequence, the readings' time)
 REJECT_REASONS: tuple[str, ...] = (
+    "foreign",
     "short",
     "long",
     "bad_magic",
     "bad_version",
     "bad_kind",
+    "unauthenticated",
     "bad_checksum",
+    "bad_tag",
     "nan",
     "inf",
     "out_of_range",
+    "mismatch",
     "duplicate",
     "stale",
+    "out_of_window",
+    "time_jump",
 )
 
 
@@ -217,9 +230,20 @@ class Message:
 
 
 class Codec:
-    """Encodes and checks the datagrams of every kind (the layouts are computed once)."""
+    """Encodes and checks the datagrams of every kind (the layouts are computed once).
 
-    def __init__(self, messages: Mapping[Kind, MessageLayout] = MESSAGES) -> None:
+    ``key``: the shared key (:func:`aquawalk.bridge.auth.read_key`); then every datagram ends in
+    its HMAC-SHA256 tag in place of the CRC-32, and one without the key's tag is rejected.
+    """
+
+    def __init__(
+        self, messages: Mapping[Kind, MessageLayout] = MESSAGES, *, key: bytes | None = None
+    ) -> None:
+        if key is not None and len(key) < auth.MIN_KEY_BYTES:
+            raise ValueError(f"a key has at least {auth.MIN_KEY_BYTES} bytes")
+        self.key = key
+        #: bytes after the payload: the CRC-32, or the tag
+        self.trailer_size = TRAILER_SIZE if key is None else auth.TAG_SIZE
         self.messages = dict(messages)
         self._bounds = {k: m.bounds() for k, m in self.messages.items()}
         # slices of each field in the float and byte blocks
@@ -260,7 +284,13 @@ class Codec:
                 flags[sl] = np.ravel(np.asarray(v, dtype=np.uint8))
         head = HEADER.pack(MAGIC, PROTOCOL_VERSION, int(kind), sequence, ack, status, 0, timestamp_ns)
         body = head + floats.astype("<f8").tobytes() + flags.tobytes()
+        if self.key is not None:
+            return body + auth.tag(self.key, body)
         return body + TRAILER.pack(zlib.crc32(body))
+
+    def size(self, kind: Kind) -> int:
+        """Bytes of a datagram of ``kind`` (with this codec's trailer)."""
+        return self.messages[kind].size - TRAILER_SIZE + self.trailer_size
 
     def encode_readings(self, r: Readings, sequence: int, *, status: int = 0, timestamp_ns: int = 0) -> bytes:
         return self.encode(Kind.READINGS, sequence, r.as_dict(), status=status, timestamp_ns=timestamp_ns)
@@ -301,7 +331,7 @@ class Codec:
     def decode(self, data: bytes) -> Message:
         """Check a datagram and return it; :class:`Rejected` (with the reason) if it fails."""
         n = len(data)
-        if n < HEADER_SIZE + TRAILER_SIZE:
+        if n < HEADER_SIZE + self.trailer_size:
             raise Rejected("short", f"{n} bytes, less than a header and a trailer")
         magic, version, kind_no, seq, ack, status, _reserved, stamp = HEADER.unpack_from(data)
         if magic != MAGIC:
@@ -313,10 +343,18 @@ class Codec:
             m = self.messages[kind]
         except (ValueError, KeyError):
             raise Rejected("bad_kind", str(kind_no)) from None
-        if n != m.size:
-            raise Rejected("short" if n < m.size else "long", f"{n} bytes, a {kind.name} has {m.size}")
-        (crc,) = TRAILER.unpack_from(data, n - TRAILER_SIZE)
-        if crc != zlib.crc32(memoryview(data)[: n - TRAILER_SIZE]):
+        size = self.size(kind)
+        if n != size:
+            if self.key is not None and n == m.size:
+                raise Rejected(
+                    "unauthenticated", f"{n} bytes: a {kind.name} without a tag (this end has a key)"
+                )
+            raise Rejected("short" if n < size else "long", f"{n} bytes, a {kind.name} has {size}")
+        body, trailer = memoryview(data)[: n - self.trailer_size], memoryview(data)[n - self.trailer_size :]
+        if self.key is not None:
+            if not auth.verify(self.key, body, trailer):
+                raise Rejected("bad_tag")
+        elif TRAILER.unpack(trailer)[0] != zlib.crc32(body):
             raise Rejected("bad_checksum")
         floats = np.frombuffer(data, dtype="<f8", count=m.n_floats, offset=HEADER_SIZE).astype(np.float64)
         flags = np.frombuffer(data, dtype=np.uint8, count=m.n_bytes, offset=HEADER_SIZE + 8 * m.n_floats)
@@ -351,6 +389,13 @@ class Codec:
                 target.reshape(-1)[:] = block[sl]
         return into
 
+    def readings_time(self, msg: Message) -> float:
+        """The time ``t`` of a readings message, s."""
+        for f, is_float, sl in self._slices[Kind.READINGS]:
+            if f.name == "t" and is_float:
+                return float(msg.floats[sl.start])
+        raise KeyError("t")
+
     def _command_field(self, msg: Message, name: str) -> FloatArray:
         for f, _is_float, sl in self._slices[Kind.COMMAND]:
             if f.name == name:
@@ -374,6 +419,17 @@ class Codec:
         return self._command_field(msg, "thrust_command")
 
 
+#: sequence numbers are u32 and wrap around
+SEQUENCE_MODULUS = 1 << 32
+
+
+def sequence_step(last: int, sequence: int) -> int:
+    """How far ``sequence`` is ahead of ``last``, with wrap-around (serial-number arithmetic,
+    RFC 1982): in [-2**31, 2**31), negative when it is behind."""
+    d = (sequence - last) % SEQUENCE_MODULUS
+    return d - SEQUENCE_MODULUS if d >= SEQUENCE_MODULUS // 2 else d
+
+
 __all__ = [
     "COMMAND_MESSAGE",
     "HEADER",
@@ -393,4 +449,5 @@ __all__ = [
     "ReadingsStatus",
     "RejectCounts",
     "Rejected",
+    "sequence_step",
 ]

@@ -50,7 +50,8 @@ def resolve(address: Address, flag: str, text: str) -> Address:
 
 
 class UdpEndpoint:
-    """A UDP socket: ``bind`` (the controller listens) or ``connect`` (the robot's peer)."""
+    """A UDP socket: ``bind`` (the controller listens) or ``peer`` (the robot's controller: its
+    numeric address, the host name looked up, as received datagrams name their sender)."""
 
     def __init__(self, *, bind: Address | None = None, peer: Address | None = None) -> None:
         host = (bind or peer or ("127.0.0.1", 0))[0]
@@ -59,7 +60,10 @@ class UdpEndpoint:
         try:
             if bind is not None:
                 self.sock.bind(bind)
-            self.peer: Address | None = peer
+            self.peer: Address | None = None
+            if peer is not None:
+                info = socket.getaddrinfo(peer[0], peer[1], family=family, type=socket.SOCK_DGRAM)
+                self.peer = (str(info[0][4][0]), int(info[0][4][1]))
             self.sock.setblocking(False)
         except OSError:
             self.sock.close()

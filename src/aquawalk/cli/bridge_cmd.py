@@ -82,6 +82,23 @@ def _duration(name: str, value: float) -> float:
     return value
 
 
+def _add_key_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--key-file",
+        metavar="FILE",
+        help="authenticate every datagram with HMAC-SHA256 under the key held by FILE (16 to 4096 "
+        "bytes, the same file at both ends; docs/protocol.md); default: CRC-32 only",
+    )
+
+
+def _codec(args: argparse.Namespace) -> Any:
+    """The codec of ``--key-file`` (None: the default, without a key)."""
+    from ..bridge.auth import read_key
+    from ..bridge.protocol import Codec
+
+    return Codec(key=read_key(args.key_file)) if args.key_file is not None else None
+
+
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     c = sub.add_parser(
         "control",
@@ -92,6 +109,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     c.add_argument("--log", metavar="DIR", help="write DIR/log.csv (received and sent) and DIR/summary.json")
     c.add_argument("--json", action="store_true", help="print the report as one JSON object on stdout")
     c.add_argument("--max-ticks", type=_positive_int, help="stop after N commands (default: until a signal)")
+    _add_key_argument(c)
     add_mount_argument(c)
     add_walk_arguments(c, "length of the walk the gait is planned for, s (default: %(default)g)")
     add_method_argument(c)
@@ -100,6 +118,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
     r = sub.add_parser("sim-robot", help="run the twin as a stand-in robot for `aquawalk control` over UDP")
     r.add_argument("--connect", required=True, metavar="HOST:PORT", help="the controller's UDP address")
+    _add_key_argument(r)
     mode = r.add_mutually_exclusive_group()
     mode.add_argument(
         "--realtime",
@@ -196,8 +215,11 @@ def run_control_cmd(args: argparse.Namespace) -> int:
     log_dir = ensure_out_dir(args.log, "--log") if args.log else None
     gait = walking_gait(params, duration, walk_steps(args))
     config = controller_config(args)
+    codec = _codec(args)
     try:
-        link = ControllerLink(address)
+        link = ControllerLink(
+            address, codec, period_s=params.control.period_s, release_s=params.bridge.watchdog_s
+        )
     except OSError as err:  # the address is in use, not this machine's, or a name without an address
         why = err.strerror or str(err)
         raise ParameterError("--listen", args.listen, f"cannot listen on this address ({why})") from err
@@ -257,10 +279,11 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
         reorder_hold_ms=1000.0 * params.control.period_s,
         seed=args.fault_seed,
     )
+    codec = _codec(args)
     peer = resolve(peer, "--connect", args.connect)  # the address its commands come from
     out = ensure_out_dir(args.out)
     endpoint = FaultyEndpoint(faults, peer=peer) if faults.active else UdpEndpoint(peer=peer)
-    link = RobotLink(peer, endpoint=endpoint)
+    link = RobotLink(peer, codec, endpoint=endpoint, period_s=params.control.period_s)
     try:
         with interrupted_before_run(out / "summary.json"):
             run, remote = run_sim_robot(

@@ -90,6 +90,9 @@ class RemoteController:
         self.n_actuators = 6 if params.robot.mount == "free" else 4
         self.n_thrusters = params.robot.thrusters.count if params.thrust.enabled else 0
         self.mount = params.robot.mount
+        # a command for another robot is rejected by the link (``mismatch``), never applied
+        link.expect_parts(ankles=self.n_actuators == 6, thrust=self.n_thrusters > 0)
+        link.period_s = self.period
         #: the thrust commands applied over the next period (None without thrusters)
         self.thrust_command: FloatArray | None = np.zeros(self.n_thrusters) if self.n_thrusters else None
         self.columns = robot_columns(params)
@@ -171,25 +174,27 @@ class RemoteController:
         return u
 
     # ------------------------------------------------------------------ waiting
-    def _check_matches(self, status: int) -> None:
-        """A command for another robot (ankles or thrusters the robot lacks, or not commanding
-        those it has) stops the run: the two ends were started with different parameters."""
+    def _mismatch_error(self) -> ParameterError:
+        """The controller answers only with commands for another robot (ankles or thrusters the
+        robot lacks, or not commanding those it has): the two ends have different parameters."""
+        status = self.link.mismatched_status or 0
+        n = self.link.rejected.counts["mismatch"]
+        limit = self.connect_timeout_s
+        wait = f"{n} command(s) rejected as mismatch within bridge.connect_timeout_s = {limit:g} s"
         ankles = bool(status & CommandStatus.ANKLES)
         if ankles != (self.n_actuators == 6):
             has = "has ankle commands" if ankles else "has no ankle commands"
-            raise ParameterError(
+            return ParameterError(
                 "robot.mount",
                 self.mount,
-                f"must be the controller's: its command {has} (start both with the same --mount)",
+                f"must be the controller's: its command {has} ({wait}; start both with the same --mount)",
             )
-        thrust = bool(status & CommandStatus.THRUST)
-        if thrust != (self.n_thrusters > 0):
-            has = "has thrust commands" if thrust else "has no thrust commands"
-            raise ParameterError(
-                "thrust.enabled",
-                self.n_thrusters > 0,
-                f"must be the controller's: its command {has} (start both with the same [thrust])",
-            )
+        has = "has thrust commands" if status & CommandStatus.THRUST else "has no thrust commands"
+        return ParameterError(
+            "thrust.enabled",
+            self.n_thrusters > 0,
+            f"must be the controller's: its command {has} ({wait}; start both with the same [thrust])",
+        )
 
     def _values(self, msg: Any) -> None:
         """Hold the commands of ``msg``."""
@@ -207,7 +212,6 @@ class RemoteController:
             if msg.ack > seq:  # answers readings not sent yet: not ours
                 self.link.rejected.add("stale")
                 continue
-            self._check_matches(msg.status)
             self._last_valid = time.monotonic()
             if self._safe:
                 self._safe = False
@@ -295,8 +299,14 @@ class RemoteController:
                 self._check_watchdog()
             if now >= give_up:
                 if self._first:
+                    if self.link.rejected.counts["mismatch"]:
+                        raise self._mismatch_error()
                     limit = self.connect_timeout_s
-                    raise BridgeError(f"no controller answered within bridge.connect_timeout_s = {limit:g} s")
+                    rejected = {k: v for k, v in self.link.rejected.to_dict().items() if v}
+                    seen = f" (datagrams rejected: {rejected})" if rejected else ""
+                    raise BridgeError(
+                        f"no controller answered within bridge.connect_timeout_s = {limit:g} s{seen}"
+                    )
                 if not self._lost:
                     self._lost = True
                     self.notify(

@@ -14,7 +14,8 @@ class BridgeParams(Section):
     watchdog_s: float = spec(
         0.1,
         unit="s",
-        doc="controller side: with no valid readings for this long it commands the safe state",
+        doc="controller side: with no valid readings for this long it commands the safe state "
+        "(and another robot may start a run)",
         low=0.005,
         high=10.0,
     )
