@@ -273,3 +273,27 @@ def test_a_signal_in_the_last_instructions_is_one_line(where: str, sig: int, cod
     assert r.returncode == code, r.stderr
     (line,) = _stderr_lines(r.stderr)
     assert line.startswith(f"aquawalk: interrupted ({signal.Signals(sig).name})"), line
+
+
+def test_a_sweep_under_nohup_keeps_sighup_ignored(tmp_path: Path) -> None:
+    config = tmp_path / "sweep.toml"
+    config.write_text(
+        '[sweep]\nscenario = "recover"\npeak_velocity_mps = [-0.1, -0.2, -0.3]\nduration_s = [1.0]\n'
+        "reaction = [true, false]\nduration_after_s = 2.0\n"
+    )
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        ["nohup", *AQUAWALK, "sweep", "--config", str(config), "--out", str(out), "--workers", "1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 180
+    while not list((out / "rows").glob("*.parquet")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    running = proc.poll() is None
+    proc.send_signal(signal.SIGHUP)
+    _, err = proc.communicate(timeout=180)
+    assert running, "the sweep ended before the signal: make it longer"
+    assert proc.returncode == 0, err
+    assert _summary(out)["cases_done"] == 6

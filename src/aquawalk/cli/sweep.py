@@ -60,7 +60,8 @@ def _stop_on_signals(stop: StopRequest) -> Iterator[list[int]]:
         received.append(signum)
         stop.request()
 
-    old = {s: signal.signal(s, handler) for s in signals.HANDLED}
+    # a signal ignored by whoever started the sweep (nohup ignores SIGHUP) stays ignored
+    old = {s: signal.signal(s, handler) for s in signals.HANDLED if signal.getsignal(s) != signal.SIG_IGN}
     try:
         yield received
     finally:
