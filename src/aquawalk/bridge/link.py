@@ -33,6 +33,8 @@ from .transport import Address, UdpEndpoint
 
 #: the control period the links assume unless told (``[control] period_s``'s default), s
 DEFAULT_PERIOD_S = 0.004
+#: status bits as plain integers (cheaper to test than the flags, per datagram)
+_START, _END = int(ReadingsStatus.START), int(ReadingsStatus.END)
 
 
 class Link:
@@ -119,9 +121,7 @@ class Link:
         if self.pin.is_new(addr):  # another peer than the last: its numbers are its own
             self.forget_peer()
         if (
-            self.expect == Kind.READINGS
-            and msg.status & ReadingsStatus.START
-            and msg.timestamp_ns != self._start_stamp
+            self.expect == Kind.READINGS and msg.status & _START and msg.timestamp_ns != self._start_stamp
         ):  # a new run (a copy or a resend of a start has its stamp): its numbers begin again
             self._start_stamp = msg.timestamp_ns
             self.restart()
@@ -181,13 +181,13 @@ class ControllerLink(Link):
         self._cmd_seq = 0
 
     def _refuse(self, msg: Message, step: int, now: float) -> str | None:
-        if msg.status & ReadingsStatus.END:
+        if msg.status & _END:
             return None  # its payload is zeros, its time too
         t = self.codec.readings_time(msg)
         return "time_jump" if self.time.jumps(t, step, now, self.period_s) else None
 
     def _accepted(self, msg: Message, now: float) -> None:
-        if msg.status & ReadingsStatus.END:
+        if msg.status & _END:
             self.pin.release()
         else:
             self.time.accept(self.codec.readings_time(msg), now)
@@ -220,6 +220,7 @@ class ControllerLink(Link):
 
 #: the status bits that say which parts a command holds
 PARTS = CommandStatus.ANKLES | CommandStatus.THRUST
+_PARTS = int(PARTS)
 
 
 class RobotLink(Link):
@@ -258,7 +259,7 @@ class RobotLink(Link):
         self._parts = (CommandStatus.ANKLES if ankles else 0) | (CommandStatus.THRUST if thrust else 0)
 
     def _refuse(self, msg: Message, step: int, now: float) -> str | None:
-        if self._parts is not None and msg.status & PARTS != self._parts:
+        if self._parts is not None and msg.status & _PARTS != self._parts:
             self.mismatched_status = msg.status
             return "mismatch"
         return None

@@ -246,6 +246,11 @@ class Codec:
         self.trailer_size = TRAILER_SIZE if key is None else auth.TAG_SIZE
         self.messages = dict(messages)
         self._bounds = {k: m.bounds() for k, m in self.messages.items()}
+        #: per kind: (floats, bytes, size without a key, size with this codec's trailer)
+        self._shape = {
+            k: (m.n_floats, m.n_bytes, m.size, m.size - TRAILER_SIZE + self.trailer_size)
+            for k, m in self.messages.items()
+        }
         # slices of each field in the float and byte blocks
         self._slices: dict[Kind, list[tuple[Any, bool, slice]]] = {}
         for kind, m in self.messages.items():
@@ -290,7 +295,7 @@ class Codec:
 
     def size(self, kind: Kind) -> int:
         """Bytes of a datagram of ``kind`` (with this codec's trailer)."""
-        return self.messages[kind].size - TRAILER_SIZE + self.trailer_size
+        return self._shape[kind][3]
 
     def encode_readings(self, r: Readings, sequence: int, *, status: int = 0, timestamp_ns: int = 0) -> bytes:
         return self.encode(Kind.READINGS, sequence, r.as_dict(), status=status, timestamp_ns=timestamp_ns)
@@ -340,12 +345,11 @@ class Codec:
             raise Rejected("bad_version", f"{version}, expected {PROTOCOL_VERSION}")
         try:
             kind = Kind(kind_no)
-            m = self.messages[kind]
+            n_floats, n_bytes, plain_size, size = self._shape[kind]
         except (ValueError, KeyError):
             raise Rejected("bad_kind", str(kind_no)) from None
-        size = self.size(kind)
         if n != size:
-            if self.key is not None and n == m.size:
+            if self.key is not None and n == plain_size:
                 raise Rejected(
                     "unauthenticated", f"{n} bytes: a {kind.name} without a tag (this end has a key)"
                 )
@@ -356,8 +360,8 @@ class Codec:
                 raise Rejected("bad_tag")
         elif TRAILER.unpack(trailer)[0] != zlib.crc32(body):
             raise Rejected("bad_checksum")
-        floats = np.frombuffer(data, dtype="<f8", count=m.n_floats, offset=HEADER_SIZE).astype(np.float64)
-        flags = np.frombuffer(data, dtype=np.uint8, count=m.n_bytes, offset=HEADER_SIZE + 8 * m.n_floats)
+        floats = np.frombuffer(data, dtype="<f8", count=n_floats, offset=HEADER_SIZE).astype(np.float64)
+        flags = np.frombuffer(data, dtype=np.uint8, count=n_bytes, offset=HEADER_SIZE + 8 * n_floats)
         finite = np.isfinite(floats)
         if not finite.all():
             raise Rejected("nan" if np.isnan(floats).any() else "inf", self._where(kind, ~finite))
