@@ -37,8 +37,21 @@ def parse_address(text: str, flag: str) -> Address:
     return host.strip("[]"), port
 
 
+def resolve(address: Address, flag: str, text: str) -> Address:
+    """The numeric address of ``address`` (its host name looked up, for UDP), as a receiver sees
+    its peer's; a :class:`ParameterError` naming ``flag`` (given as ``text``) if it has none."""
+    host, port = address
+    try:
+        info = socket.getaddrinfo(host, port, type=socket.SOCK_DGRAM)
+    except OSError as err:  # socket.gaierror: an unknown host
+        raise ParameterError(flag, text, f"cannot find this host ({err.strerror or err})") from err
+    numeric = info[0][4]
+    return str(numeric[0]), int(numeric[1])
+
+
 class UdpEndpoint:
-    """A UDP socket: ``bind`` (the controller listens) or ``connect`` (the robot's peer)."""
+    """A UDP socket: ``bind`` (the controller listens) or ``peer`` (the robot's controller: its
+    numeric address, the host name looked up, as received datagrams name their sender)."""
 
     def __init__(self, *, bind: Address | None = None, peer: Address | None = None) -> None:
         host = (bind or peer or ("127.0.0.1", 0))[0]
@@ -47,7 +60,10 @@ class UdpEndpoint:
         try:
             if bind is not None:
                 self.sock.bind(bind)
-            self.peer: Address | None = peer
+            self.peer: Address | None = None
+            if peer is not None:
+                info = socket.getaddrinfo(peer[0], peer[1], family=family, type=socket.SOCK_DGRAM)
+                self.peer = (str(info[0][4][0]), int(info[0][4][1]))
             self.sock.setblocking(False)
         except OSError:
             self.sock.close()
@@ -252,4 +268,4 @@ class FaultyEndpoint(UdpEndpoint):
                 select.select([self.sock], [], [], wait)
 
 
-__all__ = ["Address", "FaultCounts", "Faults", "FaultyEndpoint", "UdpEndpoint", "parse_address"]
+__all__ = ["Address", "FaultCounts", "Faults", "FaultyEndpoint", "UdpEndpoint", "parse_address", "resolve"]
