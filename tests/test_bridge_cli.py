@@ -165,7 +165,7 @@ def test_bad_bridge_arguments_are_one_line(
 def test_a_signal_keeps_the_controllers_report_and_log(tmp_path: Path, sig: int, code: int) -> None:
     from aquawalk.bridge import Codec, ReadingsStatus
     from aquawalk.bridge.transport import UdpEndpoint, parse_address
-    from aquawalk.interface import READINGS_LAYOUT, Readings
+    from aquawalk.interface import Readings
 
     codec, ticks = Codec(), 40
     r = Readings.empty()
@@ -174,7 +174,7 @@ def test_a_signal_keeps_the_controllers_report_and_log(tmp_path: Path, sig: int,
     with control("--log", str(tmp_path / "ctl"), "--json") as (proc, addr):
         with UdpEndpoint(peer=parse_address(addr, "addr")) as robot:
             for k in range(ticks):  # a run of 40 readings, each answered before the next
-                r.storage()[READINGS_LAYOUT["t"].index] = 0.004 * k
+                r.set(t=0.004 * k)
                 status = ReadingsStatus.START if k == 0 else 0
                 robot.send(codec.encode_readings(r, k, status=status, timestamp_ns=7))
                 end = time.monotonic() + 30

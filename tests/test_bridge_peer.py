@@ -25,7 +25,7 @@ from aquawalk.experiments.runner import TRUTH_COLUMNS
 from aquawalk.experiments.walk import run_walk, walking_gait
 from aquawalk.hil.control_node import ControllerNode
 from aquawalk.hil.sim_robot import run_sim_robot
-from aquawalk.interface import READINGS_LAYOUT, Readings
+from aquawalk.interface import Readings
 from aquawalk.params import Params
 from aquawalk.sim import Simulator
 
@@ -76,7 +76,7 @@ def _standing(t: float = 0.0) -> Readings:
     r = Readings.empty()
     r.joint_position[:] = (0.0, 0.0, 0.4, 0.4)
     r.imu_accel[2] = 9.81
-    r.storage()[READINGS_LAYOUT["t"].index] = t
+    r.set(t=t)
     return r
 
 

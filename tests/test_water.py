@@ -196,3 +196,56 @@ def test_detach_makes_the_dry_robot_and_attach_puts_the_water_back() -> None:
     mujoco.mj_forward(m, d)
     np.testing.assert_array_equal(d.qfrc_passive, wet)
     assert np.abs(wet - dry).max() > 1e-3
+
+
+def test_an_exception_inside_the_water_reaches_the_caller_not_stderr(
+    monkeypatch: pytest.MonkeyPatch, capfd: pytest.CaptureFixture[str]
+) -> None:
+    """A Ctrl-C whose handler runs inside the water's callback (Python code under MuJoCo's C step)
+    cannot propagate through C: the callback keeps it, raise_pending raises it in the caller, and
+    the simulator's step raises it (instead of it being printed and lost)."""
+    from aquawalk.water import callback
+
+    def interrupted(*_args: object) -> None:
+        raise KeyboardInterrupt
+
+    m, d = _model("free")
+    assert water.attach(m, d, compiled=False)  # the Python source: its globals are looked up at run time
+    sim = Simulator(Params(), compiled=False)
+    monkeypatch.setattr(callback, "current_at", interrupted)
+    mujoco.mj_step(m, d)  # MuJoCo's step itself cannot raise it
+    with pytest.raises(KeyboardInterrupt):
+        water.raise_pending()
+    water.raise_pending()  # raised once
+    with pytest.raises(KeyboardInterrupt):
+        sim.step(sim.holding_command())
+    assert capfd.readouterr().err == ""
+
+
+def test_a_signal_during_a_step_stops_the_command_at_the_steps_end() -> None:
+    """The command line's handler, run inside a step of the twin (before its physics: the
+    command's conversion), hands its exception to the step, which raises it once the whole step is
+    done: the simulation is never left between a command and its physics."""
+    import os
+    import signal
+
+    from aquawalk.cli import signals
+
+    sim = Simulator(Params())
+    hold = sim.holding_command()
+
+    class Signalling:
+        def __array__(self, dtype: object = None, copy: object = None) -> np.ndarray:
+            os.kill(os.getpid(), signal.SIGTERM)
+            sum(range(1000))  # Python code: the handler runs here
+            return np.asarray(hold, dtype=float)
+
+    restore = signals.install()
+    try:
+        t0 = sim.data.time
+        with pytest.raises(signals.Interrupted):
+            sim.step(Signalling(), 10)
+        assert sim.data.time == pytest.approx(t0 + 10 * sim.dt)  # the whole step ran
+        assert signals.received() == signal.SIGTERM
+    finally:
+        restore()

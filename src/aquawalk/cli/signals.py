@@ -7,6 +7,10 @@ which keeps the log of an interrupted run, treats all three signals as it treats
 command then writes what was computed (its ``summary.json`` first, with ``"interrupted": true``)
 and ``main`` exits with 128 + the signal's number (130, 143, 129) and one line on stderr.
 
+Inside a step of the twin or the controller (:mod:`aquawalk.interrupts`: places there swallow an
+exception, numba's typing of a kernel's arguments for one) the handler hands its exception to the
+step, which raises it at its end.
+
 Where Python cannot propagate the handler's exception (it ran inside a weakref callback or a
 ``__del__``, which happens when a signal lands in the middle of an import), Python reports it to
 ``sys.unraisablehook`` and goes on: the hook installed here delivers the signal again (from a
@@ -41,6 +45,8 @@ import atexit
 import os
 import signal
 import sys
+
+from .. import interrupts
 
 TYPE_CHECKING = False
 if TYPE_CHECKING:
@@ -101,6 +107,9 @@ def _handler(signum: int, _frame: FrameType | None) -> None:
         return
     _state.armed = False  # ... and stop at the next (a loop of runs that does not look at the first)
     _state.pending = None
+    if interrupts.running():  # inside a step of the twin or the controller: raised at its end
+        interrupts.defer(Interrupted(signum))
+        return
     raise Interrupted(signum)
 
 
@@ -133,7 +142,19 @@ def install() -> Callable[[], None]:
             if _state.received:
                 _state.received.pop()
             _state.armed = True
-            threading.Timer(0.001, signal.raise_signal, (exc.signum,)).start()
+            # the delivery may come while this hook still runs (starting a thread waits): its
+            # handler then records it (depth) and the hook delivers it once more
+            _state.depth += 1
+            try:
+                while True:
+                    _state.pending = None
+                    threading.Timer(0.005, signal.raise_signal, (exc.signum,)).start()
+                    if _state.pending is None:
+                        break
+                    if _state.received:
+                        _state.received.pop()
+            finally:
+                _state.depth -= 1
             return
         old_hook(info)
 

@@ -35,7 +35,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import water
+from .. import interrupts, water
 from ..compiled import ready
 from ..errors import ParameterError
 from ..interface import Command, Readings, Telemetry
@@ -307,7 +307,12 @@ class WalkingController:
 
     def step(self, r: Readings) -> Command:
         """The :class:`Command` (valves, ankles, thrust) for the readings ``r``; the telemetry of
-        the period in :attr:`telemetry`."""
+        the period in :attr:`telemetry`. A signal's exception that comes during the period is
+        raised at its end (:mod:`aquawalk.interrupts`)."""
+        with interrupts.step():
+            return self._step(r)
+
+    def _step(self, r: Readings) -> Command:
         self.readings.copy_from(r)
         flow, refs, command = self._kernels[:3]
         b = self._bundle
@@ -329,6 +334,7 @@ class WalkingController:
         if code != K.OK:
             raise self._workspace(code)
         mujoco.mj_inverse(self.model, self.data)
+        water.raise_pending()
         if command(b) != K.OK:
             raise ParameterError(
                 "wrench", self._st["wrench"].tolist(), "must be finite (ankle points, soles and wrench)"

@@ -78,6 +78,7 @@ class InverseDynamics:
         w = self.water_state[0]
         w["given"], w["velocity"], w["acceleration"] = 1.0, np.asarray(v_fluid_world, dtype=float), 0.0
         mujoco.mj_inverse(self.model, d)
+        water.raise_pending()
         return np.array(d.qfrc_inverse)
 
 

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import water
+from .. import interrupts, water
 from ..compiled import ready
 from ..errors import ParameterError, SimulationError
 from ..interface import Command, Readings
@@ -237,6 +237,7 @@ class Simulator:
             d.act[: self._n_act] = self.holding_command()
             d.ctrl[: self._n_act] = d.act[: self._n_act]
         mujoco.mj_forward(m, d)
+        water.raise_pending()
         vf = self.current.at(0.0)
         rel = np.array([vf[0] - d.qvel[self._dof["x"]], vf[1], vf[2] - d.qvel[self._dof["z"]]])
         self.sensor.reset(rel)
@@ -294,8 +295,13 @@ class Simulator:
         the trunk's mean acceleration over the call and its measurement noise scaled by
         ``1/sqrt(n)`` (the average of ``n`` samples), with the current at the call's start.
         Readings, the divergence check and the log row are taken at the end of the call (a log
-        row when the call crosses a multiple of ``log_every``).
+        row when the call crosses a multiple of ``log_every``). A signal's exception that comes
+        during the call is raised at its end (:mod:`aquawalk.interrupts`).
         """
+        with interrupts.step():
+            return self._step(command, substeps)
+
+    def _step(self, command: Command | ArrayLike, substeps: int) -> Readings:
         if type(substeps) is not int or substeps < 1:  # (a bool is not an int here)
             _check_substeps(substeps)
         d = self.data
@@ -310,6 +316,7 @@ class Simulator:
         else:
             self._set_valves(command)
         mujoco.mj_step(self.model, d, substeps)
+        water.raise_pending()
         t = d.time
         if self._sense(self._bundle, substeps, self.noise.peek(), self.extra_noise.peek(), t) != sensing.OK:
             raise self._diverged(t0, substeps)

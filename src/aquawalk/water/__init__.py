@@ -8,15 +8,26 @@
 To step a watered model (``aquawalk model --out DIR``, then ``DIR/scene.xml``) with plain MuJoCo::
 
     import aquawalk.water, mujoco
-    aquawalk.water.install()
     m = mujoco.MjModel.from_xml_path("scene.xml")
     d = mujoco.MjData(m)
+    aquawalk.water.attach(m, d)  # installs the callback once per process; True: m has water
     mujoco.mj_step(m, d)        # buoyancy, added mass, drag, Morison and the current included
+    aquawalk.water.raise_pending()  # a Ctrl-C that landed inside the water's callback
 """
 
 from __future__ import annotations
 
-from .callback import attach, attached, body_wrenches, detach, install, installed, model_water, water_state
+from .callback import (
+    attach,
+    attached,
+    body_wrenches,
+    detach,
+    install,
+    installed,
+    model_water,
+    raise_pending,
+    water_state,
+)
 from .mjcf import WaterModel, read_water, water_elements
 
 __all__ = [
@@ -28,6 +39,7 @@ __all__ = [
     "install",
     "installed",
     "model_water",
+    "raise_pending",
     "read_water",
     "water_elements",
     "water_state",

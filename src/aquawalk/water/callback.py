@@ -54,6 +54,8 @@ _pointers: weakref.WeakKeyDictionary[mujoco.MjData, int] = weakref.WeakKeyDictio
 _pending_thread: list[int] = [0]
 _lock = threading.Lock()
 _installed: list[Any] = []
+#: exceptions raised inside the callback, for :func:`raise_pending`
+_raised: list[BaseException] = []
 _PASSIVE = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 
 
@@ -171,14 +173,29 @@ def attached(data: mujoco.MjData) -> bool:
 
 
 def _passive(model_pointer: int, data_pointer: int) -> None:
-    entry = _attached.get(data_pointer)
-    if entry is not None:
-        data = entry[2]()
-        if data is not None:
-            entry[0](entry[1], data.time)
-    elif _pending and _pending_thread[0] == threading.get_ident():
-        _attached[data_pointer] = _pending[0]
-        _learnt.append(data_pointer)
+    try:
+        entry = _attached.get(data_pointer)
+        if entry is not None:
+            data = entry[2]()
+            if data is not None:
+                entry[0](entry[1], data.time)
+        elif _pending and _pending_thread[0] == threading.get_ident():
+            _attached[data_pointer] = _pending[0]
+            _learnt.append(data_pointer)
+    except BaseException as exc:  # it cannot cross MuJoCo's C step: kept for the step's caller
+        _raised.append(exc)
+
+
+def raise_pending() -> None:
+    """Raise, in the caller of a MuJoCo call (``mj_step``, ``mj_inverse``), the exception the
+    water's callback raised during it, if any: mostly a signal's handler that ran inside the
+    callback (Ctrl-C), which Python cannot propagate through MuJoCo's C code. The project's
+    simulator and controller call it after each of their MuJoCo calls; a script stepping an
+    attached simulation itself calls it after its own."""
+    if _raised:
+        exc = _raised[0]
+        _raised.clear()
+        raise exc
 
 
 _callback = _PASSIVE(_passive)
@@ -210,6 +227,7 @@ __all__ = [
     "install",
     "installed",
     "model_water",
+    "raise_pending",
     "water_bundle",
     "water_state",
     "water_step",
