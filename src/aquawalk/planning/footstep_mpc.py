@@ -104,11 +104,29 @@ class FootstepMpc:
         foot_length_m: float,
         slip_mps: float,
     ) -> None:
+        self._init_models(model, mpc, footstep, foot_length_m, slip_mps)
+        self._init_prediction()
+        self._init_constraint_rows()
+        self._init_cost(footstep)
+        self._init_bounds()
+        self._init_phase_buffers()
+        self._init_solver(footstep)
+
+    def _init_models(
+        self,
+        model: JerkModel,
+        mpc: MpcParams,
+        footstep: FootstepParams,
+        foot_length_m: float,
+        slip_mps: float,
+    ) -> None:
+        """The horizons (samples), the scheduled linearizations with their QPs, the fluid term, and
+        the limits of the soles (half lengths, m), of a step (m) and of the CoM speed (m/s)."""
         self.model = model
         self.dt = model.dt
         self.params = footstep
         self.np = np_ = mpc.prediction_horizon
-        self.nc = nc = mpc.control_horizon
+        self.nc = mpc.control_horizon
         self.window_length = np_ + 1
         self.horizon = np_
         self.models = scheduled_models(model)
@@ -116,7 +134,6 @@ class FootstepMpc:
         self.thresholds = schedule_thresholds(mpc.linearization_speed)
         self.bucket = 0
         self.qp = self.qps[0]
-        pred = self.qp.prediction
         self.fluid = FluidTerm(model.pendulum)
         self.half_length = 0.5 * foot_length_m
         self.half_sole = self.half_length - footstep.support_margin_m
@@ -124,12 +141,23 @@ class FootstepMpc:
             footstep.max_step_m, footstep.max_foot_speed_mps * footstep.swing_s / MIN_JERK_PEAK
         )
         self.slip_mps = float(slip_mps) if math.isfinite(slip_mps) else _INF
+
+    def _init_prediction(self) -> None:
+        """The prediction matrices of the first linearization at samples 1..Np: Uzmp (``Px``, ``G``),
+        CoM velocity (``vx``, ``gv``) and CoM position (``xx``, ``gx``) from the state and the free
+        jerks, and the samples of the reach rows."""
+        pred = self.qp.prediction
         self._px = pred.Px
         self._g = pred.G
         self._vx, self._gv = pred.velocity()
         self._xx = np.ascontiguousarray(pred.Sx[:, 0, :])
         self._gx = np.ascontiguousarray(pred.Su[:, 0, :] @ pred.M)
-        self._reach_idx = np.arange(REACH_STRIDE - 1, np_, REACH_STRIDE)
+        self._reach_idx = np.arange(REACH_STRIDE - 1, self.np, REACH_STRIDE)
+
+    def _init_constraint_rows(self) -> None:
+        """The layout of the constraint rows and the constraint matrix with its jerk columns (the
+        footholds' columns are filled per schedule by :meth:`_structure`)."""
+        np_, nc = self.np, self.nc
         nr = self._reach_idx.size
         n = nc + 2
         #: rows: p2 - p1, Uzmp lower (Np), Uzmp upper (Np), velocity (Np), reach A and B (nr each)
@@ -148,6 +176,11 @@ class FootstepMpc:
         self._A[self._r_vel : self._r_vel + np_, 2:] = self._gv
         self._A[self._r_ra : self._r_ra + nr, 2:] = self._gx[self._reach_idx]
         self._A[self._r_rb : self._r_rb + nr, 2:] = self._gx[self._reach_idx]
+
+    def _init_cost(self, footstep: FootstepParams) -> None:
+        """One Hessian per linearization (the MPC's ``H`` on the jerks, ``2 step_weight`` on each
+        foothold) and the cost's linear term."""
+        n = self.n
         w = 2.0 * footstep.step_weight
         self._hs = []
         for qp in self.qps:
@@ -157,6 +190,12 @@ class FootstepMpc:
             self._hs.append(np.ascontiguousarray(h))
         self._h = self._hs[0]
         self._f = np.zeros(n)
+
+    def _init_bounds(self) -> None:
+        """The bound vectors (the two footholds' simple bounds first, then the rows), the rows'
+        senses (support, velocity and reach soft) and views of the bound vectors per row block."""
+        np_, m_a = self.np, self.m - 2
+        nr = self._reach_idx.size
         self._bu = np.full(self.m, _INF)
         self._bl = np.full(self.m, -_INF)
         sense = np.zeros(self.m, dtype=np.intc)
@@ -166,6 +205,21 @@ class FootstepMpc:
         sense[soft + 2] = _SOFT
         self._sense = sense
         self._hard_sense = sense.copy()
+        # views of the bound vectors, row blocks (bounds are offset by the two simple bounds)
+        lo0, hi0, v0, ra0, rb0 = (
+            2 + r for r in (self._r_lo, self._r_hi, self._r_vel, self._r_ra, self._r_rb)
+        )
+        self._bl_lo = self._bl[lo0 : lo0 + np_]
+        self._bu_hi = self._bu[hi0 : hi0 + np_]
+        self._bu_vel, self._bl_vel = self._bu[v0 : v0 + np_], self._bl[v0 : v0 + np_]
+        self._bu_ra, self._bl_ra = self._bu[ra0 : ra0 + nr], self._bl[ra0 : ra0 + nr]
+        self._bu_rb, self._bl_rb = self._bu[rb0 : rb0 + nr], self._bl[rb0 : rb0 + nr]
+
+    def _init_phase_buffers(self) -> None:
+        """The keys of the schedule the rows were last built for, and the per-sample data of the
+        step schedule: support edges (m), Uzmp reference and fluid term (m), reach bounds (m)."""
+        np_ = self.np
+        nr = self._reach_idx.size
         self._key: tuple[int, ...] | None = None
         self._feet_key = (math.nan, math.nan)
         # per-sample phase data (filled by _structure): foot A/B in contact, A/B position source
@@ -184,17 +238,12 @@ class FootstepMpc:
         self._ra_u, self._ra_l = np.zeros(nr), np.zeros(nr)
         self._rb_u, self._rb_l = np.zeros(nr), np.zeros(nr)
         self._ra_on = self._rb_on = np.zeros(nr, dtype=bool)
-        # views of the bound vectors, row blocks (bounds are offset by the two simple bounds)
-        lo0, hi0, v0, ra0, rb0 = (
-            2 + r for r in (self._r_lo, self._r_hi, self._r_vel, self._r_ra, self._r_rb)
-        )
-        self._bl_lo = self._bl[lo0 : lo0 + np_]
-        self._bu_hi = self._bu[hi0 : hi0 + np_]
-        self._bu_vel, self._bl_vel = self._bu[v0 : v0 + np_], self._bl[v0 : v0 + np_]
-        self._bu_ra, self._bl_ra = self._bu[ra0 : ra0 + nr], self._bl[ra0 : ra0 + nr]
-        self._bu_rb, self._bl_rb = self._bu[rb0 : rb0 + nr], self._bl[rb0 : rb0 + nr]
-        self._fx_buf = np.zeros(nc)
-        self._rd = np.zeros(np_ + 1)
+
+    def _init_solver(self, footstep: FootstepParams) -> None:
+        """The buffers of the cost's linear term, the last solution, and DAQP's model with the soft
+        rows' weight (``1 / (soft_weight max diag H)``)."""
+        self._fx_buf = np.zeros(self.nc)
+        self._rd = np.zeros(self.np + 1)
         self._last_p = (math.nan, math.nan)
         self.last_violation = 0.0
         self.iterations = 0
