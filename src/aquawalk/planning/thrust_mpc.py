@@ -61,7 +61,7 @@ from ..errors import SolverError
 from ..hydro.thrust import ThrustPendulum
 from ..params import MpcParams, Params, ThrustParams
 from ..thrusters import thrust_box
-from .mpc import build_qp
+from .mpc import CondensedQp, build_qp
 from .planner import FloatArray, JerkModel, Planner
 
 _UNBOUNDED = 1e20
@@ -73,6 +73,16 @@ _SLACK_LINEAR = 1e6
 _THRUST_UNIT_N = 300.0
 #: the linearization velocity of the slip rows is clipped to this, m/s
 _MAX_PLAN_SPEED_MPS = 3.0
+
+
+def _planned_thrust_ranges(
+    x_range_n: tuple[float, float], z_range_n: tuple[float, float], net_weight_n: float
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The thrust ranges the plan may use (N): the thrusters' along x, and theirs along z with the
+    upward thrust at most half the net weight ``net_weight_n`` (N)."""
+    tz_lo, tz_hi = z_range_n
+    tz_hi = min(tz_hi, 0.5 * net_weight_n)  # never plan to lift more than half the net weight off the feet
+    return x_range_n, (tz_lo, tz_hi)
 
 
 class ThrustMpcPlanner(Planner):
@@ -103,10 +113,19 @@ class ThrustMpcPlanner(Planner):
         self.thrust_params = thrust
         self.body = body
         qp = build_qp(model, mpc)
-        pred = qp.prediction
-        np_, nc = mpc.prediction_horizon, mpc.control_horizon
-        self._np, self._nc = np_, nc
-        m = pred.M
+        self._np, self._nc = mpc.prediction_horizon, mpc.control_horizon
+        self._init_uzmp_model(model, body)
+        x_range, z_range = _planned_thrust_ranges(thrust_x_range_n, thrust_z_range_n, body.uip.net_weight_n)
+        self._init_energy(mpc, thrust, power_coefficient, x_range, z_range)
+        self._init_cost(model, mpc, qp)
+        self._init_prediction(model, qp)
+        self._init_constraint_rows(thrust, body)
+        self._init_bounds(x_range, z_range)
+        self._init_solver(mpc, thrust, replan_dt)
+
+    def _init_uzmp_model(self, model: JerkModel, body: ThrustPendulum) -> None:
+        """The gains of the planner's Uzmp (Eq 8 with thrust, the planner's pendulum): thrust (m/N),
+        drag (m/N), damping (N s/m, N s^2/m^2) and acceleration (s^2)."""
         pend = model.pendulum
         nw_plan = pend.net_weight_n
         #: the thrust's Uzmp gain (z + r_z) / (m g lambda) of Eq 9 with thrust (not used by the plan)
@@ -114,15 +133,30 @@ class ThrustMpcPlanner(Planner):
         self._zw = pend.com_height / nw_plan
         self._pxu, self._pxuu = pend.linear_damping, pend.quadratic_damping
         self._ga = -pend.com_height * pend.apparent_mass_kg / nw_plan
-        # energy: the quadratic k T^2 / sqrt(T_ref) equal to k |T|^1.5 at T_ref, per sample of dt
-        tx_lo, tx_hi = thrust_x_range_n
-        tz_lo, tz_hi = thrust_z_range_n
-        nw = body.uip.net_weight_n
-        tz_hi = min(tz_hi, 0.5 * nw)  # never plan to lift more than half the net weight off the feet
+
+    def _init_energy(
+        self,
+        mpc: MpcParams,
+        thrust: ThrustParams,
+        power_coefficient: float,
+        x_range: tuple[float, float],
+        z_range: tuple[float, float],
+    ) -> None:
+        """The energy weights per axis: the quadratic k T^2 / sqrt(T_ref) equal to k |T|^1.5 at T_ref
+        (half the axis' largest thrust, at least 1 N), per sample of dt."""
+        tx_lo, tx_hi = x_range
+        tz_lo, tz_hi = z_range
         ref_x = max(0.5 * max(abs(tx_lo), abs(tx_hi)), 1.0)
         ref_z = max(0.5 * max(abs(tz_lo), abs(tz_hi)), 1.0)
         e = thrust.energy_weight * power_coefficient * mpc.dt
         self._cx, self._cz = e / math.sqrt(ref_x), e / math.sqrt(ref_z)
+
+    def _init_cost(self, model: JerkModel, mpc: MpcParams, qp: CondensedQp) -> None:
+        """The layout of the variables ``[slack, v, a, b]``, the weights and terminal rows of the cost,
+        its Hessian (filled per solve) and its linear term with the slack's exact penalty."""
+        nc = self._nc
+        pred = qp.prediction
+        m = pred.M
         n = 3 * nc + 1  # [slack, v, a, b]
         self._n = n
         sv, sa, sb = slice(1, 1 + nc), slice(1 + nc, 1 + 2 * nc), slice(1 + 2 * nc, 1 + 3 * nc)
@@ -136,14 +170,25 @@ class ThrustMpcPlanner(Planner):
         self._slack_h = _SLACK_QUADRATIC * float(np.max(np.diag(qp.H)))
         self._f = np.zeros(n)
         self._f[0] = _SLACK_LINEAR * float(np.max(np.diag(qp.H)))
-        # predictions at samples 1..np: states from the state (Sx) and the free jerks (Su M)
+
+    def _init_prediction(self, model: JerkModel, qp: CondensedQp) -> None:
+        """The prediction matrices at samples 1..Np: states from the state (``Sx``) and the free jerks
+        (``Su M``), the velocity and acceleration rows, the Uzmp's (``G``, ``Px``) and its offset (m)."""
+        pred = qp.prediction
+        m = pred.M
         self._sx = pred.Sx  # (np, 3, 3)
         self._sum = np.einsum("ikj,jl->ikl", pred.Su, m)  # (np, 3, nc)
         self._vx, self._vu = pred.Sx[:, 1, :], self._sum[:, 1, :]
         self._ax, self._au = pred.Sx[:, 2, :], self._sum[:, 2, :]
         self._m = m
         self._g0, self._px0 = pred.G, pred.Px
-        self._off = np.full(np_, model.offset_m)
+        self._off = np.full(self._np, model.offset_m)
+
+    def _init_constraint_rows(self, thrust: ThrustParams, body: ThrustPendulum) -> None:
+        """The constraint matrix with its constant rate rows (the support and slip rows are filled per
+        solve by :meth:`_rows_for`), and the real body's constants of the slip rows."""
+        np_, nc, n = self._np, self._nc, self._n
+        sa, sb = self._sa, self._sb
         # rows: support (np), slip + (np), slip - (np), rate a (nc), rate b (nc)
         self._rows = 3 * np_ + 2 * nc
         a = np.zeros((self._rows, n))
@@ -153,9 +198,16 @@ class ThrustMpcPlanner(Planner):
         a[r0 + nc : r0 + 2 * nc, sb] = diff
         self._a = a
         self._kappa_mu = thrust.friction_margin * body.uip.friction
-        self._nw = nw
+        self._nw = body.uip.net_weight_n
         self._mass = body.uip.apparent_mass_kg
         self._xu, self._xuu = body.uip.linear_damping, body.uip.quadratic_damping
+
+    def _init_bounds(self, x_range: tuple[float, float], z_range: tuple[float, float]) -> None:
+        """The bound vectors: the slack >= 0 and each thrust axis inside its range (N) as simple
+        bounds, the rows unbounded until :meth:`_rows_for` fills them."""
+        n, nc = self._n, self._nc
+        tx_lo, tx_hi = x_range
+        tz_lo, tz_hi = z_range
         # simple bounds first (DAQP: the first n entries of the bounds are bounds on the variables)
         self._bu = np.full(n + self._rows, _UNBOUNDED)
         self._bl = np.full(n + self._rows, -_UNBOUNDED)
@@ -166,6 +218,11 @@ class ThrustMpcPlanner(Planner):
         self._bl[1 + 2 * nc : 1 + 3 * nc] = tz_lo
         self.thrust_x_range_n = (tx_lo, tx_hi)
         self.thrust_z_range_n = (tz_lo, tz_hi)
+
+    def _init_solver(self, mpc: MpcParams, thrust: ThrustParams, replan_dt: float | None) -> None:
+        """The thrust rate limits per sample and per replanning (N), the plan's shift between solves
+        (samples), the variables' scaling, DAQP's model and the planner's state."""
+        n, nc = self._n, self._nc
         self._rate_step = thrust.max_rate_n_per_s * mpc.dt
         replan = replan_dt if replan_dt is not None else mpc.dt
         self._rate_first = thrust.max_rate_n_per_s * replan
