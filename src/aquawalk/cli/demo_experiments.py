@@ -2,21 +2,25 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..experiments.ablation import run_ablation
 from ..experiments.mcap_log import write_mcap
 from ..experiments.plots import recover_figures, walk_figures
-from ..experiments.recover import run_recover, with_default_pushes
+from ..experiments.recover import RecoverResult, run_recover, with_default_pushes
 from ..experiments.video import VideoError, render_video
-from ..experiments.walk import run_walk
+from ..experiments.walk import WalkResult, run_walk
 from .demo_context import DemoContext
 from .progress import simulated_time_bar
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from ..experiments.runner import RunLog
+    from ..report import Section
 
 #: The paper's own numbers, for the tables (Sections 3.1-3.2, Figs 24-25).
 PAPER_WALK_SPEED_MPS = 0.02
@@ -28,16 +32,57 @@ WALK_VIDEO_SPEED = 6.0
 
 
 def walk_step(ctx: DemoContext) -> None:
+    """Experiment 1: the walk of 54 s, its log (CSV, MCAP), its report section and summary."""
     out = ctx.out_dir / "walk"
     out.mkdir(parents=True, exist_ok=True)
+    res = _run_walk(ctx, out)
+    log = res.run.log
+    m = res.to_json_dict()
+    s = ctx.report.section("Experiment 1: walking 54 s (Section 3.1)")
+    _walk_table(s, m)
+    _walk_outcome(s, m)
+    _walk_figures(s, log)
+    s.link(out / "log.csv", "the run's log, one row per 4 ms (columns in docs/logs.md)")
+    s.link(out / "log.mcap", "the same log as MCAP, with the robot in 3D: open it in Foxglove")
+    if ctx.video:
+        m["video"] = _add_video(
+            ctx,
+            s,
+            lambda: render_video(ctx.params, log, out / "walk.mp4", fps=20, speed=WALK_VIDEO_SPEED),
+            f"The walk at {WALK_VIDEO_SPEED:g} times real time, rendered offscreen by MuJoCo from the "
+            "log: a fixed side camera, the time, the current and the steps in the corner.",
+        )
+    _walk_summary(ctx, s, m)
+    ctx.summary["walk"] = m
+
+
+def _run_walk(ctx: DemoContext, out: Path) -> WalkResult:
+    """The closed-loop walk of 54 s (kept in ``ctx.runs`` for later steps), its log written to
+    ``out`` as CSV and MCAP."""
     with simulated_time_bar(54.0, "demo: walk") as progress:
         res = run_walk(ctx.params, duration_s=54.0, progress=progress)
     ctx.runs["walk"] = res
     log = res.run.log
     log.to_csv(out / "log.csv")
     write_mcap(log, out / "log.mcap", ctx.params, metadata=ctx.summary.get("provenance"))
-    m = res.to_json_dict()
-    s = ctx.report.section("Experiment 1: walking 54 s (Section 3.1)")
+    return res
+
+
+def _add_video(ctx: DemoContext, s: Section, render: Callable[[], Path], caption: str) -> str | None:
+    """The video ``render()`` makes, added to ``s``; its path relative to the report, or None (and a
+    line saying why) when it could not be rendered."""
+    try:
+        video = render()
+        s.video(video, caption)
+        return ctx.report.rel(video)
+    except VideoError as err:
+        s.paragraph(f"No video: {err}")
+        return None
+
+
+def _walk_table(s: Section, m: dict[str, Any]) -> None:
+    """What the walk shows and its table of measured numbers beside the paper's (``m``: the walk's
+    JSON summary)."""
     s.paragraph(
         "The controller (MPC on the Uzmp reference of the footstep plan, inverse kinematics, inverse "
         "dynamics with the measured fluid velocity, contact-force QP, PI + dynamic compensation) walks the "
@@ -62,6 +107,10 @@ def walk_step(ctx: DemoContext) -> None:
             ["real-time factor", m["real_time_factor"], None, "x"],
         ],
     )
+
+
+def _walk_outcome(s: Section, m: dict[str, Any]) -> None:
+    """The walk's outcome in words: fall, steps, distance (m), speed (m/s), Uzmp (%, mm), slip (mm)."""
     fell = m["fell"]
     s.outcome(
         (
@@ -76,6 +125,10 @@ def walk_step(ctx: DemoContext) -> None:
         f"{1000 * m['uzmp_rms_error_m']:.0f} mm RMS from its reference; the stance feet slid at most "
         f"{1000 * m['max_foot_slip_m']:.1f} mm."
     )
+
+
+def _walk_figures(s: Section, log: RunLog) -> None:
+    """The walk's figures (the content of Figs 20-22) with their captions."""
     figs = walk_figures(log)
     captions = {
         "fig20_com_uzmp_feet": (
@@ -102,23 +155,13 @@ def walk_step(ctx: DemoContext) -> None:
     for name, fig in figs.items():
         caption, look = captions[name]
         s.figure(fig, f"walk/{name}", caption, look_for=look)
-    s.link(out / "log.csv", "the run's log, one row per 4 ms (columns in docs/logs.md)")
-    s.link(out / "log.mcap", "the same log as MCAP, with the robot in 3D: open it in Foxglove")
-    if ctx.video:
-        try:
-            video = render_video(ctx.params, log, out / "walk.mp4", fps=20, speed=WALK_VIDEO_SPEED)
-            s.video(
-                video,
-                f"The walk at {WALK_VIDEO_SPEED:g} times real time, rendered offscreen by MuJoCo from the "
-                "log: a fixed side camera, the time, the current and the steps in the corner.",
-            )
-            m["video"] = ctx.report.rel(video)
-        except VideoError as err:
-            s.paragraph(f"No video: {err}")
-            m["video"] = None
+
+
+def _walk_summary(ctx: DemoContext, s: Section, m: dict[str, Any]) -> None:
+    """The walk's rows of the report's summary: the fall, the mean speed (m/s), the Uzmp error (m)."""
     ctx.report.add_summary(
         "walk of 54 s: fell",
-        fell,
+        m["fell"],
         False,
         "",
         f"{m['steps_taken']} steps, {m['distance_m']:.2f} m",
@@ -140,20 +183,49 @@ def walk_step(ctx: DemoContext) -> None:
         "planner believing the full model",
         section=s,
     )
-    ctx.summary["walk"] = m
 
 
 def recover_step(ctx: DemoContext) -> None:
+    """Experiment 2: the recovery from the paper's two pushes, its log (CSV, MCAP), its report
+    section and summary."""
     out = ctx.out_dir / "recover"
     out.mkdir(parents=True, exist_ok=True)
+    res = _run_recover(ctx, out)
+    log = res.run.log
+    m = res.to_json_dict()
+    s = ctx.report.section("Experiment 2: recovery from two pushes of water (Section 3.2)")
+    _recover_table(s, m)
+    _recover_outcome(ctx, s, m, log)
+    true_params = with_default_pushes(ctx.params)
+    _recover_figures(ctx, s, log, true_params.current.pulse_start)
+    s.link(out / "log.csv", "the run's log, one row per 4 ms (columns in docs/logs.md)")
+    s.link(out / "log.mcap", "the same log as MCAP, with the robot in 3D: open it in Foxglove")
+    _recover_summary(ctx, s, m)
+    if ctx.video:
+        m["video"] = _add_video(
+            ctx,
+            s,
+            lambda: render_video(true_params, log, out / "recover.mp4"),
+            "The recovery, rendered offscreen by MuJoCo from the log: a fixed camera, the time, the flow "
+            "velocity and the step in the corner.",
+        )
+    ctx.summary["recover"] = m
+
+
+def _run_recover(ctx: DemoContext, out: Path) -> RecoverResult:
+    """The closed-loop recovery from the paper's two pushes (kept in ``ctx.runs`` for later steps),
+    its log written to ``out`` as CSV and MCAP."""
     with simulated_time_bar(12.0, "demo: recover") as progress:
         res = run_recover(ctx.params, progress=progress)
     ctx.runs["recover"] = res
     log = res.run.log
     log.to_csv(out / "log.csv")
     write_mcap(log, out / "log.mcap", with_default_pushes(ctx.params), metadata=ctx.summary.get("provenance"))
-    m = res.to_json_dict()
-    s = ctx.report.section("Experiment 2: recovery from two pushes of water (Section 3.2)")
+    return res
+
+
+def _recover_table(s: Section, m: dict[str, Any]) -> None:
+    """What the recovery shows and its table of the disturbances beside the paper's (m/s, m, s)."""
     s.paragraph(
         "Two pushes along -x shaped after Fig 24 (the paper gives the peaks and the times; the rise of "
         "0.3 s and the length of 1.5 s are ours). The reaction takes the extreme of the sensed fluid "
@@ -196,6 +268,11 @@ def recover_step(ctx: DemoContext) -> None:
         "Eq 14 with Table 2's constants gives -0.148 m at -0.15 m/s, not Fig 25's -0.05 m: the equation is "
         "implemented, the difference is reported (docs/physics.md)."
     )
+
+
+def _recover_outcome(ctx: DemoContext, s: Section, m: dict[str, Any], log: RunLog) -> None:
+    """The recovery's outcome in words: the fall, each push's step (m) and recovery (s), and why the
+    Uzmp may leave the feet on the mount in use."""
     dist = m["disturbances"]
     steps = ", ".join(
         f"push {k + 1}: a step of {d['step_back_m']:+.2f} m, "
@@ -223,8 +300,11 @@ def recover_step(ctx: DemoContext) -> None:
         + (f"{steps}. " if steps else "No push was detected. ")
         + why
     )
-    true_params = with_default_pushes(ctx.params)
-    push_starts = true_params.current.pulse_start
+
+
+def _recover_figures(ctx: DemoContext, s: Section, log: RunLog, push_starts: Any) -> None:
+    """The recovery's figures (the content of Figs 24-27) with their captions; ``push_starts``: the
+    pushes' start times (s)."""
     figs = recover_figures(log, ctx.params, "full", push_starts)
     captions = {
         "fig24_fluid_velocity": (
@@ -254,9 +334,12 @@ def recover_step(ctx: DemoContext) -> None:
     for name, fig in figs.items():
         caption, look = captions[name]
         s.figure(fig, f"recover/{name}", caption, look_for=look)
-    s.link(out / "log.csv", "the run's log, one row per 4 ms (columns in docs/logs.md)")
-    s.link(out / "log.mcap", "the same log as MCAP, with the robot in 3D: open it in Foxglove")
-    for k, d in enumerate(dist[:2]):
+
+
+def _recover_summary(ctx: DemoContext, s: Section, m: dict[str, Any]) -> None:
+    """The recovery's rows of the report's summary: per paper push the Uzmp_aux reference (m), the
+    step back (m) and the recovery time (s), then the fall."""
+    for k, d in enumerate(m["disturbances"][:2]):
         ctx.report.add_summary(
             f"push {k + 1} ({PAPER_PEAKS_MPS[k]:g} m/s): Uzmp_aux reference",
             d["uzmp_aux_ref_m"],
@@ -277,19 +360,6 @@ def recover_step(ctx: DemoContext) -> None:
             section=s,
         )
     ctx.report.add_summary("recovery: fell", m["fell"], False, "", "", section=s)
-    if ctx.video:
-        try:
-            video = render_video(true_params, log, out / "recover.mp4")
-            s.video(
-                video,
-                "The recovery, rendered offscreen by MuJoCo from the log: a fixed camera, the time, the flow "
-                "velocity and the step in the corner.",
-            )
-            m["video"] = ctx.report.rel(video)
-        except VideoError as err:
-            s.paragraph(f"No video: {err}")
-            m["video"] = None
-    ctx.summary["recover"] = m
 
 
 def _min_uzmp(log: RunLog) -> float:
