@@ -5,7 +5,7 @@ robot taking the pushes."""
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..experiments.mounts import (
     ClaimRow,
@@ -22,6 +22,12 @@ from ..experiments.walk import WalkResult, run_walk
 from . import signals
 from .demo_context import DemoContext
 from .progress import progress_bar, simulated_time_bar
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from ..params import Params
+    from ..report import Section
 
 #: the walk of each mount, s (the paper's 54 s)
 WALK_S = 54.0
@@ -70,8 +76,44 @@ def _row_cells(r: ClaimRow) -> list[Any]:
 
 
 def mounts_step(ctx: DemoContext) -> None:
+    """The "boom vs free" section: the runs on both mounts, the free mount's push grid, the section
+    (tables, outcomes, the CoP figure, the video) and the summary."""
     out = ctx.out_dir / "mounts"
     out.mkdir(parents=True, exist_ok=True)
+    params = ctx.params
+    walks, results = _run_mounts(ctx)
+    rows = [
+        claim_row("recover", results[(m, "full", r)].run, "full", r, None, results[(m, "full", r)])
+        for m in ("boom", "free")
+        for r in (True, False)
+    ]
+    walk_rows = [claim_row("walk", walks[m].run, "full", True, None) for m in ("boom", "free")]
+    if signals.received() is not None:  # stopped: the demo ends after this step
+        return
+    grid = _run_free_grid(params)
+    if signals.received() is not None:
+        return
+    limits = push_limits(grid)
+
+    s = ctx.report.section("Boom vs free: can the twin fall?")
+    _outcomes_table(s, walk_rows, rows)
+    by = {(r.mount, r.reaction): r for r in rows}
+    free_on = by.get(("free", True))
+    _outcomes_text(s, walk_rows, by)
+    _add_cop_figure(s, params, walks, results)
+    _grid_table(s, limits)
+    _grid_outcome(s, grid, limits)
+    if ctx.video and free_on is not None:
+        _add_free_video(s, params, results, out)
+    _mounts_summary(ctx, s, free_on, walk_rows, rows, grid, limits)
+
+
+def _run_mounts(
+    ctx: DemoContext,
+) -> tuple[dict[str, WalkResult], dict[tuple[str, str, bool], RecoverResult]]:
+    """The walk of :data:`WALK_S` on each mount and the paper's pushes (:data:`PUSH_RUN_S` each,
+    reaction on and off), planner model full: by mount, and by (mount, model, reaction). The demo's
+    own walk and recovery (full model, reaction on) are reused."""
     params = ctx.params
     walks: dict[str, WalkResult] = {}
     results: dict[tuple[str, str, bool], RecoverResult] = {}
@@ -102,14 +144,12 @@ def mounts_step(ctx: DemoContext) -> None:
                 progress=_offset(progress, base + k * PUSH_RUN_S),
             )
             results.update(more)
-    rows = [
-        claim_row("recover", results[(m, "full", r)].run, "full", r, None, results[(m, "full", r)])
-        for m in ("boom", "free")
-        for r in (True, False)
-    ]
-    walk_rows = [claim_row("walk", walks[m].run, "full", True, None) for m in ("boom", "free")]
-    if signals.received() is not None:  # stopped: the demo ends after this step
-        return
+    return walks, results
+
+
+def _run_free_grid(params: Params) -> list[dict[str, Any]]:
+    """The free mount's push grid: :data:`GRID_PEAKS_MPS` x :data:`GRID_DURATIONS_S`, reaction on and
+    off, :data:`GRID_AFTER_S` after each push; one row per case."""
     n_grid = len(GRID_PEAKS_MPS) * len(GRID_DURATIONS_S) * 2
     with progress_bar(n_grid, "demo: free-mount pushes", unit="case") as bar:
         grid = run_push_grid(
@@ -119,11 +159,11 @@ def mounts_step(ctx: DemoContext) -> None:
             duration_after_s=GRID_AFTER_S,
             progress=lambda _n: _tick(bar),
         )
-    if signals.received() is not None:
-        return
-    limits = push_limits(grid)
+    return grid
 
-    s = ctx.report.section("Boom vs free: can the twin fall?")
+
+def _outcomes_table(s: Section, walk_rows: list[ClaimRow], rows: list[ClaimRow]) -> None:
+    """What the section compares, and the table of the walks' and the pushes' outcomes."""
     s.paragraph(
         "On the boom mount (the prototype's rig) the boom holds the trunk's pitch; on the free mount the "
         "pitch is free, each leg has an actuated ankle and a flat sole with heel and toe load cells, and "
@@ -147,20 +187,11 @@ def mounts_step(ctx: DemoContext) -> None:
         ],
         [_row_cells(r) for r in walk_rows + rows],
     )
-    by = {(r.mount, r.reaction): r for r in rows}
-    free_on, free_off = by.get(("free", True)), by.get(("free", False))
-    boom_on, boom_off = by.get(("boom", True)), by.get(("boom", False))
-    lines = []
-    for mount, w in (("boom", walk_rows[0]), ("free", walk_rows[1])):
-        lines.append(f"the {WALK_S:g} s walk on the {mount} mount: {w.outcome()}, {w.distance_m:.2f} m")
-    for name, r in (
-        ("boom, reaction on", boom_on),
-        ("boom, reaction off", boom_off),
-        ("free, reaction on", free_on),
-        ("free, reaction off", free_off),
-    ):
-        if r is not None:
-            lines.append(f"the paper's pushes, {name}: {r.outcome()}")
+
+
+def _fall_answer(free_on: ClaimRow | None, free_off: ClaimRow | None) -> str:
+    """Whether the reaction step prevents the free robot's fall under the paper's pushes, in words
+    ("" without both runs)."""
     answer = ""
     if free_on is not None and free_off is not None:
         if free_on.fell and free_off.fell:
@@ -177,7 +208,36 @@ def mounts_step(ctx: DemoContext) -> None:
             )
         else:
             answer = "The free robot survives the paper's pushes with and without the reaction step. "
+    return answer
+
+
+def _outcomes_text(s: Section, walk_rows: list[ClaimRow], by: dict[tuple[str, bool], ClaimRow]) -> None:
+    """The walks' and the pushes' outcomes in words (``by``: the push rows by mount and reaction)."""
+    free_on, free_off = by.get(("free", True)), by.get(("free", False))
+    boom_on, boom_off = by.get(("boom", True)), by.get(("boom", False))
+    lines = []
+    for mount, w in (("boom", walk_rows[0]), ("free", walk_rows[1])):
+        lines.append(f"the {WALK_S:g} s walk on the {mount} mount: {w.outcome()}, {w.distance_m:.2f} m")
+    for name, r in (
+        ("boom, reaction on", boom_on),
+        ("boom, reaction off", boom_off),
+        ("free, reaction on", free_on),
+        ("free, reaction off", free_off),
+    ):
+        if r is not None:
+            lines.append(f"the paper's pushes, {name}: {r.outcome()}")
+    answer = _fall_answer(free_on, free_off)
     s.outcome("; ".join(lines) + ". " + answer)
+
+
+def _add_cop_figure(
+    s: Section,
+    params: Params,
+    walks: dict[str, WalkResult],
+    results: dict[tuple[str, str, bool], RecoverResult],
+) -> None:
+    """The figure of the measured centre of pressure against the soles: the free walk, the free
+    pushes with the reaction on and off, the boom pushes with it on."""
     panels = [(f"free: walk {WALK_S:g} s", walks["free"].run)]
     for mount, reaction in (("free", True), ("free", False), ("boom", True)):
         res = results.get((mount, "full", reaction))
@@ -196,6 +256,11 @@ def mounts_step(ctx: DemoContext) -> None:
         "robot tips; on the boom it stays inside the band even with the CoM behind the soles: the boom "
         "carries the rest of the moment.",
     )
+
+
+def _grid_table(s: Section, limits: list[dict[str, Any]]) -> None:
+    """The table of the free mount's push grid: per push duration and reaction, the strongest push
+    survived and recovered and the weakest that fell (m/s)."""
     s.add_table(
         "Single pushes on the free mount (planner model full, one seed; push from 1 s, "
         f"{GRID_AFTER_S:g} s after it)",
@@ -219,6 +284,11 @@ def mounts_step(ctx: DemoContext) -> None:
             for e in limits
         ],
     )
+
+
+def _grid_outcome(s: Section, grid: list[dict[str, Any]], limits: list[dict[str, Any]]) -> None:
+    """Whether the reaction step extends the pushes survived on the free mount, per push duration,
+    in words (m/s)."""
     lim = {(e["duration_s"], e["reaction"]): e for e in limits}
     parts = []
     for dur in GRID_DURATIONS_S:
@@ -243,20 +313,38 @@ def mounts_step(ctx: DemoContext) -> None:
         + f" (grid {', '.join(f'{v:g}' for v in GRID_PEAKS_MPS)} m/s; the full sweep with the three planner "
         "models and three seeds is examples/sweep_free_mount.toml, its table in docs/control.md)."
     )
-    if ctx.video and free_on is not None:
-        free_res = results[("free", "full", True)]
-        try:
-            video = render_video(
-                with_default_pushes(on_mount(params, "free")), free_res.run.log, out / "free_pushes.mp4"
-            )
-            s.video(
-                video,
-                "The free robot taking the paper's pushes with the reaction step on, rendered offscreen from "
-                "the log: the camera is fixed on the scene (not on the trunk), so the step back and the "
-                "fall show; the time, the current and the steps in the corner.",
-            )
-        except VideoError as err:
-            s.paragraph(f"No video: {err}")
+
+
+def _add_free_video(
+    s: Section, params: Params, results: dict[tuple[str, str, bool], RecoverResult], out: Path
+) -> None:
+    """The video of the free robot taking the paper's pushes with the reaction on, written to
+    ``out`` (or a line saying why there is none)."""
+    free_res = results[("free", "full", True)]
+    try:
+        video = render_video(
+            with_default_pushes(on_mount(params, "free")), free_res.run.log, out / "free_pushes.mp4"
+        )
+        s.video(
+            video,
+            "The free robot taking the paper's pushes with the reaction step on, rendered offscreen from "
+            "the log: the camera is fixed on the scene (not on the trunk), so the step back and the "
+            "fall show; the time, the current and the steps in the corner.",
+        )
+    except VideoError as err:
+        s.paragraph(f"No video: {err}")
+
+
+def _mounts_summary(
+    ctx: DemoContext,
+    s: Section,
+    free_on: ClaimRow | None,
+    walk_rows: list[ClaimRow],
+    rows: list[ClaimRow],
+    grid: list[dict[str, Any]],
+    limits: list[dict[str, Any]],
+) -> None:
+    """The section's row of the report's summary, and its numbers in the demo's summary."""
     ctx.report.add_summary(
         "free mount, paper's pushes, reaction on",
         free_on.outcome() if free_on is not None else None,
