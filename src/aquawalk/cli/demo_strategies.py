@@ -3,7 +3,7 @@ mounts, and a small push size x duration grid per strategy and mount (the big on
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..experiments.strategies import (
     StrategyRow,
@@ -19,6 +19,9 @@ from ..params import Params
 from . import signals
 from .demo_context import DemoContext
 from .progress import progress_bar, simulated_time_bar
+
+if TYPE_CHECKING:
+    from ..report import Section
 
 #: length of each recovery run, s (the paper's second push is recovered at 7 s)
 STRATEGY_RUN_S = 12.0
@@ -56,6 +59,8 @@ def _tick(bar: Any) -> None:
 
 
 def strategies_step(ctx: DemoContext) -> None:
+    """The "strategies" section: the paper's pushes per strategy on each mount, then the small grid
+    per strategy and mount (table, figure, outcome), and their numbers in the summary."""
     out = ctx.out_dir / "strategies"
     out.mkdir(parents=True, exist_ok=True)
     s = ctx.report.section("Balance strategies beyond the paper")
@@ -71,45 +76,62 @@ def strategies_step(ctx: DemoContext) -> None:
     )
     summary: dict[str, Any] = {}
     for mount in MOUNTS:
-        params: Params = ctx.params.with_overrides(robot={"mount": mount})
-        with simulated_time_bar(5 * STRATEGY_RUN_S, f"demo: strategies ({mount})") as progress:
-            rows, results = run_strategy_comparison(params, duration_s=STRATEGY_RUN_S, progress=progress)
-        s.add_table(
-            f"The paper's pushes per strategy, {mount} mount",
-            [
-                "strategy",
-                "fell",
-                "recovered at (s)",
-                "largest slip (m)",
-                "steps",
-                "Uzmp in the soles during the pushes",
-                "measured CoP in the soles during the pushes",
-                "Uzmp past the soles at worst (m)",
-            ],
-            _push_rows(rows),
-        )
-        window, title = cop_window(params)
-        if mount == "boom":
-            look = "how far and how long the Uzmp leaves the grey band; where the band widens, a step."
-        else:
-            look = (
-                "the measured CoP (red) pinned at an edge of the band while the CoM (dashed) moves on: the "
-                "soles saturate; the red line marks a fall."
-            )
-        fig = cop_figure(results, window, title=title)
-        s.figure(
-            fig,
-            f"strategies/strategies_cop_{mount}",
-            f"{mount} mount, the paper's pushes (-0.15 m/s from 0 s, -0.2 m/s from 5 s): the measured Uzmp "
-            "(Eq 8), the measured CoP and the CoM against the soles on the floor (grey: the heel and toe "
-            "points that carry load, a line where a sole rests on its heel or toe only), the pushes "
-            "(blue), one panel per strategy.",
-            look_for=look,
-        )
-        summary[mount] = [r.to_json_dict() for r in rows]
+        summary[mount] = _compare_on_mount(ctx, s, mount)
         if signals.received() is not None:
             ctx.summary["strategies"] = summary
             return
+    grids, table = _run_grid(ctx)
+    _grid_table(s, table)
+    _grid_figure(s, grids)
+    _grid_outcome(s, table)
+    summary["grid"] = [r.to_json_dict() for r in table]
+    ctx.summary["strategies"] = summary
+
+
+def _compare_on_mount(ctx: DemoContext, s: Section, mount: str) -> list[dict[str, Any]]:
+    """The paper's pushes answered by each strategy on ``mount`` (:data:`STRATEGY_RUN_S` each): their
+    table and CoP figure added to ``s``; returns the rows as JSON."""
+    params: Params = ctx.params.with_overrides(robot={"mount": mount})
+    with simulated_time_bar(5 * STRATEGY_RUN_S, f"demo: strategies ({mount})") as progress:
+        rows, results = run_strategy_comparison(params, duration_s=STRATEGY_RUN_S, progress=progress)
+    s.add_table(
+        f"The paper's pushes per strategy, {mount} mount",
+        [
+            "strategy",
+            "fell",
+            "recovered at (s)",
+            "largest slip (m)",
+            "steps",
+            "Uzmp in the soles during the pushes",
+            "measured CoP in the soles during the pushes",
+            "Uzmp past the soles at worst (m)",
+        ],
+        _push_rows(rows),
+    )
+    window, title = cop_window(params)
+    if mount == "boom":
+        look = "how far and how long the Uzmp leaves the grey band; where the band widens, a step."
+    else:
+        look = (
+            "the measured CoP (red) pinned at an edge of the band while the CoM (dashed) moves on: the "
+            "soles saturate; the red line marks a fall."
+        )
+    fig = cop_figure(results, window, title=title)
+    s.figure(
+        fig,
+        f"strategies/strategies_cop_{mount}",
+        f"{mount} mount, the paper's pushes (-0.15 m/s from 0 s, -0.2 m/s from 5 s): the measured Uzmp "
+        "(Eq 8), the measured CoP and the CoM against the soles on the floor (grey: the heel and toe "
+        "points that carry load, a line where a sole rests on its heel or toe only), the pushes "
+        "(blue), one panel per strategy.",
+        look_for=look,
+    )
+    return [r.to_json_dict() for r in rows]
+
+
+def _run_grid(ctx: DemoContext) -> tuple[list[dict[str, Any]], list[SweepStrategyRow]]:
+    """The small grid per mount (:data:`GRID_PUSHES_MPS` x :data:`GRID_DURATIONS_S`, every strategy,
+    one seed): each mount's grid summary, and the rows of the table per strategy and mount."""
     n_cases = sum(len(GRID_PUSHES_MPS[m]) for m in MOUNTS) * len(GRID_DURATIONS_S) * 5
     grids = []
     table = []
@@ -127,6 +149,12 @@ def strategies_step(ctx: DemoContext) -> None:
             )
             grids.append(grid_summary)
             table += sweep_strategy_table(rows_df)
+    return grids, table
+
+
+def _grid_table(s: Section, table: list[SweepStrategyRow]) -> None:
+    """The grid's table: per mount and strategy, the strongest push recovered / survived per push
+    duration (m/s), the median recovery time (s), the largest slip (m) and the falls."""
     durations = GRID_DURATIONS_S
     s.add_table(
         "A small grid per strategy and mount (one seed; pushes from 2.5 s, 6 s after): the strongest "
@@ -150,6 +178,10 @@ def strategies_step(ctx: DemoContext) -> None:
             for r in table
         ],
     )
+
+
+def _grid_figure(s: Section, grids: list[dict[str, Any]]) -> None:
+    """The figure of the strongest push recovered against its duration, per strategy and mount."""
     pushes = ", ".join(f"{m}: {', '.join(f'{v:g}' for v in GRID_PUSHES_MPS[m])} m/s" for m in MOUNTS)
     s.figure(
         recoverable_push_figure(grids, title="The demo's small grid: recoverable push against duration"),
@@ -160,6 +192,11 @@ def strategies_step(ctx: DemoContext) -> None:
         look_for="which strategy's line lies highest on the free mount; an x at 0: not even the weakest "
         "push of the grid was recovered.",
     )
+
+
+def _grid_outcome(s: Section, table: list[SweepStrategyRow]) -> None:
+    """Which strategies recovered the strongest pushes of the grid on the free mount, in words."""
+    durations = GRID_DURATIONS_S
     free = [r for r in table if r.mount == "free"]
     if free:
 
@@ -179,5 +216,3 @@ def strategies_step(ctx: DemoContext) -> None:
             + ". The boom holds the pitch, so there a Uzmp outside the soles tips nothing: the free mount is "
             "where the strategies are told apart."
         )
-    summary["grid"] = [r.to_json_dict() for r in table]
-    ctx.summary["strategies"] = summary
