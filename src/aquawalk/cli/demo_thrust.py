@@ -25,7 +25,9 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from ..experiments.runner import LoopRun
+    from ..hydro.thrust import MinimumThrust
     from ..params import Params
+    from ..report import Section
 
 #: the demo's thrust walk: planned speed (m/s), gait length and simulated time (s)
 WALK_SPEED_MPS = 0.5
@@ -140,9 +142,30 @@ def _bracket(params: Params) -> dict[str, Any]:
 
 
 def thrust_step(ctx: DemoContext) -> None:
+    """The "thrusters" section: the walks of :data:`WALK_SPEEDS_MPS` and the push with the thrusters
+    off and on, Eq 24 against two walks, their tables, outcome and figures, and the summary."""
     params = ctx.params
     tp = ThrustPendulum.from_params(params)
     need = tp.min_thrust_for_walk(WALK_SPEED_MPS)
+    walks, pushes, bracket = _run_thrust(params)
+    wall = {key: r.to_json_dict() for key, r in walks.items()}
+    w = {on: wall[(WALK_SPEED_MPS, on)] for on in (False, True)}
+    s = ctx.report.section("Thrusters: walking past the slip limit (the paper's Section 5)")
+    _thrust_intro(s, params, tp, need)
+    _walks_table(s, wall)
+    fastest = {on: _fastest(wall, on) for on in (False, True)}
+    _push_table(s, pushes)
+    _bracket_table(s, bracket)
+    _thrust_outcome(s, w, fastest, pushes, bracket)
+    _thrust_figures(s, params, walks[(WALK_SPEED_MPS, True)])
+    _thrust_summary(ctx, s, w, wall, fastest, pushes, bracket, need)
+
+
+def _run_thrust(
+    params: Params,
+) -> tuple[dict[tuple[float, bool], WalkResult], dict[bool, dict[str, Any]], dict[str, Any]]:
+    """The runs of the section: the walks by (gait speed in m/s, thrust on), the push's JSON summary
+    by thrust on, and Eq 24 against two walks (:func:`_bracket`)."""
     walks = {(v, on): _walk(params, on, v) for v in WALK_SPEEDS_MPS for on in (False, True)}
     pushes: dict[bool, dict[str, Any]] = {}
     for on in (False, True):
@@ -151,9 +174,12 @@ def thrust_step(ctx: DemoContext) -> None:
                 _push_params(params, on), duration_s=PUSH_RUN_S, progress=progress
             ).to_json_dict()
     bracket = _bracket(params)
-    wall = {key: r.to_json_dict() for key, r in walks.items()}
-    w = {on: wall[(WALK_SPEED_MPS, on)] for on in (False, True)}
-    s = ctx.report.section("Thrusters: walking past the slip limit (the paper's Section 5)")
+    return walks, pushes, bracket
+
+
+def _thrust_intro(s: Section, params: Params, tp: ThrustPendulum, need: MinimumThrust) -> None:
+    """What the section runs: the thrusters, the gaits, the push, and the least thrust (N) that
+    holds :data:`WALK_SPEED_MPS` in the model (``need``)."""
     s.paragraph(
         "Beyond the paper. Two thrusters on the trunk (one along x, one along z pressing down; 36 N "
         "forward, 29 N reverse, 0.15 s lag, power 0.93 |T|^1.5 W each), planned by the MPC with thrust "
@@ -165,6 +191,11 @@ def thrust_step(ctx: DemoContext) -> None:
         f"{PUSH_LENGTH_S:.0f} s hits the standing robot. The least thrust that holds {WALK_SPEED_MPS} m/s "
         f"in the model: {need.magnitude_n:.1f} N ({need.x_n:.1f} N forward, {need.z_n:.1f} N vertical)."
     )
+
+
+def _walks_table(s: Section, wall: dict[tuple[float, bool], dict[str, Any]]) -> None:
+    """The table of the walks, thrusters off and on: outcome, speed reached (m/s), slip (m), thrust
+    (N), energy (J) and cost of transport (``wall``: each walk's JSON summary)."""
     rows = []
     for (v, on), m in wall.items():
         rows.append(
@@ -196,7 +227,11 @@ def thrust_step(ctx: DemoContext) -> None:
         ],
         rows,
     )
-    fastest = {on: _fastest(wall, on) for on in (False, True)}
+
+
+def _push_table(s: Section, pushes: dict[bool, dict[str, Any]]) -> None:
+    """The table of the push on the standing robot, thrusters off and on: fall, time (s), slip (m),
+    thrust (N) and thrust energy (J)."""
     s.add_table(
         f"A push of {PUSH_MPS} m/s for {PUSH_LENGTH_S:.0f} s, standing",
         [
@@ -221,6 +256,10 @@ def thrust_step(ctx: DemoContext) -> None:
             for on in (False, True)
         ],
     )
+
+
+def _bracket_table(s: Section, bracket: dict[str, Any]) -> None:
+    """The table of Eq 24's limit (m/s) against the two walks either side of it."""
     s.add_table(
         f"Eq 24 against the closed loop: on a floor of friction {BRACKET_FRICTION} its limit is "
         f"{bracket['slip_velocity_limit_mps']:.3f} m/s; gaits either side, {BRACKET_RUN_S:.0f} s",
@@ -236,6 +275,17 @@ def thrust_step(ctx: DemoContext) -> None:
             for b in bracket["walks"]
         ],
     )
+
+
+def _thrust_outcome(
+    s: Section,
+    w: dict[bool, dict[str, Any]],
+    fastest: dict[bool, float | None],
+    pushes: dict[bool, dict[str, Any]],
+    bracket: dict[str, Any],
+) -> None:
+    """The section's outcome in words: the :data:`WALK_SPEED_MPS` walk without and with thrust (``w``),
+    the fastest gait without a fall (m/s), the push and Eq 24's walks."""
     m_on, m_off = w[True], w[False]
     speed = m_on["steady_stepping_speed_mps"]
 
@@ -254,8 +304,12 @@ def thrust_step(ctx: DemoContext) -> None:
         f"the {BRACKET_SPEEDS_MPS[1]:g} m/s walk {_fate(bracket['walks'][1])} without thrust and "
         f"{_fate(bracket['walks'][2])} with it."
     )
+
+
+def _thrust_figures(s: Section, params: Params, result_on: WalkResult) -> None:
+    """Thrust and power over the :data:`WALK_SPEED_MPS` walk with thrust, and over one of its strides
+    when the run reached one."""
     period = params.control.period_s
-    result_on = walks[(WALK_SPEED_MPS, True)]
     run_on = result_on.run
     s.figure(
         thrust_figure(run_on, period, f"{WALK_SPEED_MPS} m/s gait with thrust"),
@@ -273,6 +327,21 @@ def thrust_step(ctx: DemoContext) -> None:
             "with thrust.",
             look_for="how the thrust follows the swings: the largest thrust where the trunk is fastest.",
         )
+
+
+def _thrust_summary(
+    ctx: DemoContext,
+    s: Section,
+    w: dict[bool, dict[str, Any]],
+    wall: dict[tuple[float, bool], dict[str, Any]],
+    fastest: dict[bool, float | None],
+    pushes: dict[bool, dict[str, Any]],
+    bracket: dict[str, Any],
+    need: MinimumThrust,
+) -> None:
+    """The section's numbers in the demo's summary, and its row of the report's summary (the largest
+    slip with thrust, m)."""
+    m_on, m_off = w[True], w[False]
     ctx.summary["thrust"] = {
         "walk": w,
         "walks": [{"speed_mps": v, "thrust": on, **m} for (v, on), m in wall.items()],
