@@ -225,36 +225,7 @@ class ControllerNode:
                     active = True
                     last_valid = time.monotonic()
                     last_ack = msg.sequence
-                    c0 = time.perf_counter_ns()
-                    status = 0
-                    try:
-                        command = self.ctrl.step(r)
-                        u = command.actuators(len(safe))
-                        thrust = (
-                            command.thrust_command[: safe_thrust.size].copy()
-                            if safe_thrust is not None
-                            else None
-                        )
-                    except WorkspaceError as err:
-                        u, thrust, status = safe, safe_thrust, int(CommandStatus.FAULT)
-                        rep.faults += 1
-                        self.notify(f"fault at t = {r.t:.3f} s: {err}; commanding the safe state")
-                    c1 = time.perf_counter_ns()
-                    # within the protocol's range (the plant clips to it as well): the free mount's
-                    # ankle limit may ask a little beyond a spool's end
-                    u = np.clip(u, -1.0, 1.0)
-                    link.send_command(u, msg.sequence, status, addr, thrust=thrust)
-                    t_sent = time.perf_counter_ns()
-                    us = (c1 - c0) / 1000.0
-                    rep.compute_us.append(us)
-                    rep.turnaround_us.append((t_sent - t_recv) / 1000.0)
-                    rep.ticks += 1
-                    if us * 1e-6 > self.period:
-                        rep.late_ticks += 1
-                    kept = None if thrust is None else thrust.copy()
-                    cached = (msg.sequence, np.array(u, dtype=float), kept, status)
-                    if self.log is not None:
-                        self._log_row(r, u, thrust, status, msg.sequence, us)
+                    cached = self._answer(r, msg.sequence, addr, t_recv, safe, safe_thrust)
                     if self.max_ticks is not None and rep.ticks >= self.max_ticks:
                         break
                 now = time.monotonic()
@@ -274,6 +245,48 @@ class ControllerNode:
             rep.rejected = link.rejected.to_dict()
             rep.sequence_gaps = link.sequence_gaps
         return rep
+
+    def _answer(
+        self,
+        r: Readings,
+        sequence: int,
+        addr: Any,
+        t_recv: int,
+        safe: FloatArray,
+        safe_thrust: FloatArray | None,
+    ) -> tuple[int, FloatArray, FloatArray | None, int]:
+        """Compute the command for the readings ``r`` (number ``sequence``, received at
+        ``t_recv`` ns) and send it to ``addr``; the safe state on a workspace fault. Returns what
+        is kept to answer a repeat of the same readings."""
+        link, rep = self.link, self.report
+        assert self.ctrl is not None
+        c0 = time.perf_counter_ns()
+        status = 0
+        try:
+            command = self.ctrl.step(r)
+            u = command.actuators(len(safe))
+            thrust = command.thrust_command[: safe_thrust.size].copy() if safe_thrust is not None else None
+        except WorkspaceError as err:
+            u, thrust, status = safe, safe_thrust, int(CommandStatus.FAULT)
+            rep.faults += 1
+            self.notify(f"fault at t = {r.t:.3f} s: {err}; commanding the safe state")
+        c1 = time.perf_counter_ns()
+        # within the protocol's range (the plant clips to it as well): the free mount's
+        # ankle limit may ask a little beyond a spool's end
+        u = np.clip(u, -1.0, 1.0)
+        link.send_command(u, sequence, status, addr, thrust=thrust)
+        t_sent = time.perf_counter_ns()
+        us = (c1 - c0) / 1000.0
+        rep.compute_us.append(us)
+        rep.turnaround_us.append((t_sent - t_recv) / 1000.0)
+        rep.ticks += 1
+        if us * 1e-6 > self.period:
+            rep.late_ticks += 1
+        kept = None if thrust is None else thrust.copy()
+        cached = (sequence, np.array(u, dtype=float), kept, status)
+        if self.log is not None:
+            self._log_row(r, u, thrust, status, sequence, us)
+        return cached
 
     def _log_row(
         self, r: Readings, u: FloatArray, thrust: FloatArray | None, status: int, seq: int, us: float
