@@ -13,11 +13,13 @@ command for ``N_STEPS`` physics steps (dt = 1 ms) from the same reset state,
 and the closed loop, ``run_closed_loop`` walking ``WALK_S`` s with the default gait (the controller
 every ``control.period_s``, the twin, the log and the outcome checks): physics steps per CPU
 second of the loop (``LoopRun.cpu_time_s``, the set-up before the first period left out) against
-the bare loop's (``closed_loop_ratio_to_bare``); the same walk as a bare
-controller + simulator loop, each part's CPU time a tick (``controller_us_per_tick``,
-``simulator_us_per_tick``, ``runner_us_per_tick`` the closed loop's time a tick less theirs);
-``controller_python_us_per_tick``: the controller with ``[control] compiled = false`` (the same
-kernels' source run as Python) over the first 2 s. ``free_*``: the same on the free mount.
+the bare loop's (``closed_loop_ratio_to_bare``), the best of 3 runs; the same walk as a bare
+controller + simulator loop (``pair_us_per_tick``, best of 3), ``runner_us_per_tick`` the closed
+loop's time a tick less the pair's (the log and the outcome checks), and once more with a clock
+read around each call for each part's CPU time a tick (``controller_us_per_tick``,
+``simulator_us_per_tick``, the clock's cost included); ``controller_python_us_per_tick``: the
+controller with ``[control] compiled = false`` (the same kernels' source run as Python) over the
+first 2 s. ``free_*``: the same on the free mount.
 ``run_loop_kernels_compile_s`` / ``_cache_load_s``: a whole closed-loop run's kernels and bundle
 factories built in a fresh process with an empty and with a filled numba cache.
 """
@@ -71,8 +73,10 @@ def _gait(params: Params) -> Any:
     return Gait.from_params(params.gait, start_x=0.5 * (leg.toe - leg.heel))
 
 
-def _parts(params: Params, duration_s: float) -> tuple[float, float, int]:
-    """CPU seconds of the controller and of the simulator over ``duration_s`` of the walk, ticks."""
+def _pair(params: Params, duration_s: float, timed: bool) -> tuple[float, float, float, int]:
+    """The walk as a bare controller + simulator loop over ``duration_s``: CPU seconds of the
+    whole loop, of the controller and of the simulator (those two only when ``timed``: a clock
+    read around each call, whose cost they then include), and the ticks."""
     from aquawalk.control.controller import WalkingController
 
     sim = Simulator(params, n_steps=1, log_every=0, copy_readings=False)
@@ -83,14 +87,19 @@ def _parts(params: Params, duration_s: float) -> tuple[float, float, int]:
     n_ticks = round(duration_s / (decim * sim.dt))
     t_ctrl = t_sim = 0.0
     clock = time.process_time
-    for _ in range(n_ticks):
-        t1 = clock()
-        command = ctrl.step(r)
-        t2 = clock()
-        r = sim.step(command, decim)
-        t_ctrl += t2 - t1
-        t_sim += clock() - t2
-    return t_ctrl, t_sim, n_ticks
+    t0 = clock()
+    if timed:
+        for _ in range(n_ticks):
+            t1 = clock()
+            command = ctrl.step(r)
+            t2 = clock()
+            r = sim.step(command, decim)
+            t_ctrl += t2 - t1
+            t_sim += clock() - t2
+    else:
+        for _ in range(n_ticks):
+            r = sim.step(ctrl.step(r), decim)
+    return clock() - t0, t_ctrl, t_sim, n_ticks
 
 
 def _mount(params: Params, prefix: str) -> dict[str, Any]:
@@ -110,10 +119,13 @@ def _mount(params: Params, prefix: str) -> dict[str, Any]:
 
     t_sim = _best(stepped)
     bare_rate = N_STEPS / t_bare
-    res = run_closed_loop(params, params, _gait(params), WALK_S)
-    cpu = res.cpu_time_s  # the loop's, its set-up left out
-    t_ctrl, t_step, n_ticks = _parts(params, WALK_S)
-    t_py, _t, n_py = _parts(params.with_overrides(control={"compiled": False}), 2.0)
+    runs = [run_closed_loop(params, params, _gait(params), WALK_S) for _ in range(3)]
+    res = min(runs, key=lambda run: run.cpu_time_s)
+    cpu = res.cpu_time_s  # the loop's, its set-up left out; the best of 3
+    n_rows = res.log.data.shape[0]
+    t_pair, _c, _s, n_pair = min((_pair(params, WALK_S, False) for _ in range(3)), key=lambda x: x[0])
+    _t, t_ctrl, t_step, n_ticks = _pair(params, WALK_S, True)
+    t_py, _c, _s, n_py = _pair(params.with_overrides(control={"compiled": False}), 2.0, False)
     loop_rate = res.physics_steps / cpu
     return {
         f"{prefix}bare_us_per_step": 1e6 * t_bare / N_STEPS,
@@ -127,10 +139,11 @@ def _mount(params: Params, prefix: str) -> dict[str, Any]:
         f"{prefix}closed_loop_ratio_to_bare": loop_rate / bare_rate,
         f"{prefix}closed_loop_ratio_to_bare_dry": loop_rate / (N_STEPS / t_dry),
         f"{prefix}real_time_factor": res.real_time_factor,
-        f"{prefix}closed_loop_us_per_tick": 1e6 * cpu / res.log.data.shape[0],
+        f"{prefix}closed_loop_us_per_tick": 1e6 * cpu / n_rows,
+        f"{prefix}pair_us_per_tick": 1e6 * t_pair / n_pair,
         f"{prefix}controller_us_per_tick": 1e6 * t_ctrl / n_ticks,
         f"{prefix}simulator_us_per_tick": 1e6 * t_step / n_ticks,
-        f"{prefix}runner_us_per_tick": 1e6 * (cpu / res.log.data.shape[0] - (t_ctrl + t_step) / n_ticks),
+        f"{prefix}runner_us_per_tick": 1e6 * (cpu / n_rows - t_pair / n_pair),
         f"{prefix}controller_python_us_per_tick": 1e6 * t_py / n_py,
         f"{prefix}controller_compiled_over_python": (t_py / n_py) / (t_ctrl / n_ticks),
     }
