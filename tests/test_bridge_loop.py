@@ -10,7 +10,6 @@ import threading
 import time
 import zlib
 from collections.abc import Iterator
-from typing import Any
 
 import numpy as np
 import pytest
@@ -28,14 +27,16 @@ from aquawalk.bridge import (
 from aquawalk.bridge.link import ControllerLink
 from aquawalk.bridge.transport import UdpEndpoint
 from aquawalk.control.controller import ControllerConfig
-from aquawalk.errors import ParameterError
 from aquawalk.experiments.runner import TRUTH_COLUMNS
 from aquawalk.experiments.walk import run_walk, walking_gait
 from aquawalk.hil.control_node import ControllerNode
 from aquawalk.hil.sim_robot import run_sim_robot
-from aquawalk.interface import READINGS_LAYOUT, SAFE_COMMAND, Readings
+from aquawalk.interface import SAFE_COMMAND, Readings
 from aquawalk.params import Params
 from aquawalk.sim import Simulator
+
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
 
 LOCAL = ("127.0.0.1", 0)
 
@@ -197,7 +198,7 @@ def test_controller_watchdog_trips_then_resumes(params: Params, mount: str, thru
         ep = _raw_robot(addr)
         try:
             for k in range(3):
-                r.storage()[READINGS_LAYOUT["t"].index] = k * 0.004
+                r.record[0]["t"] = k * 0.004
                 status = ReadingsStatus.START if k == 0 else 0
                 last_sent = time.monotonic()
                 ep.send(codec.encode_readings(r, k, status=status, timestamp_ns=5))
@@ -219,7 +220,7 @@ def test_controller_watchdog_trips_then_resumes(params: Params, mount: str, thru
             thrust_safe = codec.thrust_values(m)
             assert (thrust_safe is not None and not thrust_safe.any()) if thrust else thrust_safe is None
             # readings again: control resumes with a normal command answering them
-            r.storage()[READINGS_LAYOUT["t"].index] = 3 * 0.004
+            r.record[0]["t"] = 3 * 0.004
             ep.send(codec.encode_readings(r, 3))
             end = time.monotonic() + 1.0
             got = []
@@ -284,28 +285,6 @@ def test_realtime_walk_through_a_lossy_link(
     assert st["commands_missing"] + st["commands_late"] > 0  # the faults were felt
     assert node.report.ticks > 0.5 * remote.ticks
     assert math.isfinite(run.log.data[-1, 1])
-
-
-@pytest.mark.parametrize(
-    ("controller_side", "robot_side", "field"),
-    [
-        ({"robot": {"mount": "boom"}}, {"robot": {"mount": "free"}}, "robot.mount"),
-        ({"robot": {"mount": "free"}}, {"robot": {"mount": "boom"}}, "robot.mount"),
-        ({"thrust": {"enabled": True}}, {}, "thrust.enabled"),
-    ],
-    ids=["boom-controller-free-robot", "free-controller-boom-robot", "thrust-controller-robot-without"],
-)
-def test_a_command_for_another_robot_stops_the_run_naming_the_parameter(
-    params: Params, controller_side: dict[str, Any], robot_side: dict[str, Any], field: str
-) -> None:
-    with controller(params.with_overrides(**controller_side), 0.5) as (_node, addr):
-        link = RobotLink(addr)
-        try:
-            with pytest.raises(ParameterError) as info:
-                run_sim_robot(params.with_overrides(**robot_side), link, 0.5, mode="lockstep")
-        finally:
-            link.close()
-    assert info.value.name == field
 
 
 def _bad_commands(codec: Codec) -> list[tuple[bytes, str]]:

@@ -21,6 +21,9 @@ from aquawalk.planning.footstep_mpc import MIN_JERK_PEAK
 from aquawalk.sweep.cases import build_cases
 from aquawalk.sweep.config import config_from_mapping
 
+#: end-to-end runs (processes, closed loops): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
 
 def test_the_command_line_offers_exactly_the_strategies() -> None:
     assert CLI_STRATEGIES == STRATEGIES == ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle")
@@ -119,7 +122,7 @@ def _rows(cells: list[tuple[str, str, float, float, int, bool, float | None, str
 
 
 def test_the_sweep_strategy_table_takes_the_strongest_push_with_every_weaker_one_in_every_seed() -> None:
-    from aquawalk.experiments.strategies import sweep_strategy_table, sweep_table_markdown
+    from aquawalk.sweep.strategy_table import sweep_strategy_table, sweep_table_markdown
 
     rows = _rows(
         [

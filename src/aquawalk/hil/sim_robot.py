@@ -32,10 +32,9 @@ from numpy.typing import NDArray
 
 from ..bridge.link import RobotLink
 from ..bridge.protocol import CommandStatus, ReadingsStatus
-from ..control.controller import REFERENCE_COLUMNS
 from ..errors import AquawalkError, ParameterError, WorkspaceError
 from ..experiments.runner import LoopRun, run_loop
-from ..interface import ACTUATOR_NAMES, Readings, safe_command
+from ..interface import ACTUATOR_NAMES, Command, Readings, Telemetry, safe_command
 from ..params import Params
 from .control_node import command_columns
 
@@ -83,13 +82,18 @@ class RemoteController:
         self.connect_timeout_s = params.bridge.connect_timeout_s
         self.notify = notify or (lambda _msg: None)
         #: the controller's references are not sent over the link: NaN in the log
-        self.reference = np.full(len(REFERENCE_COLUMNS), np.nan)
+        self.telemetry = Telemetry.of_record(np.full(1, np.nan, dtype=Telemetry.layout.dtype))
+        #: the command applied over the next period (valves, ankles, thrust)
+        self.command = Command.empty()
         #: so the run loop does not take those NaN references for a diverged controller
         self.references_known = False
         #: the robot's actuators (4 valves; 6 with the free mount's ankles) and thrusters (0: none)
         self.n_actuators = 6 if params.robot.mount == "free" else 4
         self.n_thrusters = params.robot.thrusters.count if params.thrust.enabled else 0
         self.mount = params.robot.mount
+        # a command for another robot is rejected by the link (``mismatch``), never applied
+        link.expect_parts(ankles=self.n_actuators == 6, thrust=self.n_thrusters > 0)
+        link.period_s = self.period
         #: the thrust commands applied over the next period (None without thrusters)
         self.thrust_command: FloatArray | None = np.zeros(self.n_thrusters) if self.n_thrusters else None
         self.columns = robot_columns(params)
@@ -133,7 +137,7 @@ class RemoteController:
         self._held_ack = -1
         self._last_valid = time.monotonic()
 
-    def step(self, r: Readings) -> FloatArray:
+    def step(self, r: Readings) -> Command:
         status = ReadingsStatus.START if self._first else ReadingsStatus(0)
         if self._safe or self._lost:
             status |= ReadingsStatus.ROBOT_SAFE
@@ -168,28 +172,35 @@ class RemoteController:
         self.ticks += 1
         if safe:
             self.safe_ticks += 1
-        return u
+        c = self.command.record[0]
+        c["valve_command"] = u[:4]
+        c["ankle_command"][: na - 4] = u[4:na]
+        if self.thrust_command is not None:
+            c["thrust_command"][:nt] = self.thrust_command
+        return self.command
 
     # ------------------------------------------------------------------ waiting
-    def _check_matches(self, status: int) -> None:
-        """A command for another robot (ankles or thrusters the robot lacks, or not commanding
-        those it has) stops the run: the two ends were started with different parameters."""
+    def _mismatch_error(self) -> ParameterError:
+        """The controller answers only with commands for another robot (ankles or thrusters the
+        robot lacks, or not commanding those it has): the two ends have different parameters."""
+        status = self.link.mismatched_status or 0
+        n = self.link.rejected.counts["mismatch"]
+        limit = self.connect_timeout_s
+        wait = f"{n} command(s) rejected as mismatch within bridge.connect_timeout_s = {limit:g} s"
         ankles = bool(status & CommandStatus.ANKLES)
         if ankles != (self.n_actuators == 6):
             has = "has ankle commands" if ankles else "has no ankle commands"
-            raise ParameterError(
+            return ParameterError(
                 "robot.mount",
                 self.mount,
-                f"must be the controller's: its command {has} (start both with the same --mount)",
+                f"must be the controller's: its command {has} ({wait}; start both with the same --mount)",
             )
-        thrust = bool(status & CommandStatus.THRUST)
-        if thrust != (self.n_thrusters > 0):
-            has = "has thrust commands" if thrust else "has no thrust commands"
-            raise ParameterError(
-                "thrust.enabled",
-                self.n_thrusters > 0,
-                f"must be the controller's: its command {has} (start both with the same [thrust])",
-            )
+        has = "has thrust commands" if status & CommandStatus.THRUST else "has no thrust commands"
+        return ParameterError(
+            "thrust.enabled",
+            self.n_thrusters > 0,
+            f"must be the controller's: its command {has} ({wait}; start both with the same [thrust])",
+        )
 
     def _values(self, msg: Any) -> None:
         """Hold the commands of ``msg``."""
@@ -207,7 +218,6 @@ class RemoteController:
             if msg.ack > seq:  # answers readings not sent yet: not ours
                 self.link.rejected.add("stale")
                 continue
-            self._check_matches(msg.status)
             self._last_valid = time.monotonic()
             if self._safe:
                 self._safe = False
@@ -295,8 +305,14 @@ class RemoteController:
                 self._check_watchdog()
             if now >= give_up:
                 if self._first:
+                    if self.link.rejected.counts["mismatch"]:
+                        raise self._mismatch_error()
                     limit = self.connect_timeout_s
-                    raise BridgeError(f"no controller answered within bridge.connect_timeout_s = {limit:g} s")
+                    rejected = {k: v for k, v in self.link.rejected.to_dict().items() if v}
+                    seen = f" (datagrams rejected: {rejected})" if rejected else ""
+                    raise BridgeError(
+                        f"no controller answered within bridge.connect_timeout_s = {limit:g} s{seen}"
+                    )
                 if not self._lost:
                     self._lost = True
                     self.notify(
