@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import Any
 
 from ..analysis import analyze
 from ..errors import ParameterError
@@ -50,6 +51,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--walk-speed", type=float, metavar="V", help="walking speed (m/s) for the least thrust that holds it"
     )
+    p.add_argument(
+        "--push-ceiling",
+        action="store_true",
+        help="also the strongest push of water the free-standing robot could survive "
+        "(0.5, 1, 1.5, 2 s and steady; ankle only, one step, one step at the hardware's limits, slip)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -76,6 +83,10 @@ def run(args: argparse.Namespace) -> int:
         )
     extra = thrust_analysis(params, args.thrust_x, args.thrust_z, args.walk_speed)
     result.update(extra)
+    if args.push_ceiling:
+        from ..balance.ceiling import push_ceiling
+
+        result.update(push_ceiling(params))
     if args.json:
         print(dumps(result))
         return 0
@@ -85,4 +96,30 @@ def run(args: argparse.Namespace) -> int:
         value = result[key]
         text = "—" if value is None else f"{value:.6g}"
         print(f"{label:<{width}}  {text:>12} {unit}")
+    if args.push_ceiling:
+        _print_ceiling(result)
     return 0
+
+
+def _print_ceiling(result: dict[str, object]) -> None:
+    """The push ceiling as two small tables (m/s), one per push direction."""
+    model: Any = result["push_ceiling_model"]
+    print()
+    print(
+        f"push ceiling (docs/physics.md): the strongest push survived, m/s; today's step "
+        f"{model['step_m']:.3g} m landing {model['step_land_s']:.3g} s after the push starts, the "
+        f"hardware's up to {model['hardware_reach_m']:.3g} m at the hip's {model['hip_rate_rad_s']:.3g} rad/s"
+    )
+    directions = (
+        ("push_ceiling", "from ahead (backward)"),
+        ("push_ceiling_forward", "from behind (forward)"),
+    )
+    for key, title in directions:
+        print(f"  {title:<24} {'ankle only':>10} {'one step':>9} {'hardware':>9} {'slip':>7}")
+        rows: Any = result[key]
+        for row in rows:
+            d = "steady" if row["duration_s"] is None else f"{row['duration_s']:g} s"
+            print(
+                f"  {d:<24} {row['ankle_only_mps']:>10.3f} {row['one_step_mps']:>9.3f} "
+                f"{row['one_step_hardware_mps']:>9.3f} {row['slip_mps']:>7.3f}"
+            )

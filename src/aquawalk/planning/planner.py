@@ -31,11 +31,17 @@ FloatArray = NDArray[np.float64]
 PlannerModelName = Literal["full", "damping-only", "terrestrial"]
 #: The models a planner may believe in: the Uzmp (Eq 8), Kojio et al.'s ZMP with damping only,
 #: and the terrestrial cart-table ZMP.
-PLANNER_MODELS: tuple[str, ...] = ("full", "damping-only", "terrestrial")
+PLANNER_MODELS: tuple[str, ...] = ("full", "damping-only", "terrestrial", "whole")
 
 
 def planner_pendulum(params: Params, model: str = "full") -> UnderwaterPendulum:
-    """The pendulum the planner believes in: ``full``, ``damping-only`` or ``terrestrial``."""
+    """The pendulum the planner believes in: ``full`` (the trunk, Table 2), ``damping-only``,
+    ``terrestrial``, or ``whole``: the whole robot's water, every body's drag and added mass at its
+    height (:meth:`aquawalk.balance.ceiling.ReducedRobot.pendulum`)."""
+    if model == "whole":
+        from ..balance.ceiling import ReducedRobot
+
+        return ReducedRobot.from_params(params).pendulum(params.fluid.gravity)
     uip = UnderwaterPendulum.from_params(params)
     if model == "full":
         return uip

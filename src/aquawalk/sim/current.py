@@ -24,6 +24,12 @@ def evaluate_current(constant: FloatArray, pulses: NDArray[np.void], t: float, o
     current_at(constant, pulses, t, out)
 
 
+def push_rise_s(duration_s: float) -> float:
+    """The rise (and fall) time of a sweep's push of ``duration_s`` (s): 0.3 s, or half the push
+    (the sweeps' ``recover`` cases and the push ceiling, :mod:`aquawalk.balance.ceiling`)."""
+    return min(0.3, 0.5 * duration_s)
+
+
 def pulse_records(params: CurrentParams) -> NDArray[np.void]:
     """The pulses of ``params`` as :data:`~aquawalk.water.law.PULSE` records."""
     pulses = np.zeros(params.n_pulses, dtype=PULSE)

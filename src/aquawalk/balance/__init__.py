@@ -1,0 +1,1 @@
+"""Balance at the robot's physical limit: the push ceiling (:mod:`.ceiling`)."""
