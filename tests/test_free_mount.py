@@ -117,7 +117,7 @@ def test_cop_moves_downstream_by_the_moment_balance_in_a_steady_current() -> Non
     # a small current: the paper's planner has no fluid term, so the CoM stays where it stands and
     # the whole shift is the CoP's (12 mm here; at -0.05 m/s, 25 mm, the CoP needed is at the heel's
     # edge and the robot tips back, docs/control.md)
-    cfg = ControllerConfig(reaction=False)
+    cfg = ControllerConfig(reaction=False, strategy="paper")
     still = _stand(FREE, 4.0, cfg)
     flow = FREE.with_overrides(current={"velocity": [-0.03, 0.0, 0.0]})
     gait = Gait.standing(flow.gait, 4.0, x=gait_start_x(flow))

@@ -35,7 +35,7 @@ def _run(mount: str, compiled: bool, pushes: bool, duration: float) -> np.ndarra
         gait = Gait.standing(p.gait, duration, x=gait_start_x(p))
     else:
         gait = Gait.from_params(p.gait, start_x=gait_start_x(p))
-    run = run_closed_loop(p, p, gait, duration, ControllerConfig())
+    run = run_closed_loop(p, p, gait, duration, ControllerConfig(strategy="paper"))  # the paper's method
     assert not run.fell, run.fall_message
     return run.log.data
 

@@ -13,6 +13,7 @@ from aquawalk.cli.main import main
 from aquawalk.experiments.mounts import ClaimRow, on_mount, run_push_table, timed_gait
 from aquawalk.experiments.speed import stepping_speed_mps
 from aquawalk.params import Params
+from aquawalk.planning.planner import PLANNER_MODELS
 
 #: end-to-end runs (processes, closed loops): left out of ``make test-fast``
 pytestmark = pytest.mark.slow
@@ -74,7 +75,8 @@ def test_recover_and_ablation_run_on_the_free_mount(
         ],
     )
     rows = abl["rows"]
-    assert isinstance(rows, list) and len(rows) == 8
+    # walk and recover, each with every planner model and the reaction off
+    assert isinstance(rows, list) and len(rows) == 2 * (len(PLANNER_MODELS) + 1)
     assert {r["mount"] for r in rows} == {"free"}
     assert all(0.0 <= r["cop_inside_support_fraction"] <= 1.0 for r in rows)
 

@@ -112,7 +112,7 @@ def test_demo_summary_and_page(demo: Path) -> None:
     summary = json.loads((demo / "summary.json").read_text())
     assert summary["analysis"]["slip_velocity_limit_mps"] == pytest.approx(0.3408, abs=1e-4)
     assert "Balance strategies" in page
-    names = ["paper", "flow-mpc", "footstep-mpc", "upstream", "oracle"]
+    names = ["paper", "flow-mpc", "footstep-mpc", "upstream", "oracle", "capture"]
     for mount in ("boom", "free"):
         assert [r["strategy"] for r in summary["strategies"][mount]] == names
     # the small grid: every strategy on both mounts, its strongest pushes among the grid's

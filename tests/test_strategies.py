@@ -26,7 +26,9 @@ pytestmark = pytest.mark.slow
 
 
 def test_the_command_line_offers_exactly_the_strategies() -> None:
-    assert CLI_STRATEGIES == STRATEGIES == ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle")
+    assert (
+        CLI_STRATEGIES == STRATEGIES == ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle", "capture")
+    )
 
 
 def test_footstep_mpc_steps_with_the_flow_inside_its_limits_in_closed_loop() -> None:
@@ -231,4 +233,34 @@ def test_ablation_strategies_tables_several_sweeps_counting_a_shared_case_once(
     (paper,) = summary["strategy_table"]
     assert paper["cases"] == 1 and paper["max_recoverable_push_mps"] == {"1.0": -0.1}
     assert (out / "recoverable_push.png").stat().st_size > 0
-    assert "| free | paper | -0.1 / -0.1 |" in (out / "strategy_table.md").read_text()
+    # the survived push as a fraction of the free robot's one-step ceiling, and the ceiling's rows
+    ceiling = {r["duration_s"]: r for r in summary["push_ceiling"]}[1.0]["one_step_mps"]
+    table = (out / "strategy_table.md").read_text()
+    assert f"| free | paper | ahead | -0.1 / -0.1 ({0.1 / ceiling:.0%}) |" in table
+    assert f"| one step, today's limits | ahead | {ceiling:.3f} |" in table
+
+
+def test_the_sweep_strategy_table_splits_the_push_directions_and_gives_the_ceilings_fraction() -> None:
+    from aquawalk.sweep.strategy_table import sweep_strategy_table, sweep_table_markdown
+
+    rows = _rows(
+        [
+            ("free", "capture", -0.1, 1.0, 0, False, 2.0, None),
+            ("free", "capture", -0.2, 1.0, 0, True, None, "tipped"),
+            ("free", "capture", 0.2, 1.0, 0, False, 2.0, None),
+            ("free", "capture", 0.3, 1.0, 0, True, None, "tipped"),
+        ]
+    )
+    table = sweep_strategy_table(rows)
+    assert [(r.strategy, r.direction) for r in table] == [("capture", "backward"), ("capture", "forward")]
+    back, fwd = table
+    # a forward push's success does not count for the backward direction, nor the other way
+    assert back.max_survived_push_mps == {1.0: -0.1} and fwd.max_survived_push_mps == {1.0: 0.2}
+    row = {"duration_s": 1.0, "ankle_only_mps": 0.05, "one_step_mps": 0.4, "one_step_hardware_mps": 0.5}
+    ceiling = {
+        "push_ceiling": [row | {"slip_mps": 0.3}, {**row, "duration_s": None, "slip_mps": 0.3}],
+        "push_ceiling_forward": [row | {"one_step_mps": 0.8, "slip_mps": 0.3}],
+    }
+    md = sweep_table_markdown(table, ceiling)
+    assert "-0.1 / -0.1 (25%)" in md and "0.2 / 0.2 (25%)" in md
+    assert "| one step, today's limits | ahead | 0.400 |" in md

@@ -11,6 +11,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from aquawalk.control.controller import ControllerConfig
 from aquawalk.experiments.recover import run_recover, with_default_pushes
 from aquawalk.experiments.walk import run_walk
 from aquawalk.params import Params
@@ -40,11 +41,12 @@ TOLERANCE: dict[str, float] = {
 def outcome(experiment: str, mount: str) -> dict[str, float]:
     """The case's outcome numbers (see :data:`TOLERANCE`)."""
     p = Params().with_overrides(robot={"mount": mount})
+    paper = ControllerConfig(strategy="paper")  # the paper's method on both mounts
     if experiment == "walk":
-        w = run_walk(p).to_json_dict()
+        w = run_walk(p, config=paper).to_json_dict()
         keys = ("distance_m", "max_foot_slip_m", "steps_taken", "uzmp_rms_error_m", "fell")
         return {k: float(w[k]) for k in keys}
-    r = run_recover(with_default_pushes(p)).to_json_dict()
+    r = run_recover(with_default_pushes(p), config=paper).to_json_dict()
     out: dict[str, Any] = {k: float(r[k]) for k in ("max_foot_slip_m", "final_com_x_m", "fell")}
     for k, d in enumerate(r["disturbances"][:2], start=1):
         out[f"step_back_{k}_m"] = float(d["step_back_m"])

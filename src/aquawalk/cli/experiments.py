@@ -26,8 +26,8 @@ from .progress import simulated_time_bar
 
 PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
 #: the balance strategies of ``recover --strategy`` (as :data:`aquawalk.control.strategies.STRATEGIES`)
-STRATEGIES = ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle")
-PLANNER_MODELS = ("full", "damping-only", "terrestrial")
+STRATEGIES = ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle", "capture")
+PLANNER_MODELS = ("full", "damping-only", "terrestrial", "whole")
 #: formats of the run log (``--log-format``)
 LOG_FORMATS = ("csv", "parquet", "mcap")
 
@@ -114,8 +114,9 @@ def add_reaction_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--strategy",
         choices=STRATEGIES,
-        default="paper",
-        help="how a push is answered: paper (Eq 13-14, default), flow-mpc, footstep-mpc, upstream, oracle",
+        default=None,
+        help="how a push is answered: paper (Eq 13-14), flow-mpc, footstep-mpc, upstream, oracle, capture "
+        "(default: capture on the free mount, paper on the boom)",
     )
 
 
@@ -145,7 +146,7 @@ def controller_config(args: argparse.Namespace) -> Any:
         planner_model=getattr(args, "planner_model", "full"),
         reaction=not getattr(args, "no_reaction", False),
         fluid_feedforward=getattr(args, "fluid_feedforward", False),
-        strategy=getattr(args, "strategy", "paper"),
+        strategy=getattr(args, "strategy", None),
     )
 
 
@@ -181,7 +182,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     a.add_argument(
         "--strategies",
         action="store_true",
-        help="instead: recover with each balance strategy (paper, flow-mpc, footstep-mpc, upstream, oracle)",
+        help="instead: recover with each balance strategy "
+        "(paper, flow-mpc, footstep-mpc, upstream, oracle, capture)",
     )
     a.add_argument(
         "--sweep",
@@ -408,7 +410,10 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
                 "--sweep", folder, f"must be a finished sweep's folder with a summary.json ({err})"
             ) from err
     recover_s = _positive("--recover-duration", args.recover_duration)
-    with simulated_time_bar(5 * recover_s, "ablation --strategies") as progress:
+    from ..balance.ceiling import push_ceiling
+
+    ceiling = push_ceiling(params)
+    with simulated_time_bar(6 * recover_s, "ablation --strategies") as progress:
         rows, results = run_strategy_comparison(
             params, duration_s=recover_s, seed=args.seed, progress=progress
         )
@@ -424,9 +429,12 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
         # a case in two of the sweeps (the same case id: the same inputs) counts once
         rows_all = pd.concat(sweep_rows, ignore_index=True).drop_duplicates("case_id")
         table = sweep_strategy_table(rows_all)
-        (out / "strategy_table.md").write_text(sweep_table_markdown(table) + "\n", encoding="utf-8")
+        text = sweep_table_markdown(table, ceiling)
+        (out / "strategy_table.md").write_text(text + "\n", encoding="utf-8")
     figures = [str(p) for p in save_figures(figs, out, args.figure_format).values()]
     summary: dict[str, Any] = {"rows": [r.to_json_dict() for r in rows], "figures": figures}
+    summary["push_ceiling"] = ceiling["push_ceiling"]
+    summary["push_ceiling_forward"] = ceiling["push_ceiling_forward"]
     if table is not None:
         summary["max_recoverable_push_by_strategy"] = [
             e for sm in sweep_summaries for e in (sm.get("max_recoverable_push_by_model") or [])
@@ -448,7 +456,7 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
                 f"{r.max_uzmp_outside_m:12.3f}  {rec}"
             )
         if table is not None:
-            print(sweep_table_markdown(table))
+            print(sweep_table_markdown(table, ceiling))
         print(f"results in {out}")
     return 0
 

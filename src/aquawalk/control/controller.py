@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import interrupts, water
+from ..balance.estimator import estimate, estimator_record
 from ..compiled import ready
 from ..errors import ParameterError
 from ..interface import Command, Readings, Telemetry
@@ -78,16 +79,32 @@ class ControllerConfig:
     #: keep the Uzmp reference inside the planned support region (heel of the rearmost to toe of
     #: the foremost foot in contact); the paper adds Uzmp_aux unbounded
     clip_reference: bool = True
-    #: how a push is answered (:mod:`aquawalk.control.strategies`): ``paper`` (Eq 13-14, the
-    #: default), ``flow-mpc``, ``footstep-mpc``, ``upstream`` or ``oracle``
-    strategy: str = "paper"
+    #: how a push is answered (:mod:`aquawalk.control.strategies`): ``paper`` (Eq 13-14),
+    #: ``flow-mpc``, ``footstep-mpc``, ``upstream``, ``oracle`` or ``capture``; None: the mount's
+    #: default (:func:`default_strategy`: ``capture`` on the free mount, ``paper`` on the boom)
+    strategy: str | None = None
+
+    def for_params(self, params: Params) -> ControllerConfig:
+        """This configuration with its strategy chosen for the robot of ``params``."""
+        if self.strategy is not None:
+            return self
+        return dataclasses.replace(self, strategy=default_strategy(params))
+
+
+def default_strategy(params: Params) -> str:
+    """The balance strategy a robot gets unless one is asked for: ``capture`` on the free mount
+    (balance at the physical limit, the robot can fall), ``paper`` on the boom (the paper's
+    experiments, reproduced as published) and with thrusters (whose MPC is the planner)."""
+    if params.robot.mount == "free" and not params.thrust.enabled:
+        return "capture"
+    return "paper"
 
 
 class WalkingController:
     """Closed-loop walking and balance controller of the planar biped (see the module docstring)."""
 
     def __init__(self, params: Params, gait: Gait, config: ControllerConfig | None = None) -> None:
-        cfg = config if config is not None else ControllerConfig()
+        cfg = (config if config is not None else ControllerConfig()).for_params(params)
         self.params = params
         self.config = cfg
         c = params.control
@@ -133,6 +150,10 @@ class WalkingController:
         self.inputs = new_record(TICK_INPUT)
         self._in = self.inputs[0]
         self.readings = Readings.empty()
+        #: the state estimator (the centre of mass, its divergent component, the water's force)
+        self.estimator = estimator_record(params)
+        self._estimator_start = self.estimator.copy()
+        self._ankles = np.zeros(2)
         self.telemetry = Telemetry.empty()
         self.command = Command.empty()
         self._n_disturbances = 0
@@ -160,6 +181,7 @@ class WalkingController:
             ready(K.tick_command, b, compiled=self.compiled),
             ready(K.reference_window, b, 0.0, 0.0, compiled=self.compiled),
             ready(K.advance_plan, b, 0.0, 0.0, compiled=self.compiled),
+            ready(estimate, self.estimator, self.readings.record, self._ankles, compiled=self.compiled),
         )
 
     # ------------------------------------------------------------------ set-up
@@ -294,6 +316,7 @@ class WalkingController:
             st[name] = 0.0
         st["was_stance"] = 1.0
         self.planner.reset(self.state)
+        self.estimator[:] = self._estimator_start
         self.detector.reset()
         self.feet_grid = self.ref_grid  # the base gait's grid: reaction steps change only a copy
         self._shift_grid = self._standing_shift(self.ref_grid)
@@ -317,6 +340,7 @@ class WalkingController:
         flow, refs, command = self._kernels[:3]
         b = self._bundle
         t, v_world_x = flow(b)
+        self._estimate(t)
         self._plan_due = False
         if self.thrust is not None:
             self.thrust.planner.fluid_velocity_mps = v_world_x  # the slip rows' current (thrust MPC)
@@ -341,6 +365,17 @@ class WalkingController:
             )
         self.telemetry.record[0]["fluid_world_est_x"] = v_world_x
         return self.command
+
+    def _estimate(self, t: float) -> None:
+        """The state estimate of this period (:mod:`aquawalk.balance.estimator`) into the telemetry,
+        the feet's ankles where the footstep plan has them."""
+        g = self.feet_grid
+        k = g.index(t)
+        self._ankles[0] = g.foot_x[0, k] - self.ankle_offset
+        self._ankles[1] = g.foot_x[1, k] - self.ankle_offset
+        self._kernels[5](self.estimator, self.readings.record, self._ankles)
+        e, tl = self.estimator[0], self.telemetry.record[0]
+        tl["com_x_est"], tl["dcm_x_est"], tl["fluid_force_x_est"] = e["com_x"], e["dcm_x"], e["fluid_force_x"]
 
     def _workspace(self, code: int) -> Exception:
         e = self._st["error"].tolist()

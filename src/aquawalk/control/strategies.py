@@ -13,6 +13,13 @@ whose :meth:`Strategy.tick` the controller calls every period:
   (:class:`aquawalk.planning.forecast.UpstreamForecast`).
 - ``oracle``: footstep-mpc with the true future flow (the controller is given the true
   ``[current]``): an upper bound, never a default.
+- ``capture``: balance at the physical limit (beyond the paper; the default on the free mount).
+  The footstep MPC re-planned every sample from the state estimate
+  (:mod:`aquawalk.balance.estimator`), on the whole robot's water (the ``whole`` planner model:
+  every body's drag and added mass), its centre of pressure asked of the ankles; one step at a
+  time, its foothold frozen once committed (never moved in flight, the upstream foot never
+  brought back), the step's swing and reach those the hip cylinders allow
+  (:func:`capture_footstep`).
 
 Every strategy runs the reaction detector on the sensed flow, so that the runs report the same
 disturbances; only ``paper`` acts on its offset.
@@ -21,18 +28,19 @@ disturbances; only ``paper`` acts on its offset.
 from __future__ import annotations
 
 import abc
+import dataclasses
 import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, SolverError
 from ..hydro import UnderwaterPendulum
 from ..planning.flow_mpc import FlowMpcPlanner
 from ..planning.footstep_mpc import FootstepMpc, StepSchedule
 from ..planning.forecast import FlowForecast, HeldFlow, OracleFlow, UpstreamForecast
 from ..planning.gait import LEFT, RIGHT, Footstep
-from ..planning.planner import FloatArray, JerkModel
+from ..planning.planner import FloatArray, JerkModel, planner_pendulum
 from .reference import GaitGrid
 
 if TYPE_CHECKING:
@@ -43,7 +51,7 @@ if TYPE_CHECKING:
 WalkingController = Any
 
 #: the strategies, as ``--strategy`` and the sweep axis ``strategy`` name them
-STRATEGIES: tuple[str, ...] = ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle")
+STRATEGIES: tuple[str, ...] = ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle", "capture")
 
 
 def check_strategy(name: str) -> None:
@@ -160,18 +168,52 @@ class FootstepStrategy(Strategy):
     ``prep_s`` before its lift-off, or dropped), *step 2*; back to idle when the last foot lands.
     """
 
+    #: re-plan from the state estimate, footholds frozen once committed, one step at a time
+    feedback = False
+    frozen = False
+    single_step = False
+
     def __init__(self, ctrl: WalkingController, forecast: str) -> None:
         super().__init__(ctrl)
         self.name = {"held": "footstep-mpc", "upstream": "upstream", "oracle": "oracle"}[forecast]
-        model = _jerk_model(ctrl, ("mpc", "mpc-constrained"))
+        model = self._model(ctrl)
         p = ctrl.params
         slip = UnderwaterPendulum.from_params(p).slip_velocity_limit()
-        self.fp = p.footstep
-        self.mpc = FootstepMpc(model, p.mpc, p.footstep, p.gait.foot_length, slip)
+        self.fp = self._footstep(p)
+        self.mpc = FootstepMpc(model, p.mpc, self.fp, p.gait.foot_length, slip)
         self.forecast = _forecast(ctrl, forecast)
         self._flow = np.zeros(self.mpc.window_length)
         self._d0 = np.zeros(1)
+        self._est = np.zeros(3)
         self.reset()
+
+    def _model(self, ctrl: WalkingController) -> JerkModel:
+        return _jerk_model(ctrl, ("mpc", "mpc-constrained"))
+
+    def _may_step(self, t: float) -> bool:
+        """Whether a step of its own may start at ``t`` (s): always, except (``single_step``, the
+        capture strategy) with the reaction off (``ControllerConfig.reaction``: the ankles alone)
+        and within the walking gait's own steps (from a second before a lift-off to half a second
+        after a landing), whose feet the gait places."""
+        if not self.single_step:
+            return True
+        if not self.ctrl.config.reaction:  # the reaction off: the ankles alone
+            return False
+        return not any(s.t_lift_s - 1.0 <= t <= s.t_land_s + 0.5 for s in self.ctrl.base_gait.steps)
+
+    def _decision_state(self, c: WalkingController) -> FloatArray:
+        """The state the steps are decided from: the plan's, or (``feedback``) the estimate's
+        position and velocity (where the robot is, not where the plan put it)."""
+        if not self.feedback:
+            return c.state  # type: ignore[no-any-return]
+        e = c.estimator[0]
+        if e["started"] == 0.0:
+            return c.state  # type: ignore[no-any-return]
+        self._est[0], self._est[1], self._est[2] = e["com_x"], e["xd"], c.state[2]
+        return self._est
+
+    def _footstep(self, params: Any) -> Any:
+        return params.footstep
 
     def reset(self) -> None:
         self.mode = "idle"
@@ -235,8 +277,8 @@ class FootstepStrategy(Strategy):
         c.feet_grid = c.ref_grid = GaitGrid(gait, c.period, c._margin)
 
     def _retarget(self, t: float, t_lift: float) -> bool:
-        """A committed foothold is still re-optimized until mid-swing."""
-        return bool(t < t_lift + self.fp.retarget_fraction * self.fp.swing_s)
+        """A committed foothold is still re-optimized until mid-swing (never, when frozen)."""
+        return not self.frozen and bool(t < t_lift + self.fp.retarget_fraction * self.fp.swing_s)
 
     def tick(self, t: float, v_world_x: float, r: Readings) -> float:
         c = self.ctrl
@@ -249,10 +291,17 @@ class FootstepStrategy(Strategy):
             return 0.0
         flow = self.forecast.window(t, self._flow)
         sched = self._schedule(t, flow)
-        sol = self.mpc.solve(c.state, flow, sched)
+        decision = self._decision_state(c)
+        try:
+            sol = self.mpc.solve(decision, flow, sched)
+        except SolverError:
+            if decision is c.state:
+                raise
+            # no step within reach for where the estimate puts the robot: decide from the plan
+            sol = self.mpc.solve(c.state, flow, sched)
         if self.mode != "idle" or abs(sol.p1 - sched.foot_a_x) > fp.commit_m:
             self.solutions.append((t, sol.p1, sol.p2, sol.violation))
-        if self.mode == "idle" and abs(sol.p1 - sched.foot_a_x) > fp.commit_m:
+        if self.mode == "idle" and abs(sol.p1 - sched.foot_a_x) > fp.commit_m and self._may_step(t):
             self.mode = "step1"
             self.t_lift1 = t + fp.prep_s
             self.t_land1 = self.t_lift1 + fp.swing_s
@@ -264,6 +313,9 @@ class FootstepStrategy(Strategy):
         elif self.mode == "step1" and sched.p1_fixed is None and abs(sol.p1 - (self.p1 or 0.0)) > 1e-4:
             self.p1 = sol.p1
             self._commit(self.foot_a, self._from_a, sol.p1, self.t_lift1, self.t_land1, False)
+        elif self.mode == "step1" and self.single_step:
+            if t >= self.t_land1:
+                self.mode = "idle"
         elif self.mode == "step1" and self.t_lift2 - t <= fp.prep_s:
             xb = sched.foot_b_x
             if abs(sol.p2 - xb) > fp.commit_m:
@@ -276,6 +328,8 @@ class FootstepStrategy(Strategy):
         elif self.mode == "step2" and sched.p2_fixed is None and abs(sol.p2 - (self.p2 or 0.0)) > 1e-4:
             self.p2 = sol.p2
             self._commit(1 - self.foot_a, self._from_b, sol.p2, self.t_lift2, self.t_land2, False)
+        if self.feedback:  # the motion: from the plan's own state, the steps as decided
+            sol = self.mpc.solve(c.state, flow, self._schedule(t, flow))
         # the planned Uzmp's share of the fluid and of the scheduled linearization (for the CoP)
         m, base = self.mpc.model, c.planner.model
         lin = float((m.C - base.C) @ c.state) + m.offset_m - base.offset_m
@@ -287,6 +341,69 @@ class FootstepStrategy(Strategy):
     _from_b = 0.0
 
 
+def capture_footstep(params: Any) -> Any:
+    """The ``[footstep]`` limits of the ``capture`` strategy: the swing the hip cylinders allow for
+    the longest step (a triangular profile of the hip angle at 80 % of the cylinder's no-load rate
+    ``hip_max_speed / hip_lever_arm``: ``2 atan(l / L0) / rate``, as the push ceiling's hardware
+    step, docs/physics.md) and the foot's speed at that rate, never slower than ``[footstep]``'s."""
+    from ..robot import standing_leg_length
+
+    fp, act = params.footstep, params.robot.actuator
+    rate = 0.8 * act.hip_max_speed / act.hip_lever_arm
+    leg = standing_leg_length(params)
+    swing = max(0.2, 2.0 * math.atan(fp.max_step_m / leg) / rate)
+    return dataclasses.replace(
+        fp,
+        swing_s=min(fp.swing_s, swing),
+        max_foot_speed_mps=max(fp.max_foot_speed_mps, rate * leg),
+    )
+
+
+class CaptureStrategy(FootstepStrategy):
+    """capture (see the module docstring): the footstep MPC on the whole robot's water, re-planned
+    from the state estimate, one frozen step at a time at the hardware's pace."""
+
+    feedback = True
+    frozen = True
+    single_step = True
+
+    def __init__(self, ctrl: WalkingController) -> None:
+        super().__init__(ctrl, "held")
+        self.name = "capture"
+        p = ctrl.params
+        slip = UnderwaterPendulum.from_params(p).slip_velocity_limit()
+        #: the MPC of its own steps (the hardware's pace) and the one within the walking gait's
+        #: steps (``[footstep]``'s: the gait's pace, which the faster limits would not follow)
+        self._own = (self.mpc, self.fp)
+        walk = FootstepMpc(self.mpc.model, p.mpc, p.footstep, p.gait.foot_length, slip)
+        self._walking = (walk, p.footstep)
+
+    _own: tuple[Any, Any] | None = None
+    _walking: tuple[Any, Any] | None = None
+
+    def reset(self) -> None:
+        if self._own is not None:
+            self.mpc, self.fp = self._own
+        super().reset()  # resets self.mpc: its own steps' MPC
+        if self._walking is not None:
+            self._walking[0].reset()
+
+    def tick(self, t: float, v_world_x: float, r: Readings) -> float:
+        own = self.mode != "idle" or self._may_step(t)
+        pair = self._own if own else self._walking
+        assert pair is not None
+        self.mpc, self.fp = pair
+        return super().tick(t, v_world_x, r)
+
+    def _model(self, ctrl: WalkingController) -> JerkModel:
+        _jerk_model(ctrl, ("mpc", "mpc-constrained"))
+        p = ctrl.params
+        return JerkModel.build(planner_pendulum(p, "whole"), p.mpc.linearization_speed, ctrl.plan_dt)
+
+    def _footstep(self, params: Any) -> Any:
+        return capture_footstep(params)
+
+
 def make_strategy(ctrl: WalkingController) -> Strategy:
     """The strategy of ``ctrl.config.strategy`` for the controller ``ctrl``."""
     name = ctrl.config.strategy
@@ -295,4 +412,6 @@ def make_strategy(ctrl: WalkingController) -> Strategy:
         return PaperStrategy(ctrl)
     if name == "flow-mpc":
         return FlowMpcStrategy(ctrl)
+    if name == "capture":
+        return CaptureStrategy(ctrl)
     return FootstepStrategy(ctrl, {"footstep-mpc": "held", "upstream": "upstream", "oracle": "oracle"}[name])

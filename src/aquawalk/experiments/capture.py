@@ -35,7 +35,7 @@ TRUTH_COLUMNS: tuple[str, ...] = (
     "force_L1", "force_L2", "current_x", "current_y", "current_z", "sensed_fluid_x", "sensed_fluid_y",
     "sensed_fluid_z", "uzmp_true", "cop_x", "support_true_lower", "support_true_upper", "pitch",
     "pitch_rate", "ankle1", "ankle2", "sole_1_tilt", "sole_2_tilt", "lean", "boom_pitch_moment",
-    "cop_contact_x",
+    "cop_contact_x", "fluid_force_x",
 )  # fmt: skip
 #: log columns that are NaN by design where they are undefined (no foot on the floor)
 MAY_BE_UNDEFINED: frozenset[str] = frozenset(
@@ -106,7 +106,7 @@ CAPTURE_BUNDLE = BundleKind(
     "CaptureBundle",
     (
         "consts", "state", "log", "energy", "qpos", "qvel", "qacc", "sensordata", "actuator_force",
-        "actuator_velocity", "readings", "telemetry", "constant", "pulses",
+        "actuator_velocity", "readings", "telemetry", "constant", "pulses", "wrenches",
     ),
     __name__,
 )  # fmt: skip
@@ -146,6 +146,10 @@ def truth_row(b: Any, row: Any) -> None:
     fv = b.readings[0]["fluid_velocity"]
     row["sensed_fluid_x"], row["sensed_fluid_y"], row["sensed_fluid_z"] = fv[0], fv[1], fv[2]
     row["uzmp_true"] = math.nan
+    force = 0.0
+    for i in range(b.wrenches.shape[0]):
+        force += b.wrenches[i, 0]
+    row["fluid_force_x"] = force
     balance_columns(b, row)
 
 

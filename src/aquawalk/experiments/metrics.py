@@ -91,6 +91,14 @@ def min_cop_margin_m(log: RunLog) -> float:
     return float(m.min()) if m.size else math.nan
 
 
+def com_estimate_rms_error(log: RunLog) -> float:
+    """RMS of the controller's estimated centre of mass (``com_x_est``) against the twin's (``x``),
+    m, over the periods with an estimate (NaN: none; a remote controller sends none)."""
+    e = log["com_x_est"] - log["x"]
+    e = e[np.isfinite(e)]
+    return float(np.sqrt(np.mean(e * e))) if e.size else math.nan
+
+
 def balance_metrics(log: RunLog, mount: str) -> dict[str, object]:
     """The centre-of-pressure, pitch and (boom mount) boom-moment measures of a run."""
     pitch = log["pitch"]
@@ -101,6 +109,7 @@ def balance_metrics(log: RunLog, mount: str) -> dict[str, object]:
         "min_cop_margin_m": min_cop_margin_m(log),
         "pitch_rms_rad": float(np.sqrt(np.mean(pitch**2))) if pitch.size else math.nan,
         "max_abs_pitch_rad": float(np.abs(pitch).max()) if pitch.size else math.nan,
+        "com_estimate_rms_error_m": com_estimate_rms_error(log),
     }
     if mount == "boom":
         b = log["boom_pitch_moment"]

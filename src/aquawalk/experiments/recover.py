@@ -32,7 +32,7 @@ from ..params import Params
 from ..planning.gait import Gait
 from ..planning.planner import planner_pendulum
 from ..planning.reaction import Disturbance, detect
-from ..sim.current import paper_pushes
+from ..sim.current import paper_pushes, push_rise_s
 from .energy import thrust_summary
 from .metrics import balance_metrics, smoothed, uzmp_rms_error
 from .runner import RunLog, RunResult, run_closed_loop
@@ -159,7 +159,7 @@ def run_recover(
     ``progress`` is called with the simulated time, s (see :func:`~.runner.run_closed_loop`)."""
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise ParameterError("duration_s", duration_s, "must be > 0 s")
-    cfg = config if config is not None else ControllerConfig()
+    cfg = (config if config is not None else ControllerConfig()).for_params(params)
     true = with_default_pushes(params)
     belief = believed if believed is not None else true
     gait = Gait.standing(belief.gait, duration_s, x=gait_start_x(belief))
@@ -275,7 +275,7 @@ def sweep_case_params(case: Any, params: Params) -> Params:
     ``case.push_start_s``, default :data:`SWEEP_PUSH_START_S`, along x, its signed peak and
     duration, rise ``min(0.3 s, duration/2)``), its mount and its ``[thrust] enabled``."""
     t_push = float(getattr(case, "push_start_s", SWEEP_PUSH_START_S))
-    rise = min(0.3, 0.5 * case.duration_s)
+    rise = push_rise_s(case.duration_s)
     current = dataclasses.replace(
         params.current,
         pulse_start=(t_push,),

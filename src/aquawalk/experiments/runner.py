@@ -38,9 +38,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import water
 from ..compiled import jit_disabled, ready
 from ..control.controller import ControllerConfig, WalkingController
-from ..errors import ParameterError, SimulationError, WorkspaceError
+from ..errors import ParameterError, SimulationError, SolverError, WorkspaceError
 from ..files import write_with
 from ..interface import REFERENCE_COLUMNS, LoopController
 from ..params import Params
@@ -243,6 +244,8 @@ def run_loop(
                 command = ctrl.step(r)
             except WorkspaceError as err:
                 fell, reason, message = True, "workspace", str(err)
+            except SolverError as err:  # a planner with no solution: the run ends, its log kept
+                fell, reason, message = True, "solver", str(err)
             if thrusters is not None:
                 _thrust_row(energy[tick], sim)
             code = watch.capture(tick, fell)
@@ -394,6 +397,7 @@ class _TickWatch:
                 "actuator_velocity": d.actuator_velocity, "readings": sim.readings_record,
                 "telemetry": ctrl.telemetry.record.view(np.float64), "constant": sim.water.constant,
                 "pulses": sim.water.pulses,
+                "wrenches": water.body_wrenches(sim.data, sim.water.bodies.size),
             },
             compiled,
         )  # fmt: skip

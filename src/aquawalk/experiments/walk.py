@@ -123,7 +123,7 @@ def run_walk(
     """Walk the twin for ``duration_s`` (s) with the controller built on ``believed`` (default: the truth).
 
     ``progress`` is called with the simulated time, s (see :func:`~.runner.run_closed_loop`)."""
-    cfg = config if config is not None else ControllerConfig()
+    cfg = (config if config is not None else ControllerConfig()).for_params(params)
     gait = walking_gait(params, duration_s, n_steps)
     run = run_closed_loop(params, believed or params, gait, duration_s, cfg, seed=seed, progress=progress)
     return WalkResult(run=run, gait=gait, config=cfg, params=params)

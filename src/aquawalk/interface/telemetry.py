@@ -55,6 +55,11 @@ class Telemetry(Message):
     pitch_residual = _ref("N m", "Eq 15's pitch row the sole wrenches leave (free mount; 0 on the boom)")
     ankle1_ref = _ref("rad", "ankle 1 angle reference (free mount)")
     ankle2_ref = _ref("rad", "ankle 2 angle reference (free mount)")
+    com_x_est = _ref("m", "the centre of mass x estimated from the sensors (aquawalk.balance.estimator)")
+    dcm_x_est = _ref("m", "its divergent component x + x'/lambda (the in-water pendulum's capture point)")
+    fluid_force_x_est = _ref(
+        "N", "the water's force on the whole robot along x, estimated from the flow sensor"
+    )
 
 
 #: the telemetry's layout table

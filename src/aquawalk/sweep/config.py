@@ -65,7 +65,7 @@ AXES: tuple[str, ...] = (
 #: Valid values of the string axes other than ``strategy``.
 STR_AXES: dict[str, tuple[str, ...]] = {
     "mount": ("boom", "free"),
-    "planner_model": ("full", "damping-only", "terrestrial"),
+    "planner_model": ("full", "damping-only", "terrestrial", "whole"),
 }
 
 

@@ -39,6 +39,8 @@ class SweepStrategyRow:
     max_slip_m: float | None
     not_recovered_not_fallen: int
     falls: dict[str, int]
+    #: ``backward`` (pushes from ahead, negative peaks) or ``forward`` (from behind, positive)
+    direction: str = "backward"
 
     def to_json_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -70,8 +72,13 @@ def sweep_strategy_table(rows: Any) -> list[SweepStrategyRow]:
     durations = sorted(set(float(v) for v in ran["duration_s"]))
     for mount in mounts:
         on = ran[ran["mount"] == mount]
-        for strategy in (s for s in STRATEGIES if s in set(on["strategy"])):
+        for strategy, direction in (
+            (s, d) for s in STRATEGIES if s in set(on["strategy"]) for d in ("backward", "forward")
+        ):
             g = on[on["strategy"] == strategy]
+            g = g[(g["peak_velocity_mps"] < 0) if direction == "backward" else (g["peak_velocity_mps"] > 0)]
+            if g.empty:
+                continue
             # its own grid of pushes (the sweeps of two mounts need not share one)
             pushes = sorted(set(float(v) for v in g["peak_velocity_mps"]), key=abs)
             ok = success_mask(g)
@@ -100,28 +107,47 @@ def sweep_strategy_table(rows: Any) -> list[SweepStrategyRow]:
                     max_slip_m=float(np.max(slips)) if len(slips) else None,
                     not_recovered_not_fallen=int((alive & ~ok).sum()),
                     falls=falls,
+                    direction=direction,
                 )
             )
     return out
 
 
-def sweep_table_markdown(table: Sequence[SweepStrategyRow]) -> str:
-    """The strategy table as Markdown (for the docs): per mount and strategy, the strongest push
-    recovered / survived per duration, the recovery time, the slip and the falls."""
+def sweep_table_markdown(table: Sequence[SweepStrategyRow], ceiling: dict[str, Any] | None = None) -> str:
+    """The strategy table as Markdown (for the docs): per mount, strategy and push direction, the
+    strongest push recovered / survived per duration, the recovery time, the slip and the falls;
+    with ``ceiling`` (:func:`aquawalk.balance.ceiling.push_ceiling`), the free robot's ceiling
+    rows after it and each survived push as a fraction of the one-step ceiling."""
     durations = sorted({d for r in table for d in r.max_recoverable_push_mps})
 
     def push(v: float | None) -> str:
         return "none" if v is None else f"{v:g}"
 
-    head = ["mount", "strategy"] + [f"{d:g} s: recovered / survived (m/s)" for d in durations]
+    def limit(direction: str, d: float) -> float | None:
+        if ceiling is None:
+            return None
+        key = "push_ceiling" if direction == "backward" else "push_ceiling_forward"
+        for row in ceiling[key]:
+            if row["duration_s"] is not None and abs(row["duration_s"] - d) < 1e-9:
+                return float(row["one_step_mps"])
+        return None
+
+    def survived(r: SweepStrategyRow, d: float) -> str:
+        v = r.max_survived_push_mps.get(d)
+        text = f"{push(r.max_recoverable_push_mps.get(d))} / {push(v)}"
+        top = limit(r.direction, d) if r.mount == "free" else None
+        if v is not None and top:
+            text += f" ({abs(v) / top:.0%})"
+        return text
+
+    head = ["mount", "strategy", "push from"]
+    head += [f"{d:g} s: recovered / survived (m/s)" for d in durations]
     head += ["recovery time, median (s)", "largest slip, not fallen (mm)", "not recovered in time", "fell"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in table:
-        cells = [r.mount, r.strategy]
+        cells = [r.mount, r.strategy, "ahead" if r.direction == "backward" else "behind"]
         for d in durations:
-            cells.append(
-                f"{push(r.max_recoverable_push_mps.get(d))} / {push(r.max_survived_push_mps.get(d))}"
-            )
+            cells.append(survived(r, d))
         cells.append("–" if r.recovery_time_median_s is None else f"{r.recovery_time_median_s:.2f}")
         cells.append("–" if r.max_slip_m is None else f"{1000 * r.max_slip_m:.1f}")
         cells.append(str(r.not_recovered_not_fallen))
@@ -129,6 +155,26 @@ def sweep_table_markdown(table: Sequence[SweepStrategyRow]) -> str:
         why = ", ".join(f"{n} {k}" for k, n in sorted(r.falls.items(), key=lambda kv: -kv[1]))
         cells.append(f"{n_fell} of {r.cases}" + (f" ({why})" if why else ""))
         lines.append("| " + " | ".join(cells) + " |")
+    if ceiling is not None:
+        lines += ["", _ceiling_markdown(ceiling, durations)]
+    return "\n".join(lines)
+
+
+def _ceiling_markdown(ceiling: dict[str, Any], durations: Sequence[float]) -> str:
+    """The push ceiling's rows (m/s) for ``durations``: what the free robot's physics allows
+    (``aquawalk analyze --push-ceiling``); the percentages above are of its one-step row."""
+    head = ["ceiling (free mount)", "push from"] + [f"{d:g} s (m/s)" for d in durations]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for key, side in (("push_ceiling", "ahead"), ("push_ceiling_forward", "behind")):
+        rows = {r["duration_s"]: r for r in ceiling[key] if r["duration_s"] is not None}
+        for label, field in (
+            ("ankle only", "ankle_only_mps"),
+            ("one step, today's limits", "one_step_mps"),
+            ("one step, the hardware's limits", "one_step_hardware_mps"),
+            ("slip (robot held still)", "slip_mps"),
+        ):
+            cells = [label, side] + [f"{rows[d][field]:.3f}" if d in rows else "–" for d in durations]
+            lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

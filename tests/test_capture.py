@@ -1,0 +1,81 @@
+"""The capture strategy (aquawalk.control.strategies.CaptureStrategy) on the free-standing twin."""
+
+from __future__ import annotations
+
+import types
+from typing import Any
+
+import pytest
+
+from aquawalk.control import strategies
+from aquawalk.control.controller import ControllerConfig
+from aquawalk.experiments.recover import run_recover, sweep_case_params
+from aquawalk.experiments.walk import run_walk
+from aquawalk.params import Params
+
+pytestmark = pytest.mark.slow
+
+FREE = Params().with_overrides(robot={"mount": "free"})
+
+
+def _push(duration_s: float, peak_mps: float) -> Params:
+    case = types.SimpleNamespace(
+        duration_s=duration_s, peak_velocity_mps=peak_mps, mount="free", thrust=False, push_start_s=2.5
+    )
+    return sweep_case_params(case, FREE)
+
+
+def _moves(monkeypatch: pytest.MonkeyPatch, strategy: str, params: Params) -> tuple[list[bool], Any]:
+    """Run a 10 s recovery; every commit of a step (True: a new step, False: a committed one moved)."""
+    calls: list[bool] = []
+    original = strategies.FootstepStrategy._commit
+
+    def commit(self: Any, foot: int, a: float, b: float, t1: float, t2: float, new: bool) -> None:
+        calls.append(new)
+        original(self, foot, a, b, t1, t2, new)
+
+    monkeypatch.setattr(strategies.FootstepStrategy, "_commit", commit)
+    res = run_recover(params, duration_s=10.0, config=ControllerConfig(strategy=strategy))
+    return calls, res
+
+
+def test_a_committed_foothold_never_moves(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A 1 s push of 0.1 m/s from ahead: footstep-mpc moves a committed foothold in flight (the
+    behaviour the capture strategy removes); capture steps and never moves one."""
+    push = _push(1.0, -0.1)
+    calls, _ = _moves(monkeypatch, "footstep-mpc", push)
+    assert False in calls
+    calls, res = _moves(monkeypatch, "capture", push)
+    assert calls and False not in calls
+    assert not res.run.fell
+
+
+def test_capture_survives_pushes_the_paper_and_footstep_mpc_do_not() -> None:
+    """Backward pushes on the free mount, the sweeps' shape: the paper's method falls at 0.05 m/s
+    for 1 s and footstep-mpc at 0.15 m/s; capture survives 0.25 m/s for 1 s and 0.15 m/s for 2 s."""
+    for strategy, duration, peak in (("paper", 1.0, -0.05), ("footstep-mpc", 1.0, -0.15)):
+        res = run_recover(_push(duration, peak), duration_s=10.0, config=ControllerConfig(strategy=strategy))
+        assert res.run.fell, (strategy, duration, peak)
+    for duration, peak in ((1.0, -0.25), (2.0, -0.15)):
+        res = run_recover(_push(duration, peak), duration_s=10.0, config=ControllerConfig(strategy="capture"))
+        assert not res.run.fell, (duration, peak, res.run.fall_message)
+
+
+def test_capture_survives_the_papers_pushes_and_a_steady_current_the_paper_does_not() -> None:
+    """The paper's two pushes on the free mount, and a 60 s current of 0.1 m/s from ahead (arriving
+    at 1 s over 0.3 s): the paper's strategy tips in both; capture stands."""
+    paper = run_recover(FREE, config=ControllerConfig(strategy="paper"))
+    capture = run_recover(FREE, config=ControllerConfig(strategy="capture"))
+    assert paper.run.fell and not capture.run.fell
+    case = types.SimpleNamespace(duration_s=61.0, peak_velocity_mps=-0.1, mount="free", thrust=False)
+    steady = sweep_case_params(case, FREE)
+    paper = run_recover(steady, duration_s=61.0, config=ControllerConfig(strategy="paper"))
+    capture = run_recover(steady, duration_s=61.0, config=ControllerConfig(strategy="capture"))
+    assert paper.run.fell and not capture.run.fell
+
+
+def test_capture_walks_the_54_s_walk() -> None:
+    res = run_walk(FREE, duration_s=54.0, config=ControllerConfig(strategy="capture"))
+    s = res.to_json_dict()
+    assert not res.run.fell and s["distance_m"] > 0.8 and s["steps_taken"] >= 14
+    assert s["com_estimate_rms_error_m"] < 0.005
