@@ -64,13 +64,18 @@ def test_a_push_and_the_waters_force_are_estimated() -> None:
     assert _rms((fe - f)[push]) < peak / 3.0
     k = np.argmax(np.abs(f * push))
     assert np.sign(fe[k]) == np.sign(f[k])
+    # the momentum observer, from the load cells and the IMU alone, to the same standard
+    fo = log["fluid_force_x_obs"]
+    assert np.all(np.isfinite(fo))
+    assert _rms((fo - f)[push]) < peak / 3.0
+    assert np.sign(fo[k]) == np.sign(f[k])
 
 
 def test_a_steady_current_is_estimated() -> None:
     """Standing 12 s in a steady current of -0.1 m/s on the boom, no reaction step (the free
     robot's paper strategy tips in it, and its reaction slides a foot on the boom: strategies'
-    results, not the estimator's): the estimate of the water's force settles within 20 % of the
-    twin's, the centre of mass within 5 mm."""
+    results, not the estimator's): the estimate of the water's force (the flow sensor's and the
+    momentum observer's) settles within 20 % of the twin's, the centre of mass within 5 mm."""
     p = Params().with_overrides(current={"velocity": (-0.1, 0.0, 0.0)})
     res = run_recover(p, config=ControllerConfig(reaction=False))
     log = res.run.log
@@ -80,3 +85,20 @@ def test_a_steady_current_is_estimated() -> None:
     assert _rms(log["com_x_est"] - log["x"]) < 0.005
     f, fe = log["fluid_force_x"][late], log["fluid_force_x_est"][late]
     assert abs(np.mean(fe) - np.mean(f)) < 0.2 * abs(np.mean(f))
+
+
+def test_the_momentum_observer_reads_a_steady_current_on_the_free_robot() -> None:
+    """The free robot in a current of -0.08 m/s arriving at 1 s over 0.3 s and staying, the capture
+    strategy: the momentum observer, blind to the flow sensor, settles within 20 % of the twin's
+    force on the whole robot. (On the boom the boom's moment, which no sensor reads, would enter
+    its balance.)"""
+    free = Params().with_overrides(robot={"mount": "free"})
+    p = one_push(-0.08, start_s=1.0, duration_s=60.0, params=free)
+    res = run_recover(p, config=ControllerConfig(strategy="capture"))
+    log = res.run.log
+    assert not res.run.fell
+    t = log["t"]
+    late = t > 0.6 * t[-1]
+    f, fo = log["fluid_force_x"][late], log["fluid_force_x_obs"][late]
+    assert np.mean(f) < -1.0  # the current is felt
+    assert abs(np.mean(fo) - np.mean(f)) < 0.2 * abs(np.mean(f))

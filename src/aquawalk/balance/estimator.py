@@ -23,6 +23,15 @@ Every period (:func:`estimate`, one compiled kernel on the record :data:`ESTIMAT
    bodies): ``B1 u + B2 |u| u + BM a_f`` with ``u`` the flow sensor's reading (relative to the
    trunk) and ``a_f`` the world flow's acceleration (the sensed flow plus the trunk's velocity,
    differentiated through a first-order filter of ``FLOW_FILTER_S``).
+5. **A momentum observer of the water's moment**, independent of the flow sensor: the whole
+   robot as the reduced pendulum about the floor (:class:`aquawalk.balance.ceiling.ReducedRobot`,
+   ``I x'' = W (x - p) + tau``, Eq 6's moment balance with the whole robot's net weight ``W`` and
+   ``I = sum m z``), its momentum ``I x'`` from the filter and the centre of pressure ``p`` from the
+   load cells under the footholds; the residual ``r = K (I x' - I x'_0 - integral (W (x - p) + r))``
+   follows ``tau`` through a first-order lag of ``1 / OBSERVER_GAIN_PER_S``; divided by the height
+   of the whole robot's drag (``A1 / B1``) it is ``fluid_force_x_obs``. Its limits: the reduced
+   pendulum leaves out the legs' own momentum (a swinging leg reads as water) and the whole robot's
+   centre of mass is taken as the trunk's.
 
 The estimate is the trunk's centre of mass, the point the planner plans (its ``x``; the whole
 robot's centre of mass is within a few millimetres of it along x, the legs hanging below).
@@ -46,6 +55,8 @@ FloatArray = NDArray[np.float64]
 FOOTHOLD_SIGMA_M = 0.002
 #: the time constant of the flow's acceleration filter, s
 FLOW_FILTER_S = 0.05
+#: the momentum observer's bandwidth, 1/s (a lag of 0.1 s: a third of the sweeps' 0.3 s rise of a push)
+OBSERVER_GAIN_PER_S = 10.0
 
 ESTIMATOR = record_type(
     (
@@ -66,9 +77,20 @@ ESTIMATOR = record_type(
         f8("samples", 2, "the samples averaged into each foothold since its landing"),
         f8("flow", doc="the world flow along x last period, m/s"),
         f8("flow_acc", doc="its filtered acceleration, m/s^2"),
+        f8("heel", doc="the heel's load cell behind the ankle, m"),
+        f8("toe", doc="the toe's load cell ahead of the ankle, m"),
+        f8("weight", doc="the whole robot's net weight W, N"),
+        f8("inertia", doc="its I = sum m z (the pendulum's inertia about the floor over its height), kg m"),
+        f8("obs_gain", doc="the momentum observer's bandwidth, 1/s"),
+        f8("obs_height", doc="the height of the whole robot's drag A1 / B1, m"),
+        f8("obs_momentum0", doc="I x' when the observer started, kg m^2/s"),
+        f8("obs_integral", doc="the integral of W (x - p) + r since then, kg m^2/s"),
+        f8("obs_moment", doc="the residual r: the water's moment about the floor, N m"),
+        f8("cop", doc="the last centre of pressure of the load cells, m"),
         f8("com_x", doc="out: the centre of mass x, m"),
         f8("dcm_x", doc="out: its divergent component x + x'/lambda, m"),
         f8("fluid_force_x", doc="out: the water's force on the robot along x, N"),
+        f8("fluid_force_x_obs", doc="out: the same from the momentum observer, N"),
     )
 )
 
@@ -99,13 +121,14 @@ def estimator_record(params: Params) -> NDArray[np.void]:
         + FOOTHOLD_SIGMA_M**2
     )  # fmt: skip
     dt = params.control.period_s
-    del leg
     return new_record(
         ESTIMATOR,
         {
             "dt": dt, "hip_z": params.robot.hip_offset_z, "rate": robot.capture_rate_per_s,
             "b1": robot.b1_nspm, "b2": robot.b2_ns2pm2, "bm": robot.bm_kg,
-            "threshold": s.contact_threshold,
+            "threshold": s.contact_threshold, "heel": leg.heel, "toe": leg.toe,
+            "weight": robot.weight_n, "inertia": robot.inertia_kgm, "obs_gain": OBSERVER_GAIN_PER_S,
+            "obs_height": robot.a1_ns / robot.b1_nspm,
             "gain": kalman_gain(dt, s.imu_accel_noise, position, s.imu_velocity_noise),
             "started": 0.0, "x_kin": math.nan,
         },
@@ -143,11 +166,13 @@ def estimate(e: Any, readings: Any, ankles_x: FloatArray) -> None:
             guess = s["foothold"][old] - legs[old] + legs[new]
             s["foothold"][new] += (guess - s["foothold"][new]) / n
             s["samples"][new] = n
-    num, den = 0.0, 0.0
+    num, den, moment = 0.0, 0.0, 0.0
     for i in range(2):
         if on[i] > 0.0:
             num += on[i] * (s["foothold"][i] - legs[i] - hip)
             den += on[i]
+            ff = r["foot_force"][i]
+            moment += ff[0] * (s["foothold"][i] - s["heel"]) + ff[1] * (s["foothold"][i] + s["toe"])
             s["loaded"][i] = 1.0
         else:
             s["loaded"][i] = 0.0
@@ -159,6 +184,8 @@ def estimate(e: Any, readings: Any, ankles_x: FloatArray) -> None:
         if den == 0.0:
             return
         s["x"], s["xd"], s["flow"], s["flow_acc"], s["started"] = s["x_kin"], v_meas, flow, 0.0, 1.0
+        s["obs_momentum0"], s["obs_integral"], s["obs_moment"] = s["inertia"] * v_meas, 0.0, 0.0
+        s["cop"] = moment / den
     else:
         a = r["imu_accel"][0]
         s["x"] += s["xd"] * dt + 0.5 * a * dt * dt
@@ -175,10 +202,23 @@ def estimate(e: Any, readings: Any, ankles_x: FloatArray) -> None:
         blend = dt / (FLOW_FILTER_S + dt)
         s["flow_acc"] += blend * ((flow - s["flow"]) / dt - s["flow_acc"])
         s["flow"] = flow
+        if den > 0.0:  # in flight the last centre of pressure holds
+            s["cop"] = moment / den
+        s["obs_integral"] += (s["weight"] * (s["x"] - s["cop"]) + s["obs_moment"]) * dt
+        s["obs_moment"] = s["obs_gain"] * (s["inertia"] * s["xd"] - s["obs_momentum0"] - s["obs_integral"])
     u = r["fluid_velocity"][0]
     s["com_x"] = s["x"]
     s["dcm_x"] = s["x"] + s["xd"] / s["rate"]
     s["fluid_force_x"] = s["b1"] * u + s["b2"] * abs(u) * u + s["bm"] * s["flow_acc"]
+    s["fluid_force_x_obs"] = s["obs_moment"] / s["obs_height"]
 
 
-__all__ = ["ESTIMATOR", "FLOW_FILTER_S", "FOOTHOLD_SIGMA_M", "estimate", "estimator_record", "kalman_gain"]
+__all__ = [
+    "ESTIMATOR",
+    "FLOW_FILTER_S",
+    "FOOTHOLD_SIGMA_M",
+    "OBSERVER_GAIN_PER_S",
+    "estimate",
+    "estimator_record",
+    "kalman_gain",
+]

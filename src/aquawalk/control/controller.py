@@ -376,6 +376,7 @@ class WalkingController:
         self._kernels[5](self.estimator, self.readings.record, self._ankles)
         e, tl = self.estimator[0], self.telemetry.record[0]
         tl["com_x_est"], tl["dcm_x_est"], tl["fluid_force_x_est"] = e["com_x"], e["dcm_x"], e["fluid_force_x"]
+        tl["fluid_force_x_obs"] = e["fluid_force_x_obs"]
 
     def _workspace(self, code: int) -> Exception:
         e = self._st["error"].tolist()

@@ -60,6 +60,9 @@ class Telemetry(Message):
     fluid_force_x_est = _ref(
         "N", "the water's force on the whole robot along x, estimated from the flow sensor"
     )
+    fluid_force_x_obs = _ref(
+        "N", "the same from the momentum observer (the load cells and the IMU, no flow sensor)"
+    )
 
 
 #: the telemetry's layout table
