@@ -9,6 +9,13 @@ compiling) and every call after runs the machine code. The Python function stays
 - ``NUMBA_DISABLE_JIT=1`` in the environment runs every kernel as plain Python (for a debugger);
 - :func:`compile_seconds` reports how long the compilations (or cache loads) of this process took.
 
+A compile costs seconds per kernel (the closed loop's take tens of seconds on two cores), a cache
+load a fraction of one. The first kernel of a process that is not in the cache says so on
+stderr, once (:data:`COMPILE_NOTICE`); ``aquawalk compile`` (run by ``make setup``) compiles the
+closed loop's kernels ahead. A kernel counts as cached when a marker written next to numba's
+cache after its compile is there (:func:`_marker`): numba's cache keys on the source file's path
+and the versions of Python and numba, and so does the marker.
+
 A kernel may call helpers marked :func:`jitable` (plain Python functions, compiled into the
 kernel that calls them). numba checks a cached kernel against its own source file only; here
 each kernel is cached in a folder named by the digest of its own module and of every module
@@ -34,6 +41,43 @@ F = TypeVar("F", bound=Callable[..., Any])
 _compile_s: dict[str, float] = {}
 _helpers: list[Callable[..., Any]] = []
 _registered: set[int] = set()
+#: every kernel defined in the modules imported so far (their plain Python functions)
+_kernels: list[Callable[..., Any]] = []
+#: ``module.qualname`` of each kernel made ready in this process: True compiled, False from the cache
+_ready: dict[str, bool] = {}
+_announced: list[bool] = []
+
+#: the line on stderr before the first compile of a process
+COMPILE_NOTICE = (
+    "aquawalk: compiling the numba kernels (the first run of this version here; tens of seconds, "
+    "once: later runs load them from the cache; `aquawalk compile` does it ahead)"
+)
+
+
+def _marker(fn: Callable[..., Any]) -> str:
+    """The file that says ``fn`` was compiled into the cache for this source file, Python and numba."""
+    import hashlib
+    import inspect
+    import os
+    import sys
+
+    import numba
+
+    key = f"{inspect.getsourcefile(fn)}|{sys.version_info[:2]}|{numba.__version__}"
+    name = f"{fn.__module__}.{fn.__qualname__}-{hashlib.sha256(key.encode()).hexdigest()[:12]}.compiled"
+    return os.path.join(_cache_dir(fn), name)
+
+
+def _announce() -> None:
+    """Print :data:`COMPILE_NOTICE` on stderr, the first time in this process."""
+    if _announced:
+        return
+    _announced.append(True)
+    import sys
+
+    from tqdm import tqdm
+
+    tqdm.write(COMPILE_NOTICE, file=sys.stderr)  # above a progress bar being drawn, if any
 
 
 def jitable(fn: F) -> F:
@@ -127,15 +171,29 @@ def kernel(fn: F) -> F:
         without running it: for a loop whose first period must not wait (a watchdog)."""
         if compiled:
             return
+        import os
+
         import numba
 
         t0 = time.perf_counter()
         jit: Any = _njit(fn)
         typeof: Any = numba.typeof
         if hasattr(jit, "compile"):  # not with NUMBA_DISABLE_JIT=1 (then a plain function)
+            marker = _marker(fn)
+            cached = os.path.exists(marker)
+            if not cached:
+                _announce()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 jit.compile(tuple(typeof(a) for a in args))
+            _ready[_name(fn)] = not cached
+            if not cached:
+                try:
+                    os.makedirs(os.path.dirname(marker), exist_ok=True)
+                    with open(marker, "w", encoding="utf-8"):
+                        pass
+                except OSError:  # a cache that cannot be written: numba compiles every time
+                    pass
         _compile_s[fn.__qualname__] = time.perf_counter() - t0
         compiled.append(jit)
 
@@ -147,7 +205,23 @@ def kernel(fn: F) -> F:
     call.py_func = fn  # type: ignore[attr-defined]
     call.prepare = prepare  # type: ignore[attr-defined]
     call.machine = machine  # type: ignore[attr-defined]
+    _kernels.append(fn)
     return cast(F, call)
+
+
+def _name(fn: Callable[..., Any]) -> str:
+    return f"{fn.__module__}.{fn.__qualname__}"
+
+
+def kernel_names() -> list[str]:
+    """``module.qualname`` of every kernel defined in the modules imported so far."""
+    return [_name(fn) for fn in _kernels]
+
+
+def kernels_ready() -> dict[str, bool]:
+    """``module.qualname`` of each kernel compiled or loaded in this process: True if it was
+    compiled (it was not in the cache), False if loaded from the cache."""
+    return dict(_ready)
 
 
 def ready(fn: Callable[..., Any], *args: Any, compiled: bool = True) -> Callable[..., Any]:

@@ -42,7 +42,11 @@ def _positive(name: str, value: float) -> float:
     return value
 
 
-def _common(p: argparse.ArgumentParser) -> None:
+#: file name of the ``--video`` of each command, in DIR (as ``aquawalk demo`` names its videos)
+VIDEO_NAMES: dict[str, str] = {"walk": "walk.mp4", "recover": "recover.mp4"}
+
+
+def _common(p: argparse.ArgumentParser, command: str) -> None:
     add_params_argument(p)
     add_mount_argument(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (log, figures, summary.json)")
@@ -50,7 +54,8 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--video",
         action="store_true",
-        help="also write video.mp4 rendered offscreen (needs EGL or OSMesa; default: no video)",
+        help=f"also write DIR/{VIDEO_NAMES[command]} rendered offscreen (needs EGL or OSMesa; "
+        "default: no video)",
     )
     p.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default: 0)")
     add_method_argument(p)
@@ -152,11 +157,11 @@ def controller_config(args: argparse.Namespace) -> Any:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     w = sub.add_parser("walk", help="experiment 1: walk the twin (default 54 s at about 0.02 m/s)")
-    _common(w)
+    _common(w, "walk")
     add_walk_arguments(w)
     w.set_defaults(func=run_walk_cmd)
     r = sub.add_parser("recover", help="experiment 2: balance recovery from pushes of water")
-    _common(r)
+    _common(r, "recover")
     add_reaction_arguments(r)
     r.add_argument("--duration", type=float, default=12.0, help="simulated time, s (default: %(default)g)")
     r.set_defaults(func=run_recover_cmd)
@@ -247,10 +252,10 @@ def _write_outputs(
 def _video(args: argparse.Namespace, params: Params, log: Any, out: Path, summary: dict[str, Any]) -> None:
     if not args.video:
         return
-    from ..experiments.video import render_video
+    from ..experiments.video import render_video, replay_speed
 
-    speed = 4.0 if log["t"][-1] > 20 else 1.0
-    summary["video"] = str(render_video(params, log, out / "video.mp4", speed=speed))
+    name = VIDEO_NAMES[args.command]
+    summary["video"] = str(render_video(params, log, out / name, speed=replay_speed(log)))
 
 
 def write_log(log: Any, out: Path, fmt: str, params: Params, meta: dict[str, Any]) -> list[str]:

@@ -32,6 +32,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "sweep",
     "experiments",
     "bridge_cmd",
+    "compile_cmd",
 )
 
 

@@ -80,6 +80,18 @@ def framing(x: np.ndarray[Any, Any]) -> tuple[float, float]:
     return 0.5 * (lo + hi), float(distance)
 
 
+#: a run longer than this (s) is replayed :data:`LONG_RUN_SPEED` times faster than real time
+LONG_RUN_S = 20.0
+#: replay speed of a long run (``walk --video``, ``recover --video``)
+LONG_RUN_SPEED = 4.0
+
+
+def replay_speed(log: RunLog) -> float:
+    """How much faster than real time a run's video plays: :data:`LONG_RUN_SPEED` past
+    :data:`LONG_RUN_S` simulated, else 1."""
+    return LONG_RUN_SPEED if float(log["t"][-1]) > LONG_RUN_S else 1.0
+
+
 def render_video(params: Params, log: RunLog, path: str | Path, *, fps: int = 30, speed: float = 1.0) -> Path:
     """Replay ``log`` (trunk and joint positions) in the twin and write an MP4 at ``fps``.
 

@@ -1,7 +1,8 @@
 """Monte Carlo sweeps of pushes and model errors, on a local process pool or a Dask cluster.
 
-``aquawalk sweep --config SWEEP.toml --out DIR`` is the command; the library API is
-:func:`load_sweep_config` -> :func:`build_cases` -> :func:`run_sweep` with an engine
+``aquawalk sweep --config SWEEP.toml --out DIR`` is the command, and ``aquawalk.sweep(config,
+out=DIR)`` the same in one call: this package is callable, as :func:`aquawalk.api.sweep`. The
+parts are :func:`load_sweep_config` -> :func:`build_cases` -> :func:`run_sweep` with an engine
 (:class:`LocalPoolEngine` or :class:`DaskEngine`). Scenario functions follow the contract in
 :mod:`aquawalk.sweep.scenarios`.
 """
@@ -9,7 +10,22 @@
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 from typing import TYPE_CHECKING, Any
+
+
+class _CallablePackage(types.ModuleType):
+    """This package, callable: ``aquawalk.sweep(...)`` is :func:`aquawalk.api.sweep` (the package
+    and the function share the name ``aquawalk.sweep``)."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        from ..api import sweep
+
+        return sweep(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallablePackage
 
 if TYPE_CHECKING:
     from .cases import INPUT_COLUMNS, Case, build_cases
