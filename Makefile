@@ -49,16 +49,16 @@ test-fast: setup lint typecheck
 demo: setup
 	$(BIN)/aquawalk demo --out results/demo
 	cp results/demo/summary.json docs/demo-summary.json
-	$(BIN)/python tools/numbers.py
+	$(BIN)/python tools/render_numbers.py
 
 # the benchmarks; docs/benchmarks.md and the README's speed numbers rewritten from the results
 bench: setup
 	$(BIN)/python benchmarks/run.py --out benchmarks/results.json
-	$(BIN)/python tools/numbers.py
+	$(BIN)/python tools/render_numbers.py
 
 # rewrite the marked number blocks of README.md and docs/*.md from the two files above
 numbers: setup
-	$(BIN)/python tools/numbers.py
+	$(BIN)/python tools/render_numbers.py
 
 # the API reference from the docstrings (pdoc): build/api/index.html
 docs: setup

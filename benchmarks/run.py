@@ -1,11 +1,12 @@
 """Run every benchmark of the project and write the numbers with the machine's description.
 
-Usage: ``python benchmarks/run.py --out benchmarks/results.json [--readme README.md]``
+Usage: ``python benchmarks/run.py --out benchmarks/results.json``
 (``--only NAME --merge``: run one benchmark and keep the others' numbers in the file).
 
 Imports every ``benchmarks/bench_*.py``, calls its ``run() -> dict`` and records the numbers;
-a bench that raises is recorded with its error and the others go on. ``--readme`` rewrites the
-block between ``<!-- benchmarks:start -->`` and ``<!-- benchmarks:end -->`` with the results.
+a bench that raises is recorded with its error and the others go on. :func:`markdown` tables
+them: ``tools/render_numbers.py`` (run by ``make bench``) writes that table and the speed
+numbers into docs/benchmarks.md and the README.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
-START, END = "<!-- benchmarks:start -->", "<!-- benchmarks:end -->"
 
 
 def _cpu_model() -> str:
@@ -127,19 +127,9 @@ def markdown(doc: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def update_readme(readme: Path, doc: dict[str, Any]) -> None:
-    text = readme.read_text(encoding="utf-8")
-    if START not in text or END not in text:
-        raise SystemExit(f"{readme}: no {START} ... {END} block to refresh")
-    head, rest = text.split(START, 1)
-    _, tail = rest.split(END, 1)
-    readme.write_text(f"{head}{START}\n{markdown(doc)}\n{END}{tail}", encoding="utf-8")
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=HERE / "results.json")
-    parser.add_argument("--readme", type=Path, help="README whose benchmarks block is refreshed")
     parser.add_argument("--only", default="*", help="run only bench_<ONLY>.py (a glob)")
     parser.add_argument(
         "--merge",
@@ -163,9 +153,6 @@ def main(argv: list[str] | None = None) -> int:
     tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     os.replace(tmp, args.out)
     print(f"wrote {args.out}")
-    if args.readme is not None:
-        update_readme(args.readme, doc)
-        print(f"refreshed {args.readme}")
     return 0
 
 

@@ -94,3 +94,18 @@ def test_progress_bar_draws_only_on_a_terminal(monkeypatch: pytest.MonkeyPatch) 
             update(1.0)
             update(2.0)
         assert ("aquawalk walk" in stream.getvalue()) is drawn
+
+
+def test_compile_covers_every_kernel_of_the_package() -> None:
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-m", "aquawalk", "compile", "--json"], capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["left_out"] == []
+    assert report["kernels"] == len(report["compiled"]) + len(report["cached"]) >= 16
+    assert "aquawalk.experiments.capture.capture" in report["compiled"] + report["cached"]

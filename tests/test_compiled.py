@@ -86,3 +86,32 @@ def test_editing_a_helper_recompiles_the_kernel_that_calls_it(tmp_path: Path) ->
     assert result() == "2.0"
     helper.write_text(helper.read_text().replace("x + 1.0", "x + 5.0"))
     assert result() == "6.0"
+
+
+def test_the_first_compile_is_announced_once_and_a_cached_run_is_quiet(tmp_path: Path) -> None:
+    from aquawalk.compiled import COMPILE_NOTICE
+
+    pkg = tmp_path / "npkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "kern.py").write_text(
+        "from aquawalk.compiled import kernel\n\n"
+        "@kernel\ndef one(x: float) -> float:\n    return x + 1.0\n\n"
+        "@kernel\ndef two(x: float) -> float:\n    return x * 2.0\n"
+    )
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(tmp_path), str(SRC)]),
+        "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+    }
+    code = "from npkg.kern import one, two; print(one(1.0), two(3.0))"
+
+    def run() -> subprocess.CompletedProcess[str]:
+        return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+
+    cold = run()
+    assert cold.stdout.split() == ["2.0", "6.0"]
+    assert cold.stderr.splitlines() == [COMPILE_NOTICE]  # two kernels compiled, one line
+    warm = run()
+    assert warm.stdout.split() == ["2.0", "6.0"]
+    assert warm.stderr == ""  # loaded from the cache: nothing said

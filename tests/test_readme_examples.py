@@ -1,4 +1,4 @@
-"""The README's Python examples run as written in an empty folder."""
+"""The Python examples of the README and docs/python.md run as written in an empty folder."""
 
 from __future__ import annotations
 
@@ -13,17 +13,26 @@ import pytest
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).parents[1]
-BLOCKS = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(encoding="utf-8"), re.S)
+PAGES = ("README.md", "docs/python.md")
+BLOCKS = [
+    (page, block)
+    for page in PAGES
+    for block in re.findall(r"```python\n(.*?)```", (ROOT / page).read_text(encoding="utf-8"), re.S)
+]
 
 
-def test_readme_has_the_walk_example() -> None:
-    assert any("run_walk" in b and "pd.read_csv" in b for b in BLOCKS)
+def test_readme_has_the_flat_api_example() -> None:
+    readme = [b for page, b in BLOCKS if page == "README.md"]
+    assert any("aquawalk.walk(" in b and ".save(" in b and ".log" in b for b in readme)
 
 
-@pytest.mark.parametrize("k", range(len(BLOCKS)))
-def test_readme_block_runs_in_an_empty_folder(k: int, tmp_path: Path) -> None:
+@pytest.mark.parametrize("k", range(len(BLOCKS)), ids=[f"{p}-{i}" for i, (p, _) in enumerate(BLOCKS)])
+def test_block_runs_in_an_empty_folder(k: int, tmp_path: Path) -> None:
+    page, block = BLOCKS[k]
+    if "examples/" in block:
+        (tmp_path / "examples").symlink_to(ROOT / "examples")
     proc = subprocess.run(
-        [sys.executable, "-c", BLOCKS[k]],
+        [sys.executable, "-c", block],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -32,7 +41,11 @@ def test_readme_block_runs_in_an_empty_folder(k: int, tmp_path: Path) -> None:
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert proc.stderr == ""  # no library warning either
-    if "run_walk" in BLOCKS[k]:
+    if "run_walk" in block:
         assert (tmp_path / "walk_log.csv").is_file()
         assert (tmp_path / "fig20.png").read_bytes().startswith(b"\x89PNG")
         assert "fell: False" in proc.stdout
+    if "aquawalk.walk(" in block:
+        assert "fell: False" in proc.stdout
+        assert (tmp_path / "walk" / "summary.json").is_file()
+        assert (tmp_path / "walk" / "fig20_com_uzmp_feet.png").read_bytes().startswith(b"\x89PNG")

@@ -1,0 +1,89 @@
+"""The flat API (aquawalk.walk, recover, sweep) as a notebook uses it, in an empty folder."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from matplotlib.figure import Figure
+
+import aquawalk
+from aquawalk.experiments.plots import RECOVER_FIGURE_NAMES, WALK_FIGURE_NAMES
+from aquawalk.experiments.runner import LOG_COLUMNS
+
+#: end-to-end runs (closed loops of several seconds): left out of ``make test-fast``
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture
+def empty_folder(tmp_path: Path) -> Path:
+    cwd = Path.cwd()
+    os.chdir(tmp_path)
+    yield tmp_path  # type: ignore[misc]
+    os.chdir(cwd)
+
+
+def test_walk_in_an_empty_folder(empty_folder: Path) -> None:
+    r = aquawalk.walk(duration=10)
+    assert r.summary["fell"] is False
+    assert r.summary["distance_m"] > 0.0
+    assert r.summary["steps_taken"] >= 1
+    log = r.log
+    assert isinstance(log, pd.DataFrame)
+    assert list(log.columns) == list(LOG_COLUMNS)
+    assert len(log) == round(10 / 0.004) + 1
+    assert log["x"].iloc[-1] - log["x"].iloc[0] == pytest.approx(r.summary["distance_m"])
+    figures = r.figures()
+    assert list(figures) == list(WALK_FIGURE_NAMES)
+    assert all(isinstance(fig, Figure) and fig.axes for fig in figures.values())
+    written = r.save(empty_folder / "walk")
+    names = {p.name for p in written}
+    assert {"summary.json", "log.csv"} | {f"{n}.png" for n in WALK_FIGURE_NAMES} <= names
+    assert all(p.is_file() and p.stat().st_size > 0 for p in written)
+    on_disk = pd.read_csv(empty_folder / "walk" / "log.csv")
+    assert list(on_disk.columns) == list(log.columns)  # .log has the CSV's columns
+    assert on_disk["x"].to_numpy() == pytest.approx(log["x"].to_numpy(), rel=1e-6)
+    summary = json.loads((empty_folder / "walk" / "summary.json").read_text())
+    assert summary["distance_m"] == pytest.approx(r.summary["distance_m"])
+    assert summary["logs"] and summary["figures"]
+    assert list(empty_folder.iterdir()) == [empty_folder / "walk"]  # nothing written elsewhere
+
+
+def test_recover_in_an_empty_folder(empty_folder: Path) -> None:
+    r = aquawalk.recover(duration=4, mount="boom")
+    first = r.summary["disturbances"][0]  # the paper's first push, at 0 s
+    assert first["uzmp_aux_ref_m"] < 0.0 and first["step_back_m"] < 0.0
+    assert r.summary["reaction"] is True and r.summary["strategy"] == "paper"
+    assert list(r.log.columns) == list(LOG_COLUMNS)
+    assert r.log["current_x"].min() < -0.1  # the push is in the log
+    assert list(r.figures()) == list(RECOVER_FIGURE_NAMES)
+    written = r.save("rec", log_format="parquet", figure_format="svg")
+    assert {p.name for p in written} >= {"summary.json", "log.parquet", "fig25_uzmp_aux.svg"}
+    assert pd.read_parquet("rec/log.parquet").shape == r.log.shape
+
+
+def test_params_as_a_dict_and_as_a_file(empty_folder: Path) -> None:
+    (empty_folder / "slow.toml").write_text("[reaction]\nthreshold_mps = 0.5\n")
+    by_file = aquawalk.recover("slow.toml", duration=2)
+    by_dict = aquawalk.recover({"reaction": {"threshold_mps": 0.5}}, duration=2)
+    # a threshold above the push: no disturbance detected, whichever way it was given
+    assert by_file.summary["disturbances"] == by_dict.summary["disturbances"] == []
+    assert by_file.summary["provenance"]["params_file"] == "slow.toml"
+    with pytest.raises(aquawalk.ParameterError, match="threshold_mps"):
+        aquawalk.recover({"reaction": {"threshold_mps": -1.0}}, duration=1)
+    with pytest.raises(aquawalk.ParameterError, match="planner_model"):
+        aquawalk.recover(duration=1, planner_model="nonsense")  # type: ignore[arg-type]
+
+
+def test_sweep_in_one_call(empty_folder: Path) -> None:
+    config = {"scenario": "pendulum", "peak_velocity_mps": [-0.1, -0.6], "duration_s": [0.5]}
+    s = aquawalk.sweep(config, out="sweep", workers=1)
+    assert s.summary["cases_total"] == s.summary["cases_done"] == 2
+    assert len(s.log) == 2 and {"case_id", "fell", "peak_velocity_mps"} <= set(s.log.columns)
+    assert isinstance(s.figures()["robustness"], Figure)
+    written = s.save("copy")
+    assert pd.read_parquet("copy/rows.parquet").shape == s.log.shape
+    assert {p.name for p in written} == {"summary.json", "rows.parquet", "robustness.png"}
