@@ -107,7 +107,9 @@ def test_the_first_compile_is_announced_once_and_a_cached_run_is_quiet(tmp_path:
     code = "from npkg.kern import one, two; print(one(1.0), two(3.0))"
 
     def run() -> subprocess.CompletedProcess[str]:
-        return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+        return subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        )
 
     cold = run()
     assert cold.stdout.split() == ["2.0", "6.0"]

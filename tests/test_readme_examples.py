@@ -28,7 +28,7 @@ def test_readme_has_the_flat_api_example() -> None:
 
 @pytest.mark.parametrize("k", range(len(BLOCKS)), ids=[f"{p}-{i}" for i, (p, _) in enumerate(BLOCKS)])
 def test_block_runs_in_an_empty_folder(k: int, tmp_path: Path) -> None:
-    page, block = BLOCKS[k]
+    _page, block = BLOCKS[k]
     if "examples/" in block:
         (tmp_path / "examples").symlink_to(ROOT / "examples")
     proc = subprocess.run(

@@ -175,7 +175,7 @@ def speed(s: Sources) -> str:
             f"p50 {f(b('bridge.boom.realtime_compute_us_p50'), 0)} µs, p99 "
             f"{f(b('bridge.boom.realtime_compute_us_p99'), 0)} µs on a clean link, "
             f"{b('bridge.boom.realtime_late_ticks')} late ticks of {b('bridge.boom.realtime_ticks')} "
-            "(docs/protocol.md, \"Measured\").",
+            '(docs/protocol.md, "Measured").',
             f"- **Long runs**: a walk's resident memory grows {f(b('duration.walk_rss_marginal_kib_per_sim_s_54_600s'), 0)} "
             f"KiB per simulated second from 54 to 600 s, "
             f"{f(b('duration.walk_rss_marginal_over_log_size_54_600s'), 2)}× its log; a 1200 s walk takes "
