@@ -47,4 +47,5 @@ def test_values_for_a_reader() -> None:
     assert format_value(None) == "—"
     assert format_value(float("nan")) == "—"
     assert format_value(True) == "yes"
-    assert format_value(-0.1791) == "−0.1791"
+    assert format_value(-0.1791) == "−0.179"
+    assert format_value(0.016734) == "0.0167"

@@ -56,6 +56,9 @@ COLORS = {
     "support": "0.82",
 }
 
+#: the band of each foot's sole in contact (light tints of its colour), by foot number
+SOLE_COLORS = {1: "#a9cde8", 2: "#f9c99a"}
+
 
 def new_figure(width_in: float, height_in: float) -> Figure:
     """A figure of ``width_in`` x ``height_in`` inches with constrained layout (room for outside legends)."""
@@ -159,6 +162,8 @@ def support_band(
     lower: ArrayLike,
     upper: ArrayLike,
     label: str = "support region (heel to toe of the feet on the floor)",
+    *,
+    color: str | None = None,
 ) -> None:
     """Shade the support region ``[lower, upper]`` over ``t`` (gaps where it is undefined: NaN).
 
@@ -182,12 +187,15 @@ def support_band(
         ts = np.column_stack([ts[starts], ts[ends]]).ravel()
         lo, hi = np.repeat(lo_s, 2), np.repeat(hi_s, 2)
         ok = np.isfinite(lo) & np.isfinite(hi)
-    ax.fill_between(ts, lo, hi, where=ok, color=COLORS["support"], lw=0, label=label, zorder=0)
+    ax.fill_between(
+        ts, lo, hi, where=ok, color=color or COLORS["support"], lw=0, label=label, zorder=0, alpha=0.85
+    )
 
 
 __all__ = [
     "FIGURE_FORMATS",
     "PNG_DPI",
+    "SOLE_COLORS",
     "check_format",
     "columns",
     "envelope",

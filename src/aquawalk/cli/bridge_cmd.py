@@ -327,7 +327,7 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
         summary,
         n,
         lambda: write_log(log, out, args.log_format, params, prov),
-        lambda: walk_figures(log),
+        lambda: walk_figures(log, params),
         lambda: None,
         lines,
     )

@@ -19,7 +19,8 @@ import numpy as np
 from ..analysis import PAPER_VALUES, analyze, plot_analysis
 from ..params import Params
 from ..planning.pipeline import plan_reaction, plan_walk
-from ..planning.plot import plot_plan
+from ..planning.plan import Plan
+from ..planning.plot import plot_plan, uzmp_outside_support
 from ..report import Report
 from ..sim.current import CurrentField, paper_pushes
 from . import signals
@@ -101,13 +102,21 @@ def analysis_step(ctx: DemoContext) -> None:
         look_for="the red dots (the paper) lie well above the curve: Fig 25's offsets are a third to a "
         "half of Eq 14's; the slip limit is where the damping crosses the friction line.",
     )
+    paper_slip = PAPER_VALUES["slip_velocity_limit_mps"][0]
+    # the paper gives one significant figure: the twin's value agrees when it rounds to it
+    rounded = float(f"{a.slip_velocity_limit_mps:.1g}")
+    verdict = "reproduced" if rounded == paper_slip else "differs"
+    why = f"{a.slip_velocity_limit_mps:.3g} m/s rounds to {rounded:g} m/s, the paper's one figure"
     ctx.report.add_summary(
         "slip limit (Eq 24)",
         a.slip_velocity_limit_mps,
-        PAPER_VALUES["slip_velocity_limit_mps"][0],
+        paper_slip,
         "m/s",
-        "the paper rounds",
+        why,
         section=s,
+        verdict=verdict,
+        doc="docs/physics.md",
+        doc_section="Numbers that differ from the paper's",
     )
     ctx.summary["analysis"] = a.to_json_dict() | {"uzmp_aux_m_at_-0.2": a2.uzmp_aux_m}
 
@@ -169,7 +178,8 @@ def planning_step(ctx: DemoContext) -> None:
         plot_plan(plan, "Planned reaction (MPC): content of Figs 24-26"),
         "plan_reaction",
         "The planner alone, given the two pushes: the CoM and Uzmp over the support (top), the feet "
-        "(middle), the fluid velocity at the trunk and the Uzmp_aux of Eq 14 with the reference held.",
+        "(middle), the fluid velocity at the trunk and the Uzmp_aux of Eq 14 with the reference held. "
+        + _reaction_jump_text(ctx.params, plan),
         look_for="at each push the reference jumps by Uzmp_aux, leaves the feet, and a foot steps back so "
         "that the support band covers it again.",
     )
@@ -186,6 +196,40 @@ def planning_step(ctx: DemoContext) -> None:
         "final_com_x_m": float(plan.x[-1]),
     }
     ctx.summary["planning"] = summary
+
+
+def _reaction_jump_text(params: Params, plan: Plan) -> str:
+    """Why the planned Uzmp of the reaction leaves the feet where it does, in words from the plan."""
+    worst = uzmp_outside_support(plan)
+    if worst is None:
+        return "The planned Uzmp stays over the planned feet."
+    t_out, u_out, d_out = worst
+    horizon = params.mpc.prediction_horizon * params.mpc.dt
+    text = (
+        f"The planned Uzmp leaves the feet farthest at t = {t_out:.3g} s: {u_out:+.3g} m, {d_out:.3g} m "
+        "outside them (labelled)."
+    )
+    if t_out < 1.0:
+        text += (
+            " The first push begins at the plan's first sample with the CoM at rest, so the planner has "
+            "no time to lean back beforehand: to throw the CoM back to the shifted reference at once it "
+            "first moves the Uzmp ahead of the CoM (an inverted pendulum accelerates away from its Uzmp, "
+            f"Eq 9). The second push is within the MPC's horizon ({horizon:.3g} s) before it begins, so "
+            "the offline plan moves the CoM back early and shows no such overshoot; online the push is "
+            "known only once sensed."
+        )
+    return text
+
+
+def _scatter_text(result: Any) -> str:
+    """The trials' scatter of C_m (or m') as a share of the mean, in words (%)."""
+    if result.added_mass_coefficients is not None:
+        mean, std = result.mean_added_mass_coefficient, result.std_added_mass_coefficient
+    else:
+        mean, std = result.mean_added_mass_kg, result.std_added_mass_kg
+    if mean is None or std is None or not np.isfinite(std) or mean == 0:
+        return "an unknown share"
+    return f"{100 * std / abs(mean):.2g} %"
 
 
 def identification_step(ctx: DemoContext) -> None:
@@ -262,7 +306,9 @@ def identification_step(ctx: DemoContext) -> None:
         "Left: one simulated free-decay trial (displacement about equilibrium) with the fit of Eq 20 and its "
         "envelope (content of Fig 15). Right: the added-mass coefficient C_m of each trial with the mean, "
         "one standard deviation and the paper's mean 1.89 (Fig 16).",
-        look_for="the fit lies on the samples; the trials scatter around their mean within a few per cent.",
+        look_for="the fit lies on the samples; the trials scatter around their mean by "
+        + _scatter_text(rt.added_mass)
+        + " (one standard deviation; the axis spans at least ±5 % of the mean).",
     )
     s.figure(
         plot_damping(rt.damping, read_force_velocity_csv(rt.towing_file)),

@@ -9,10 +9,13 @@ import numpy as np
 
 from ..experiments.ablation import run_ablation
 from ..experiments.mcap_log import write_mcap
+from ..experiments.metrics import uzmp_inside_support_fraction
+from ..experiments.mounts import on_soles_fraction
 from ..experiments.plots import recover_figures, walk_figures
 from ..experiments.recover import RecoverResult, run_recover, with_default_pushes
 from ..experiments.video import VideoError, render_video
 from ..experiments.walk import WalkResult, run_walk
+from ..report import numeric_verdict
 from .demo_context import DemoContext
 from .progress import simulated_time_bar
 
@@ -20,6 +23,7 @@ if TYPE_CHECKING:
     from pathlib import Path
 
     from ..experiments.runner import RunLog
+    from ..params import Params
     from ..report import Section
 
 #: The paper's own numbers, for the tables (Sections 3.1-3.2, Figs 24-25).
@@ -27,6 +31,8 @@ PAPER_WALK_SPEED_MPS = 0.02
 PAPER_RECOVERY_S = (4.0, 7.0)
 PAPER_PEAKS_MPS = (-0.15, -0.2)
 PAPER_UZMP_AUX_M = (-0.05, -0.1)
+#: a measured number reproduces the paper's when within this fraction of it (and differs beyond)
+REPRODUCED_WITHIN = 0.1
 #: the walking video plays this many times faster than real time
 WALK_VIDEO_SPEED = 6.0
 
@@ -41,7 +47,7 @@ def walk_step(ctx: DemoContext) -> None:
     s = ctx.report.section("Experiment 1: walking 54 s (Section 3.1)")
     _walk_table(s, m)
     _walk_outcome(s, m)
-    _walk_figures(s, log)
+    _walk_figures(s, log, ctx.params, m)
     s.link(out / "log.csv", "the run's log, one row per 4 ms (columns in docs/logs.md)")
     s.link(out / "log.mcap", "the same log as MCAP, with the robot in 3D: open it in Foxglove")
     if ctx.video:
@@ -92,13 +98,25 @@ def _walk_table(s: Section, m: dict[str, Any]) -> None:
         "Walking",
         ["quantity", "ours", "paper", "unit"],
         [
-            ["fell", m["fell"], False, ""],
+            ["fell", _fell_cell(m), False, ""],
             ["duration", m["duration_s"], 54.0, "s"],
             ["distance", m["distance_m"], None, "m"],
-            ["mean speed (whole run, standing included)", m["mean_speed_mps"], PAPER_WALK_SPEED_MPS, "m/s"],
+            [
+                "stepping speed (steady steps)",
+                m.get("steady_stepping_speed_mps"),
+                PAPER_WALK_SPEED_MPS,
+                "m/s",
+            ],
+            ["mean speed (whole run, standing included)", m["mean_speed_mps"], None, "m/s"],
             ["steps taken", m["steps_taken"], None, ""],
             ["largest stance-foot slip", m["max_foot_slip_m"], None, "m"],
-            ["Uzmp inside the support", m["uzmp_inside_support_fraction"], None, "fraction"],
+            ["Uzmp inside the support", 100 * m["uzmp_inside_support_fraction"], None, "%"],
+            ["measured CoP inside the soles", 100 * m["cop_inside_support_fraction"], None, "%"],
+            *(
+                [["largest boom moment", m["boom_pitch_moment_max_nm"], None, "N m"]]
+                if m.get("boom_pitch_moment_max_nm") is not None
+                else []
+            ),
             ["Uzmp RMS error", m["uzmp_rms_error_m"], None, "m"],
             *[
                 [f"RMS error {k}", v, None, "rad" if k[0] == "Q" else "m"]
@@ -109,34 +127,83 @@ def _walk_table(s: Section, m: dict[str, Any]) -> None:
     )
 
 
+def _boom_moment(m: dict[str, Any]) -> float | None:
+    """The largest pitch moment the boom supplied in a run (``m``: its JSON summary), N m; None
+    off the boom mount."""
+    v = m.get("boom_pitch_moment_max_nm")
+    return None if v is None or v != v else float(v)
+
+
+def _fell_cell(m: dict[str, Any]) -> Any:
+    """The run's fall as the walk's table shows it: on the boom mount not a fall avoided by
+    balance but the boom's holding, with its largest moment."""
+    boom = _boom_moment(m)
+    if boom is None or m["fell"]:
+        return m["fell"]
+    return f"no: held by the boom (up to {boom:.3g} N m)"
+
+
 def _walk_outcome(s: Section, m: dict[str, Any]) -> None:
-    """The walk's outcome in words: fall, steps, distance (m), speed (m/s), Uzmp (%, mm), slip (mm)."""
+    """The walk's outcome in words: fall (or the boom's holding), steps, distance (m), speed (m/s),
+    Uzmp and CoP (%), Uzmp error and slip (m)."""
     fell = m["fell"]
-    s.outcome(
-        (
-            f"The twin fell ({m['fall_reason']}) after {m['duration_s']:.1f} s. "
-            if fell
-            else "The twin did not fall. "
+    boom = _boom_moment(m)
+    if fell:
+        head = f"The twin fell ({m['fall_reason']}) after {m['duration_s']:.3g} s. "
+    elif boom is not None:
+        head = (
+            f"The twin did not fall, but on the boom mount the boom held its pitch, supplying up to "
+            f"{boom:.3g} N m: the Uzmp was inside the support "
+            f"{100 * m['uzmp_inside_support_fraction']:.0f} % "
+            f"and the measured CoP inside the soles {100 * m['cop_inside_support_fraction']:.0f} % of the "
+            "time, so this walk does not show balance (the free mount does: section 'Boom vs free'). "
         )
-        + f"It took {m['steps_taken']} steps and covered {m['distance_m']:.2f} m in "
-        f"{m['duration_s']:.0f} s, {m['mean_speed_mps']:.3f} m/s over the whole run with its standing "
-        "phases (the paper: about 0.02 m/s). The measured Uzmp was inside the feet's support "
-        f"{100 * m['uzmp_inside_support_fraction']:.0f} % of the time, "
-        f"{1000 * m['uzmp_rms_error_m']:.0f} mm RMS from its reference; the stance feet slid at most "
-        f"{1000 * m['max_foot_slip_m']:.1f} mm."
+    else:
+        head = "The twin did not fall. "
+    steady = m.get("steady_stepping_speed_mps")
+    speed = (
+        f"stepping at {steady:.3g} m/s (the paper: 0.02 m/s; {m['mean_speed_mps']:.3g} m/s over the whole "
+        "run with its standing phases)"
+        if steady is not None
+        else f"{m['mean_speed_mps']:.3g} m/s over the whole run with its standing phases"
+    )
+    s.outcome(
+        head + f"It took {m['steps_taken']} steps and covered {m['distance_m']:.3g} m in "
+        f"{m['duration_s']:.3g} s, {speed}. The measured Uzmp was "
+        f"{m['uzmp_rms_error_m']:.3g} m RMS from its reference; the stance feet slid at most "
+        f"{m['max_foot_slip_m']:.3g} m."
     )
 
 
-def _walk_figures(s: Section, log: RunLog) -> None:
-    """The walk's figures (the content of Figs 20-22) with their captions."""
-    figs = walk_figures(log)
+def soles_caption(log: RunLog, params: Params) -> str:
+    """How often the measured Uzmp and CoP lie on a loaded sole (the bands of Figs 20 and 26), and
+    the summary's share over the span of the loaded heel and toe points, in words (%)."""
+    uzmp = on_soles_fraction(log, params, "uzmp_true")
+    cop = on_soles_fraction(log, params, "cop_x")
+    return (
+        f"The measured Uzmp lies on a loaded sole {100 * uzmp:.0f} % of the time, the measured CoP "
+        f"{100 * cop:.0f} %; over the span of the loaded heel and toe points (between the feet too in "
+        f"double support: the tables' 'Uzmp inside the support') the Uzmp is inside "
+        f"{100 * uzmp_inside_support_fraction(log):.0f} % of the time."
+    )
+
+
+def _walk_figures(s: Section, log: RunLog, params: Params, m: dict[str, Any]) -> None:
+    """The walk's figures (the content of Figs 20-22) with their captions (``m``: the walk's
+    summary; the captions' numbers come from the log)."""
+    figs = walk_figures(log, params)
+    boom = _boom_moment(m)
+    held = f" On the boom mount the boom carries the rest of the moment (up to {boom:.3g} N m)."
+    if boom is None:
+        held = ""
     captions = {
         "fig20_com_uzmp_feet": (
             "Top: the measured CoM, the MPC's CoM plan, the Uzmp reference, the measured Uzmp (Eq 8 of "
-            "the trunk's motion) and the ankles along x, over the support region of the feet on the floor "
-            "(grey). Bottom: ankle heights with their references (content of Fig 20).",
+            "the trunk's motion) and the ankles along x, over each sole in contact, heel to toe (a band "
+            "per foot: blue foot 1, orange foot 2). Bottom: ankle heights with their references (content "
+            "of Fig 20). " + soles_caption(log, params) + held,
             "the CoM follows its plan closely; the measured Uzmp scatters around the dotted reference and "
-            "mostly stays inside the grey band; each foot lifts about 5 cm and lands where planned.",
+            "leaves the soles' bands often; each foot lifts about 5 cm and lands where planned.",
         ),
         "fig21_actuators": (
             "Reference and measured position of the four hydraulic actuators: hip angles Q1, Q2 and leg "
@@ -158,30 +225,57 @@ def _walk_figures(s: Section, log: RunLog) -> None:
 
 
 def _walk_summary(ctx: DemoContext, s: Section, m: dict[str, Any]) -> None:
-    """The walk's rows of the report's summary: the fall, the mean speed (m/s), the Uzmp error (m)."""
+    """The walk's rows of the report's summary: the fall (on the boom: the boom's holding), the
+    stepping speed (m/s), the Uzmp error (m)."""
+    boom = _boom_moment(m)
+    if boom is not None and not m["fell"]:
+        ctx.report.add_summary(
+            "walk of 54 s (boom mount): fell",
+            f"no: held by the boom (up to {boom:.3g} N m)",
+            "no",
+            "",
+            f"the boom supplied up to {boom:.3g} N m; Uzmp inside the support "
+            f"{100 * m['uzmp_inside_support_fraction']:.0f} %, measured CoP inside the soles "
+            f"{100 * m['cop_inside_support_fraction']:.0f} % of the time: balance is judged on the free "
+            "mount",
+            section=s,
+            verdict="held by the boom",
+            doc="docs/control.md",
+            doc_section="The paper's claims on the free mount (measured)",
+        )
+    else:
+        ctx.report.add_summary(
+            f"walk of 54 s ({ctx.params.robot.mount} mount): fell",
+            m["fell"],
+            False,
+            "",
+            f"{m['fall_reason']} at {m['duration_s']:.3g} s" if m["fell"] else f"{m['steps_taken']} steps",
+            section=s,
+            verdict="differs" if m["fell"] else "reproduced",
+            doc="docs/control.md",
+            doc_section="What failing means (experiments/runner.py)",
+        )
+    steady = m.get("steady_stepping_speed_mps")
+    verdict, why = numeric_verdict(steady, PAPER_WALK_SPEED_MPS, REPRODUCED_WITHIN, "m/s")
     ctx.report.add_summary(
-        "walk of 54 s: fell",
-        m["fell"],
-        False,
-        "",
-        f"{m['steps_taken']} steps, {m['distance_m']:.2f} m",
-        section=s,
-    )
-    ctx.report.add_summary(
-        "walk of 54 s: mean speed",
-        m["mean_speed_mps"],
+        "walk: stepping speed (steady steps)",
+        steady,
         PAPER_WALK_SPEED_MPS,
         "m/s",
-        "standing included",
+        why,
         section=s,
+        verdict=verdict,
+        doc="docs/control.md",
+        doc_section="Results with the defaults",
     )
     ctx.report.add_summary(
         "walk: Uzmp RMS error",
         m["uzmp_rms_error_m"],
         None,
         "m",
-        "planner believing the full model",
+        "the paper gives no number; the planner believes the full model",
         section=s,
+        verdict="beyond the paper",
     )
 
 
@@ -197,7 +291,7 @@ def recover_step(ctx: DemoContext) -> None:
     _recover_table(s, m)
     _recover_outcome(ctx, s, m, log)
     true_params = with_default_pushes(ctx.params)
-    _recover_figures(ctx, s, log, true_params.current.pulse_start)
+    _recover_figures(ctx, s, log, true_params.current.pulse_start, m)
     s.link(out / "log.csv", "the run's log, one row per 4 ms (columns in docs/logs.md)")
     s.link(out / "log.mcap", "the same log as MCAP, with the robot in 3D: open it in Foxglove")
     _recover_summary(ctx, s, m)
@@ -250,7 +344,13 @@ def _recover_table(s: Section, m: dict[str, Any]) -> None:
             ]
         )
     s.add_table(
-        f"Disturbances (fell: {str(m['fell']).lower()})",
+        "Disturbances ("
+        + (
+            f"fell: no, held by the boom up to {_boom_moment(m):.3g} N m"
+            if _boom_moment(m) is not None and not m["fell"]
+            else f"fell: {'yes' if m['fell'] else 'no'}"
+        )
+        + ")",
         [
             "push",
             "detected at (s)",
@@ -284,7 +384,8 @@ def _recover_outcome(ctx: DemoContext, s: Section, m: dict[str, Any], log: RunLo
             "During each push the measured Uzmp leaves the feet's support (it reaches "
             f"{_min_uzmp(log):.2f} m in Fig 26)"
             + ("" if m["fell"] else " without the robot falling")
-            + ": on the boom mount of the paper's experiments the trunk's pitch is held by the boom, so a "
+            + ": on the boom mount of the paper's experiments the trunk's pitch is held by the boom (up to "
+            f"{_boom_moment(m) or 0.0:.3g} N m here), so a "
             "Uzmp outside the feet cannot tip the robot over; it only loads the heels or the toes and lets "
             "the feet slide. The step back moves the support under the shifted Uzmp, which is what keeps "
             "the feet from sliding."
@@ -302,9 +403,9 @@ def _recover_outcome(ctx: DemoContext, s: Section, m: dict[str, Any], log: RunLo
     )
 
 
-def _recover_figures(ctx: DemoContext, s: Section, log: RunLog, push_starts: Any) -> None:
+def _recover_figures(ctx: DemoContext, s: Section, log: RunLog, push_starts: Any, m: dict[str, Any]) -> None:
     """The recovery's figures (the content of Figs 24-27) with their captions; ``push_starts``: the
-    pushes' start times (s)."""
+    pushes' start times (s); ``m``: the recovery's summary."""
     figs = recover_figures(log, ctx.params, "full", push_starts)
     captions = {
         "fig24_fluid_velocity": (
@@ -320,9 +421,11 @@ def _recover_figures(ctx: DemoContext, s: Section, log: RunLog, push_starts: Any
             "paper's Table 2 gives that, Fig 25 does not.",
         ),
         "fig26_com_reaction": (
-            "The CoM, its plan, the Uzmp reference, the measured Uzmp and the ankles along x over the "
-            "support region of the feet on the floor (grey); bottom, ankle heights (content of Fig 26).",
-            "at each push the reference jumps back, one foot steps back and the grey band widens under it; "
+            "The CoM, its plan, the Uzmp reference, the measured Uzmp and the ankles along x over each "
+            "sole in contact, heel to toe (a band per foot); bottom, ankle heights (content of Fig 26). "
+            + soles_caption(log, ctx.params),
+            "at each push the reference jumps back, one foot steps back and its sole's band moves under "
+            "it; "
             "the measured Uzmp leaves the band during the push"
             + (" while the robot stays up (boom mount)." if ctx.params.robot.mount == "boom" else "."),
         ),
@@ -338,28 +441,72 @@ def _recover_figures(ctx: DemoContext, s: Section, log: RunLog, push_starts: Any
 
 def _recover_summary(ctx: DemoContext, s: Section, m: dict[str, Any]) -> None:
     """The recovery's rows of the report's summary: per paper push the Uzmp_aux reference (m), the
-    step back (m) and the recovery time (s), then the fall."""
+    step back (m) and the recovery time (s), then the fall (on the boom: the boom's holding)."""
     for k, d in enumerate(m["disturbances"][:2]):
+        verdict, why = numeric_verdict(d["uzmp_aux_ref_m"], PAPER_UZMP_AUX_M[k], REPRODUCED_WITHIN, "m")
         ctx.report.add_summary(
             f"push {k + 1} ({PAPER_PEAKS_MPS[k]:g} m/s): Uzmp_aux reference",
             d["uzmp_aux_ref_m"],
             PAPER_UZMP_AUX_M[k],
             "m",
-            "Eq 14 (docs/physics.md)",
+            f"{why}: Eq 14 with Table 2's constants, not Fig 25",
             section=s,
+            verdict=verdict,
+            doc="docs/physics.md",
+            doc_section="Numbers that differ from the paper's",
         )
+        step = d["step_back_m"]
+        stepped = step is not None and step < 0.0
         ctx.report.add_summary(
-            f"push {k + 1}: step back", d["step_back_m"], None, "m", "the paper steps back", section=s
+            f"push {k + 1}: step back",
+            step,
+            None,
+            "m",
+            "a step back, as in the paper (it gives no length)" if stepped else "no step; the paper steps",
+            section=s,
+            verdict="reproduced" if stepped else "differs",
+            doc="docs/planner.md",
+            doc_section="Reaction step ([reaction])",
         )
+        verdict, why = numeric_verdict(d["recovered_at_s"], PAPER_RECOVERY_S[k], REPRODUCED_WITHIN, "s")
         ctx.report.add_summary(
             f"push {k + 1}: recovered at",
             d["recovered_at_s"],
             PAPER_RECOVERY_S[k],
             "s",
-            "run clock",
+            f"{why}, run clock",
             section=s,
+            verdict=verdict,
+            doc="docs/planner.md",
+            doc_section="Reaction step ([reaction])",
         )
-    ctx.report.add_summary("recovery: fell", m["fell"], False, "", "", section=s)
+    boom = _boom_moment(m)
+    if boom is not None and not m["fell"]:
+        ctx.report.add_summary(
+            "recovery (boom mount): fell",
+            f"no: held by the boom (up to {boom:.3g} N m)",
+            "no",
+            "",
+            f"the boom supplied up to {boom:.3g} N m; measured CoP inside the soles "
+            f"{100 * m['cop_inside_support_fraction']:.0f} % of the time: balance is judged on the free "
+            "mount",
+            section=s,
+            verdict="held by the boom",
+            doc="docs/control.md",
+            doc_section="The paper's claims on the free mount (measured)",
+        )
+    else:
+        ctx.report.add_summary(
+            f"recovery ({ctx.params.robot.mount} mount): fell",
+            m["fell"],
+            False,
+            "",
+            f"{m['fall_reason']} at {m['duration_s']:.3g} s" if m["fell"] else "both pushes survived",
+            section=s,
+            verdict="differs" if m["fell"] else "reproduced",
+            doc="docs/control.md",
+            doc_section="What failing means (experiments/runner.py)",
+        )
 
 
 def _min_uzmp(log: RunLog) -> float:
@@ -417,11 +564,12 @@ def ablation_step(ctx: DemoContext) -> None:
         )
         ctx.report.add_summary(
             f"walking Uzmp RMS error, planner believing {' / '.join(walks)}",
-            rms,
+            " / ".join(f"{walks[k].uzmp_rms_error_m:.3g}" for k in walks),
             None,
-            "mm",
-            "20 s walks",
+            "m",
+            "20 s walks; the paper compares no planner models",
             section=s,
+            verdict="beyond the paper",
         )
     ctx.summary["ablation"] = [r.to_json_dict() for r in rows]
 

@@ -12,6 +12,7 @@ from ..experiments.mounts import (
     claim_row,
     cop_figure,
     on_mount,
+    on_soles_fraction,
     push_limits,
     run_push_grid,
     run_push_table,
@@ -67,7 +68,7 @@ def _row_cells(r: ClaimRow) -> list[Any]:
         f"walk {r.end_s:g} s" if r.experiment == "walk" else "pushes",
         r.mount,
         "on" if r.reaction else "off",
-        r.outcome(),
+        f"{r.outcome()}, held by the boom" if r.mount == "boom" and not r.fell else r.outcome(),
         (", ".join(f"{s:+.2f}" for s in r.step_back_m) or "—") if r.reaction else "—",
         100 * r.cop_inside_support_fraction,
         f"{r.max_abs_pitch_rad:.2f} / {r.max_abs_lean_rad:.2f}",
@@ -243,14 +244,18 @@ def _add_cop_figure(
         res = results.get((mount, "full", reaction))
         if res is not None:
             panels.append((f"{mount}: pushes,\nreaction {'on' if reaction else 'off'}", res.run))
+    shares = "; ".join(
+        f"{name.replace(chr(10), ' ')}: {100 * on_soles_fraction(run.log, params, 'cop_x'):.0f} %"
+        for name, run in panels
+    )
     s.figure(
-        cop_figure(panels, params, "Measured centre of pressure against the soles in contact"),
+        cop_figure(panels, params, "Measured centre of pressure against the soles in contact", shared_from=1),
         "mounts/cop_soles",
-        "The centre of pressure measured by the heel and toe load cells (red), the CoM (dashed), the "
-        "extent of the soles in contact, heel to toe (grey band), and the span of their heel and toe "
-        "points that carry load (dotted), on the free mount walking and taking the "
-        "paper's pushes with the reaction step on and off, and on the boom mount with the reaction on. A "
-        "red vertical line marks a fall.",
+        "The centre of pressure measured by the heel and toe load cells (red), the CoM (dashed) and each "
+        "sole in contact, heel to toe (a band per foot: blue foot 1, orange foot 2), on the free mount "
+        f"walking ({WALK_S:g} s, its own time axis) and taking the paper's pushes with the reaction step on "
+        f"and off, and on the boom mount with the reaction on (the pushes' panels share one {PUSH_RUN_S:g} s "
+        "time axis). A red vertical line marks a fall. The CoP lies on a loaded sole: " + shares + ".",
         look_for="walking, the CoP stays inside the band and passes from sole to sole at each step; under "
         "a push on the free mount it runs to the band's rear edge (the heels) and stays there until the "
         "robot tips; on the boom it stays inside the band even with the CoM behind the soles: the boom "
@@ -344,14 +349,43 @@ def _mounts_summary(
     grid: list[dict[str, Any]],
     limits: list[dict[str, Any]],
 ) -> None:
-    """The section's row of the report's summary, and its numbers in the demo's summary."""
+    """The section's rows of the report's summary (the free mount, where balance is judged: its walk
+    and the paper's pushes), and its numbers in the demo's summary."""
+    free_walk = next((r for r in walk_rows if r.mount == "free"), None)
+    if free_walk is not None:
+        ctx.report.add_summary(
+            f"walk of {WALK_S:g} s (free mount): fell",
+            free_walk.outcome(),
+            "no fall",
+            "",
+            (
+                f"{free_walk.fall_reason} at {free_walk.end_s:.3g} s; measured CoP inside the soles "
+                f"{100 * free_walk.cop_inside_support_fraction:.0f} % of the time (the paper walked on its "
+                "boom)"
+            )
+            if free_walk.fell
+            else f"nothing holds the pitch; measured CoP inside the soles "
+            f"{100 * free_walk.cop_inside_support_fraction:.0f} % of the time",
+            section=s,
+            verdict="differs" if free_walk.fell else "reproduced",
+            doc="docs/control.md",
+            doc_section="The paper's claims on the free mount (measured)",
+        )
     ctx.report.add_summary(
         "free mount, paper's pushes, reaction on",
         free_on.outcome() if free_on is not None else None,
         "recovered",
         "",
-        "the paper's rig held the pitch",
+        (
+            f"{free_on.fall_reason} at {free_on.end_s:.3g} s: without the boom the robot does not take the "
+            "paper's pushes (the paper's rig held the pitch)"
+            if free_on is not None and free_on.fell
+            else "survived without the boom"
+        ),
         section=s,
+        verdict="differs" if free_on is None or free_on.fell else "reproduced",
+        doc="docs/control.md",
+        doc_section="The paper's claims on the free mount (measured)",
     )
     ctx.summary["mounts"] = {
         "walks": [r.to_json_dict() for r in walk_rows],

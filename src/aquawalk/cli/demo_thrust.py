@@ -355,8 +355,12 @@ def _thrust_summary(
         m_on["max_foot_slip_m"],
         None,
         "m",
-        f"without thrust: {m_off['max_foot_slip_m']:.3f} m ({m_off['fall_reason'] or 'no fall'})",
+        f"without thrust: {m_off['max_foot_slip_m']:.3g} m ({m_off['fall_reason'] or 'no fall'}); "
+        "the paper proposes thrusters (Section 5) but tests none",
         section=s,
+        verdict="beyond the paper",
+        doc="docs/physics.md",
+        doc_section="The pendulum with thrusters (beyond the paper: its Section 5)",
     )
 
 

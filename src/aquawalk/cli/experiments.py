@@ -349,7 +349,7 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
         summary,
         len(log["t"]),
         lambda: write_log(log, out, args.log_format, params, prov),
-        lambda: walk_figures(log),
+        lambda: walk_figures(log, params),
         lambda: _video(args, params, log, out, summary),
         walk_lines,
     )

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -24,7 +25,7 @@ import numpy as np
 
 from ..control.controller import ControllerConfig
 from ..errors import ParameterError
-from ..figures import legend_outside, mark_fall, new_figure, support_band, trace
+from ..figures import SOLE_COLORS, legend_outside, mark_fall, new_figure, support_band, trace
 from ..params import Params
 from ..planning.planner import PLANNER_MODELS
 from .metrics import cop_inside_support_fraction, min_cop_margin_m, uzmp_rms_error
@@ -301,51 +302,90 @@ def push_limits(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def soles_in_contact(log: RunLog, params: Params) -> tuple[FloatArray, FloatArray]:
-    """Per sample: the rear (heel) and front (toe) edge, m, of the soles in contact (heel and toe
-    load above ``robot.sensor.contact_threshold``), from the ankles' positions and
-    ``[robot.leg]`` heel and toe; NaN where no sole is loaded."""
+def sole_spans(log: RunLog, params: Params) -> list[tuple[FloatArray, FloatArray]]:
+    """Per foot (1, 2) and per sample: the rear (heel) and front (toe) edge, m, of its sole while it
+    is in contact (heel and toe load above ``robot.sensor.contact_threshold``), from its ankle's
+    position and ``[robot.leg]`` heel and toe; NaN while the foot carries no load."""
     leg, thr = params.robot.leg, params.robot.sensor.contact_threshold
-    lo = np.full(log["t"].size, np.inf)
-    hi = np.full(log["t"].size, -np.inf)
+    spans = []
     for k in (1, 2):
         load = np.nan_to_num(log[f"touch_{k}_heel"]) + np.nan_to_num(log[f"touch_{k}_toe"])
         on = load > thr
         ankle = log[f"foot_{k}_x"]
-        lo = np.where(on, np.minimum(lo, ankle - leg.heel), lo)
-        hi = np.where(on, np.maximum(hi, ankle + leg.toe), hi)
-    none = ~np.isfinite(lo)
-    lo[none] = np.nan
-    hi[none] = np.nan
-    return lo, hi
+        spans.append((np.where(on, ankle - leg.heel, np.nan), np.where(on, ankle + leg.toe, np.nan)))
+    return spans
 
 
-def cop_figure(panels: Sequence[tuple[str, LoopRun]], params: Params, title: str) -> Figure:
+def soles_in_contact(log: RunLog, params: Params) -> tuple[FloatArray, FloatArray]:
+    """Per sample: the rearmost heel and the foremost toe, m, of the soles in contact
+    (:func:`sole_spans`); NaN where no sole is loaded."""
+    (lo1, hi1), (lo2, hi2) = sole_spans(log, params)
+    with warnings.catch_warnings():  # a sample where neither sole is loaded stays NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.fmin(lo1, lo2), np.fmax(hi1, hi2)
+
+
+def on_soles_fraction(log: RunLog, params: Params, column: str) -> float:
+    """Share of the samples with a sole in contact where ``column`` (a position along x, m: the
+    measured Uzmp ``uzmp_true``, the CoP ``cop_x``) lies on one of the loaded soles, heel to toe
+    (:func:`sole_spans`); NaN without such a sample."""
+    x = log[column]
+    on = np.zeros(x.size, dtype=bool)
+    loaded = np.zeros(x.size, dtype=bool)
+    for lo, hi in sole_spans(log, params):
+        ok = np.isfinite(lo)
+        loaded |= ok
+        with np.errstate(invalid="ignore"):
+            on |= ok & (x >= lo) & (x <= hi)
+    counted = loaded & np.isfinite(x)
+    return float(on[counted].mean()) if counted.any() else math.nan
+
+
+def draw_soles(ax: Any, log: RunLog, params: Params) -> None:
+    """Each loaded sole of ``log``, heel to toe, as its own band in its foot's colour."""
+    for k, (lo, hi) in enumerate(sole_spans(log, params), start=1):
+        support_band(ax, log["t"], lo, hi, f"sole of foot {k} in contact (heel to toe)", color=SOLE_COLORS[k])
+
+
+def cop_figure(
+    panels: Sequence[tuple[str, LoopRun]], params: Params, title: str, *, shared_from: int | None = None
+) -> Figure:
     """The measured centre of pressure (``cop_x``, the heel and toe load cells) and the CoM against
-    the soles in contact (heel to toe, :func:`soles_in_contact`) and the span of their loaded heel
-    and toe points (``support_true_lower``/``upper``), one panel per run; where a run fell, a red
-    line at the fall."""
-    fig = new_figure(11, 2.2 * len(panels) + 0.8)
-    axes = fig.subplots(len(panels), 1, squeeze=False)[:, 0]
-    for ax, (name, run) in zip(axes, panels, strict=True):
+    each sole in contact (heel to toe, :func:`sole_spans`, a band per foot), one panel per run;
+    where a run fell, a red line at the fall.
+
+    Each panel has its own time axis, labelled; from panel ``shared_from`` on (runs of one length:
+    the pushes) the panels share one, spanning the longest of them."""
+    fig = new_figure(11, 2.3 * len(panels) + 0.8)
+    axes: list[Any] = []
+    for i in range(len(panels)):
+        share = axes[shared_from] if shared_from is not None and i > shared_from else None
+        axes.append(fig.add_subplot(len(panels), 1, i + 1, sharex=share))
+    for i, (ax, (name, run)) in enumerate(zip(axes, panels, strict=True)):
         log = run.log
         t = log["t"]
-        lo, hi = soles_in_contact(log, params)
-        support_band(ax, t, lo, hi, "soles in contact (heel to toe)")
-        trace(ax, t, log["support_true_lower"], color="0.45", lw=0.6, ls=":", label="loaded heel/toe points")
-        trace(ax, t, log["support_true_upper"], color="0.45", lw=0.6, ls=":")
+        draw_soles(ax, log, params)
         trace(ax, t, log["cop_x"], color="C3", lw=0.9, label="CoP, measured (load cells)")
         trace(ax, t, log["x"], color="k", lw=1, ls="--", label="CoM x (measured)")
-        end = float(t[-1]) if t.size else 0.0
         if run.fell:
             mark_fall(ax, run.duration_s, run.fall_reason)
-        if t.size:
-            ax.set_xlim(float(t[0]), end + 0.02 * max(end - float(t[0]), 1e-3))
+        in_group = shared_from is not None and i >= shared_from
+        group = [p[1] for p in panels[shared_from:]] if in_group else [run]
+        t0 = min(float(r.log["t"][0]) for r in group if r.log["t"].size) if t.size else 0.0
+        end = max(float(r.log["t"][-1]) for r in group if r.log["t"].size) if t.size else 1.0
+        ax.set_xlim(t0, end + 0.02 * max(end - t0, 1e-3))
         ax.set_ylabel(f"{name}\nx (m)")
         ax.grid(True, alpha=0.3)
+        last_of_group = not in_group or i == len(panels) - 1
+        if last_of_group:
+            shared = in_group and shared_from is not None and i > shared_from
+            ax.set_xlabel(
+                "time (s)" + (", shared with the panels above down to the first push panel" if shared else "")
+            )
+        else:
+            ax.tick_params(labelbottom=False)
     legend_outside(axes[0])
     axes[0].set_title(title)
-    axes[-1].set_xlabel("time (s)")
     return fig
 
 
@@ -354,11 +394,14 @@ __all__ = [
     "ClaimRow",
     "claim_row",
     "cop_figure",
+    "draw_soles",
     "on_mount",
+    "on_soles_fraction",
     "push_limits",
     "run_push_grid",
     "run_push_table",
     "run_speed_table",
+    "sole_spans",
     "soles_in_contact",
     "timed_gait",
 ]

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..figures import COLORS, legend_outside, new_figure, support_band, trace
+from ..figures import COLORS, legend_outside, new_figure, trace
 from ..hydro import UnderwaterPendulum
 from ..params import Params
 from ..robot import ACTUATOR_NAMES
@@ -44,12 +44,16 @@ _ACTUATOR_LABELS = {
 }
 
 
-def plot_com_feet(log: RunLog, title: str) -> Figure:
-    """CoM, Uzmp and feet along x over the measured support region; feet heights (Fig 20 / Fig 26)."""
+def plot_com_feet(log: RunLog, title: str, params: Params | None = None) -> Figure:
+    """CoM, Uzmp and feet along x over each sole in contact, heel to toe (a band per foot, from the
+    load cells and ``params``' ``[robot.leg]``, default :class:`Params`); feet heights (Fig 20 /
+    Fig 26)."""
+    from .mounts import draw_soles
+
     fig = new_figure(11, 7)
     ax1, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     t = log["t"]
-    support_band(ax1, t, log["support_true_lower"], log["support_true_upper"])
+    draw_soles(ax1, log, params if params is not None else Params())
     trace(ax1, t, log["foot_1_x"], color=COLORS["foot_1"], lw=1, label="foot 1 (ankle) x")
     trace(ax1, t, log["foot_2_x"], color=COLORS["foot_2"], lw=1, label="foot 2 (ankle) x")
     trace(ax1, t, log["uzmp_true"], color=COLORS["uzmp"], lw=0.6, alpha=0.7, label="Uzmp (Eq 8, measured)")
@@ -172,10 +176,11 @@ def plot_uzmp_aux(
     return fig
 
 
-def walk_figures(log: RunLog) -> dict[str, Figure]:
-    """The figures of a walk (Figs 20-22) under their file names (:data:`WALK_FIGURE_NAMES`)."""
+def walk_figures(log: RunLog, params: Params | None = None) -> dict[str, Figure]:
+    """The figures of a walk (Figs 20-22) under their file names (:data:`WALK_FIGURE_NAMES`);
+    ``params``: the run's (the soles' lengths; default :class:`Params`)."""
     figs = (
-        plot_com_feet(log, "Walking: CoM, Uzmp and feet (content of Fig 20)"),
+        plot_com_feet(log, "Walking: CoM, Uzmp and feet (content of Fig 20)", params),
         plot_actuators(log, "Walking: actuator positions (content of Fig 21)"),
         plot_fluid_velocity(log, "Walking: sensed fluid velocity (content of Fig 22)"),
     )
@@ -189,7 +194,7 @@ def recover_figures(
     figs = (
         plot_fluid_velocity(log, "Pushes of water: sensed fluid velocity (content of Fig 24)"),
         plot_uzmp_aux(log, params, planner_model, push_starts_s),
-        plot_com_feet(log, "Reaction: CoM, Uzmp and feet (content of Fig 26)"),
+        plot_com_feet(log, "Reaction: CoM, Uzmp and feet (content of Fig 26)", params),
         plot_actuators(log, "Reaction: actuator positions (content of Fig 27)"),
     )
     return dict(zip(RECOVER_FIGURE_NAMES, figs, strict=True))

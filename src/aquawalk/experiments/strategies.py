@@ -191,7 +191,7 @@ def cop_figure(
 
 def recoverable_push_figure(summary: dict[str, Any] | Sequence[dict[str, Any]], title: str = "") -> Figure:
     """``max_recoverable_push_mps`` (magnitude) against push duration, one line per strategy and
-    one panel per mount.
+    one panel per mount: the grid's points only, no line between durations never run.
 
     ``summary``: one or several sweeps' ``summary.json`` with ``strategy`` among their axes. A
     duration where even the weakest push of the grid was not recovered is drawn at 0 with an x.
@@ -225,12 +225,13 @@ def recoverable_push_figure(summary: dict[str, Any] | Sequence[dict[str, Any]], 
                 mew=1.8,
                 color=f"C{k}",
                 label=name,
-                lw=1.5,
+                ls="none",  # points only: no line through durations the grid never ran
             )
             none = [(x, y) for x, y in zip(d, v, strict=True) if y == 0.0]
             if none:
                 ax.plot([x for x, _ in none], [0.0] * len(none), "x", color=f"C{k}", ms=9, mew=2)
         ax.set_ylabel("largest recovered push |v| (m/s)")
+        ax.set_xticks(sorted({x for pts in by[mount].values() for x, _ in pts}))
         ax.set_title(f"{mount} mount", fontsize=10)
         ax.set_ylim(bottom=-0.01)
         ax.grid(True, alpha=0.3)

@@ -16,6 +16,8 @@ from .io import DecayRecord, ForceVelocityRecord
 #: The paper's damping coefficients (Table 2, from Fig 18's CFD series), drawn for comparison.
 PAPER_LINEAR_DAMPING = 18.6
 PAPER_QUADRATIC_DAMPING = 134.4
+#: the per-trial panel spans at least this fraction of the mean either side of it
+SCALE_SPAN = 0.05
 #: The paper's mean C_m over ten free-decay trials (Fig 16).
 PAPER_ADDED_MASS_COEFFICIENT = 1.89
 
@@ -63,9 +65,22 @@ def plot_added_mass(result: AddedMassResult, records: Sequence[DecayRecord], tri
         label = "m'"
     assert mean is not None
     ax2.plot(n, values, "o", color="C0", label=f"{label} per trial")
-    ax2.axhline(mean, color="C1", label=f"mean {mean:.4g}")
+    ax2.axhline(mean, color="C1", label=f"mean {mean:.3g}")
     if std is not None and np.isfinite(std):
-        ax2.axhspan(mean - std, mean + std, color="C1", alpha=0.15, label=f"± 1 std ({std:.2g})")
+        ax2.axhspan(
+            mean - std,
+            mean + std,
+            color="C1",
+            alpha=0.15,
+            label=f"± 1 std ({std:.2g}, {100 * std / mean:.2g} %)",
+        )
+    # the axis spans ±SCALE_SPAN of the mean (and the paper's line, the points): a scatter of a
+    # fraction of a per cent looks as small as it is
+    shown = [mean * (1 - SCALE_SPAN), mean * (1 + SCALE_SPAN), *map(float, values)]
+    if coeffs is not None:
+        shown.append(PAPER_ADDED_MASS_COEFFICIENT)
+    pad = 0.05 * (max(shown) - min(shown))
+    ax2.set_ylim(min(shown) - pad, max(shown) + pad)
     ax2.set_xlabel("trial")
     ax2.set_xticks(n)
     ax2.set_title(f"{len(result.trials)} trial(s)", fontsize=10)

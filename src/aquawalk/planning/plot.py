@@ -2,10 +2,28 @@
 
 from __future__ import annotations
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from ..figures import COLORS, legend_outside, new_figure, support_band
 from .plan import Plan
+
+
+def uzmp_outside_support(plan: Plan) -> tuple[float, float, float] | None:
+    """Where the planned Uzmp lies farthest outside the planned feet's support region: its time
+    (s), its value (m) and its distance from the region's nearer edge (m); None when it never leaves
+    it (or the plan has no support region)."""
+    ex = plan.extra
+    if "support_lower" not in ex:
+        return None
+    u = np.asarray(plan.uzmp, dtype=float)
+    lo, hi = np.asarray(ex["support_lower"], dtype=float), np.asarray(ex["support_upper"], dtype=float)
+    with np.errstate(invalid="ignore"):
+        out = np.nan_to_num(np.maximum(lo - u, u - hi), nan=0.0)
+    if not (out > 0.0).any():
+        return None
+    k = int(np.argmax(out))
+    return float(plan.t[k]), float(u[k]), float(out[k])
 
 
 def plot_plan(plan: Plan, title: str = "") -> Figure:
@@ -25,6 +43,22 @@ def plot_plan(plan: Plan, title: str = "") -> Figure:
     ax[i].plot(t, plan.uzmp, color=COLORS["uzmp"], label="Uzmp (planned, Eq 9)")
     ax[i].plot(t, plan.x, color=COLORS["com"], lw=2, label="CoM x")
     ax[i].set_ylabel("position along x (m)")
+    if "support_lower" in ex:
+        worst = uzmp_outside_support(plan)
+        if worst is not None:
+            t_out, u_out, d_out = worst
+            ax[i].annotate(
+                f"planned Uzmp {d_out:.3g} m outside the feet: {u_out:+.3g} m at t = {t_out:.3g} s".replace(
+                    "-", "−"
+                ),
+                (t_out, u_out),
+                xytext=(14, -4),
+                textcoords="offset points",
+                fontsize=8,
+                color=COLORS["uzmp"],
+                arrowprops={"arrowstyle": "->", "color": COLORS["uzmp"], "lw": 0.8},
+                va="top",
+            )
     legend_outside(ax[i])
     ax[i].set_title(title or f"plan ({plan.method}, dt = {plan.dt_s} s)")
     if has_feet:

@@ -1,5 +1,5 @@
 """Reports: a self-contained HTML page of sections with tables and figures."""
 
-from .html import Report, Section
+from .html import VERDICTS, Report, Section, numeric_verdict
 
-__all__ = ["Report", "Section"]
+__all__ = ["VERDICTS", "Report", "Section", "numeric_verdict"]

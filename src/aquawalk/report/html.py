@@ -61,6 +61,11 @@ nav.toc ol { columns: 2 22em; }
 .note { color: #555; font-size: 0.95em; }
 ul.files { columns: 2 26em; font-size: 0.95em; }
 code { overflow-wrap: anywhere; }
+td.verdict { font-weight: 600; white-space: nowrap; }
+td.verdict-reproduced { color: #2d7a1f; }
+td.verdict-differs { color: #b3401a; }
+td.verdict-held-by-the-boom { color: #8a6d00; }
+td.verdict-beyond-the-paper { color: #555; }
 """
 
 FigureEntry = tuple[str, str] | tuple[str, str, str]
@@ -126,6 +131,30 @@ class Section:
         return self.report
 
 
+#: the verdicts of the summary's rows: the twin's number agrees with the paper's, differs from it,
+#: the outcome is the boom's (the rig holds the pitch: balance is judged on the free mount), or the
+#: paper has no number to compare with
+VERDICTS: tuple[str, ...] = ("reproduced", "differs", "held by the boom", "beyond the paper")
+
+#: the repository's docs folder (an installed copy without it links no docs: the text stays plain)
+DOCS_DIR = Path(__file__).resolve().parents[3] / "docs"
+#: a reference to a doc in a page's text: ``docs/physics.md``
+_DOC_REF = re.compile(r"docs/([A-Za-z0-9_-]+\.md)")
+
+
+def numeric_verdict(ours: float | None, paper: float, rel_tol: float, unit: str = "") -> tuple[str, str]:
+    """``("reproduced", why)`` when ``ours`` lies within ``rel_tol`` (a fraction) of ``paper``, else
+    ``("differs", why)``; ``why`` says by how much, with ``unit``."""
+    u = f" {unit}" if unit else ""
+    if ours is None or ours != ours:
+        return "differs", "no value in this run"
+    off = abs(ours - paper) / abs(paper)
+    where = f"{format_value(float(ours))}{u} against {format_value(float(paper))}{u}, {100 * off:.2g} % off"
+    if off <= rel_tol:
+        return "reproduced", f"{where} (within {100 * rel_tol:g} %)"
+    return "differs", f"{where} (more than {100 * rel_tol:g} %)"
+
+
 @dataclasses.dataclass(frozen=True)
 class SummaryRow:
     quantity: str
@@ -134,6 +163,11 @@ class SummaryRow:
     unit: str
     note: str
     anchor: str
+    #: one of :data:`VERDICTS` ("" for none)
+    verdict: str = ""
+    #: the doc that explains the verdict (``docs/physics.md``) and the title of its section
+    doc: str = ""
+    doc_section: str = ""
 
 
 class Report:
@@ -176,9 +210,29 @@ class Report:
         unit: str = "",
         note: str = "",
         section: Section | None = None,
+        *,
+        verdict: str = "",
+        doc: str = "",
+        doc_section: str = "",
     ) -> None:
-        """A row of the summary table at the top: the twin's value beside the paper's."""
-        self.summary.append(SummaryRow(quantity, ours, paper, unit, note, section.anchor if section else ""))
+        """A row of the summary table at the top: the twin's value beside the paper's, the
+        ``verdict`` (one of :data:`VERDICTS`), ``note`` its one-line why, and the section of a doc
+        that explains it (``doc``: ``docs/NAME.md``, ``doc_section``: the title of its section)."""
+        if verdict and verdict not in VERDICTS:
+            raise ValueError(f"verdict {verdict!r}: must be one of {', '.join(VERDICTS)}")
+        self.summary.append(
+            SummaryRow(
+                quantity,
+                ours,
+                paper,
+                unit,
+                note,
+                section.anchor if section else "",
+                verdict,
+                doc,
+                doc_section,
+            )
+        )
 
     def add_file(self, path: str | Path, description: str) -> str:
         rel = self.rel(path)
@@ -214,10 +268,12 @@ class Report:
             f"<h1>{e(self.title)}</h1>",
         ]
         if self.intro:
-            parts.append(f"<p>{e(self.intro)}</p>")
+            parts.append(f"<p>{_text(self.intro)}</p>")
         if self.summary:
             parts.append("<h2 id='summary'>Summary: the twin beside the paper</h2>")
-            parts.append(_table("", ["", "twin (this run)", "paper", "unit", "note"], self._summary_rows()))
+            parts.append(
+                _table("", ["", "twin (this run)", "paper", "unit", "verdict", "why"], self._summary_rows())
+            )
         parts.append("<nav class='toc'><h2 id='contents'>Contents</h2><ol>")
         entries = [(s.anchor, s.title) for s in self.sections] + [
             ("provenance", "Provenance"),
@@ -229,24 +285,26 @@ class Report:
         for s in self.sections:
             parts.append(f"<section id='{e(s.anchor)}'>")
             parts.append(f"<h2>{e(s.title)}<a class='anchor' href='#{e(s.anchor)}'>#</a></h2>")
-            parts.extend(f"<p>{e(p)}</p>" for p in s.paragraphs)
-            parts.extend(f"<div class='outcome'>{e(o)}</div>" for o in s.outcomes)
+            parts.extend(f"<p>{_text(p)}</p>" for p in s.paragraphs)
+            parts.extend(f"<div class='outcome'>{_text(o)}</div>" for o in s.outcomes)
             for caption, header, rows in s.tables:
                 parts.append(_table(caption, header, rows))
             for entry in s.figures:
                 n_fig += 1
                 path, caption = entry[0], entry[1]
                 look = entry[2] if len(entry) > 2 else ""
-                look_html = f"<span class='look'><b>What to look for:</b> {e(look)}</span>" if look else ""
+                look_html = ""
+                if look:
+                    look_html = f"<span class='look'><b>What to look for:</b> {_text(look)}</span>"
                 parts.append(
                     f"<figure id='figure-{n_fig}'><a href='{e(path)}'>"
                     f"<img src='{e(path)}' alt='{e(caption)}'></a>"
-                    f"<figcaption><b>Figure {n_fig}.</b> {e(caption)}{look_html}</figcaption></figure>"
+                    f"<figcaption><b>Figure {n_fig}.</b> {_text(caption)}{look_html}</figcaption></figure>"
                 )
             for path, caption in s.videos:
                 parts.append(
                     f"<figure><video controls preload='metadata' src='{e(path)}'></video>"
-                    f"<figcaption>{e(caption)} (<a href='{e(path)}'>{e(path)}</a>)</figcaption></figure>"
+                    f"<figcaption>{_text(caption)} (<a href='{e(path)}'>{e(path)}</a>)</figcaption></figure>"
                 )
             if s.links:
                 parts.append("<p class='note'>Files of this section:</p><ul>")
@@ -286,19 +344,61 @@ class Report:
     def _summary_rows(self) -> list[list[Any]]:
         rows: list[list[Any]] = []
         for r in self.summary:
+            why: Any = r.note
+            if r.doc:
+                why = _Why(r.note, r.doc, r.doc_section)
             rows.append(
-                [_Link(r.quantity, r.anchor) if r.anchor else r.quantity, r.ours, r.paper, r.unit, r.note]
+                [
+                    _Link(r.quantity, r.anchor) if r.anchor else r.quantity,
+                    r.ours,
+                    r.paper,
+                    r.unit,
+                    _Verdict(r.verdict),
+                    why,
+                ]
             )
         return rows
 
     def write(self) -> Path:
-        return write_text_atomic(self.out_dir / "index.html", self.render())
+        """Write ``index.html``, with a copy of every doc it refers to under ``docs/`` beside it
+        (so that its links to them resolve from the report's folder)."""
+        page = self.render()
+        for name in sorted(set(_DOC_REF.findall(page))):
+            src = DOCS_DIR / name
+            if src.is_file():
+                write_text_atomic(self.out_dir / "docs" / name, src.read_text(encoding="utf-8"))
+        return write_text_atomic(self.out_dir / "index.html", page)
 
 
 @dataclasses.dataclass(frozen=True)
 class _Link:
     text: str
     anchor: str
+
+
+@dataclasses.dataclass(frozen=True)
+class _Verdict:
+    word: str
+
+
+@dataclasses.dataclass(frozen=True)
+class _Why:
+    text: str
+    doc: str
+    section: str
+
+
+def _doc_link(match: re.Match[str]) -> str:
+    name = match.group(1)
+    if not (DOCS_DIR / name).is_file():
+        return match.group(0)
+    return f"<a href='docs/{name}'>docs/{name}</a>"
+
+
+def _text(text: str) -> str:
+    """``text`` escaped for HTML, each reference to a doc (``docs/NAME.md``) a link to its copy
+    beside the page (written by :meth:`Report.write`)."""
+    return _DOC_REF.sub(_doc_link, html.escape(text))
 
 
 def _plain(v: Any) -> str:
@@ -323,7 +423,7 @@ def _table(caption: str, header: Sequence[str], rows: Sequence[Sequence[Any]]) -
 
 
 def format_value(v: Any) -> str:
-    """A number as a reader wants it: 4 significant digits, no ``53.99999999996485``, ``—`` for none."""
+    """A number as a reader wants it: 3 significant digits, no ``53.99999999996485``, ``—`` for none."""
     if v is None:
         return "—"
     if isinstance(v, bool):
@@ -333,7 +433,7 @@ def format_value(v: Any) -> str:
             return "—"
         if v == 0.0:
             return "0"
-        return f"{v:.4g}".replace("-", "−")
+        return f"{v:.3g}".replace("-", "−")
     if isinstance(v, int):
         return str(v).replace("-", "−")
     return str(v)
@@ -343,5 +443,16 @@ def _cell(v: Any) -> str:
     e = html.escape
     if isinstance(v, _Link):
         return f"<td><a href='#{e(v.anchor)}'>{e(v.text)}</a></td>"
+    if isinstance(v, _Verdict):
+        cls = slug(v.word) if v.word else "none"
+        return f"<td class='verdict verdict-{cls}'>{e(v.word) or '—'}</td>"
+    if isinstance(v, _Why):
+        where = f"docs/{v.doc.removeprefix('docs/')}"
+        label = e(where + (f", ‘{v.section}’" if v.section else ""))
+        found = (DOCS_DIR / where.removeprefix("docs/")).is_file()
+        link = f"<a href='{e(where)}'>{label}</a>" if found else label
+        return f"<td>{_text(v.text)}{' (' if v.text else ''}{link}{')' if v.text else ''}</td>"
+    if isinstance(v, str):
+        return f"<td>{_text(v)}</td>"
     cls = " class='num'" if isinstance(v, (int, float)) and not isinstance(v, bool) else ""
     return f"<td{cls}>{e(format_value(v))}</td>"
