@@ -54,12 +54,21 @@ def walk_step(ctx: DemoContext) -> None:
         m["video"] = _add_video(
             ctx,
             s,
-            lambda: render_video(ctx.params, log, out / "walk.mp4", fps=20, speed=WALK_VIDEO_SPEED),
+            lambda: render_video(
+                ctx.params, log, out / "walk.mp4", fps=20, speed=WALK_VIDEO_SPEED, fall=_fall_of(res.run)
+            ),
             f"The walk at {WALK_VIDEO_SPEED:g} times real time, rendered offscreen by MuJoCo from the "
-            "log: a fixed side camera, the time, the current and the steps in the corner.",
+            "log: a fixed camera turned off the side so that the boom (grey rod) shows, the water as blue "
+            "particles carried by the current, the mount, the time, the current (with an arrow) and the "
+            "steps in the corner; a fall is labelled with its reason and time.",
         )
     _walk_summary(ctx, s, m)
     ctx.summary["walk"] = m
+
+
+def _fall_of(run: Any) -> tuple[str, float] | None:
+    """A run's fall as a video labels it, ``(fall_reason, time in s)``; None when it did not fall."""
+    return (str(run.fall_reason), float(run.duration_s)) if run.fell else None
 
 
 def _run_walk(ctx: DemoContext, out: Path) -> WalkResult:
@@ -299,9 +308,11 @@ def recover_step(ctx: DemoContext) -> None:
         m["video"] = _add_video(
             ctx,
             s,
-            lambda: render_video(true_params, log, out / "recover.mp4"),
-            "The recovery, rendered offscreen by MuJoCo from the log: a fixed camera, the time, the flow "
-            "velocity and the step in the corner.",
+            lambda: render_video(true_params, log, out / "recover.mp4", fall=_fall_of(res.run)),
+            "The recovery, rendered offscreen by MuJoCo from the log: a fixed camera turned off the side "
+            "so that the boom (grey rod) shows, the water as blue particles carried by the current, a blue "
+            "PUSH banner while a push lasts, the mount, the time, the flow velocity (with an arrow) and "
+            "the steps in the corner; a fall is labelled with its reason and time.",
         )
     ctx.summary["recover"] = m
 

@@ -327,14 +327,24 @@ def _add_free_video(
     ``out`` (or a line saying why there is none)."""
     free_res = results[("free", "full", True)]
     try:
+        run = free_res.run
+        fall = (str(run.fall_reason), float(run.duration_s)) if run.fell else None
         video = render_video(
-            with_default_pushes(on_mount(params, "free")), free_res.run.log, out / "free_pushes.mp4"
+            with_default_pushes(on_mount(params, "free")), run.log, out / "free_pushes.mp4", fall=fall
         )
         s.video(
             video,
             "The free robot taking the paper's pushes with the reaction step on, rendered offscreen from "
-            "the log: the camera is fixed on the scene (not on the trunk), so the step back and the "
-            "fall show; the time, the current and the steps in the corner.",
+            "the log: the camera is fixed on the scene (not on the trunk) and turned off the side so that "
+            "the boom, which here holds only the sagittal plane, shows; the water as blue particles carried "
+            "by the current, a blue PUSH banner while a push lasts"
+            + (
+                f", and a red banner from the fall on ({run.fall_reason} at {run.duration_s:.3g} s), its "
+                "last frame held"
+                if run.fell
+                else ""
+            )
+            + "; the time, the current and the steps in the corner.",
         )
     except VideoError as err:
         s.paragraph(f"No video: {err}")
@@ -380,10 +390,12 @@ def _mounts_summary(
             f"{free_on.fall_reason} at {free_on.end_s:.3g} s: without the boom the robot does not take the "
             "paper's pushes (the paper's rig held the pitch)"
             if free_on is not None and free_on.fell
-            else "survived without the boom"
+            else "recovered without the boom"
+            if free_on is not None and free_on.outcome() == "recovered"
+            else "survived without the boom but did not recover by the run's end"
         ),
         section=s,
-        verdict="differs" if free_on is None or free_on.fell else "reproduced",
+        verdict="reproduced" if free_on is not None and free_on.outcome() == "recovered" else "differs",
         doc="docs/control.md",
         doc_section="The paper's claims on the free mount (measured)",
     )

@@ -250,7 +250,8 @@ def _video(args: argparse.Namespace, params: Params, log: Any, out: Path, summar
     from ..experiments.video import render_video
 
     speed = 4.0 if log["t"][-1] > 20 else 1.0
-    summary["video"] = str(render_video(params, log, out / "video.mp4", speed=speed))
+    fall = (str(summary["fall_reason"]), float(summary["duration_s"])) if summary.get("fell") else None
+    summary["video"] = str(render_video(params, log, out / "video.mp4", speed=speed, fall=fall))
 
 
 def write_log(log: Any, out: Path, fmt: str, params: Params, meta: dict[str, Any]) -> list[str]:

@@ -38,6 +38,22 @@ def replay_columns(params: Params) -> tuple[str, ...]:
 #: columns of the overlay drawn on each frame: time, flow velocity along x (world), step count
 OVERLAY_COLUMNS: tuple[str, ...] = ("current_x", "step")
 
+#: the camera's azimuth and elevation, degrees: turned off the pure side view (90°) so that the boom,
+#: which leaves the trunk along y, shows beside the trunk instead of straight behind it
+CAMERA_AZIMUTH_DEG = 125.0
+CAMERA_ELEVATION_DEG = -28.0
+#: a current stronger than this is a push: marked on the frame while it lasts, m/s
+PUSH_MARK_MPS = 0.01
+#: the water's particles: spacing along x and z (m), their sphere's radius (m), the plane they lie
+#: in behind the legs (y, m); they move with the current, so their speed is the current's
+PARTICLE_SPACING_M = 0.12
+PARTICLE_RADIUS_M = 0.006
+PARTICLE_Y_M = 0.25
+#: after a fall the last frame is held this long with the fall's label, s (video time)
+FALL_HOLD_S = 2.0
+#: the overlay's flow arrow: pixels per m/s
+ARROW_PX_PER_MPS = 800.0
+
 #: frame size, pixels
 WIDTH, HEIGHT = 960, 544  # multiples of 16, the encoder's macro block: no rescaling
 #: vertical field of view of the camera, degrees (MuJoCo's default)
@@ -80,12 +96,24 @@ def framing(x: np.ndarray[Any, Any]) -> tuple[float, float]:
     return 0.5 * (lo + hi), float(distance)
 
 
-def render_video(params: Params, log: RunLog, path: str | Path, *, fps: int = 30, speed: float = 1.0) -> Path:
+def render_video(
+    params: Params,
+    log: RunLog,
+    path: str | Path,
+    *,
+    fps: int = 30,
+    speed: float = 1.0,
+    fall: tuple[str, float] | None = None,
+) -> Path:
     """Replay ``log`` (trunk and joint positions) in the twin and write an MP4 at ``fps``.
 
-    A fixed side camera frames the whole run; the overlay gives the time, the current's velocity and
-    the swings begun. ``speed`` > 1 plays faster than real time. Rendered offscreen in a child
-    process with ``MUJOCO_GL`` (default ``egl``); raises :class:`VideoError` with the reason when it cannot.
+    A fixed camera, turned off the side view so that the boom shows, frames the whole run; the
+    water is drawn as particles carried by the current (their speed is the current's); the overlay
+    gives the mount, the time, the current's velocity with an arrow, the swings begun, and a mark
+    while a push (a current stronger than :data:`PUSH_MARK_MPS`) lasts. ``fall``: the run's
+    ``(fall_reason, time in s)``; its last frame is then held :data:`FALL_HOLD_S` with the fall's
+    label. ``speed`` > 1 plays faster than real time. Rendered offscreen in a child process with
+    ``MUJOCO_GL`` (default ``egl``); raises :class:`VideoError` with the reason when it cannot.
     """
     out = Path(path)
     with tempfile.TemporaryDirectory(prefix="aquawalk-video-") as tmp:
@@ -97,6 +125,8 @@ def render_video(params: Params, log: RunLog, path: str | Path, *, fps: int = 30
         env = dict(os.environ)
         env.setdefault("MUJOCO_GL", "egl")
         cmd = [sys.executable, "-m", __name__, str(params_file), str(replay), str(out), str(fps), str(speed)]
+        if fall is not None:
+            cmd += [fall[0], repr(float(fall[1]))]
         proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
@@ -108,7 +138,17 @@ def render_video(params: Params, log: RunLog, path: str | Path, *, fps: int = 30
     return out
 
 
-def _overlay(frame: np.ndarray[Any, Any], lines: list[str]) -> np.ndarray[Any, Any]:
+#: the colour of a push's and a fall's banner (RGBA)
+BANNER_PUSH = (20, 90, 200, 220)
+BANNER_FALL = (200, 20, 20, 230)
+
+
+def _overlay(
+    frame: np.ndarray[Any, Any], lines: list[str], current_mps: float, banner: tuple[str, Any] | None
+) -> np.ndarray[Any, Any]:
+    """``frame`` with ``lines`` in the top-left corner, an arrow of the current (its length
+    :data:`ARROW_PX_PER_MPS` per m/s, pointing with the flow) and, ``banner = (text, colour)``, a
+    banner across the bottom."""
     from PIL import Image, ImageDraw, ImageFont
 
     img = Image.fromarray(frame)
@@ -116,13 +156,80 @@ def _overlay(frame: np.ndarray[Any, Any], lines: list[str]) -> np.ndarray[Any, A
     font = ImageFont.load_default(size=22)
     pad, step = 10, 28
     width = max(int(draw.textlength(line, font=font)) for line in lines) + 2 * pad
-    draw.rectangle((0, 0, width, pad + step * len(lines)), fill=(0, 0, 0, 150))
+    box_h = pad + step * (len(lines) + 1)
+    draw.rectangle((0, 0, max(width, 260), box_h), fill=(0, 0, 0, 150))
     for i, line in enumerate(lines):
         draw.text((pad, pad // 2 + step * i), line, font=font, fill=(255, 255, 255, 255))
+    # the current's arrow: +x is to the right on the frame's side view
+    y, x0 = pad // 2 + step * len(lines) + 12, 130
+    length = int(np.clip(ARROW_PX_PER_MPS * current_mps, -120, 120))
+    draw.text((pad, y - 12), "flow", font=font, fill=(160, 210, 255, 255))
+    if length:
+        tip = x0 + length
+        draw.line((x0, y, tip, y), fill=(160, 210, 255, 255), width=4)
+        head = 10 if length > 0 else -10
+        draw.polygon(((tip, y), (tip - head, y - 7), (tip - head, y + 7)), fill=(160, 210, 255, 255))
+    else:
+        draw.ellipse((x0 - 4, y - 4, x0 + 4, y + 4), fill=(160, 210, 255, 255))
+    if banner is not None:
+        text, colour = banner
+        big = ImageFont.load_default(size=30)
+        w = int(draw.textlength(text, font=big)) + 2 * pad
+        h = img.height
+        draw.rectangle(((img.width - w) // 2, h - 60, (img.width + w) // 2, h - 14), fill=colour)
+        draw.text(((img.width - w) // 2 + pad, h - 56), text, font=big, fill=(255, 255, 255, 255))
     return np.asarray(img)
 
 
-def _render(params: Params, q: np.ndarray[Any, Any], path: Path, fps: int, speed: float) -> Path:
+def particle_offsets(t: np.ndarray[Any, Any], current_x: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
+    """How far the water has carried a particle by each time ``t`` (s): the current ``current_x``
+    (m/s) integrated by the trapezoid rule, m."""
+    if t.size < 2:
+        return np.zeros(t.size)
+    v = np.nan_to_num(current_x)
+    return np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+
+
+def _add_particles(scene: Any, centre: float, half_width: float, offset: float) -> None:
+    """The water's particles added to ``scene``: a grid in the plane y = :data:`PARTICLE_Y_M`,
+    moved by ``offset`` along x (wrapped over the framed width ``centre ± half_width``, m)."""
+    import mujoco
+
+    xs = np.arange(centre - half_width, centre + half_width, PARTICLE_SPACING_M)
+    zs = np.arange(0.08, FRAMED_HEIGHT_M, PARTICLE_SPACING_M)
+    span = xs[-1] - xs[0] + PARTICLE_SPACING_M if xs.size else 1.0
+    mat = np.eye(3).ravel()
+    size = np.array([PARTICLE_RADIUS_M, 0.0, 0.0])
+    rgba = np.array([0.25, 0.55, 0.95, 0.8], dtype=np.float32)
+    for j, z in enumerate(zs):
+        stagger = 0.5 * PARTICLE_SPACING_M * (j % 2)
+        for x in xs:
+            if scene.ngeom >= scene.maxgeom:
+                return
+            px = xs[0] + (x - xs[0] + offset + stagger) % span
+            pos = np.array([px, PARTICLE_Y_M, z])
+            mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE, size, pos, mat, rgba)
+            scene.ngeom += 1
+
+
+def frame_banner(t_s: float, current_mps: float, fall: tuple[str, float] | None) -> tuple[str, Any] | None:
+    """The banner of the frame at ``t_s``: the fall's (its reason and time) from the fall on, else a
+    push's while the current is stronger than :data:`PUSH_MARK_MPS`, else none."""
+    if fall is not None and t_s >= fall[1] - 1e-9:
+        return f"FELL at t = {fall[1]:.2f} s: {fall[0]}", BANNER_FALL
+    if abs(current_mps) > PUSH_MARK_MPS:
+        return f"PUSH: current {current_mps:+.3f} m/s", BANNER_PUSH
+    return None
+
+
+def _render(
+    params: Params,
+    q: np.ndarray[Any, Any],
+    path: Path,
+    fps: int,
+    speed: float,
+    fall: tuple[str, float] | None = None,
+) -> Path:
     import imageio.v2 as imageio
     import mujoco
 
@@ -138,9 +245,16 @@ def _render(params: Params, q: np.ndarray[Any, Any], path: Path, fps: int, speed
     centre, distance = framing(q[:, 1])
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    cam.distance, cam.elevation, cam.azimuth = distance, -6.0, 90.0
+    cam.distance, cam.elevation, cam.azimuth = distance, CAMERA_ELEVATION_DEG, CAMERA_AZIMUTH_DEG
     cam.lookat[:] = (centre, 0.0, 0.5)
     frames = np.arange(t[0], t[-1], speed / fps)
+    if fall is not None:  # the fall's moment itself, then its label held on the last frame
+        frames = np.concatenate([frames, np.full(max(1, round(FALL_HOLD_S * fps)), t[-1])])
+    carried = particle_offsets(t, q[:, n_q])
+    half_width = distance * np.tan(np.radians(FOVY_DEG / 2)) * WIDTH / HEIGHT
+    mount = "boom mount: the boom (grey rod) holds the pitch"
+    if params.robot.mount != "boom":
+        mount = "free mount: the boom (grey rod) holds the plane only"
     try:
         with atomic_path(path) as tmp:
             writer: Any = imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8)
@@ -157,27 +271,32 @@ def _render(params: Params, q: np.ndarray[Any, Any], path: Path, fps: int, speed
                             g.rgba[3] = 0.0
                             g.size[:] = 0.0
                     v, steps = q[k, n_q], int(q[k, n_q + 1])
+                    _add_particles(scene, centre, half_width, float(carried[k]))
                     text = [
+                        mount,
                         f"t = {t[k]:5.2f} s" + (f"  (x{speed:g})" if speed != 1 else ""),
                         f"current v_x = {v:+.3f} m/s",
                         f"steps: {steps}",
                     ]
-                    writer.append_data(_overlay(renderer.render(), text))
+                    banner = frame_banner(float(t[k]), float(v), fall)
+                    writer.append_data(_overlay(renderer.render(), text, float(v), banner))
     finally:
         renderer.close()
     return path
 
 
 def main(argv: list[str]) -> int:
-    """``python -m aquawalk.experiments.video PARAMS.toml REPLAY.npy OUT.mp4 FPS SPEED``."""
-    params_file, replay, out, fps, speed = argv
+    """``python -m aquawalk.experiments.video PARAMS.toml REPLAY.npy OUT.mp4 FPS SPEED [REASON T]``
+    (``REASON T``: the run's fall and its time, s)."""
+    params_file, replay, out, fps, speed = argv[:5]
+    fall = (argv[5], float(argv[6])) if len(argv) >= 7 else None
     q = np.load(replay)
     params = load_params(params_file)
     columns = replay_columns(params) + OVERLAY_COLUMNS
     if q.ndim != 2 or q.shape[1] != len(columns):
         print(f"{replay}: expected columns {', '.join(columns)}", file=sys.stderr)
         return 2
-    _render(params, q, Path(out), int(fps), float(speed))
+    _render(params, q, Path(out), int(fps), float(speed), fall)
     return 0
 
 

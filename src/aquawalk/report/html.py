@@ -149,7 +149,8 @@ def numeric_verdict(ours: float | None, paper: float, rel_tol: float, unit: str 
     if ours is None or ours != ours:
         return "differs", "no value in this run"
     off = abs(ours - paper) / abs(paper)
-    where = f"{format_value(float(ours))}{u} against {format_value(float(paper))}{u}, {100 * off:.2g} % off"
+    pct = f"{100 * off:.2g}" if off < 1.0 else f"{100 * off:.0f}"
+    where = f"{format_value(float(ours))}{u} against {format_value(float(paper))}{u}, {pct} % off"
     if off <= rel_tol:
         return "reproduced", f"{where} (within {100 * rel_tol:g} %)"
     return "differs", f"{where} (more than {100 * rel_tol:g} %)"
