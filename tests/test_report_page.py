@@ -36,6 +36,9 @@ window.addEventListener("load", async () => {
     images: [...document.images].map(i => [i.getAttribute("src"), i.complete && i.naturalWidth > 0]),
     videos: [...document.querySelectorAll("video")]
       .map(v => [v.getAttribute("src"), v.readyState >= 1 && !v.error]),
+    links: [...document.querySelectorAll("a[href]")].map(a => a.getAttribute("href"))
+      .filter(h => !h.startsWith("#")),
+    verdicts: [...document.querySelectorAll("td.verdict")].map(e => e.textContent),
     wide: [...document.body.querySelectorAll("*")]
       .filter(e => e.getBoundingClientRect().right > width + 0.5)
       .map(e => e.tagName + (e.id ? "#" + e.id : "")),
@@ -138,6 +141,37 @@ def test_demo_summary_and_page(demo: Path) -> None:
         assert f"src='{rel}'" in page
 
 
+def test_summary_verdicts_boom_and_speed(demo: Path) -> None:
+    """Every summary row has a verdict; the boom's rows say held by the boom with the run's largest
+    boom moment; the walking speed row is the steady stepping speed; every relative link resolves."""
+    from aquawalk.report import VERDICTS
+
+    page = (demo / "index.html").read_text(encoding="utf-8")
+    summary = json.loads((demo / "summary.json").read_text())
+    table = page[page.index("id='summary'") : page.index("id='contents'")]
+    rows = re.findall(r"<tr>(.*?)</tr>", table, re.S)[1:]
+    verdicts = [re.search(r"class='verdict verdict-[^']+'>([^<]*)<", r) for r in rows]
+    assert rows and all(v is not None and v.group(1) in VERDICTS for v in verdicts)
+    walk, recover = summary["walk"], summary["recover"]
+    assert walk["mount"] == "boom" and not walk["fell"]
+    for m in (walk, recover):
+        moment = f"held by the boom (up to {m['boom_pitch_moment_max_nm']:.3g} N m)"
+        assert moment in table
+    assert table.count(">held by the boom<") == 2
+    speed = f"{walk['steady_stepping_speed_mps']:.3g}"
+    assert re.search(r"stepping speed \(steady steps\)</a></td><td class='num'>" + re.escape(speed), table)
+    assert f"{walk['mean_speed_mps']:.3g}" not in table  # the mean with standing is not compared
+    # numbers at 3 significant figures
+    assert not re.search(r"class='num'>−?\d*\.?\d{4,}<", table)
+    # every relative link resolves from the report's folder, doc references among them
+    hrefs = set(re.findall(r"href='([^'#][^']*)'", page))
+    assert any(h.startswith("docs/") for h in hrefs)
+    assert [h for h in hrefs if not (demo / h).is_file()] == []
+    # no doc named in plain text: every "docs/NAME.md" of the page is inside a link
+    unlinked = re.sub(r"<a [^>]*>.*?</a>", "", page, flags=re.S)
+    assert re.findall(r"docs/[\w-]+\.md", unlinked) == []
+
+
 @pytest.mark.parametrize("width", [800, 1600])
 def test_page_in_chromium(demo: Path, width: int) -> None:
     r = _render(demo / "index.html", width)
@@ -145,6 +179,11 @@ def test_page_in_chromium(demo: Path, width: int) -> None:
     assert isinstance(images, list) and len(images) >= 12
     assert [src for src, ok in images if not ok] == []
     assert r["scrollWidth"] == r["width"] == width
+    verdicts = r["verdicts"]
+    assert isinstance(verdicts, list) and verdicts and "held by the boom" in verdicts
+    links = r["links"]
+    assert isinstance(links, list) and any(h.startswith("docs/") for h in links)
+    assert [h for h in links if not (demo / h).is_file()] == []
     assert r["wide"] == []
     assert r["scrolled"] == []
     videos = r["videos"]
@@ -153,3 +192,29 @@ def test_page_in_chromium(demo: Path, width: int) -> None:
     if not list(demo.glob("*.mp4")):
         pytest.skip("no video rendered here (no OpenGL back-end): images and layout were checked")
     assert len(videos) >= 2
+
+
+def test_fall_video_ends_labelled(tmp_path: Path) -> None:
+    """A run that fell: the video's last frame carries the red banner of the fall; its first not."""
+    import numpy as np
+
+    res = run_recover(Params(), duration_s=1.0)
+    fall = ("tipped", float(res.run.duration_s))
+    try:
+        video = render_video(
+            with_default_pushes(Params()), res.run.log, tmp_path / "fall.mp4", fps=5, fall=fall
+        )
+    except VideoError:
+        pytest.skip("no OpenGL back-end here")
+    import imageio.v2 as imageio
+
+    reader = imageio.get_reader(video)
+    frames = [np.asarray(f) for f in reader]
+    reader.close()
+
+    def red(frame: np.ndarray) -> int:
+        band = frame[-60:-14].astype(int)
+        return int(((band[..., 0] > 170) & (band[..., 1] < 70) & (band[..., 2] < 70)).sum())
+
+    assert red(frames[-1]) > 2000
+    assert red(frames[0]) < 50

@@ -255,7 +255,9 @@ def _add_cop_figure(
         "sole in contact, heel to toe (a band per foot: blue foot 1, orange foot 2), on the free mount "
         f"walking ({WALK_S:g} s, its own time axis) and taking the paper's pushes with the reaction step on "
         f"and off, and on the boom mount with the reaction on (the pushes' panels share one {PUSH_RUN_S:g} s "
-        "time axis). A red vertical line marks a fall. The CoP lies on a loaded sole: " + shares + ".",
+        "time axis). A red vertical line marks a fall. With both feet loaded the combined CoP may lie "
+        "between the two bands (the support is then the hull of both soles). The CoP lies on a loaded "
+        "sole: " + shares + ".",
         look_for="walking, the CoP stays inside the band and passes from sole to sole at each step; under "
         "a push on the free mount it runs to the band's rear edge (the heels) and stays there until the "
         "robot tips; on the boom it stays inside the band even with the CoM behind the soles: the boom "
