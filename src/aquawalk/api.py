@@ -181,8 +181,9 @@ class _Experiment:
         """An MP4 of the run replayed in the twin (offscreen: needs EGL or OSMesa, and ffmpeg)."""
         from .experiments.video import render_video, replay_speed
 
-        log = self._run_log
-        return render_video(self.params, log, path, speed=replay_speed(log))
+        log, s = self._run_log, self.summary
+        fall = (str(s["fall_reason"]), float(s["duration_s"])) if s.get("fell") else None
+        return render_video(self.params, log, path, speed=replay_speed(log), fall=fall)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

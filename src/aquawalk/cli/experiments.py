@@ -255,7 +255,8 @@ def _video(args: argparse.Namespace, params: Params, log: Any, out: Path, summar
     from ..experiments.video import render_video, replay_speed
 
     name = VIDEO_NAMES[args.command]
-    summary["video"] = str(render_video(params, log, out / name, speed=replay_speed(log)))
+    fall = (str(summary["fall_reason"]), float(summary["duration_s"])) if summary.get("fell") else None
+    summary["video"] = str(render_video(params, log, out / name, speed=replay_speed(log), fall=fall))
 
 
 def write_log(log: Any, out: Path, fmt: str, params: Params, meta: dict[str, Any]) -> list[str]:
@@ -354,7 +355,7 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
         summary,
         len(log["t"]),
         lambda: write_log(log, out, args.log_format, params, prov),
-        lambda: walk_figures(log),
+        lambda: walk_figures(log, params),
         lambda: _video(args, params, log, out, summary),
         walk_lines,
     )
