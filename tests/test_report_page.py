@@ -162,7 +162,14 @@ def test_summary_verdicts_boom_and_speed(demo: Path) -> None:
     assert re.search(r"stepping speed \(steady steps\)</a></td><td class='num'>" + re.escape(speed), table)
     assert f"{walk['mean_speed_mps']:.3g}" not in table  # the mean with standing is not compared
     # numbers at 3 significant figures
-    assert not re.search(r"class='num'>−?\d*\.?\d{4,}<", table)
+    cells = re.findall(r"class='num'>−?(\d[\d.]*)<", table)
+    assert cells
+
+    def significant(number: str) -> int:
+        digits = number.replace(".", "").lstrip("0")
+        return len(digits if "." in number else digits.rstrip("0"))
+
+    assert [c for c in cells if significant(c) > 3] == []
     # every relative link resolves from the report's folder, doc references among them
     hrefs = set(re.findall(r"href='([^'#][^']*)'", page))
     assert any(h.startswith("docs/") for h in hrefs)

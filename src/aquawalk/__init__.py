@@ -18,6 +18,8 @@ From Python, one import (see :mod:`aquawalk.api`)::
 
 from __future__ import annotations
 
+import importlib.metadata
+
 from .errors import AquawalkError, DataError, ParameterError, SimulationError, SolverError
 
 TYPE_CHECKING = False
@@ -27,7 +29,8 @@ if TYPE_CHECKING:
     from .api import Recovery, Sweep, Walk, recover, sweep, walk
     from .params import Params, load_params
 
-__version__ = "0.1.0"
+#: the installed distribution's version (pyproject.toml is its one source)
+__version__ = importlib.metadata.version("aquawalk")
 
 _API = ("Recovery", "Sweep", "Walk", "recover", "walk")
 

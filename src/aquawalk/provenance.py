@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import datetime
 import hashlib
+import importlib.metadata
 import platform
 import subprocess
 from pathlib import Path
 from typing import Any
 
-from . import __version__
 from .params import Params
 
 
@@ -54,7 +54,7 @@ def provenance(params: Params, params_file: str | None = None, seed: int | None 
     import numpy as np
 
     return {
-        "aquawalk_version": __version__,
+        "aquawalk_version": importlib.metadata.version("aquawalk"),
         "git_commit": git_commit(),
         "date_utc": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "params_file": params_file,

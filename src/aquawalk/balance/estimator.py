@@ -40,7 +40,7 @@ robot's centre of mass is within a few millimetres of it along x, the legs hangi
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,6 +48,9 @@ from numpy.typing import NDArray
 from ..compiled import kernel
 from ..params import Params
 from ..records import f8, new_record, record_type
+
+if TYPE_CHECKING:
+    from .ceiling import ReducedRobot
 
 FloatArray = NDArray[np.float64]
 
@@ -109,6 +112,12 @@ def kalman_gain(dt: float, accel_sigma: float, position_sigma: float, velocity_s
     return gain
 
 
+def _drag_height(robot: ReducedRobot) -> float:
+    """The height of the whole robot's drag ``A1 / B1``, m; without damping the pendulum's
+    ``I / M`` (the moment then has no drag to divide: the mass's height is the natural lever)."""
+    return robot.a1_ns / robot.b1_nspm if robot.b1_nspm > 0.0 else robot.inertia_kgm / robot.mass_kg
+
+
 def estimator_record(params: Params) -> NDArray[np.void]:
     """The estimator's record for the robot of ``params`` (before its first period)."""
     from .ceiling import ReducedRobot
@@ -128,7 +137,7 @@ def estimator_record(params: Params) -> NDArray[np.void]:
             "b1": robot.b1_nspm, "b2": robot.b2_ns2pm2, "bm": robot.bm_kg,
             "threshold": s.contact_threshold, "heel": leg.heel, "toe": leg.toe,
             "weight": robot.weight_n, "inertia": robot.inertia_kgm, "obs_gain": OBSERVER_GAIN_PER_S,
-            "obs_height": robot.a1_ns / robot.b1_nspm,
+            "obs_height": _drag_height(robot),
             "gain": kalman_gain(dt, s.imu_accel_noise, position, s.imu_velocity_noise),
             "started": 0.0, "x_kin": math.nan,
         },

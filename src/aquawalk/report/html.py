@@ -309,7 +309,7 @@ class Report:
                 )
             if s.links:
                 parts.append("<p class='note'>Files of this section:</p><ul>")
-                parts.extend(f"<li><a href='{e(p)}'>{e(p)}</a>: {e(d)}</li>" for p, d in s.links)
+                parts.extend(f"<li><a href='{e(p)}'>{e(p)}</a>: {_text(d)}</li>" for p, d in s.links)
                 parts.append("</ul>")
             parts.append("</section>")
         parts.append("<section id='provenance'><h2>Provenance</h2>")
@@ -338,7 +338,7 @@ class Report:
                 if p not in seen:
                     files.append((p, d))
                     seen.add(p)
-        parts.extend(f"<li><a href='{e(p)}'>{e(p)}</a>: {e(d)}</li>" for p, d in files)
+        parts.extend(f"<li><a href='{e(p)}'>{e(p)}</a>: {_text(d)}</li>" for p, d in files)
         parts.append("</ul></section></body></html>")
         return "\n".join(parts)
 
