@@ -128,9 +128,7 @@ def _render(params: Params, q: np.ndarray[Any, Any], path: Path, fps: int, speed
 
     from ..sim.model import compile_model
 
-    model = compile_model(params)
-    model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), WIDTH)
-    model.vis.global_.offheight = max(int(model.vis.global_.offheight), HEIGHT)
+    model = compile_model(params)  # its offscreen buffer holds WIDTH x HEIGHT; the slider-cranks hidden
     data = mujoco.MjData(model)
     renderer = mujoco.Renderer(model, HEIGHT, WIDTH)
     n_q = len(replay_columns(params))
@@ -150,12 +148,6 @@ def _render(params: Params, q: np.ndarray[Any, Any], path: Path, fps: int, speed
                     data.qpos[:] = q[k, 1:n_q]
                     mujoco.mj_forward(model, data)
                     renderer.update_scene(data, camera=cam)
-                    scene = renderer.scene
-                    for i in range(scene.ngeom):  # the slider-crank rods MuJoCo draws for the hip actuators
-                        g = scene.geoms[i]
-                        if g.objtype == mujoco.mjtObj.mjOBJ_ACTUATOR:
-                            g.rgba[3] = 0.0
-                            g.size[:] = 0.0
                     v, steps = q[k, n_q], int(q[k, n_q + 1])
                     text = [
                         f"t = {t[k]:5.2f} s" + (f"  (x{speed:g})" if speed != 1 else ""),

@@ -163,6 +163,8 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
     check_robot(params)
     dims = _Dims.of(params)
     lines = ['<mujoco model="aquawalk_biped">', '  <compiler angle="radian" autolimits="true"/>']
+    lines += _water_comment()
+    lines += _visual_lines()
     lines += _defaults(params)
     lines += _trunk(params, dims)
     for i, y in ((1, params.robot.hip_spacing / 2), (2, -params.robot.hip_spacing / 2)):
@@ -174,6 +176,38 @@ def robot_xml(params: Params, *, locked: Mapping[str, float] | None = None) -> s
     lines += body_elements(water_bodies(params))
     lines.append("</mujoco>")
     return "\n".join(lines) + "\n"
+
+
+#: the offscreen framebuffer of the scene, pixels: room for every video the toolkit renders
+#: (:data:`aquawalk.experiments.video.WIDTH` x ``HEIGHT``) and for ``mujoco.Renderer(m, 480, 800)``
+#: or a 1080p frame
+OFFSCREEN_WIDTH, OFFSCREEN_HEIGHT = 1920, 1080
+
+#: colour of the slider-crank MuJoCo draws for each hip cylinder (``<visual><rgba slidercrank>``):
+#: the transmission's 1 m (``robot.actuator.hip_rod_length``) rod is no part of the robot's body,
+#: so it is hidden (alpha 0); an alpha of 1 shows it again
+SLIDERCRANK_RGBA = (0.5, 0.3, 0.8, 0.0)
+
+
+def _water_comment() -> list[str]:
+    """The comment at the top of ``robot.xml`` that says where the water is (docs/simulation.md)."""
+    return [
+        "  <!-- The water: added mass and buoyancy are in the inertias and gravcomp below; drag, the",
+        "       Morison term and the current are not MuJoCo's own fluid model (density 0) but aquawalk's",
+        "       passive-force callback (mjcb_passive), which reads the <custom> fields aquawalk_water_*",
+        "       and aquawalk_current and adds each body's wrench to qfrc_passive at every mj_step:",
+        "         m = mujoco.MjModel.from_xml_path('scene.xml'); d = mujoco.MjData(m)",
+        "         aquawalk.water.attach(m, d)   # then mujoco.mj_step(m, d) steps it in water",
+        "       Without attach, added mass and buoyancy stay, and drag, Morison and the current go",
+        "       (docs/simulation.md). The hips' slider-crank rods (the transmissions of actuators Q1, Q2)",
+        "       have alpha 0 in <visual><rgba slidercrank>: MuJoCo draws a transmission whatever the",
+        "       geom and actuator groups shown; set that alpha to 1 to see them. -->",
+    ]
+
+
+def _visual_lines() -> list[str]:
+    """``<visual>`` of the robot: the slider-crank rods hidden (:data:`SLIDERCRANK_RGBA`)."""
+    return ["  <visual>", f'    <rgba slidercrank="{_v(*SLIDERCRANK_RGBA)}"/>', "  </visual>"]
 
 
 def _defaults(params: Params) -> list[str]:
@@ -478,7 +512,7 @@ def scene_xml(params: Params, robot_file: str = "robot.xml") -> str:
   <statistic center="0 0 0.45" extent="1.2"/>
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
-    <global azimuth="90" elevation="-15"/>
+    <global azimuth="90" elevation="-15" offwidth="{OFFSCREEN_WIDTH}" offheight="{OFFSCREEN_HEIGHT}"/>
   </visual>
   <asset>
     <texture type="skybox" builtin="gradient" rgb1="0.2 0.4 0.6" rgb2="0 0.05 0.15" width="512" height="512"/>
@@ -553,6 +587,9 @@ __all__ = [
     "FREE_JOINT_NAMES",
     "INTEGRATOR",
     "JOINT_NAMES",
+    "OFFSCREEN_HEIGHT",
+    "OFFSCREEN_WIDTH",
+    "SLIDERCRANK_RGBA",
     "actuator_names",
     "compile_model",
     "joint_dof_index",
