@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+from aquawalk.files import OUTPUTS_MANIFEST, run_outputs
+
 AQUAWALK = [sys.executable, "-m", "aquawalk.cli.main"]
 LIMIT_BYTES = 1 << 20
 
@@ -63,7 +65,9 @@ def _assert_one_line_and_no_partial_file(r: subprocess.CompletedProcess[str], ou
     assert len(lines) == 1, r.stderr[-2000:]
     assert lines[0].startswith(f"aquawalk walk: error: {out / f'log.{fmt}'}: "), lines[0]
     assert "Traceback" not in r.stderr and "McapError" not in r.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]  # no log, no temporary
+    # no log, no temporary (beside the list of the run's outputs, where the full disk let it be written)
+    assert sorted(p.name for p in out.iterdir() if p.name != OUTPUTS_MANIFEST) == ["summary.json"]
+    assert [q.name for q in run_outputs(out)] == ["summary.json"]
     summary = json.loads((out / "summary.json").read_text())
     assert f"log.{fmt}" in summary["error"] and summary["fell"] is False
 

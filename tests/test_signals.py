@@ -15,6 +15,7 @@ import psutil
 import pytest
 
 from aquawalk.cli.main import main
+from aquawalk.files import OUTPUTS_MANIFEST
 
 #: end-to-end runs (processes, closed loops): left out of ``make test-fast``
 pytestmark = pytest.mark.slow
@@ -135,7 +136,8 @@ def test_a_signal_while_the_figures_are_drawn_keeps_the_summary(
     assert s["interrupted"] is True and s["duration_s"] == pytest.approx(1.0, abs=0.01)
     assert [Path(f).name for f in s["figures"]] == ["fig20_com_uzmp_feet.png"]
     assert (tmp_path / "log.csv").exists()
-    assert not any(p.name.startswith(".") for p in tmp_path.iterdir())  # no temporary left
+    # no temporary left (the list of the run's outputs is the one hidden file)
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == [OUTPUTS_MANIFEST]
 
 
 def test_a_failed_video_keeps_the_summary(

@@ -94,6 +94,10 @@ class DataError(AquawalkError, ValueError):
         super().__init__(f"{source}: {problem}")
 
 
+class RunFolderError(AquawalkError):
+    """An output folder (``--out``) holds another run's outputs, and ``--overwrite`` was not given."""
+
+
 class SolverError(AquawalkError):
     """A numerical solver failed; ``evidence`` holds what it was given and returned."""
 

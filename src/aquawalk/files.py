@@ -118,6 +118,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     try:
         yield tmp
         os.replace(tmp, target)
+        record_output(target)
     except OSError as err:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
@@ -128,6 +129,103 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+# ---- a run's outputs in its output folder (``--out``): the manifest
+#: the list of the files a command wrote into its output folder (``--out``), one path relative to
+#: the folder a line, appended as each file is complete: how a run's outputs are recognised, and
+#: the only files ``--overwrite`` removes (with :data:`LEGACY_OUTPUTS`)
+OUTPUTS_MANIFEST = ".aquawalk-outputs"
+#: outputs recognised in a folder without a manifest (written before there was one)
+LEGACY_OUTPUTS = ("summary.json", "log.csv", "log.parquet", "log.mcap")
+_MANIFEST_HEADER = "# the files aquawalk wrote into this folder, one a line (--overwrite removes them)\n"
+
+#: output folders of the command running in this process (resolved)
+_output_folders: set[Path] = set()
+
+
+def begin_outputs(folder: str | Path) -> Path:
+    """From now on (until :func:`end_outputs`), every file written by :func:`atomic_path` (or
+    given to :func:`record_output`) inside ``folder`` is listed in its :data:`OUTPUTS_MANIFEST`."""
+    d = Path(folder).resolve()
+    _output_folders.add(d)
+    return d
+
+
+def end_outputs() -> None:
+    """Stop listing outputs (the command is done)."""
+    _output_folders.clear()
+
+
+def record_output(path: str | Path) -> None:
+    """List the complete file ``path`` in the manifest of the output folder it is in (if any).
+
+    The manifest is bookkeeping: a manifest that cannot be written (a full disk) never fails the
+    output, which is complete; :data:`LEGACY_OUTPUTS` are recognised without it."""
+    if not _output_folders:
+        return
+    target = Path(path).resolve()
+    for folder in _output_folders:
+        if target != folder and folder in target.parents:
+            rel = target.relative_to(folder).as_posix()
+            manifest = folder / OUTPUTS_MANIFEST
+            with contextlib.suppress(OSError):
+                new = not manifest.exists()
+                with open(manifest, "a", encoding="utf-8") as fh:  # one short append a file
+                    fh.write((_MANIFEST_HEADER if new else "") + rel + "\n")
+            return
+
+
+def _inside(folder: Path, rel: str) -> Path | None:
+    """``folder / rel`` when ``rel`` is a plain relative path inside ``folder`` (no ``..``, not
+    absolute, through no symbolic link); None otherwise (a manifest is never trusted further)."""
+    parts = Path(rel).parts
+    if not parts or Path(rel).is_absolute() or any(p in ("..", ".", "") for p in parts):
+        return None
+    cur = folder
+    for part in parts[:-1]:
+        cur = cur / part
+        if cur.is_symlink() or not cur.is_dir():
+            return None
+    return folder / rel
+
+
+def run_outputs(folder: str | Path) -> list[Path]:
+    """The files of an earlier run in ``folder`` that exist: those its :data:`OUTPUTS_MANIFEST`
+    lists, and :data:`LEGACY_OUTPUTS` (sorted; the manifest itself not included)."""
+    d = Path(folder)
+    found: set[Path] = set()
+    try:
+        lines = (d / OUTPUTS_MANIFEST).read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError):
+        lines = []
+    for line in lines:
+        if line and not line.startswith("#"):
+            p = _inside(d, line)
+            if p is not None and (p.is_file() or p.is_symlink()):
+                found.add(p)
+    found |= {d / n for n in LEGACY_OUTPUTS if (d / n).is_file()}
+    return sorted(found)
+
+
+def remove_run_outputs(folder: str | Path) -> list[Path]:
+    """Remove the files of :func:`run_outputs` and the manifest, then the sub-folders that this
+    left empty (never a file aquawalk did not list, never a folder that still holds one)."""
+    d = Path(folder)
+    removed: list[Path] = []
+    for p in run_outputs(d):
+        os.unlink(p)
+        removed.append(p)
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(d / OUTPUTS_MANIFEST)
+    for parent in sorted({p.parent for p in removed} - {d}, key=lambda q: -len(q.parts)):
+        while parent != d:
+            try:
+                parent.rmdir()  # only an empty folder
+            except OSError:
+                break
+            parent = parent.parent
+    return removed
 
 
 class LatchedFile:

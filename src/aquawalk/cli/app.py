@@ -121,11 +121,15 @@ def _run(argv: Sequence[str] | None, command_modules: Sequence[str]) -> int:
     if isinstance(out, str) and not out.strip():
         _err(f"{prefix}: error: argument --out: {out!r}: must name a folder (use --out . for this one)")
         return 2
+    from ..files import end_outputs
+
     try:
         code: int = args.func(args)
         sys.stdout.flush()
     except BaseException as err:
         return _ended(prefix, err)
+    finally:
+        end_outputs()
     return code
 
 

@@ -13,6 +13,7 @@ from . import signals
 from .common import (
     add_figure_format_argument,
     add_mount_argument,
+    add_overwrite_argument,
     add_params_argument,
     dumps,
     ensure_out_dir,
@@ -139,6 +140,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.add_argument("--duration", type=float, default=54.0, help="simulated time, s (default: %(default)g)")
     add_speed_thrust_arguments(r)
     r.add_argument("--out", required=True, metavar="DIR", help="output folder (log, figures, summary.json)")
+    add_overwrite_argument(r)
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     r.add_argument("--seed", type=seed_argument, default=0, help="sensor-noise seed, >= 0 (default: 0)")
     r.add_argument(
@@ -281,7 +283,7 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
     )
     codec = _codec(args)
     peer = resolve(peer, "--connect", args.connect)  # the address its commands come from
-    out = ensure_out_dir(args.out)
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
     endpoint = FaultyEndpoint(faults, peer=peer) if faults.active else UdpEndpoint(peer=peer)
     link = RobotLink(peer, codec, endpoint=endpoint, period_s=params.control.period_s)
     try:

@@ -6,8 +6,16 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import DataError
-from ..files import dumps, jsonable, write_json, write_text_atomic
+from ..errors import DataError, RunFolderError
+from ..files import (
+    begin_outputs,
+    dumps,
+    jsonable,
+    remove_run_outputs,
+    run_outputs,
+    write_json,
+    write_text_atomic,
+)
 from ..params import Params, load_params
 
 
@@ -47,9 +55,43 @@ def params_from_args(args: argparse.Namespace) -> Params:
     return params
 
 
-def ensure_out_dir(path: str | Path, flag: str = "--out") -> Path:
+def add_overwrite_argument(parser: argparse.ArgumentParser) -> None:
+    """``--overwrite``: a run into a folder that holds another run's outputs removes them first
+    (read by :func:`ensure_out_dir`)."""
+    parser.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="--out may hold another run's outputs: remove them first (only the files aquawalk wrote, "
+        "listed in DIR/.aquawalk-outputs; default: refuse such a folder)",
+    )
+
+
+def ensure_out_dir(path: str | Path, flag: str = "--out", *, overwrite: bool | None = None) -> Path:
     """Create the output folder ``path`` (and its parents) given by option ``flag``; a clear error
-    naming it if that is impossible."""
+    naming it if that is impossible.
+
+    ``overwrite`` not None: ``path`` is the folder of this run's outputs. A folder that holds
+    another run's (:func:`aquawalk.files.run_outputs`: the files its manifest lists, or a
+    ``summary.json`` or ``log.*``) is refused unless ``overwrite``, which removes them first; the
+    files written from now on are listed in its manifest."""
+    p = _make_out_dir(path, flag)
+    if overwrite is None:
+        return p
+    old = run_outputs(p)
+    if old and not overwrite:
+        names = [q.relative_to(p).as_posix() for q in old]
+        more = f", and {len(names) - 3} more" if len(names) > 3 else ""
+        raise RunFolderError(
+            f"{flag} {p} holds another run's outputs ({', '.join(names[:3])}{more}): choose a new or "
+            f"empty folder, or pass --overwrite to remove them first"
+        )
+    if old:
+        remove_run_outputs(p)
+    begin_outputs(p)
+    return p
+
+
+def _make_out_dir(path: str | Path, flag: str) -> Path:
     if not str(path).strip():
         raise DataError(repr(str(path)), f"{flag} must name a folder (use {flag} . for this one)")
     p = Path(path)
@@ -76,6 +118,7 @@ def seed_argument(text: str) -> int:
 __all__ = [
     "add_figure_format_argument",
     "add_mount_argument",
+    "add_overwrite_argument",
     "add_params_argument",
     "dumps",
     "ensure_out_dir",

@@ -26,6 +26,7 @@ from . import signals
 from .common import (
     add_figure_format_argument,
     add_mount_argument,
+    add_overwrite_argument,
     add_params_argument,
     ensure_out_dir,
     params_from_args,
@@ -344,6 +345,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_params_argument(p)
     add_mount_argument(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (index.html, summary.json)")
+    add_overwrite_argument(p)
     p.add_argument("--no-video", action="store_true", help="skip rendering videos (default: render them)")
     add_figure_format_argument(p)
     p.set_defaults(func=run)
@@ -404,7 +406,7 @@ def run_demo(
 
 
 def run(args: argparse.Namespace) -> int:
-    out = ensure_out_dir(args.out)
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
     params = params_from_args(args)
     ctx = run_demo(
         out,

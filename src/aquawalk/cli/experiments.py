@@ -15,11 +15,13 @@ from . import signals
 from .common import (
     add_figure_format_argument,
     add_mount_argument,
+    add_overwrite_argument,
     add_params_argument,
     dumps,
     ensure_out_dir,
     params_from_args,
     seed_argument,
+    write_text_atomic,
 )
 from .outputs import interrupted_before_run, keep_summary, write_summary
 from .progress import simulated_time_bar
@@ -46,6 +48,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     add_params_argument(p)
     add_mount_argument(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (log, figures, summary.json)")
+    add_overwrite_argument(p)
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     p.add_argument(
         "--video",
@@ -164,6 +167,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_params_argument(a)
     add_mount_argument(a)
     a.add_argument("--out", required=True, metavar="DIR", help="output folder (summary.json)")
+    add_overwrite_argument(a)
     a.add_argument("--json", action="store_true", help="print the table as one JSON object on stdout")
     a.add_argument(
         "--walk-duration",
@@ -328,7 +332,7 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
     params = walk_params(args)
     duration = _positive("--duration", args.duration)
     steps = walk_steps(args)
-    out = ensure_out_dir(args.out)
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
     with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "walk") as progress:
         res = run_walk(
             params,
@@ -362,7 +366,7 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     duration = _positive("--duration", args.duration)
-    out = ensure_out_dir(args.out)
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
     cfg = controller_config(args)
     with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "recover") as progress:
         res = run_recover(params, duration_s=duration, config=cfg, seed=args.seed, progress=progress)
@@ -430,7 +434,7 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
         rows_all = pd.concat(sweep_rows, ignore_index=True).drop_duplicates("case_id")
         table = sweep_strategy_table(rows_all)
         text = sweep_table_markdown(table, ceiling)
-        (out / "strategy_table.md").write_text(text + "\n", encoding="utf-8")
+        write_text_atomic(out / "strategy_table.md", text + "\n")
     figures = [str(p) for p in save_figures(figs, out, args.figure_format).values()]
     summary: dict[str, Any] = {"rows": [r.to_json_dict() for r in rows], "figures": figures}
     summary["push_ceiling"] = ceiling["push_ceiling"]
@@ -470,7 +474,7 @@ def run_ablation_cmd(args: argparse.Namespace) -> int:
     from ..experiments.ablation import run_ablation
 
     params = params_from_args(args)
-    out = ensure_out_dir(args.out)
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
     if args.strategies:
         return run_strategies_cmd(args, params, out)
     if args.sweep is not None:

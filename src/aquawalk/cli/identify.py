@@ -20,6 +20,7 @@ from ..errors import ParameterError
 from ..figures import save_figure
 from .common import (
     add_figure_format_argument,
+    add_overwrite_argument,
     add_params_argument,
     dumps,
     ensure_out_dir,
@@ -51,6 +52,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     am.add_argument("--json", action="store_true", help="print one JSON object")
     am.add_argument("--out", metavar="DIR", help="write added_mass.png and added_mass_trials.csv here")
+    add_overwrite_argument(am)
     add_figure_format_argument(am)
     am.set_defaults(func=run_added_mass)
 
@@ -58,6 +60,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     dm.add_argument("file", metavar="FILE.csv", help="columns v,force (m/s, N), force along the flow")
     dm.add_argument("--json", action="store_true", help="print one JSON object")
     dm.add_argument("--out", metavar="DIR", help="write damping.png and damping_fit.csv here")
+    add_overwrite_argument(dm)
     add_figure_format_argument(dm)
     dm.set_defaults(func=run_damping)
 
@@ -69,6 +72,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     rg = isub.add_parser("rig", help="simulate the Fig 14 rig and a towing sweep, identify them back")
     add_params_argument(rg)
     rg.add_argument("--out", required=True, metavar="DIR", help="folder for the trial CSVs, figures, summary")
+    add_overwrite_argument(rg)
     rg.add_argument(
         "--trials",
         type=int,
@@ -109,7 +113,7 @@ def run_added_mass(args: argparse.Namespace) -> int:
     records = [read_decay_csv(f) for f in args.files]
     result = identify_added_mass(records, args.spring_stiffness, args.mass, args.volume, args.density)
     if args.out is not None:
-        out = ensure_out_dir(args.out)
+        out = ensure_out_dir(args.out, overwrite=args.overwrite)
         save_figure(plot_added_mass(result, records), out / "added_mass", args.figure_format)
         result.to_csv(out / "added_mass_trials.csv")
     if args.json:
@@ -141,7 +145,7 @@ def run_damping(args: argparse.Namespace) -> int:
     record = read_force_velocity_csv(args.file)
     fit = fit_damping(record)
     if args.out is not None:
-        out = ensure_out_dir(args.out)
+        out = ensure_out_dir(args.out, overwrite=args.overwrite)
         save_figure(plot_damping(fit, record), out / "damping", args.figure_format)
         fit.to_csv(out / "damping_fit.csv")
     if args.json:
@@ -181,7 +185,7 @@ def run_rig_command(args: argparse.Namespace) -> int:
     if not 1 <= args.trials <= 1000:
         raise ParameterError("--trials", args.trials, "must be an integer in [1, 1000]")
     params = params_from_args(args)
-    out = ensure_out_dir(args.out)
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
     rt = run_rig(out, args.trials, args.seed, params)
     records = [read_decay_csv(f) for f in rt.trial_files]
     fmt = args.figure_format

@@ -7,7 +7,13 @@ import argparse
 from typing import Any
 
 from ..params import Params
-from .common import add_mount_argument, add_params_argument, ensure_out_dir, params_from_args
+from .common import (
+    add_mount_argument,
+    add_overwrite_argument,
+    add_params_argument,
+    ensure_out_dir,
+    params_from_args,
+)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -20,6 +26,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_params_argument(p)
     add_mount_argument(p)
     p.add_argument("--out", metavar="DIR", required=True, help="folder to write robot.xml and scene.xml into")
+    add_overwrite_argument(p)
     p.set_defaults(func=run)
 
 
@@ -28,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     compile_model(params)  # fail before writing anything if MuJoCo rejects the model
-    robot, scene = write_model(params, ensure_out_dir(args.out))
+    robot, scene = write_model(params, ensure_out_dir(args.out, overwrite=args.overwrite))
     print(robot)
     print(scene)
     return 0

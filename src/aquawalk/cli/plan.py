@@ -9,7 +9,14 @@ from ..planning.factory import METHODS, method_dt
 from ..planning.pipeline import plan_reaction, plan_reference, plan_walk
 from ..planning.plot import plot_plan
 from ..planning.series import read_series
-from .common import add_figure_format_argument, add_params_argument, dumps, ensure_out_dir, params_from_args
+from .common import (
+    add_figure_format_argument,
+    add_overwrite_argument,
+    add_params_argument,
+    dumps,
+    ensure_out_dir,
+    params_from_args,
+)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -23,6 +30,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="columns t,v (s, m/s): fluid velocity along x at the trunk",
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (plan.csv, plan.png)")
+    add_overwrite_argument(p)
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     add_figure_format_argument(p)
     p.set_defaults(func=run)
@@ -33,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     dt = method_dt(params, args.method)
     ref = read_series(args.zmp_ref, ("t", "uzmp_ref"), dt=dt) if args.zmp_ref else None
     fluid = read_series(args.fluid_velocity_csv, ("t", "v")) if args.fluid_velocity_csv else None
-    out = ensure_out_dir(args.out)
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
     disturbances: list[dict[str, Any]] | None = None
     if fluid is not None:
         base = (ref["t"], ref["uzmp_ref"]) if ref is not None else None

@@ -4,8 +4,9 @@ Runs every case of the grid in ``--config`` on a local process pool (``--workers
 cores) or on a Dask scheduler (``--scheduler ADDRESS``), storing one Parquet row per case under
 ``--out DIR/rows/`` as it finishes. SIGINT (Ctrl-C) or SIGTERM stops cleanly: cases not started
 are cancelled, running ones finish and are stored (a second signal abandons them). ``--resume``
-finishes a stopped or killed sweep; without it a non-empty DIR is refused, and a DIR that holds
-anything but a sweep always is. One sweep at a time per DIR: a second one (or a second resume)
+finishes a stopped or killed sweep; without it a non-empty DIR is refused (``--overwrite``
+removes the sweep stored there and starts again), and a DIR that holds anything but a sweep
+always is. One sweep at a time per DIR: a second one (or a second resume)
 is refused while the first runs (``DIR/sweep.lock``). A row file a resume cannot read is moved to
 ``DIR/rows-unreadable/`` (one line on stderr says so) and its cases run again.
 ``--workers`` is 1 to 64 (never more processes than there are cases to run).
@@ -45,8 +46,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help=f"local worker processes, 1 to {MAX_WORKERS} (default: all cores)",
     )
     where.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask scheduler, e.g. tcp://host:8786")
-    p.add_argument(
+    again = p.add_mutually_exclusive_group()
+    again.add_argument(
         "--resume", action="store_true", help="finish the sweep stored in DIR, skipping finished cases"
+    )
+    again.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="DIR may hold another sweep: remove it first and start again (a DIR that holds anything "
+        "but a sweep is still refused)",
     )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
@@ -108,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
                 args.out,
                 engine,
                 resume=args.resume,
+                overwrite=args.overwrite,
                 stop=stop,
                 progress=progress,
                 on_start=on_start,

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import AquawalkError
-from ..files import atomic_path
+from ..files import atomic_path, record_output
 from ..params import Params, load_params
 from .runner import LOG_COLUMNS, RunLog
 
@@ -105,6 +105,7 @@ def render_video(params: Params, log: RunLog, path: str | Path, *, fps: int = 30
             f"no video (MUJOCO_GL={env['MUJOCO_GL']}): {reason}; offscreen rendering needs Mesa's EGL "
             "(MUJOCO_GL=egl, Debian libegl1) or OSMesa (MUJOCO_GL=osmesa, libosmesa6), and imageio-ffmpeg"
         )
+    record_output(out)  # written by the child: listed in the output folder's manifest here
     return out
 
 

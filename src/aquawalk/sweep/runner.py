@@ -153,6 +153,7 @@ def run_sweep(
     engine: Engine,
     *,
     resume: bool = False,
+    overwrite: bool = False,
     stop: StopRequest | None = None,
     progress: ProgressFn | None = None,
     on_start: Callable[[int, int], None] | None = None,
@@ -175,7 +176,7 @@ def run_sweep(
     """
     try:
         return _run_sweep(
-            config, out_dir, engine, resume, stop, progress, on_start, on_stop, on_notice, chunk
+            config, out_dir, engine, resume, overwrite, stop, progress, on_start, on_stop, on_notice, chunk
         )
     except BaseException:
         engine.close()
@@ -187,6 +188,7 @@ def _run_sweep(
     out_dir: str | Path,
     engine: Engine,
     resume: bool,
+    overwrite: bool,
     stop: StopRequest | None,
     progress: ProgressFn | None,
     on_start: Callable[[int, int], None] | None,
@@ -204,13 +206,16 @@ def _run_sweep(
     from .store import RowStore  # (here: a worker, which imports this module, never writes rows)
 
     store = RowStore(out_dir)
-    store.check_folder(resume)
+    store.check_folder(resume, overwrite)
     if info.check is not None:
         info.check(config)
     store.out_dir.mkdir(parents=True, exist_ok=True)
     with SweepLock(store.out_dir) as lock:
         if lock.notice:
             notice(lock.notice)
+        if overwrite:
+            store.check_folder(resume, overwrite)  # again, now that no other sweep runs here
+            store.remove_sweep()
         store.prepare(config.to_dict(), resume=resume)
         cases = build_cases(config)
         moved = store.load({c.case_id for c in cases}) if resume else []

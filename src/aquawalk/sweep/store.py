@@ -96,9 +96,9 @@ class RowStore:
             entries.discard("rows")
         return entries
 
-    def check_folder(self, resume: bool) -> None:
+    def check_folder(self, resume: bool, overwrite: bool = False) -> None:
         """Refuse a folder that is a file, holds something that is not a sweep, or (without
-        ``resume``) holds a sweep already."""
+        ``resume`` or ``overwrite``) holds a sweep already."""
         if self.out_dir.exists() and not self.out_dir.is_dir():
             raise DataError(str(self.out_dir), "is not a folder")
         entries = self._entries()
@@ -108,11 +108,29 @@ class RowStore:
                 str(self.out_dir),
                 f"is not a sweep folder (it holds {', '.join(foreign[:3])}): choose a new or empty folder",
             )
-        if not resume and entries:
+        if not resume and not overwrite and entries:
             raise DataError(
-                str(self.out_dir),
-                "is not empty: pass --resume to finish the sweep stored there, or choose a new folder",
+                f"--out {self.out_dir}",
+                "is not empty: pass --resume to finish the sweep stored there, --overwrite to remove it "
+                "and start again, or choose a new folder",
             )
+
+    def remove_sweep(self) -> list[Path]:
+        """Remove the sweep stored in the folder (what :data:`SWEEP_ENTRIES` names, but the lock,
+        which the caller holds), after :meth:`check_folder` found nothing else there."""
+        import shutil
+
+        removed = []
+        for name in sorted(SWEEP_ENTRIES - {"sweep.lock"}):
+            p = self.out_dir / name
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            elif p.exists() or p.is_symlink():
+                p.unlink()
+            else:
+                continue
+            removed.append(p)
+        return removed
 
     def prepare(self, sweep: Mapping[str, Any], resume: bool) -> None:
         """Create the folder for a new sweep, or check that a resumed one is the same sweep.
