@@ -328,7 +328,7 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
         out,
         summary,
         n,
-        lambda: write_log(log, out, args.log_format, params, prov),
+        lambda: write_log(log, out, args.log_format, params, prov, run),
         lambda: walk_figures(log),
         lambda: None,
         lines,

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..experiments.ablation import run_ablation
-from ..experiments.mcap_log import write_mcap
+from ..experiments.mcap_log import mcap_run_options, write_mcap
 from ..experiments.plots import recover_figures, walk_figures
 from ..experiments.recover import RecoverResult, run_recover, with_default_pushes
 from ..experiments.video import VideoError, render_video
@@ -64,7 +64,8 @@ def _run_walk(ctx: DemoContext, out: Path) -> WalkResult:
     ctx.runs["walk"] = res
     log = res.run.log
     log.to_csv(out / "log.csv")
-    write_mcap(log, out / "log.mcap", ctx.params, metadata=ctx.summary.get("provenance"))
+    meta = ctx.summary.get("provenance")
+    write_mcap(log, out / "log.mcap", ctx.params, metadata=meta, **mcap_run_options(res.run))
     return res
 
 
@@ -220,7 +221,10 @@ def _run_recover(ctx: DemoContext, out: Path) -> RecoverResult:
     ctx.runs["recover"] = res
     log = res.run.log
     log.to_csv(out / "log.csv")
-    write_mcap(log, out / "log.mcap", with_default_pushes(ctx.params), metadata=ctx.summary.get("provenance"))
+    meta = ctx.summary.get("provenance")
+    write_mcap(
+        log, out / "log.mcap", with_default_pushes(ctx.params), metadata=meta, **mcap_run_options(res.run)
+    )
     return res
 
 

@@ -257,16 +257,19 @@ def _video(args: argparse.Namespace, params: Params, log: Any, out: Path, summar
     summary["video"] = str(render_video(params, log, out / "video.mp4", speed=speed))
 
 
-def write_log(log: Any, out: Path, fmt: str, params: Params, meta: dict[str, Any]) -> list[str]:
-    """Write the run log as ``out/log.<fmt>``; returns the paths written."""
+def write_log(
+    log: Any, out: Path, fmt: str, params: Params, meta: dict[str, Any], run: Any = None
+) -> list[str]:
+    """Write the run log as ``out/log.<fmt>``; returns the paths written. ``run``: the
+    :class:`~aquawalk.experiments.runner.LoopRun` of the log (its start and its fall, for MCAP)."""
     if fmt == "csv":
         return [str(log.to_csv(out / "log.csv"))]
     if fmt == "parquet":
         return [str(log.to_parquet(out / "log.parquet"))]
     if fmt == "mcap":
-        from ..experiments.mcap_log import write_mcap
+        from ..experiments.mcap_log import mcap_run_options, write_mcap
 
-        return [str(write_mcap(log, out / "log.mcap", params, metadata=meta))]
+        return [str(write_mcap(log, out / "log.mcap", params, metadata=meta, **mcap_run_options(run)))]
     raise ParameterError("--log-format", fmt, f"must be one of {', '.join(LOG_FORMATS)}")
 
 
@@ -352,7 +355,7 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
         out,
         summary,
         len(log["t"]),
-        lambda: write_log(log, out, args.log_format, params, prov),
+        lambda: write_log(log, out, args.log_format, params, prov, res.run),
         lambda: walk_figures(log),
         lambda: _video(args, params, log, out, summary),
         walk_lines,
@@ -381,7 +384,7 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
         out,
         summary,
         len(log["t"]),
-        lambda: write_log(log, out, args.log_format, true_params, prov),
+        lambda: write_log(log, out, args.log_format, true_params, prov, res.run),
         lambda: recover_figures(log, params, args.planner_model, true_params.current.pulse_start),
         lambda: _video(args, true_params, log, out, summary),
         recover_lines,

@@ -171,6 +171,8 @@ class LoopRun:
     mount: str = "boom"
     #: the loop's CPU time (this process's, the set-up before the first period left out), s
     cpu_time_s: float = 0.0
+    #: wall-clock time of the run's first period, s since 1970 UTC (0: not known)
+    started_unix_s: float = 0.0
 
     @property
     def real_time_factor(self) -> float:
@@ -231,7 +233,7 @@ def run_loop(
     watch = _TickWatch(sim, ctrl, true_params, log, energy)
     fell, reason, message = False, None, None
     progress_every = max(1, round(1.0 / (decim * sim.dt)))
-    t0, c0 = time.perf_counter(), time.process_time()
+    t0, c0, started = time.perf_counter(), time.process_time(), time.time()
     steps = 0
     n_rows = 0
     command: Any = sim.holding_command()
@@ -281,7 +283,7 @@ def run_loop(
         return LoopRun(
             fell=False, fall_reason=None, fall_message=None, duration_s=0.0, wall_time_s=wall,
             physics_steps=0, max_foot_slip_m=0.0, log=RunLog(LOG_COLUMNS, data), interrupted=interrupted,
-            energy=energy[:0], mount=mount, cpu_time_s=cpu,
+            energy=energy[:0], mount=mount, cpu_time_s=cpu, started_unix_s=started,
         )  # fmt: skip
     _true_uzmp(data, TrunkUzmp(true_params), true_params.control.period_s)
     return LoopRun(
@@ -297,6 +299,7 @@ def run_loop(
         energy=energy[:n_rows],
         mount=mount,
         cpu_time_s=cpu,
+        started_unix_s=started,
     )
 
 

@@ -54,11 +54,12 @@ class VideoError(AquawalkError):
 MIN_SWING_S = 0.2
 
 
-def step_count(log: RunLog) -> np.ndarray[Any, np.dtype[np.float64]]:
-    """Swings begun up to each row: lift-offs of either foot (``foot_k_stance`` from 1 to 0) after
-    which the foot stays off the floor for at least :data:`MIN_SWING_S`."""
+def swings(log: RunLog) -> list[tuple[int, int, int | None]]:
+    """The steps of a run, ``(foot, lift-off row, touch-down row or None)`` in the order of their
+    lift-off: a lift-off (``foot_k_stance`` from 1 to 0) after which the foot stays off the floor
+    for at least :data:`MIN_SWING_S`, and the foot's next touch-down (0 to 1)."""
     t = log["t"]
-    n = np.zeros(t.size)
+    out: list[tuple[int, int, int | None]] = []
     for k in (1, 2):
         stance = np.nan_to_num(log[f"foot_{k}_stance"]) > 0.5
         lifts = np.flatnonzero(stance[:-1] & ~stance[1:]) + 1
@@ -66,7 +67,15 @@ def step_count(log: RunLog) -> np.ndarray[Any, np.dtype[np.float64]]:
         for i in lifts:
             later = lands[lands > i]
             if later.size == 0 or t[later[0]] - t[i] >= MIN_SWING_S:
-                n[i:] += 1
+                out.append((k, int(i), int(later[0]) if later.size else None))
+    return sorted(out, key=lambda s: (s[1], s[0]))
+
+
+def step_count(log: RunLog) -> np.ndarray[Any, np.dtype[np.float64]]:
+    """Swings begun up to each row (the lift-offs of :func:`swings`)."""
+    n = np.zeros(log["t"].size)
+    for _foot, i, _land in swings(log):
+        n[i:] += 1
     return n
 
 
