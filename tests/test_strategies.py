@@ -96,7 +96,8 @@ def test_ablation_strategies_command(tmp_path: Path, capsys: pytest.CaptureFixtu
     for r in out["rows"]:
         assert 0.0 <= r["uzmp_in_soles_during_pushes"] <= 1.0
     assert (tmp_path / "strategies_cop.png").stat().st_size > 0
-    bad = ["ablation", "--strategies", "--sweep", str(tmp_path / "nowhere"), "--out", str(tmp_path)]
+    again = str(tmp_path / "again")  # a folder of no run's outputs: --out is not the error
+    bad = ["ablation", "--strategies", "--sweep", str(tmp_path / "nowhere"), "--out", again]
     assert main(bad) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--sweep" in err[0]
