@@ -15,11 +15,13 @@ from . import signals
 from .common import (
     add_figure_format_argument,
     add_mount_argument,
+    add_overwrite_argument,
     add_params_argument,
     dumps,
     ensure_out_dir,
     params_from_args,
     seed_argument,
+    write_text_atomic,
 )
 from .outputs import interrupted_before_run, keep_summary, write_summary
 from .progress import simulated_time_bar
@@ -50,6 +52,7 @@ def _common(p: argparse.ArgumentParser, command: str) -> None:
     add_params_argument(p)
     add_mount_argument(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (log, figures, summary.json)")
+    add_overwrite_argument(p)
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     p.add_argument(
         "--video",
@@ -169,6 +172,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_params_argument(a)
     add_mount_argument(a)
     a.add_argument("--out", required=True, metavar="DIR", help="output folder (summary.json)")
+    add_overwrite_argument(a)
     a.add_argument("--json", action="store_true", help="print the table as one JSON object on stdout")
     a.add_argument(
         "--walk-duration",
@@ -259,16 +263,19 @@ def _video(args: argparse.Namespace, params: Params, log: Any, out: Path, summar
     summary["video"] = str(render_video(params, log, out / name, speed=replay_speed(log), fall=fall))
 
 
-def write_log(log: Any, out: Path, fmt: str, params: Params, meta: dict[str, Any]) -> list[str]:
-    """Write the run log as ``out/log.<fmt>``; returns the paths written."""
+def write_log(
+    log: Any, out: Path, fmt: str, params: Params, meta: dict[str, Any], run: Any = None
+) -> list[str]:
+    """Write the run log as ``out/log.<fmt>``; returns the paths written. ``run``: the
+    :class:`~aquawalk.experiments.runner.LoopRun` of the log (its start and its fall, for MCAP)."""
     if fmt == "csv":
         return [str(log.to_csv(out / "log.csv"))]
     if fmt == "parquet":
         return [str(log.to_parquet(out / "log.parquet"))]
     if fmt == "mcap":
-        from ..experiments.mcap_log import write_mcap
+        from ..experiments.mcap_log import mcap_run_options, write_mcap
 
-        return [str(write_mcap(log, out / "log.mcap", params, metadata=meta))]
+        return [str(write_mcap(log, out / "log.mcap", params, metadata=meta, **mcap_run_options(run)))]
     raise ParameterError("--log-format", fmt, f"must be one of {', '.join(LOG_FORMATS)}")
 
 
@@ -334,7 +341,7 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
     params = walk_params(args)
     duration = _positive("--duration", args.duration)
     steps = walk_steps(args)
-    out = ensure_out_dir(args.out)
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
     with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "walk") as progress:
         res = run_walk(
             params,
@@ -354,7 +361,7 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
         out,
         summary,
         len(log["t"]),
-        lambda: write_log(log, out, args.log_format, params, prov),
+        lambda: write_log(log, out, args.log_format, params, prov, res.run),
         lambda: walk_figures(log, params),
         lambda: _video(args, params, log, out, summary),
         walk_lines,
@@ -368,7 +375,7 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     duration = _positive("--duration", args.duration)
-    out = ensure_out_dir(args.out)
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
     cfg = controller_config(args)
     with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "recover") as progress:
         res = run_recover(params, duration_s=duration, config=cfg, seed=args.seed, progress=progress)
@@ -383,7 +390,7 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
         out,
         summary,
         len(log["t"]),
-        lambda: write_log(log, out, args.log_format, true_params, prov),
+        lambda: write_log(log, out, args.log_format, true_params, prov, res.run),
         lambda: recover_figures(log, params, args.planner_model, true_params.current.pulse_start),
         lambda: _video(args, true_params, log, out, summary),
         recover_lines,
@@ -436,7 +443,7 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
         rows_all = pd.concat(sweep_rows, ignore_index=True).drop_duplicates("case_id")
         table = sweep_strategy_table(rows_all)
         text = sweep_table_markdown(table, ceiling)
-        (out / "strategy_table.md").write_text(text + "\n", encoding="utf-8")
+        write_text_atomic(out / "strategy_table.md", text + "\n")
     figures = [str(p) for p in save_figures(figs, out, args.figure_format).values()]
     summary: dict[str, Any] = {"rows": [r.to_json_dict() for r in rows], "figures": figures}
     summary["push_ceiling"] = ceiling["push_ceiling"]
@@ -476,7 +483,7 @@ def run_ablation_cmd(args: argparse.Namespace) -> int:
     from ..experiments.ablation import run_ablation
 
     params = params_from_args(args)
-    out = ensure_out_dir(args.out)
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
     if args.strategies:
         return run_strategies_cmd(args, params, out)
     if args.sweep is not None:

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import AquawalkError
-from ..files import atomic_path
+from ..files import atomic_path, record_output
 from ..params import Params, load_params
 from .runner import LOG_COLUMNS, RunLog
 
@@ -70,11 +70,12 @@ class VideoError(AquawalkError):
 MIN_SWING_S = 0.2
 
 
-def step_count(log: RunLog) -> np.ndarray[Any, np.dtype[np.float64]]:
-    """Swings begun up to each row: lift-offs of either foot (``foot_k_stance`` from 1 to 0) after
-    which the foot stays off the floor for at least :data:`MIN_SWING_S`."""
+def swings(log: RunLog) -> list[tuple[int, int, int | None]]:
+    """The steps of a run, ``(foot, lift-off row, touch-down row or None)`` in the order of their
+    lift-off: a lift-off (``foot_k_stance`` from 1 to 0) after which the foot stays off the floor
+    for at least :data:`MIN_SWING_S`, and the foot's next touch-down (0 to 1)."""
     t = log["t"]
-    n = np.zeros(t.size)
+    out: list[tuple[int, int, int | None]] = []
     for k in (1, 2):
         stance = np.nan_to_num(log[f"foot_{k}_stance"]) > 0.5
         lifts = np.flatnonzero(stance[:-1] & ~stance[1:]) + 1
@@ -82,7 +83,15 @@ def step_count(log: RunLog) -> np.ndarray[Any, np.dtype[np.float64]]:
         for i in lifts:
             later = lands[lands > i]
             if later.size == 0 or t[later[0]] - t[i] >= MIN_SWING_S:
-                n[i:] += 1
+                out.append((k, int(i), int(later[0]) if later.size else None))
+    return sorted(out, key=lambda s: (s[1], s[0]))
+
+
+def step_count(log: RunLog) -> np.ndarray[Any, np.dtype[np.float64]]:
+    """Swings begun up to each row (the lift-offs of :func:`swings`)."""
+    n = np.zeros(log["t"].size)
+    for _foot, i, _land in swings(log):
+        n[i:] += 1
     return n
 
 
@@ -147,6 +156,7 @@ def render_video(
             f"no video (MUJOCO_GL={env['MUJOCO_GL']}): {reason}; offscreen rendering needs Mesa's EGL "
             "(MUJOCO_GL=egl, Debian libegl1) or OSMesa (MUJOCO_GL=osmesa, libosmesa6), and imageio-ffmpeg"
         )
+    record_output(out)  # written by the child: listed in the output folder's manifest here
     return out
 
 
@@ -247,9 +257,7 @@ def _render(
 
     from ..sim.model import compile_model
 
-    model = compile_model(params)
-    model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), WIDTH)
-    model.vis.global_.offheight = max(int(model.vis.global_.offheight), HEIGHT)
+    model = compile_model(params)  # its offscreen buffer holds WIDTH x HEIGHT; the slider-cranks hidden
     data = mujoco.MjData(model)
     renderer = mujoco.Renderer(model, HEIGHT, WIDTH)
     n_q = len(replay_columns(params))
@@ -276,14 +284,8 @@ def _render(
                     data.qpos[:] = q[k, 1:n_q]
                     mujoco.mj_forward(model, data)
                     renderer.update_scene(data, camera=cam)
-                    scene = renderer.scene
-                    for i in range(scene.ngeom):  # the slider-crank rods MuJoCo draws for the hip actuators
-                        g = scene.geoms[i]
-                        if g.objtype == mujoco.mjtObj.mjOBJ_ACTUATOR:
-                            g.rgba[3] = 0.0
-                            g.size[:] = 0.0
                     v, steps = q[k, n_q], int(q[k, n_q + 1])
-                    _add_particles(scene, centre, half_width, float(carried[k]))
+                    _add_particles(renderer.scene, centre, half_width, float(carried[k]))
                     text = [
                         mount,
                         f"t = {t[k]:5.2f} s" + (f"  (x{speed:g})" if speed != 1 else ""),
