@@ -5,8 +5,11 @@ from .uip import (
     StateSpace,
     UipTrajectory,
     UnderwaterPendulum,
+    current_velocity,
     damping_force,
     discretize_zoh,
+    heading_unit,
+    horizontal_damping_force,
 )
 
 __all__ = [
@@ -14,6 +17,9 @@ __all__ = [
     "StateSpace",
     "UipTrajectory",
     "UnderwaterPendulum",
+    "current_velocity",
     "damping_force",
     "discretize_zoh",
+    "heading_unit",
+    "horizontal_damping_force",
 ]

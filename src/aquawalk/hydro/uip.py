@@ -70,15 +70,113 @@ FloatArray = NDArray[np.float64]
 FROUDE_WALK_LIMIT = 0.5
 
 
+def horizontal_damping_force(v_rel: ArrayLike, linear: ArrayLike, quadratic: ArrayLike) -> FloatArray:
+    """Hydrodynamic damping force (Eq 4) on a body, from the horizontal fluid velocity relative to it.
+
+    ``v_rel = v_fluid - v_body`` in m/s, an array with a trailing axis of 2 (x, y). ``linear``
+    (X_u, Y_v in N s/m) and ``quadratic`` (X_u|u|, Y_v|v| in N s^2/m^2) are magnitudes >= 0, one
+    number for an isotropic body or a pair (x, y). Returns, in N, with the same shape::
+
+        D(v_rel) = (X + X_q |v_rel|) v_rel,   |v_rel| = sqrt(v_x^2 + v_y^2)
+
+    per axis ``D_i = (X_i + X_q,i |v_rel|) v_rel,i``: the quadratic damping grows with the speed of
+    the relative flow, not with each component's own speed (a flow at 45 deg is damped as hard
+    as the same speed along x). Isotropic, D points along the relative flow: against the motion
+    in still water. :func:`damping_force` is this law on ``(v_rel, 0)``.
+    """
+    v = _horizontal("v_rel", v_rel)
+    lin = _coefficients("linear", linear)
+    quad = _coefficients("quadratic", quadratic)
+    return _damping_xy(v, lin, quad)
+
+
 def damping_force(v_rel: ArrayLike, linear: float, quadratic: float) -> FloatArray:
-    """Hydrodynamic damping force (Eq 4) on a body, from the fluid velocity relative to it.
+    """Hydrodynamic damping force (Eq 4) on a body, from the fluid velocity relative to it, along x.
 
     ``v_rel = v_fluid - v_body`` in m/s; ``linear`` (X_u, N s/m) and ``quadratic``
     (X_u|u|, N s^2/m^2) are magnitudes >= 0. Returns ``(X_u + X_u|u| |v_rel|) v_rel`` in N,
-    which points along the relative flow: against the motion in still water.
+    which points along the relative flow: against the motion in still water. It is
+    :func:`horizontal_damping_force` on the flow ``(v_rel, 0)``, its x component (unchecked, as
+    the planar law always was: a NaN propagates).
     """
-    v = np.asarray(v_rel, dtype=float)
-    return np.asarray((linear + quadratic * np.abs(v)) * v, dtype=float)
+    return np.asarray(_damping_xy(_on_x(v_rel), linear, quadratic)[..., 0], dtype=float)
+
+
+def heading_unit(heading_deg: ArrayLike) -> FloatArray:
+    """The horizontal unit vector ``(cos h, sin h)`` of a heading in degrees (trailing axis (x, y)).
+
+    Heading 0 deg points along +x (the walking direction), 90 deg along +y (to the left, z up).
+    Multiples of 90 deg are exact (``(0, 1)`` at 90 deg, not ``(6e-17, 1)``).
+    """
+    h = np.asarray(heading_deg, dtype=float)
+    if not np.all(np.isfinite(h)):
+        raise ParameterError("heading_deg", heading_deg, "must be finite (degrees, 0 = +x, 90 = +y)")
+    r = np.mod(h, 360.0)
+    quarter = np.mod(r, 90.0) == 0.0
+    k = np.where(quarter, np.floor_divide(r, 90.0), 0.0).astype(int) % 4
+    c = np.where(quarter, np.array([1.0, 0.0, -1.0, 0.0])[k], np.cos(np.radians(r)))
+    s = np.where(quarter, np.array([0.0, 1.0, 0.0, -1.0])[k], np.sin(np.radians(r)))
+    return np.stack([c, s], axis=-1)
+
+
+def current_velocity(speed: ArrayLike, heading_deg: ArrayLike) -> FloatArray:
+    """The horizontal velocity (m/s, trailing axis (x, y)) of a current of ``speed`` >= 0 (m/s)
+    flowing *toward* ``heading_deg``: 0 deg is a flow along +x, 90 deg along +y, 180 deg along
+    -x (the planar ``v_fluid < 0``, a current against the walk)."""
+    v = np.asarray(speed, dtype=float)
+    if not np.all(np.isfinite(v) & (v >= 0.0)):
+        raise ParameterError("speed", speed, "must be finite and >= 0 (m/s; the heading gives the direction)")
+    return np.asarray(v[..., None] * heading_unit(heading_deg), dtype=float)
+
+
+def _horizontal(name: str, value: ArrayLike) -> FloatArray:
+    """``value`` as horizontal vectors (trailing axis of 2: x, y), checked finite."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, "must be numbers with a trailing axis of 2 (x, y)") from None
+    if a.ndim == 0 or a.shape[-1] != 2:
+        raise ParameterError(name, value, f"must have a trailing axis of 2 (x, y), not shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ParameterError(name, value, "must be finite")
+    return a
+
+
+def _coefficients(name: str, value: ArrayLike) -> FloatArray:
+    """A damping magnitude, one number (isotropic) or a pair (x, y), checked finite and >= 0."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, "must be a number or a pair (x, y), finite and >= 0") from None
+    if a.shape not in ((), (2,)):
+        raise ParameterError(name, value, f"must be a number or a pair (x, y), not shape {a.shape}")
+    if not np.all(np.isfinite(a) & (a >= 0.0)):
+        raise ParameterError(name, value, "must be finite and >= 0 (a magnitude)")
+    return a
+
+
+def _on_x(value: ArrayLike) -> FloatArray:
+    """A planar quantity as the horizontal vector ``(value, 0)``."""
+    a = np.asarray(value, dtype=float)
+    out = np.zeros((*a.shape, 2))
+    out[..., 0] = a
+    return out
+
+
+def _damping_xy(v: FloatArray, linear: float | FloatArray, quadratic: float | FloatArray) -> FloatArray:
+    """Eq 4 on horizontal vectors, unchecked: the one place the damping law is written."""
+    speed = np.hypot(v[..., 0], v[..., 1])[..., None]  # hypot(u, 0) == |u| exactly
+    return np.asarray((linear + quadratic * speed) * v, dtype=float)
+
+
+def _drag_root(quadratic: float, linear: float, force: float) -> float:
+    """The speed ``v >= 0`` with ``linear v + quadratic v^2 = force`` (Eq 24's quadratic), m/s."""
+    a, b = quadratic, linear
+    if a > 0:
+        return float((-b + math.sqrt(b * b + 4 * a * force)) / (2 * a))
+    if b > 0:
+        return float(force / b)
+    return math.inf
 
 
 @dataclasses.dataclass(frozen=True)
@@ -162,7 +260,14 @@ class UnderwaterPendulum:
 
     Attributes are SI: ``mass`` m (kg), ``added_mass`` m' (kg), ``com_height`` z (m),
     ``buoyancy_factor`` lambda, ``linear_damping`` X_u (N s/m), ``quadratic_damping``
-    X_u|u| (N s^2/m^2), ``friction`` mu, ``gravity`` g (m/s^2).
+    X_u|u| (N s^2/m^2), ``friction`` mu, ``gravity`` g (m/s^2); ``lateral_linear_damping``
+    Y_v (N s/m) and ``lateral_quadratic_damping`` Y_v|v| (N s^2/m^2) are the damping magnitudes
+    along y, ``None`` (the default): the same as along x, an isotropic body.
+
+    The planar methods (:meth:`acceleration`, :meth:`uzmp`, :meth:`uzmp_aux`,
+    :meth:`slip_velocity_limit`) work along x; each is its horizontal (``*_xy``, ``*_heading``)
+    counterpart evaluated on ``(x, 0)`` vectors, the x-only special case. The added mass m' is
+    taken the same along y (the paper gives it along x only).
     """
 
     mass: float
@@ -173,6 +278,14 @@ class UnderwaterPendulum:
     quadratic_damping: float
     friction: float
     gravity: float
+    lateral_linear_damping: float | None = None
+    lateral_quadratic_damping: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("lateral_linear_damping", "lateral_quadratic_damping"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value >= 0.0):
+                raise ParameterError(name, value, "must be finite and >= 0 (N s/m, N s^2/m^2), or None")
 
     @classmethod
     def from_params(cls, params: Params | None = None) -> Self:
@@ -195,12 +308,20 @@ class UnderwaterPendulum:
     def terrestrial(self) -> Self:
         """The same pendulum in air: lambda 1, no added mass, no damping (Kajita's model)."""
         return dataclasses.replace(
-            self, added_mass=0.0, buoyancy_factor=1.0, linear_damping=0.0, quadratic_damping=0.0
+            self,
+            added_mass=0.0,
+            buoyancy_factor=1.0,
+            linear_damping=0.0,
+            quadratic_damping=0.0,
+            lateral_linear_damping=None,
+            lateral_quadratic_damping=None,
         )
 
     def damping_only(self) -> Self:
         """Kojio et al.'s model: terrestrial ZMP plus quadratic damping only (no m', no buoyancy)."""
-        return dataclasses.replace(self, added_mass=0.0, buoyancy_factor=1.0, linear_damping=0.0)
+        return dataclasses.replace(
+            self, added_mass=0.0, buoyancy_factor=1.0, linear_damping=0.0, lateral_linear_damping=None
+        )
 
     # -- Eq 1-4 ------------------------------------------------------------------------------
     @property
@@ -213,9 +334,31 @@ class UnderwaterPendulum:
         """``m + m'``, the inertia the pendulum shows along x, in kg."""
         return self.mass + self.added_mass
 
+    @property
+    def linear_damping_xy(self) -> FloatArray:
+        """``(X_u, Y_v)``, the linear damping magnitudes along x and y, N s/m."""
+        y = self.lateral_linear_damping
+        return np.array([self.linear_damping, self.linear_damping if y is None else y])
+
+    @property
+    def quadratic_damping_xy(self) -> FloatArray:
+        """``(X_u|u|, Y_v|v|)``, the quadratic damping magnitudes along x and y, N s^2/m^2."""
+        y = self.lateral_quadratic_damping
+        return np.array([self.quadratic_damping, self.quadratic_damping if y is None else y])
+
     def damping(self, v_rel: ArrayLike) -> FloatArray:
-        """Damping force (Eq 4) for the fluid velocity relative to the trunk, in N."""
-        return damping_force(v_rel, self.linear_damping, self.quadratic_damping)
+        """Damping force (Eq 4) for the fluid velocity relative to the trunk along x, in N:
+        the x component of :meth:`damping_xy` on ``(v_rel, 0)``."""
+        return np.asarray(self._damping_xy(_on_x(v_rel))[..., 0], dtype=float)
+
+    def damping_xy(self, v_rel: ArrayLike) -> FloatArray:
+        """Damping force (Eq 4, N, trailing axis (x, y)) for the horizontal fluid velocity relative
+        to the trunk (m/s, trailing axis (x, y)): ``D_i = (X_i + X_q,i |v_rel|) v_rel,i`` with the
+        Euclidean ``|v_rel|`` (:func:`horizontal_damping_force`)."""
+        return self._damping_xy(_horizontal("v_rel", v_rel))
+
+    def _damping_xy(self, v: FloatArray) -> FloatArray:
+        return _damping_xy(v, self.linear_damping_xy, self.quadratic_damping_xy)
 
     # -- Eq 5-6 ------------------------------------------------------------------------------
     def acceleration(
@@ -223,12 +366,34 @@ class UnderwaterPendulum:
     ) -> FloatArray:
         """UIP dynamics (Eq 5-6, physical sign): ``xddot`` in m/s^2 for the ground point ``zmp``.
 
-        ``xddot = [m g lambda (x - zmp) + z D(v_fluid - xd)] / (z (m + m'))``.
+        ``xddot = [m g lambda (x - zmp) + z D(v_fluid - xd)] / (z (m + m'))``: the x component of
+        :meth:`acceleration_xy` with every vector ``(value, 0)``.
         """
-        x_, xd_, p_, vf_ = (np.asarray(a, dtype=float) for a in (x, xd, zmp, v_fluid))
+        x_, xd_, p_, vf_ = (_on_x(a) for a in (x, xd, zmp, v_fluid))
+        return np.asarray(self._acceleration_xy(x_, xd_, p_, vf_)[..., 0], dtype=float)
+
+    def acceleration_xy(
+        self, com: ArrayLike, com_vel: ArrayLike, zmp: ArrayLike, v_fluid: ArrayLike = (0.0, 0.0)
+    ) -> FloatArray:
+        """The UIP's horizontal dynamics (Eq 5-6 per axis, physical sign), m/s^2, trailing axis (x, y).
+
+        ``com`` (m), ``com_vel`` (m/s), the ground point ``zmp`` (m) and the current ``v_fluid``
+        (m/s) are horizontal vectors (trailing axis of 2, broadcast together). Per axis i::
+
+            c''_i = [m g lambda (c_i - p_i) + z D_i(v_fluid - c')] / (z (m + m'))
+
+        with the vector damping of Eq 4: the two axes couple only through ``|v_fluid - c'|``.
+        """
+        c, cd, p_, vf = (
+            _horizontal(n, a)
+            for n, a in (("com", com), ("com_vel", com_vel), ("zmp", zmp), ("v_fluid", v_fluid))
+        )
+        return self._acceleration_xy(c, cd, p_, vf)
+
+    def _acceleration_xy(self, c: FloatArray, cd: FloatArray, p: FloatArray, vf: FloatArray) -> FloatArray:
         z = self.com_height
         return np.asarray(
-            (self.net_weight_n * (x_ - p_) + z * self.damping(vf_ - xd_)) / (z * self.apparent_mass_kg),
+            (self.net_weight_n * (c - p) + z * self._damping_xy(vf - cd)) / (z * self.apparent_mass_kg),
             dtype=float,
         )
 
@@ -268,12 +433,33 @@ class UnderwaterPendulum:
     def uzmp(self, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike, v_fluid: ArrayLike = 0.0) -> FloatArray:
         """Underwater zero moment point (Eq 8, physical sign), in m.
 
-        ``Uzmp = x - z (m + m') xdd / (m g lambda) + z D(v_fluid - xd) / (m g lambda)``.
+        ``Uzmp = x - z (m + m') xdd / (m g lambda) + z D(v_fluid - xd) / (m g lambda)``: the x
+        component of :meth:`uzmp_xy` with every vector ``(value, 0)``.
         """
-        x_, xd_, xdd_, vf_ = (np.asarray(a, dtype=float) for a in (x, xd, xdd, v_fluid))
+        x_, xd_, xdd_, vf_ = (_on_x(a) for a in (x, xd, xdd, v_fluid))
+        return np.asarray(self._uzmp_xy(x_, xd_, xdd_, vf_)[..., 0], dtype=float)
+
+    def uzmp_xy(
+        self, com: ArrayLike, com_vel: ArrayLike, com_acc: ArrayLike, v_fluid: ArrayLike = (0.0, 0.0)
+    ) -> FloatArray:
+        """Underwater zero moment point on the floor (Eq 8 per axis, physical sign), m, trailing axis (x, y).
+
+        ``com`` (m), ``com_vel`` (m/s), ``com_acc`` (m/s^2) and the current ``v_fluid`` (m/s) are
+        horizontal vectors (trailing axis of 2, broadcast together). Per axis i::
+
+            Uzmp_i = c_i - z (m + m') c''_i / (m g lambda) + z D_i(v_fluid - c') / (m g lambda)
+
+        with the vector damping of Eq 4 (:meth:`damping_xy`). With lambda = 1, m' = 0 and no
+        damping it is Kajita's ``p = c - (z / g) c''`` in both axes.
+        """
+        names = (("com", com), ("com_vel", com_vel), ("com_acc", com_acc), ("v_fluid", v_fluid))
+        c, cd, cdd, vf = (_horizontal(n, a) for n, a in names)
+        return self._uzmp_xy(c, cd, cdd, vf)
+
+    def _uzmp_xy(self, c: FloatArray, cd: FloatArray, cdd: FloatArray, vf: FloatArray) -> FloatArray:
         z, w = self.com_height, self.net_weight_n
         return np.asarray(
-            x_ - z * self.apparent_mass_kg * xdd_ / w + z * self.damping(vf_ - xd_) / w, dtype=float
+            c - z * self.apparent_mass_kg * cdd / w + z * self._damping_xy(vf - cd) / w, dtype=float
         )
 
     # -- Eq 9-12 -----------------------------------------------------------------------------
@@ -311,27 +497,81 @@ class UnderwaterPendulum:
         """Auxiliary Uzmp (Eq 14) for a fluid velocity ``v`` (m/s) at the trunk, in m.
 
         ``Uzmp_aux = z (X_u|u| |v| + X_u) v / (m g lambda)``: the shift of the Uzmp that balances
-        the push of the current on a robot at rest.
+        the push of the current on a robot at rest; the x component of :meth:`uzmp_aux_xy` on
+        ``(v, 0)``.
         """
-        return np.asarray(self.com_height * self.damping(v_fluid) / self.net_weight_n, dtype=float)
+        return np.asarray(self._uzmp_aux_xy(_on_x(v_fluid))[..., 0], dtype=float)
+
+    def uzmp_aux_xy(self, v_fluid: ArrayLike) -> FloatArray:
+        """Auxiliary Uzmp (Eq 14 per axis) for a horizontal current ``v_fluid`` (m/s, trailing axis
+        (x, y)) on a robot at rest, m: ``z D(v_fluid) / (m g lambda)``, the vector damping of Eq 4."""
+        return self._uzmp_aux_xy(_horizontal("v_fluid", v_fluid))
+
+    def uzmp_aux_heading(self, speed: ArrayLike, heading_deg: ArrayLike) -> FloatArray:
+        """Auxiliary Uzmp (Eq 14, m, trailing axis (x, y)) for a current of ``speed`` >= 0 (m/s)
+        flowing toward ``heading_deg`` (0 deg: along +x, 90 deg: along +y, 180 deg: the planar
+        ``v < 0``). Isotropic, it has the planar magnitude ``z (X_u + X_u|u| |v|) |v| / (m g lambda)``
+        at every heading and points along the flow."""
+        return self._uzmp_aux_xy(current_velocity(speed, heading_deg))
+
+    def _uzmp_aux_xy(self, v: FloatArray) -> FloatArray:
+        return np.asarray(self.com_height * self._damping_xy(v) / self.net_weight_n, dtype=float)
 
     # -- Eq 24 and the walking-speed limits ----------------------------------------------------
     def slip_velocity_limit(self) -> float:
         """Largest ``xdot >= 0`` with ``X_u xdot + X_u|u| xdot^2 <= mu m g lambda`` (Eq 24), m/s.
 
-        Infinite when there is no damping at all.
+        Infinite when there is no damping at all. :meth:`slip_velocity_limit_heading` at 0 deg.
         """
         return self.speed_for_drag(self.friction * self.net_weight_n)
 
     def speed_for_drag(self, force: float) -> float:
         """The speed ``v >= 0`` (m/s) at which the still-water drag ``X_u v + X_u|u| v^2`` equals
-        ``force >= 0`` (N): the root of Eq 24's quadratic (infinite with no damping at all)."""
-        a, b = self.quadratic_damping, self.linear_damping
-        if a > 0:
-            return float((-b + math.sqrt(b * b + 4 * a * force)) / (2 * a))
-        if b > 0:
-            return float(force / b)
-        return math.inf
+        ``force >= 0`` (N): the root of Eq 24's quadratic (infinite with no damping at all);
+        :meth:`speed_for_drag_heading` at 0 deg."""
+        return self._speed_for_drag_along(force, 1.0, 0.0)
+
+    def slip_velocity_limit_heading(self, heading_deg: float) -> float:
+        """The slip limit (Eq 24) along a heading: the speed (m/s) of a current toward ``heading_deg``
+        (0 deg: +x, 90 deg: +y), or of the body through still water along it, at which the drag's
+        magnitude ``|D|`` (Eq 4, vector) reaches the friction ``mu m g lambda``.
+
+        Isotropic, it is the planar :meth:`slip_velocity_limit` at every heading; with lateral
+        coefficients of their own it depends on the heading. Infinite with no damping along it.
+        """
+        return self.speed_for_drag_heading(self.friction * self.net_weight_n, heading_deg)
+
+    def speed_for_drag_heading(self, force: float, heading_deg: float) -> float:
+        """The speed ``s >= 0`` (m/s) at which a flow of ``s`` toward ``heading_deg`` (0 deg: +x,
+        90 deg: +y) makes a drag of magnitude ``|D(s u)| = force >= 0`` (N)."""
+        if not (math.isfinite(force) and force >= 0.0):
+            raise ParameterError("force", force, "must be finite and >= 0 (N)")
+        if not math.isfinite(heading_deg):
+            raise ParameterError("heading_deg", heading_deg, "must be finite (degrees, 0 = +x, 90 = +y)")
+        ux, uy = (float(c) for c in heading_unit(heading_deg))
+        return self._speed_for_drag_along(force, ux, uy)
+
+    def _speed_for_drag_along(self, force: float, ux: float, uy: float) -> float:
+        """``|D(s u)| = s |L u + s Q u|`` (``L``, ``Q`` the per-axis magnitudes, ``u = (ux, uy)``).
+
+        When ``L u`` and ``Q u`` are parallel (an isotropic body, or a flow along an axis) this is
+        ``s (|L u| + s |Q u|)``, Eq 24's quadratic with the magnitudes along u. Otherwise that
+        quadratic's root is a lower bound (the triangle inequality) and its root for ``2 force`` an
+        upper one (both terms have the signs of u), and the root is found between them.
+        """
+        (lx, ly), (qx, qy) = self.linear_damping_xy, self.quadratic_damping_xy
+        lu, qu = (lx * ux, ly * uy), (qx * ux, qy * uy)
+        a, b = math.hypot(*qu), math.hypot(*lu)
+        low = _drag_root(a, b, force)
+        if ux * uy * (lx * qy - ly * qx) == 0.0 or math.isinf(low) or force == 0.0:
+            return low
+
+        def excess(s: float) -> float:
+            return s * math.hypot(lu[0] + s * qu[0], lu[1] + s * qu[1]) - force
+
+        from scipy.optimize import brentq  # (here: the controller's imports do without it)
+
+        return float(brentq(excess, low, _drag_root(a, b, 2.0 * force), xtol=1e-15, rtol=1e-14))
 
     @property
     def effective_gravity_mps2(self) -> float:
