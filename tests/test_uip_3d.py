@@ -139,7 +139,7 @@ def test_diagonal_flow_is_damped_on_the_speed_not_per_axis() -> None:
     per_axis = damping_force(np.full(2, s / math.sqrt(2.0)), 18.6, 134.4)
     gap = 134.4 * s * s * (1.0 - 1.0 / math.sqrt(2.0))
     assert math.hypot(*d) - math.hypot(*per_axis) == pytest.approx(gap, rel=1e-10)
-    assert gap > 1.5  # N: 1.575 N out of 10.3 N, not a rounding matter
+    assert gap > 1.5  # N: 1.575 N out of 9.096 N, not a rounding matter
 
 
 def test_hand_computed_uzmp() -> None:

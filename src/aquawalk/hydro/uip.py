@@ -1,6 +1,12 @@
 """The Underwater Inverted Pendulum (UIP) and the underwater zero moment point (Uzmp).
 
-Equations 1-14 and 24 of the paper, in SI units, along the walking direction x.
+Equations 1-14 and 24 of the paper, in SI units, along the walking direction x and, for a
+current from any heading, on horizontal vectors ``(x, y)`` (the ``*_xy`` and ``*_heading``
+methods; docs/physics.md, "The Uzmp in 3-D"). The law is written once, on vectors: the damping of
+Eq 4 is ``D(v) = (X + X_q |v|) v`` with ``|v|`` the Euclidean speed of the relative flow (per-axis
+magnitudes ``(X_u, Y_v)``, ``(X_u|u|, Y_v|v|)``, isotropic by default), and every planar function
+is the vector one on ``(x, 0)``. Headings are in degrees toward which the flow goes: 0 deg along
++x, 90 deg along +y.
 
 Sign convention (read this before the equations)
 ------------------------------------------------
@@ -47,6 +53,7 @@ Numbers with the defaults (Table 2)::
     Eq 9 acceleration gain = -0.7 * 8.2 / 27.44               = -0.2092 s^2
     Eq 14 at v = -0.15 m/s = 0.7 (18.6 + 134.4*0.15)(-0.15)/27.44 = -0.1483 m
     Eq 24 slip limit: 134.4 v^2 + 18.6 v = 0.8 * 27.44         -> v = 0.3408 m/s
+    Eq 14 in 3-D, 0.15 m/s toward 90 deg = (0, 0.1483) m; toward 270 deg (0, -0.1483) m
 """
 
 from __future__ import annotations
