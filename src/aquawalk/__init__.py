@@ -18,8 +18,6 @@ From Python, one import (see :mod:`aquawalk.api`)::
 
 from __future__ import annotations
 
-import importlib.metadata
-
 from .errors import AquawalkError, DataError, ParameterError, SimulationError, SolverError
 
 TYPE_CHECKING = False
@@ -29,8 +27,8 @@ if TYPE_CHECKING:
     from .api import Recovery, Sweep, Walk, recover, sweep, walk
     from .params import Params, load_params
 
-#: the installed distribution's version (pyproject.toml is its one source)
-__version__ = importlib.metadata.version("aquawalk")
+    __version__: str
+
 
 _API = ("Recovery", "Sweep", "Walk", "recover", "walk")
 
@@ -46,6 +44,10 @@ def __getattr__(name: str) -> Any:
         from . import api
 
         return getattr(api, name)
+    if name == "__version__":  # the installed distribution's (pyproject.toml is its one source)
+        import importlib.metadata
+
+        return importlib.metadata.version("aquawalk")
     if name == "sweep":
         # the package aquawalk.sweep, callable: ``aquawalk.sweep(config, out=...)`` is
         # :func:`aquawalk.api.sweep` (importing the package makes it this module's attribute anyway)

@@ -67,7 +67,7 @@ LOG_CHANNELS: dict[str, tuple[str, ...]] = {
     "/commands": (
         "force_id_Q1", "force_id_Q2", "force_id_L1", "force_id_L2", "wrench_error_x", "wrench_error_z",
     ),
-    "/estimates": ("fluid_world_est_x", "com_x_est", "dcm_x_est", "fluid_force_x_est"),
+    "/estimates": ("fluid_world_est_x", "com_x_est", "dcm_x_est", "fluid_force_x_est", "fluid_force_x_obs"),
 }  # fmt: skip
 #: the channel of the log's columns that :data:`LOG_CHANNELS` does not place
 OTHER_TOPIC = "/log_other"
