@@ -47,7 +47,7 @@ test-fast: setup lint typecheck
 
 # the demo; its summary kept as docs/demo-summary.json, whose numbers the README and docs quote
 demo: setup
-	$(BIN)/aquawalk demo --out results/demo
+	$(BIN)/aquawalk demo --out results/demo --overwrite
 	cp results/demo/summary.json docs/demo-summary.json
 	$(BIN)/python tools/render_numbers.py
 
