@@ -188,6 +188,13 @@ def net_weight_n(params: Params) -> float:
 def check_robot(params: Params) -> None:
     """Checks across ``[body]`` and ``[robot]``; raise :class:`ParameterError` naming the field."""
     r, leg = params.robot, params.robot.leg
+    if r.model != "biped":
+        raise ParameterError(
+            "robot.model",
+            r.model,
+            "must be 'biped' here: the quadruped has a model (aquawalk model --robot quadruped) and no "
+            "walking controller yet",
+        )
     stand = standing_leg_length(params)
     if not leg.min_length <= stand <= leg.max_length:
         raise ParameterError(

@@ -36,6 +36,15 @@ def add_mount_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_robot_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--robot",
+        choices=("biped", "quadruped"),
+        help="biped: the paper's planar biped; quadruped: the built-in quadruped twin (docs/quadruped.md) "
+        "(default: [robot] model, biped)",
+    )
+
+
 def add_figure_format_argument(parser: argparse.ArgumentParser) -> None:
     from ..figures import FIGURE_FORMATS
 
@@ -52,6 +61,9 @@ def params_from_args(args: argparse.Namespace) -> Params:
     mount = getattr(args, "mount", None)
     if mount is not None:
         params = params.with_overrides(robot={"mount": mount})
+    robot = getattr(args, "robot", None)
+    if robot is not None:
+        params = params.with_overrides(robot={"model": robot})
     return params
 
 
@@ -120,6 +132,7 @@ __all__ = [
     "add_mount_argument",
     "add_overwrite_argument",
     "add_params_argument",
+    "add_robot_argument",
     "dumps",
     "ensure_out_dir",
     "jsonable",

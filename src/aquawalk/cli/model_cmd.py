@@ -11,6 +11,7 @@ from .common import (
     add_mount_argument,
     add_overwrite_argument,
     add_params_argument,
+    add_robot_argument,
     ensure_out_dir,
     params_from_args,
 )
@@ -25,17 +26,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     add_params_argument(p)
     add_mount_argument(p)
+    add_robot_argument(p)
     p.add_argument("--out", metavar="DIR", required=True, help="folder to write robot.xml and scene.xml into")
     add_overwrite_argument(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..sim.model import compile_model, write_model
-
     params = params_from_args(args)
-    compile_model(params)  # fail before writing anything if MuJoCo rejects the model
-    robot, scene = write_model(params, ensure_out_dir(args.out, overwrite=args.overwrite))
+    if params.robot.model == "quadruped":
+        from ..quadruped import model as builder
+    else:
+        from ..sim import model as builder  # type: ignore[no-redef]
+    builder.compile_model(params)  # fail before writing anything if MuJoCo rejects the model
+    robot, scene = builder.write_model(params, ensure_out_dir(args.out, overwrite=args.overwrite))
     print(robot)
     print(scene)
     return 0
@@ -48,6 +52,7 @@ def register_view(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> N
     )
     add_params_argument(p)
     add_mount_argument(p)
+    add_robot_argument(p)
     p.set_defaults(func=run_view)
 
 
@@ -76,6 +81,16 @@ def viewer_model(params: Params) -> tuple[Any, Any]:
     import mujoco
 
     from .. import water
+
+    if params.robot.model == "quadruped":
+        from ..quadruped.model import compile_model as quadruped_model
+
+        model = quadruped_model(params)
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        water.attach(model, data)
+        mujoco.mj_forward(model, data)
+        return model, data
     from ..sim.model import compile_model
 
     model = compile_model(params)

@@ -23,6 +23,7 @@ from .current import CurrentParams
 from .hydro import BodyParams, FluidParams
 from .identification import IdentificationParams
 from .planner import FootstepParams, GaitParams, MpcParams, PreviewParams, ReactionParams
+from .quadruped import QuadrupedActuatorParams, QuadrupedLegParams, QuadrupedParams
 from .robot import ActuatorParams, BoomParams, LegParams, RobotParams, SensorParams
 from .sensor import ExtraSensorParams, UpstreamSensorParams
 from .thrust import ThrustersParams, ThrustParams
@@ -45,6 +46,9 @@ __all__ = [
     "OutcomeParams",
     "Params",
     "PreviewParams",
+    "QuadrupedActuatorParams",
+    "QuadrupedLegParams",
+    "QuadrupedParams",
     "ReactionParams",
     "RobotParams",
     "Section",
@@ -82,6 +86,7 @@ class Params(Section):
     identification: IdentificationParams = dataclasses.field(default_factory=IdentificationParams)
     thrust: ThrustParams = dataclasses.field(default_factory=ThrustParams)
     bridge: BridgeParams = dataclasses.field(default_factory=BridgeParams)
+    quadruped: QuadrupedParams = dataclasses.field(default_factory=QuadrupedParams)
 
     def with_overrides(self, **sections: Mapping[str, Any]) -> Self:
         """A copy with some keys changed, e.g. ``p.with_overrides(body={"mass": 3.0})``."""

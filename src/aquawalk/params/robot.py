@@ -259,6 +259,12 @@ class RobotParams(Section):
     trunk_damping_z_ratio: float = spec(
         1.0, doc="trunk damping along z over the x damping", low=0.0, high=100.0
     )
+    model: str = spec(
+        "biped",
+        doc="biped: the paper's planar biped (everything below); quadruped: the built-in quadruped "
+        "twin ([quadruped]; a model only, no walking controller yet)",
+        choices=("biped", "quadruped"),
+    )
     mount: str = spec(
         "boom",
         doc="boom: the prototype's rig holds the pitch (no ankles); free: pitch free, actuated ankles",

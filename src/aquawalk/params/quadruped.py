@@ -1,0 +1,177 @@
+"""The built-in quadruped twin (``[robot] model = "quadruped"``): a small seabed walker.
+
+Beyond the paper, whose robot is the planar biped. The design and the arithmetic of every
+default are in ``docs/quadruped.md``; the model builder is :mod:`aquawalk.quadruped`.
+
+- ``[quadruped]``: the trunk, a sealed hull (box) with a float (syntactic foam) on top, and
+  where the four hips sit on it;
+- ``[quadruped.leg]``: each of the four identical legs, three links (hip abduction link, thigh,
+  shank with its foot) and the joints' ranges;
+- ``[quadruped.actuator]``: the twelve electric joint motors (stall torque, no-load speed).
+
+Masses are dry masses; displaced volumes, added masses and drag come from the geometry
+(:mod:`aquawalk.quadruped.design`).
+"""
+
+from __future__ import annotations
+
+from ..errors import ParameterError
+from .base import Section, section, spec
+
+
+@section
+class QuadrupedLegParams(Section):
+    """One leg (all four alike): an abduction link from the hip's roll axis (along the trunk's x)
+    out to the hip's pitch axis, a thigh and a shank ending in a spherical foot. Every link is a
+    sealed cylinder; its displaced volume is the cylinder's (the foot's sphere added to the
+    shank's)."""
+
+    SECTION = "quadruped.leg"
+
+    hip_link_length: float = spec(
+        0.06,
+        unit="m",
+        doc="abduction link: from the roll axis out to the pitch axis (along y)",
+        low=0.005,
+        high=1.0,
+    )
+    hip_link_radius: float = spec(
+        0.035,
+        unit="m",
+        doc="abduction link radius (the pitch motor's can, axis along y)",
+        low=0.002,
+        high=0.5,
+    )
+    hip_link_mass: float = spec(
+        0.5, unit="kg", doc="abduction link mass (with the hip pitch motor)", low=0.01, high=100.0
+    )
+    thigh_length: float = spec(0.2, unit="m", doc="thigh: hip pitch axis to knee axis", low=0.02, high=2.0)
+    thigh_radius: float = spec(0.025, unit="m", doc="thigh radius (a cylinder)", low=0.002, high=0.5)
+    thigh_mass: float = spec(0.8, unit="kg", doc="thigh mass (with the knee motor)", low=0.01, high=100.0)
+    shank_length: float = spec(0.2, unit="m", doc="shank: knee axis to the foot's centre", low=0.02, high=2.0)
+    shank_radius: float = spec(0.012, unit="m", doc="shank radius (a cylinder)", low=0.002, high=0.5)
+    shank_mass: float = spec(0.35, unit="kg", doc="shank mass, the foot's included", low=0.01, high=100.0)
+    foot_radius: float = spec(
+        0.025, unit="m", doc="radius of the spherical foot (its contact)", low=0.005, high=0.2
+    )
+    abduction_range: float = spec(
+        0.6,
+        unit="rad",
+        doc="abduction angle range is [-abduction_range, abduction_range]",
+        low=0.05,
+        high=1.57,
+    )
+    hip_range: float = spec(
+        1.6, unit="rad", doc="hip pitch range is [-hip_range, hip_range]", low=0.05, high=3.1
+    )
+    knee_min: float = spec(
+        -2.6, unit="rad", doc="most bent knee (negative: the shank swings back)", low=-3.1, high=0.0
+    )
+    knee_max: float = spec(0.0, unit="rad", doc="straightest knee", low=-3.0, high=0.5)
+    drag_coefficient: float = spec(
+        1.2,
+        doc="cross-flow drag coefficient of every link (circular cylinder, subcritical)",
+        low=0.0,
+        high=10.0,
+    )
+    stand_hip: float = spec(
+        0.6, unit="rad", doc="standing pose: hip pitch (positive: thigh forward)", low=-3.1, high=3.1
+    )
+    stand_knee: float = spec(-1.2, unit="rad", doc="standing pose: knee angle", low=-3.1, high=0.5)
+
+    def check(self) -> None:
+        if self.knee_max <= self.knee_min:
+            raise ParameterError(
+                "quadruped.leg.knee_max",
+                self.knee_max,
+                f"must be > quadruped.leg.knee_min ({self.knee_min:g})",
+            )
+        if not self.knee_min <= self.stand_knee <= self.knee_max:
+            raise ParameterError(
+                "quadruped.leg.stand_knee",
+                self.stand_knee,
+                "must be in [quadruped.leg.knee_min, quadruped.leg.knee_max] = "
+                f"[{self.knee_min:g}, {self.knee_max:g}]",
+            )
+        if abs(self.stand_hip) > self.hip_range:
+            raise ParameterError(
+                "quadruped.leg.stand_hip",
+                self.stand_hip,
+                f"must be in [-{self.hip_range:g}, {self.hip_range:g}] (quadruped.leg.hip_range)",
+            )
+
+
+@section
+class QuadrupedActuatorParams(Section):
+    """The joint motors: torque ``T = T_max (u - w / w_max)`` clamped to ``+-T_max``, command ``u`` in
+    [-1, 1] (a DC motor's torque-speed line: full torque at stall, none at the no-load speed)."""
+
+    SECTION = "quadruped.actuator"
+
+    abduction_max_torque: float = spec(
+        12.0, unit="N m", doc="abduction motor stall torque", low=0.1, high=1000.0
+    )
+    abduction_max_speed: float = spec(
+        8.0, unit="rad/s", doc="abduction motor no-load speed", low=0.1, high=200.0
+    )
+    hip_max_torque: float = spec(12.0, unit="N m", doc="hip pitch motor stall torque", low=0.1, high=1000.0)
+    hip_max_speed: float = spec(8.0, unit="rad/s", doc="hip pitch motor no-load speed", low=0.1, high=200.0)
+    knee_max_torque: float = spec(
+        18.0, unit="N m", doc="knee motor stall torque (geared)", low=0.1, high=1000.0
+    )
+    knee_max_speed: float = spec(5.3, unit="rad/s", doc="knee motor no-load speed", low=0.1, high=200.0)
+
+
+@section
+class QuadrupedParams(Section):
+    """The quadruped's trunk: a sealed hull (a box, centred on the trunk's frame) with a float of
+    syntactic foam on it, and the four hips on the hull's underside (``hip_x`` ahead of and
+    behind the centre, ``hip_y`` to either side)."""
+
+    SECTION = "quadruped"
+
+    hull_length: float = spec(0.36, unit="m", doc="hull length along x", low=0.02, high=10.0)
+    hull_width: float = spec(0.22, unit="m", doc="hull width along y", low=0.02, high=10.0)
+    hull_height: float = spec(0.09, unit="m", doc="hull height along z", low=0.01, high=10.0)
+    hull_mass: float = spec(
+        9.5,
+        unit="kg",
+        doc="hull mass (housing, batteries, electronics, abduction motors)",
+        low=0.1,
+        high=1.0e4,
+    )
+    float_length: float = spec(0.36, unit="m", doc="float length along x", low=0.01, high=10.0)
+    float_width: float = spec(0.22, unit="m", doc="float width along y", low=0.01, high=10.0)
+    float_thickness: float = spec(0.03, unit="m", doc="float thickness along z", low=0.005, high=10.0)
+    float_density: float = spec(
+        350.0, unit="kg/m^3", doc="float material density (syntactic foam)", low=10.0, high=5000.0
+    )
+    float_elevation: float = spec(
+        0.06,
+        unit="m",
+        doc="float centre above the hull centre (default: flush on the hull's top; negative: slung below)",
+        low=-5.0,
+        high=5.0,
+    )
+    hip_x: float = spec(
+        0.15, unit="m", doc="hips ahead of (front) and behind (hind) the hull centre", low=0.0, high=5.0
+    )
+    hip_y: float = spec(
+        0.07, unit="m", doc="hips' roll axes to either side of the hull centre", low=0.0, high=5.0
+    )
+    hip_z: float = spec(-0.045, unit="m", doc="hips' height above the hull centre", low=-5.0, high=5.0)
+    trunk_drag_coefficient: float = spec(
+        1.05,
+        doc="drag coefficient of the trunk's envelope box on each face (a cube face-on)",
+        low=0.0,
+        high=10.0,
+    )
+    linear_drag_speed: float = spec(
+        0.1384,
+        unit="m/s",
+        doc="linear drag = quadratic drag x this speed (the biped trunk's X_u / X_u|u|, for want of a fit)",
+        low=0.0,
+        high=10.0,
+    )
+    leg: QuadrupedLegParams = spec(QuadrupedLegParams(), doc="each leg")
+    actuator: QuadrupedActuatorParams = spec(QuadrupedActuatorParams(), doc="joint motors")
