@@ -12,7 +12,7 @@ import pytest
 from aquawalk.cli.demo_experiments import soles_caption
 from aquawalk.experiments.mounts import draw_soles, on_soles_fraction, sole_spans
 from aquawalk.experiments.runner import RunLog
-from aquawalk.experiments.video import frame_banner, particle_offsets
+from aquawalk.experiments.video import frame_banner, overlay, particle_offsets
 from aquawalk.figures import new_figure
 from aquawalk.params import Params
 from aquawalk.report import VERDICTS, Report, numeric_verdict
@@ -120,3 +120,14 @@ def test_video_banners_mark_a_push_and_a_fall() -> None:
     t = np.linspace(0.0, 2.0, 201)
     assert particle_offsets(t, np.full(t.size, 0.1))[-1] == pytest.approx(0.2)
     assert VERDICTS[:2] == ("reproduced", "differs")
+
+
+def test_the_current_arrow_never_crosses_its_label() -> None:
+    frame = np.full((544, 960, 3), 90, np.uint8)
+    lines = ["boom mount", "t = 1.00 s", "current v_x = -0.200 m/s", "steps: 0"]
+    still = np.asarray(overlay(frame, lines, 0.0, None))
+    label = still[4 * 28 : 5 * 28 + 10, :60]  # the "flow" label (it ends near x = 55 px)
+    for v in (-1.0, -0.2, 0.2, 1.0):
+        drawn = np.asarray(overlay(frame, lines, v, None))
+        assert np.array_equal(drawn[4 * 28 : 5 * 28 + 10, :60], label)
+        assert not np.array_equal(drawn, still)  # the arrow is drawn somewhere else

@@ -165,7 +165,7 @@ BANNER_PUSH = (20, 90, 200, 220)
 BANNER_FALL = (200, 20, 20, 230)
 
 
-def _overlay(
+def overlay(
     frame: np.ndarray[Any, Any], lines: list[str], current_mps: float, banner: tuple[str, Any] | None
 ) -> np.ndarray[Any, Any]:
     """``frame`` with ``lines`` in the top-left corner, an arrow of the current (its length
@@ -179,12 +179,15 @@ def _overlay(
     pad, step = 10, 28
     width = max(int(draw.textlength(line, font=font)) for line in lines) + 2 * pad
     box_h = pad + step * (len(lines) + 1)
-    draw.rectangle((0, 0, max(width, 260), box_h), fill=(0, 0, 0, 150))
+    # the current's arrow: +x is to the right on the frame's side view; its origin right of the
+    # label by the longest arrow, so that an arrow against x never crosses the label
+    longest = 120
+    x0 = pad + int(draw.textlength("flow", font=font)) + 12 + longest
+    draw.rectangle((0, 0, max(width, x0 + longest + 2 * pad), box_h), fill=(0, 0, 0, 150))
     for i, line in enumerate(lines):
         draw.text((pad, pad // 2 + step * i), line, font=font, fill=(255, 255, 255, 255))
-    # the current's arrow: +x is to the right on the frame's side view
-    y, x0 = pad // 2 + step * len(lines) + 12, 130
-    length = int(np.clip(ARROW_PX_PER_MPS * current_mps, -120, 120))
+    y = pad // 2 + step * len(lines) + 12
+    length = int(np.clip(ARROW_PX_PER_MPS * current_mps, -longest, longest))
     draw.text((pad, y - 12), "flow", font=font, fill=(160, 210, 255, 255))
     if length:
         tip = x0 + length
@@ -293,7 +296,7 @@ def _render(
                         f"steps: {steps}",
                     ]
                     banner = frame_banner(float(t[k]), float(v), fall)
-                    writer.append_data(_overlay(renderer.render(), text, float(v), banner))
+                    writer.append_data(overlay(renderer.render(), text, float(v), banner))
     finally:
         renderer.close()
     return path
