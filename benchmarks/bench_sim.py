@@ -16,7 +16,9 @@ second of the loop (``LoopRun.cpu_time_s``, the set-up before the first period l
 the bare loop's (``closed_loop_ratio_to_bare``), the best of 3 runs; the same walk as a bare
 controller + simulator loop (``pair_us_per_tick``, best of 3), ``runner_us_per_tick`` the closed
 loop's time a tick less the pair's (the log and the outcome checks), and once more with a clock
-read around each call for each part's CPU time a tick (``controller_us_per_tick``,
+read around each call for each part's CPU time a tick (``controller_us_per_tick``, its median
+and 99th percentile over the ticks ``controller_us_per_tick_median`` / ``_p99`` and the median
+against the bare step ``controller_median_tick_over_bare_step``,
 ``simulator_us_per_tick``, the clock's cost included); ``controller_python_us_per_tick``: the
 controller with ``[control] compiled = false`` (the same kernels' source run as Python) over the
 first 2 s. ``free_*``: the same on the free mount.
@@ -34,6 +36,7 @@ import time
 from typing import Any
 
 import mujoco
+import numpy as np
 
 from aquawalk import water
 from aquawalk.params import Params
@@ -73,10 +76,10 @@ def _gait(params: Params) -> Any:
     return Gait.from_params(params.gait, start_x=0.5 * (leg.toe - leg.heel))
 
 
-def _pair(params: Params, duration_s: float, timed: bool) -> tuple[float, float, float, int]:
+def _pair(params: Params, duration_s: float, timed: bool) -> tuple[float, Any, float, int]:
     """The walk as a bare controller + simulator loop over ``duration_s``: CPU seconds of the
-    whole loop, of the controller and of the simulator (those two only when ``timed``: a clock
-    read around each call, whose cost they then include), and the ticks."""
+    whole loop, the controller's CPU seconds of each tick and the simulator's total (those two only
+    when ``timed``: a clock read around each call, whose cost they then include), and the ticks."""
     from aquawalk.control.controller import WalkingController
 
     sim = Simulator(params, n_steps=1, log_every=0, copy_readings=False)
@@ -85,7 +88,8 @@ def _pair(params: Params, duration_s: float, timed: bool) -> tuple[float, float,
     r = sim.reset()
     ctrl.reset(r, com_x=float(sim.data.qpos[0]))
     n_ticks = round(duration_s / (decim * sim.dt))
-    t_ctrl = t_sim = 0.0
+    t_sim = 0.0
+    ticks: list[float] = []
     clock = time.process_time
     t0 = clock()
     if timed:
@@ -94,12 +98,12 @@ def _pair(params: Params, duration_s: float, timed: bool) -> tuple[float, float,
             command = ctrl.step(r)
             t2 = clock()
             r = sim.step(command, decim)
-            t_ctrl += t2 - t1
+            ticks.append(t2 - t1)
             t_sim += clock() - t2
     else:
         for _ in range(n_ticks):
             r = sim.step(ctrl.step(r), decim)
-    return clock() - t0, t_ctrl, t_sim, n_ticks
+    return clock() - t0, np.asarray(ticks), t_sim, n_ticks
 
 
 def _mount(params: Params, prefix: str) -> dict[str, Any]:
@@ -124,7 +128,8 @@ def _mount(params: Params, prefix: str) -> dict[str, Any]:
     cpu = res.cpu_time_s  # the loop's, its set-up left out; the best of 3
     n_rows = res.log.data.shape[0]
     t_pair, _c, _s, n_pair = min((_pair(params, WALK_S, False) for _ in range(3)), key=lambda x: x[0])
-    _t, t_ctrl, t_step, n_ticks = _pair(params, WALK_S, True)
+    _t, ticks, t_step, n_ticks = _pair(params, WALK_S, True)
+    t_ctrl = float(ticks.sum())
     t_py, _c, _s, n_py = _pair(params.with_overrides(control={"compiled": False}), 2.0, False)
     loop_rate = res.physics_steps / cpu
     return {
@@ -142,6 +147,9 @@ def _mount(params: Params, prefix: str) -> dict[str, Any]:
         f"{prefix}closed_loop_us_per_tick": 1e6 * cpu / n_rows,
         f"{prefix}pair_us_per_tick": 1e6 * t_pair / n_pair,
         f"{prefix}controller_us_per_tick": 1e6 * t_ctrl / n_ticks,
+        f"{prefix}controller_us_per_tick_median": 1e6 * float(np.median(ticks)),
+        f"{prefix}controller_us_per_tick_p99": 1e6 * float(np.percentile(ticks, 99)),
+        f"{prefix}controller_median_tick_over_bare_step": float(np.median(ticks)) / (t_bare / N_STEPS),
         f"{prefix}simulator_us_per_tick": 1e6 * t_step / n_ticks,
         f"{prefix}runner_us_per_tick": 1e6 * (cpu / n_rows - t_pair / n_pair),
         f"{prefix}controller_python_us_per_tick": 1e6 * t_py / n_py,
