@@ -64,10 +64,10 @@ numbers: setup
 docs: setup
 	$(BIN)/python tools/apidocs.py --out build/api
 
-# docs/demo-page.png: the demo page (results/demo/index.html, from make demo) in headless chromium
+# docs/demo-page.png: the demo page's title and summary (results/demo/index.html, from make demo) in headless chromium
 screenshot:
 	chromium --headless --no-sandbox --hide-scrollbars --screenshot=docs/demo-page.png \
-		--window-size=1600,1000 "file://$(CURDIR)/results/demo/index.html"
+		--window-size=1600,1420 "file://$(CURDIR)/results/demo/index.html"
 
 clean:
 	rm -rf $(VENV) results build .pytest_cache .mypy_cache .ruff_cache
