@@ -68,6 +68,7 @@ docs: setup
 screenshot:
 	chromium --headless --no-sandbox --hide-scrollbars --screenshot=docs/demo-page.png \
 		--window-size=1600,1420 "file://$(CURDIR)/results/demo/index.html"
+	$(BIN)/python -c "from PIL import Image; Image.open('docs/demo-page.png').quantize(256).save('docs/demo-page.png', optimize=True)"
 
 clean:
 	rm -rf $(VENV) results build .pytest_cache .mypy_cache .ruff_cache
