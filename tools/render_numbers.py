@@ -106,9 +106,10 @@ def results(s: Sources) -> str:
     lines = [
         "| | twin (this repository's demo) | paper |",
         "|---|---|---|",
-        f"| walk of {f(w['duration_s'], 0)} s, boom mount | {_fell(w, 'duration_s')}, {w['steps_taken']} steps, "
-        f"{f(w['distance_m'], 2)} m, {g(w['mean_speed_mps'], 2)} m/s; Uzmp RMS error {mm(w['uzmp_rms_error_m'])} mm; "
-        f"the boom's pitch moment {g(w['boom_pitch_moment_rms_nm'], 2)} N·m RMS | about 0.02 m/s |",
+        f"| walk of {f(w['duration_s'], 0)} s, boom mount | held up by the boom (it cannot tip: its pitch moment "
+        f"{g(w['boom_pitch_moment_rms_nm'], 2)} N·m RMS, up to {g(w['boom_pitch_moment_max_nm'], 2)} N·m); "
+        f"{w['steps_taken']} steps, {f(w['distance_m'], 2)} m, stepping at {g(w['steady_stepping_speed_mps'], 3)} m/s "
+        f"(steady steps); Uzmp RMS error {mm(w['uzmp_rms_error_m'])} mm | about 0.02 m/s while stepping, on the same boom |",
         f"| walk of {f(free_walk['end_s'], 0)} s, free mount | {_fell(free_walk)}, {f(free_walk['distance_m'], 2)} m; "
         f"CoP inside the soles {pct(free_walk['cop_inside_support_fraction'])} of loaded samples; "
         f"pitch within {f(1000 * free_walk['max_abs_pitch_rad'], 0)} mrad | – (the rig holds the pitch) |",
