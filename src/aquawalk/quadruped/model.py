@@ -85,27 +85,34 @@ def standing_pose(params: Params) -> dict[str, float]:
     }
 
 
+def water_record(b: Body, rho: float, g: float) -> dict[str, object]:
+    """One body's water coefficients (:data:`aquawalk.water.law.WATER_COEFFICIENTS`) from its design."""
+    morison = tuple(rho * b.volume_m3 + m for m in b.added_mass_kg)
+    return {
+        "kind": KIND_CYLINDER if b.cylinder else KIND_BOX,
+        "linear": b.linear,
+        "quadratic": b.quadratic,
+        "morison": morison,
+        "angular_linear": b.angular_linear,
+        "angular_quadratic": b.angular_quadratic,
+        "buoyancy": b.buoyancy_n(rho, g),
+        "cob": b.cob,
+    }
+
+
+def carried_gravcomp(mass_kg: float, volume_m3: float, added_kg: float, rho: float) -> float:
+    """``gravcomp`` of a body that carries the added mass ``added_kg`` in its body mass: the added
+    mass is in the body's mass and not in its weight, ``(m + m') g gc = (rho V + m') g``."""
+    return (rho * volume_m3 + added_kg) / (mass_kg + added_kg)
+
+
 def water_bodies(params: Params) -> dict[str, dict[str, object]]:
     """The water's coefficients of every body (:data:`aquawalk.water.law.WATER_COEFFICIENTS`)."""
     rho, g = params.fluid.density, params.fluid.gravity
-
-    def record(b: Body) -> dict[str, object]:
-        morison = tuple(rho * b.volume_m3 + m for m in b.added_mass_kg)
-        return {
-            "kind": KIND_CYLINDER if b.cylinder else KIND_BOX,
-            "linear": b.linear,
-            "quadratic": b.quadratic,
-            "morison": morison,
-            "angular_linear": b.angular_linear,
-            "angular_quadratic": b.angular_quadratic,
-            "buoyancy": b.buoyancy_n(rho, g),
-            "cob": b.cob,
-        }
-
-    out = {"trunk": record(trunk_body(params))}
+    out = {"trunk": water_record(trunk_body(params), rho, g)}
     for k in LEGS:
         for b in leg_bodies(params, leg_side(k)[1]):
-            out[f"{k}_{b.name}"] = record(b)
+            out[f"{k}_{b.name}"] = water_record(b, rho, g)
     return out
 
 
@@ -219,8 +226,7 @@ def _leg(params: Params, k: str) -> list[str]:
     add = lines.append
 
     def gc(b: Body) -> str:
-        # the added mass is in the body's mass and not in its weight: (m + m') g gc = (rho V + m') g
-        return _f((rho * b.volume_m3 + link_added_mass(b)) / (b.mass_kg + link_added_mass(b)))
+        return _f(carried_gravcomp(b.mass_kg, b.volume_m3, link_added_mass(b), rho))
 
     add(f'      <body name="{k}_hip" pos="{_v(sx * q.hip_x, sy * q.hip_y, q.hip_z)}" gravcomp="{gc(hip)}">')
     add(
@@ -405,6 +411,7 @@ def _compile(scene: str, robot: str) -> mujoco.MjModel:
 __all__ = [
     "LEG_JOINTS",
     "buoyancy_lever",
+    "carried_gravcomp",
     "compile_model",
     "joint_names",
     "robot_xml",
@@ -412,5 +419,6 @@ __all__ = [
     "standing_height",
     "standing_pose",
     "water_bodies",
+    "water_record",
     "write_model",
 ]
