@@ -36,13 +36,35 @@ def add_mount_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def add_robot_argument(parser: argparse.ArgumentParser) -> None:
+def add_robot_argument(parser: argparse.ArgumentParser, *, allow_file: bool = False) -> None:
+    if not allow_file:
+        parser.add_argument(
+            "--robot",
+            choices=("biped", "quadruped"),
+            help="biped: the paper's planar biped; quadruped: the built-in quadruped twin "
+            "(docs/quadruped.md) (default: [robot] model, biped)",
+        )
+        return
     parser.add_argument(
         "--robot",
-        choices=("biped", "quadruped"),
-        help="biped: the paper's planar biped; quadruped: the built-in quadruped twin (docs/quadruped.md) "
+        type=_robot_choice,
+        metavar="{biped,quadruped,FILE.xml}",
+        help="biped: the paper's planar biped; quadruped: the built-in quadruped twin; FILE.xml: your own "
+        "legged robot's MJCF, watered by aquawalk (docs/quadruped.md, Your own robot) "
         "(default: [robot] model, biped)",
     )
+
+
+def _robot_choice(text: str) -> str:
+    if text in ("biped", "quadruped") or text.lower().endswith(".xml"):
+        return text
+    raise argparse.ArgumentTypeError(f"must be biped, quadruped or a file ending in .xml, not {text!r}")
+
+
+def robot_file(args: argparse.Namespace) -> str | None:
+    """The MJCF file ``--robot FILE.xml`` names, or None (a built-in robot)."""
+    robot = getattr(args, "robot", None)
+    return robot if robot is not None and robot not in ("biped", "quadruped") else None
 
 
 def add_figure_format_argument(parser: argparse.ArgumentParser) -> None:
@@ -62,7 +84,7 @@ def params_from_args(args: argparse.Namespace) -> Params:
     if mount is not None:
         params = params.with_overrides(robot={"mount": mount})
     robot = getattr(args, "robot", None)
-    if robot is not None:
+    if robot is not None and robot_file(args) is None:
         params = params.with_overrides(robot={"model": robot})
     return params
 

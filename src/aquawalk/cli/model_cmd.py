@@ -14,6 +14,7 @@ from .common import (
     add_robot_argument,
     ensure_out_dir,
     params_from_args,
+    robot_file,
 )
 
 
@@ -26,7 +27,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     add_params_argument(p)
     add_mount_argument(p)
-    add_robot_argument(p)
+    add_robot_argument(p, allow_file=True)
     p.add_argument("--out", metavar="DIR", required=True, help="folder to write robot.xml and scene.xml into")
     add_overwrite_argument(p)
     p.set_defaults(func=run)
@@ -34,6 +35,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     params = params_from_args(args)
+    path = robot_file(args)
+    if path is not None:
+        from ..quadruped import user
+
+        user.watered_xml(path, params)  # fail before creating --out if the model is bad
+        print(user.write_model(path, params, ensure_out_dir(args.out, overwrite=args.overwrite)))
+        return 0
     if params.robot.model == "quadruped":
         from ..quadruped import model as builder
     else:

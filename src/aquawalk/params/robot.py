@@ -284,6 +284,20 @@ class RobotParams(Section):
         low=0.0,
         high=10.0,
     )
+    feet: tuple[str, ...] = spec(
+        (),
+        doc="--robot FILE.xml: the names of the feet's sites (default: every site whose name ends in "
+        "'foot'; docs/quadruped.md, Your own robot)",
+    )
+    displaced_volume_m3: float | None = spec(
+        None,
+        unit="m^3",
+        doc="--robot FILE.xml: the robot's displaced volume, shared over its bodies by their geoms' "
+        "volumes (default: the geoms' total volume; docs/quadruped.md, Your own robot)",
+        low=0.0,
+        high=100.0,
+        low_open=True,
+    )
     boom: BoomParams = spec(BoomParams(), doc="the boom (axes)")
     leg: LegParams = spec(LegParams(), doc="each leg")
     actuator: ActuatorParams = spec(ActuatorParams(), doc="hydraulic actuators")
