@@ -289,14 +289,13 @@ class RobotParams(Section):
         doc="--robot FILE.xml: the names of the feet's sites (default: every site whose name ends in "
         "'foot'; docs/quadruped.md, Your own robot)",
     )
-    displaced_volume_m3: float | None = spec(
-        None,
+    displaced_volume_m3: float = spec(
+        0.0,
         unit="m^3",
         doc="--robot FILE.xml: the robot's displaced volume, shared over its bodies by their geoms' "
-        "volumes (default: the geoms' total volume; docs/quadruped.md, Your own robot)",
+        "volumes; 0: the geoms' total volume (docs/quadruped.md, Your own robot)",
         low=0.0,
         high=100.0,
-        low_open=True,
     )
     boom: BoomParams = spec(BoomParams(), doc="the boom (axes)")
     leg: LegParams = spec(LegParams(), doc="each leg")

@@ -17,8 +17,8 @@ body's axes (``R^2 d``). Rotational damping by the strip estimate (:func:`.desig
 on the box that bounds the body's geoms; linear drag the quadratic times
 ``quadruped.linear_drag_speed``. As the quadruped's links, each body carries its added mass (the
 largest of its three axes) in its body mass and inertia, and buoyancy in ``gravcomp``
-(:func:`.model.carried_gravcomp`); the displaced volume (``[robot] displaced_volume_m3``, default
-the geoms' total) is shared over the bodies in proportion to their geoms' volumes, its lift at
+(:func:`.model.carried_gravcomp`); the displaced volume (``[robot] displaced_volume_m3``; 0, the
+default: the geoms' total) is shared over the bodies in proportion to their geoms' volumes, its lift at
 their volumes' centroid. A body the file already waters (a ``<custom>`` field
 ``aquawalk_water_<body>``) keeps its field, mass and ``gravcomp``; the displaced volume is then the
 other bodies'.
@@ -258,7 +258,7 @@ def watered_bodies(robot: UserRobot, params: Params) -> dict[str, Body]:
         raise RobotModelError(
             robot.path, "no body has a geom with a volume (box, cylinder, capsule, sphere, ellipsoid, mesh)"
         )
-    displaced = params.robot.displaced_volume_m3 or total
+    displaced = params.robot.displaced_volume_m3 if params.robot.displaced_volume_m3 > 0.0 else total
     vc = params.quadruped.linear_drag_speed
     out: dict[str, Body] = {}
     for b in ours:
