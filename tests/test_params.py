@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from aquawalk.errors import DataError, ParameterError
 from aquawalk.params import Params, Section, load_params
-from aquawalk.params.base import field_spec
+from aquawalk.params.base import _item_type, field_spec
 
 
 def _all_fields(section: Section, prefix: str = "") -> list[tuple[str, Section, dataclasses.Field]]:  # type: ignore[type-arg]
@@ -110,6 +110,8 @@ def test_every_field_rejects_bad_values_by_name(name: str, section: Section, fie
     default = getattr(section, field.name)
     if isinstance(default, str):
         bad_values: list[object] = [1.0, "not-a-choice"] if sp.choices else [1.0]
+    elif isinstance(default, tuple) and _item_type(field.type) is str:  # a list of names
+        bad_values = ["text", [1.0], [""]]
     elif isinstance(default, tuple):
         bad_values = ["text", [math.nan] * max(len(default), 1), [*default, 0.0] if sp.length else ["x"]]
     elif isinstance(default, bool):
@@ -147,7 +149,7 @@ def test_every_number_has_a_lower_and_an_upper_bound(name: str, section: Section
     """Every number a user can give is bounded on both sides, and its default lies inside."""
     sp = field_spec(field)
     default = getattr(section, field.name)
-    if isinstance(default, bool | str):
+    if isinstance(default, bool | str) or (isinstance(default, tuple) and _item_type(field.type) is str):
         return
     assert sp.low is not None and sp.high is not None, f"{name}: declare both low= and high="
     assert sp.low < sp.high, name

@@ -302,3 +302,10 @@ class RobotParams(Section):
     actuator: ActuatorParams = spec(ActuatorParams(), doc="hydraulic actuators")
     sensor: SensorParams = spec(SensorParams(), doc="sensors")
     thrusters: ThrustersParams = spec(ThrustersParams(), doc="thrusters (used when [thrust] is enabled)")
+
+    def check(self) -> None:
+        for k, name in enumerate(self.feet):
+            if not name.strip():
+                raise ParameterError(f"robot.feet[{k}]", name, "must name a site (not empty)")
+            if name in self.feet[:k]:
+                raise ParameterError(f"robot.feet[{k}]", name, "must name each foot once")
