@@ -284,8 +284,28 @@ class RobotParams(Section):
         low=0.0,
         high=10.0,
     )
+    feet: tuple[str, ...] = spec(
+        (),
+        doc="--robot FILE.xml: the names of the feet's sites (default: every site whose name ends in "
+        "'foot'; docs/quadruped.md, Your own robot)",
+    )
+    displaced_volume_m3: float = spec(
+        0.0,
+        unit="m^3",
+        doc="--robot FILE.xml: the robot's displaced volume, shared over its bodies by their geoms' "
+        "volumes; 0: the geoms' total volume (docs/quadruped.md, Your own robot)",
+        low=0.0,
+        high=100.0,
+    )
     boom: BoomParams = spec(BoomParams(), doc="the boom (axes)")
     leg: LegParams = spec(LegParams(), doc="each leg")
     actuator: ActuatorParams = spec(ActuatorParams(), doc="hydraulic actuators")
     sensor: SensorParams = spec(SensorParams(), doc="sensors")
     thrusters: ThrustersParams = spec(ThrustersParams(), doc="thrusters (used when [thrust] is enabled)")
+
+    def check(self) -> None:
+        for k, name in enumerate(self.feet):
+            if not name.strip():
+                raise ParameterError(f"robot.feet[{k}]", name, "must name a site (not empty)")
+            if name in self.feet[:k]:
+                raise ParameterError(f"robot.feet[{k}]", name, "must name each foot once")
