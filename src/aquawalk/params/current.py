@@ -51,6 +51,16 @@ class CurrentParams(Section):
     def n_pulses(self) -> int:
         return len(self.pulse_start)
 
+    @property
+    def pulses(self) -> list[tuple[float, float, float, float, float, float]]:
+        """Each pulse as ``(start s, rise s, duration s, peak_x, peak_y, peak_z m/s)``, the rows
+        the model's current field holds (:func:`aquawalk.water.mjcf.current_floats`)."""
+        return [
+            (self.pulse_start[k], self.pulse_rise[k], self.pulse_duration[k],
+             self.pulse_peak_x[k], self.pulse_peak_y[k], self.pulse_peak_z[k])
+            for k in range(self.n_pulses)
+        ]  # fmt: skip
+
     def check(self) -> None:
         n = len(self.pulse_start)
         for name in ("pulse_rise", "pulse_duration", "pulse_peak_x", "pulse_peak_y", "pulse_peak_z"):

@@ -320,12 +320,7 @@ def water_spec(robot: UserRobot, params: Params) -> mujoco.MjSpec:
     spec.nuserdata = max(int(spec.nuserdata), userdata_size(n_water))
     if not any(n.name == CURRENT_FIELD for n in spec.numerics):
         cur = params.current
-        pulses = [
-            (cur.pulse_start[k], cur.pulse_rise[k], cur.pulse_duration[k],
-             cur.pulse_peak_x[k], cur.pulse_peak_y[k], cur.pulse_peak_z[k])
-            for k in range(cur.n_pulses)
-        ]  # fmt: skip
-        spec.add_numeric(name=CURRENT_FIELD, data=current_floats(cur.velocity, pulses))
+        spec.add_numeric(name=CURRENT_FIELD, data=current_floats(cur.velocity, cur.pulses))
     return spec
 
 
