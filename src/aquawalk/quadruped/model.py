@@ -41,6 +41,7 @@ import mujoco
 
 from ..errors import ParameterError
 from ..params import Params
+from ..sim.model import scene_floor, scene_look
 from ..water.law import KIND_BOX, KIND_CYLINDER
 from ..water.mjcf import body_elements, current_elements
 from .design import LEGS, Body, leg_bodies, leg_side, link_added_mass, trunk_body
@@ -319,33 +320,16 @@ def _sensors() -> list[str]:
 def scene_xml(params: Params, robot_file: str = "robot.xml") -> str:
     """The scene: the robot, the floor, the current, a camera and the keyframe ``standing``."""
     cur = params.current
-    pulses = [
-        (cur.pulse_start[k], cur.pulse_rise[k], cur.pulse_duration[k],
-         cur.pulse_peak_x[k], cur.pulse_peak_y[k], cur.pulse_peak_z[k])
-        for k in range(cur.n_pulses)
-    ]  # fmt: skip
-    current = "\n".join(current_elements(cur.velocity, pulses))
+    current = "\n".join(current_elements(cur.velocity, cur.pulses))
     pose = standing_pose(params)
     qpos = [0.0, 0.0, standing_height(params), 1.0, 0.0, 0.0, 0.0] + [pose[n] for n in joint_names()]
     mu = params.body.friction
     return f"""<mujoco model="aquawalk_quadruped_scene">
   <include file="{robot_file}"/>
 {current}
-  <statistic center="0 0 0.3" extent="1.0"/>
-  <visual>
-    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
-    <global azimuth="120" elevation="-20" offwidth="1920" offheight="1080"/>
-  </visual>
-  <asset>
-    <texture type="skybox" builtin="gradient" rgb1="0.2 0.4 0.6" rgb2="0 0.05 0.15" width="512" height="512"/>
-    <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.45 0.42 0.35"
-      rgb2="0.35 0.33 0.28" markrgb="0.8 0.8 0.8" width="300" height="300"/>
-    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.1"/>
-  </asset>
+{scene_look((0.0, 0.0, 0.3), 1.0, 120.0, -20.0)}
   <worldbody>
-    <light pos="0 0 3" dir="0 0 -1" directional="true" castshadow="false"/>
-    <geom name="floor" type="plane" size="0 0 0.05" material="groundplane" contype="1" conaffinity="1"
-      condim="3" friction="{_f(mu)} 0.005 0.0001"/>
+{scene_floor(mu)}
     <camera name="side" mode="fixed" pos="0.5 -1.6 0.6" xyaxes="1 0.3 0 -0.1 0.3 1"/>
   </worldbody>
   <keyframe>

@@ -487,6 +487,32 @@ WATER_DEPTH_M = 1.5
 WATER_HALF_LENGTH_M = 3.0
 
 
+def scene_look(center: tuple[float, float, float], extent: float, azimuth: float, elevation: float) -> str:
+    """A scene's ``<statistic>``, ``<visual>`` (the headlight, the free camera's azimuth and
+    elevation in degrees, the offscreen buffer of the videos) and ``<asset>`` (sky, the floor's
+    checker), the same for every robot's scene."""
+    return f"""  <statistic center="{_v(*center)}" extent="{_f(extent)}"/>
+  <visual>
+    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
+    <global azimuth="{_f(azimuth)}" elevation="{_f(elevation)}"
+      offwidth="{OFFSCREEN_WIDTH}" offheight="{OFFSCREEN_HEIGHT}"/>
+  </visual>
+  <asset>
+    <texture type="skybox" builtin="gradient" rgb1="0.2 0.4 0.6" rgb2="0 0.05 0.15" width="512" height="512"/>
+    <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.45 0.42 0.35"
+      rgb2="0.35 0.33 0.28" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.1"/>
+  </asset>"""
+
+
+def scene_floor(friction: float) -> str:
+    """A scene's light and floor (a plane at z = 0 with the sliding ``friction`` of ``body.friction``),
+    the first lines of its ``<worldbody>``."""
+    return f"""    <light pos="0 0 3" dir="0 0 -1" directional="true" castshadow="false"/>
+    <geom name="floor" type="plane" size="0 0 0.05" material="groundplane" contype="1" conaffinity="1"
+      condim="3" friction="{_f(friction)} 0.005 0.0001"/>"""
+
+
 def scene_xml(params: Params, robot_file: str = "robot.xml") -> str:
     """The scene file (``scene.xml``): includes the robot; floor with ``body.friction``, light, the
     water as a translucent visual-only volume, a side camera ``side`` that frames the walk and the
@@ -497,33 +523,16 @@ def scene_xml(params: Params, robot_file: str = "robot.xml") -> str:
     lo = standing_leg_length(params)
     cx = WALK_FRAMED_M / 2
     cur = params.current
-    pulses = [
-        (cur.pulse_start[k], cur.pulse_rise[k], cur.pulse_duration[k],
-         cur.pulse_peak_x[k], cur.pulse_peak_y[k], cur.pulse_peak_z[k])
-        for k in range(cur.n_pulses)
-    ]  # fmt: skip
-    current = "\n".join(current_elements(cur.velocity, pulses))
+    current = "\n".join(current_elements(cur.velocity, cur.pulses))
     names = joint_names(params)
     pose = {"z": params.body.com_height, "L1": lo, "L2": lo}
     standing = [pose.get(n, 0.0) for n in names]
     return f"""<mujoco model="aquawalk_scene">
   <include file="{robot_file}"/>
 {current}
-  <statistic center="0 0 0.45" extent="1.2"/>
-  <visual>
-    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
-    <global azimuth="90" elevation="-15" offwidth="{OFFSCREEN_WIDTH}" offheight="{OFFSCREEN_HEIGHT}"/>
-  </visual>
-  <asset>
-    <texture type="skybox" builtin="gradient" rgb1="0.2 0.4 0.6" rgb2="0 0.05 0.15" width="512" height="512"/>
-    <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.45 0.42 0.35"
-      rgb2="0.35 0.33 0.28" markrgb="0.8 0.8 0.8" width="300" height="300"/>
-    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.1"/>
-  </asset>
+{scene_look((0.0, 0.0, 0.45), 1.2, 90.0, -15.0)}
   <worldbody>
-    <light pos="0 0 3" dir="0 0 -1" directional="true" castshadow="false"/>
-    <geom name="floor" type="plane" size="0 0 0.05" material="groundplane" contype="1" conaffinity="1"
-      condim="3" friction="{_f(mu)} 0.005 0.0001"/>
+{scene_floor(mu)}
     <!-- the water, to see: visual only (no contact, no mass); buoyancy, added mass and damping
          are in the robot's model, not in this volume -->
     <geom name="water" type="box" pos="{_v(cx, 0.0, WATER_DEPTH_M / 2)}"
