@@ -144,6 +144,43 @@ def _boom_moment(m: dict[str, Any]) -> float | None:
     return None if v is None or v != v else float(v)
 
 
+def _fall_row(ctx: Any, s: Any, m: dict[str, Any], run: str, survived: str, *, uzmp: bool) -> None:
+    """The summary row of a run's fall (``m``: its JSON summary): on the boom mount, unless it fell,
+    held by the boom with the largest moment it supplied and the shares inside the soles (the
+    Uzmp's too with ``uzmp``); elsewhere the fall against the paper's none (``survived``: the why
+    of a run that did not fall)."""
+    boom = _boom_moment(m)
+    if boom is not None and not m["fell"]:
+        inside = "measured CoP inside the soles"
+        if uzmp:
+            inside = f"Uzmp inside the support {100 * m['uzmp_inside_support_fraction']:.0f} %, " + inside
+        ctx.report.add_summary(
+            f"{run} (boom mount): fell",
+            f"no: held by the boom (up to {boom:.3g} N m)",
+            "no",
+            "",
+            f"the boom supplied up to {boom:.3g} N m; {inside} "
+            f"{100 * m['cop_inside_support_fraction']:.0f} % of the time: balance is judged on the free "
+            "mount",
+            section=s,
+            verdict="held by the boom",
+            doc="docs/control.md",
+            doc_section="The paper's claims on the free mount (measured)",
+        )
+        return
+    ctx.report.add_summary(
+        f"{run} ({ctx.params.robot.mount} mount): fell",
+        m["fell"],
+        False,
+        "",
+        f"{m['fall_reason']} at {m['duration_s']:.3g} s" if m["fell"] else survived,
+        section=s,
+        verdict="differs" if m["fell"] else "reproduced",
+        doc="docs/control.md",
+        doc_section="What failing means (experiments/runner.py)",
+    )
+
+
 def _fell_cell(m: dict[str, Any]) -> Any:
     """The run's fall as the walk's table shows it: on the boom mount not a fall avoided by
     balance but the boom's holding, with its largest moment."""
@@ -237,34 +274,7 @@ def _walk_figures(s: Section, log: RunLog, params: Params, m: dict[str, Any]) ->
 def _walk_summary(ctx: DemoContext, s: Section, m: dict[str, Any]) -> None:
     """The walk's rows of the report's summary: the fall (on the boom: the boom's holding), the
     stepping speed (m/s), the Uzmp error (m)."""
-    boom = _boom_moment(m)
-    if boom is not None and not m["fell"]:
-        ctx.report.add_summary(
-            "walk of 54 s (boom mount): fell",
-            f"no: held by the boom (up to {boom:.3g} N m)",
-            "no",
-            "",
-            f"the boom supplied up to {boom:.3g} N m; Uzmp inside the support "
-            f"{100 * m['uzmp_inside_support_fraction']:.0f} %, measured CoP inside the soles "
-            f"{100 * m['cop_inside_support_fraction']:.0f} % of the time: balance is judged on the free "
-            "mount",
-            section=s,
-            verdict="held by the boom",
-            doc="docs/control.md",
-            doc_section="The paper's claims on the free mount (measured)",
-        )
-    else:
-        ctx.report.add_summary(
-            f"walk of 54 s ({ctx.params.robot.mount} mount): fell",
-            m["fell"],
-            False,
-            "",
-            f"{m['fall_reason']} at {m['duration_s']:.3g} s" if m["fell"] else f"{m['steps_taken']} steps",
-            section=s,
-            verdict="differs" if m["fell"] else "reproduced",
-            doc="docs/control.md",
-            doc_section="What failing means (experiments/runner.py)",
-        )
+    _fall_row(ctx, s, m, "walk of 54 s", f"{m['steps_taken']} steps", uzmp=True)
     steady = m.get("steady_stepping_speed_mps")
     verdict, why = numeric_verdict(steady, PAPER_WALK_SPEED_MPS, REPRODUCED_WITHIN, "m/s")
     ctx.report.add_summary(
@@ -495,33 +505,7 @@ def _recover_summary(ctx: DemoContext, s: Section, m: dict[str, Any]) -> None:
             doc="docs/planner.md",
             doc_section="Reaction step ([reaction])",
         )
-    boom = _boom_moment(m)
-    if boom is not None and not m["fell"]:
-        ctx.report.add_summary(
-            "recovery (boom mount): fell",
-            f"no: held by the boom (up to {boom:.3g} N m)",
-            "no",
-            "",
-            f"the boom supplied up to {boom:.3g} N m; measured CoP inside the soles "
-            f"{100 * m['cop_inside_support_fraction']:.0f} % of the time: balance is judged on the free "
-            "mount",
-            section=s,
-            verdict="held by the boom",
-            doc="docs/control.md",
-            doc_section="The paper's claims on the free mount (measured)",
-        )
-    else:
-        ctx.report.add_summary(
-            f"recovery ({ctx.params.robot.mount} mount): fell",
-            m["fell"],
-            False,
-            "",
-            f"{m['fall_reason']} at {m['duration_s']:.3g} s" if m["fell"] else "both pushes survived",
-            section=s,
-            verdict="differs" if m["fell"] else "reproduced",
-            doc="docs/control.md",
-            doc_section="What failing means (experiments/runner.py)",
-        )
+    _fall_row(ctx, s, m, "recovery", "both pushes survived", uzmp=False)
 
 
 def _min_uzmp(log: RunLog) -> float:
