@@ -87,3 +87,18 @@ def test_sweep_in_one_call(empty_folder: Path) -> None:
     written = s.save("copy")
     assert pd.read_parquet("copy/rows.parquet").shape == s.log.shape
     assert {p.name for p in written} == {"summary.json", "rows.parquet", "robustness.png"}
+
+
+def test_the_walk_figures_draw_the_run_s_own_soles(empty_folder: Path) -> None:
+    import numpy as np
+
+    r = aquawalk.walk({"robot": {"leg": {"heel": 0.06}}}, duration=1)
+
+    def lowest_sole_edge(fig: Figure) -> float:
+        # the soles' bands (fill_between: heel to toe of each loaded foot) in the top panel
+        bands = [c for c in fig.axes[0].collections if len(c.get_paths())]
+        return min(float(np.min(p.vertices[:, 1])) for c in bands for p in c.get_paths())
+
+    ankles = float(np.nanmin(r.log[["foot_1_x", "foot_2_x"]].to_numpy()))
+    edge = lowest_sole_edge(r.figures()["fig20_com_uzmp_feet"])
+    assert edge == pytest.approx(ankles - 0.06, abs=0.005)  # the run's heel, not the default 0.03

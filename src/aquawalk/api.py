@@ -202,7 +202,7 @@ class Walk(_Experiment):
         """Figs 20-22 of the walk: ``fig20_com_uzmp_feet``, ``fig21_actuators``, ``fig22_fluid_velocity``."""
         from .experiments.plots import walk_figures
 
-        return walk_figures(self._run_log)
+        return walk_figures(self._run_log, self.params)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
