@@ -141,8 +141,8 @@ def render_video(
         params_file = Path(tmp) / "params.toml"
         params_file.write_text(params.to_toml(), encoding="utf-8")
         replay = Path(tmp) / "replay.npy"
-        overlay = np.column_stack([log["current_x"], step_count(log)])
-        np.save(replay, np.column_stack([*(log[c] for c in replay_columns(params)), overlay]))
+        shown = np.column_stack([log["current_x"], step_count(log)])
+        np.save(replay, np.column_stack([*(log[c] for c in replay_columns(params)), shown]))
         env = dict(os.environ)
         env.setdefault("MUJOCO_GL", "egl")
         cmd = [sys.executable, "-m", __name__, str(params_file), str(replay), str(out), str(fps), str(speed)]
