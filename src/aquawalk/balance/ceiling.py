@@ -46,7 +46,7 @@ from ..compiled import jitable, kernel
 from ..hydro import UnderwaterPendulum
 from ..params import Params
 from ..records import f8, new_record, record_type
-from ..water.law import pulse_shape
+from ..water.law import drag, pulse_shape
 
 #: the reduced robot and one push, as the kernel reads them
 CEILING_CASE = record_type(
@@ -91,9 +91,9 @@ def _accel(c: Any, y: float, yd: float, vf: float, af: float, edge: float) -> tu
     """``x''`` (m/s^2) and the ground's horizontal force (N) at ``(y, yd)`` with the flow ``vf``,
     ``af`` and the centre of pressure at ``edge`` (the module docstring)."""
     u = vf - yd
-    moment = c["weight"] * (y - edge) + c["a1"] * u + c["a2"] * abs(u) * u + c["am"] * af
+    moment = c["weight"] * (y - edge) + drag(u, c["a1"], c["a2"]) + c["am"] * af
     ydd = moment / c["inertia"]
-    ground = c["mass"] * ydd - (c["b1"] * u + c["b2"] * abs(u) * u + c["bm"] * af)
+    ground = c["mass"] * ydd - (drag(u, c["b1"], c["b2"]) + c["bm"] * af)
     return ydd, ground
 
 

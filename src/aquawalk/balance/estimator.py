@@ -48,6 +48,7 @@ from numpy.typing import NDArray
 from ..compiled import kernel
 from ..params import Params
 from ..records import f8, new_record, record_type
+from ..water.law import drag
 
 if TYPE_CHECKING:
     from .ceiling import ReducedRobot
@@ -218,7 +219,7 @@ def estimate(e: Any, readings: Any, ankles_x: FloatArray) -> None:
     u = r["fluid_velocity"][0]
     s["com_x"] = s["x"]
     s["dcm_x"] = s["x"] + s["xd"] / s["rate"]
-    s["fluid_force_x"] = s["b1"] * u + s["b2"] * abs(u) * u + s["bm"] * s["flow_acc"]
+    s["fluid_force_x"] = drag(u, s["b1"], s["b2"]) + s["bm"] * s["flow_acc"]
     s["fluid_force_x_obs"] = s["obs_moment"] / s["obs_height"]
 
 

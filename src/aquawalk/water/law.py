@@ -88,6 +88,14 @@ WATER_STATE_HEAD = (
 
 
 @jitable
+def drag(u: float, linear: float, quadratic: float) -> float:
+    """Eq 4 along one axis: ``(linear + quadratic |u|) u`` (N, or N m for a rotation), ``u`` the
+    flow relative to the body (m/s, or rad/s), the coefficients magnitudes >= 0 (physical sign:
+    along the relative flow)."""
+    return (linear + quadratic * abs(u)) * u
+
+
+@jitable
 def pulse_shape(t: float, t0: float, tr: float, duration: float) -> tuple[float, float]:
     """A pulse's shape ``s(t)`` and its derivative ``s'(t)`` (1/s), see the module docstring."""
     tau = t - t0
@@ -152,15 +160,15 @@ def body_wrench(
         c = lin[0] + quad[0] * math.hypot(ub[0], ub[1])
         f0, f1, f2 = c * ub[0], c * ub[1], 0.0
     else:
-        f0 = (lin[0] + quad[0] * abs(ub[0])) * ub[0]
-        f1 = (lin[1] + quad[1] * abs(ub[1])) * ub[1]
-        f2 = (lin[2] + quad[2] * abs(ub[2])) * ub[2]
+        f0, f1, f2 = drag(ub[0], lin[0], quad[0]), drag(ub[1], lin[1], quad[1]), drag(ub[2], lin[2], quad[2])
     f0 += mor[0] * ab[0]
     f1 += mor[1] * ab[1]
     f2 += mor[2] * ab[2]
-    t0 = -(alin[0] + aquad[0] * abs(wb[0])) * wb[0]
-    t1 = -(alin[1] + aquad[1] * abs(wb[1])) * wb[1]
-    t2 = -(alin[2] + aquad[2] * abs(wb[2])) * wb[2]
+    t0, t1, t2 = (
+        -drag(wb[0], alin[0], aquad[0]),
+        -drag(wb[1], alin[1], aquad[1]),
+        -drag(wb[2], alin[2], aquad[2]),
+    )
     for i in range(3):  # back to the world: R x
         out[i] = rot[3 * i] * f0 + rot[3 * i + 1] * f1 + rot[3 * i + 2] * f2
         out[3 + i] = rot[3 * i] * t0 + rot[3 * i + 1] * t1 + rot[3 * i + 2] * t2
@@ -202,6 +210,7 @@ __all__ = [
     "WATER_STATE_HEAD",
     "body_wrench",
     "current_at",
+    "drag",
     "pulse_shape",
     "water_forces",
 ]
