@@ -310,7 +310,7 @@ def strongest_push(case: Any) -> float:
     while hi - lo > 0.25 * RESOLUTION_MPS:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if survives(mid) else (lo, mid)
-    return math.floor(lo / RESOLUTION_MPS + 1e-9) * RESOLUTION_MPS
+    return _round(lo)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -385,7 +385,8 @@ def _positive_root(a: float, b: float, c: float) -> float:
 
 
 def _round(v: float) -> float:
-    return math.floor(v / RESOLUTION_MPS + 1e-9) * RESOLUTION_MPS
+    # rounded again to drop the product's last-bit residue (0.174, not 0.17400000000000002)
+    return round(math.floor(v / RESOLUTION_MPS + 1e-9) * RESOLUTION_MPS, 9)
 
 
 def push_ceiling(params: Params) -> dict[str, Any]:
