@@ -30,6 +30,7 @@ import numpy as np
 
 from ..errors import SimulationError
 from ..params import Params
+from ..water.law import drag
 from .damping_fit import DampingFit, fit_damping
 from .free_decay import AddedMassResult, identify_added_mass
 from .io import DecayRecord, ForceVelocityRecord, decay_record, force_velocity_record
@@ -141,7 +142,7 @@ def simulate_free_decay(params: Params, rng: np.random.Generator, source: str = 
             y[k] = data.qpos[0]
             k += 1
         v = float(data.qvel[0])
-        data.qfrc_applied[0] = -(c1 + c2 * abs(v)) * v
+        data.qfrc_applied[0] = drag(-v, c1, c2)  # still water: the flow relative to the body is -v
         mujoco.mj_step(model, data)
     if not np.all(np.isfinite(y)):
         raise SimulationError("free-decay rig diverged", float(data.time), {"qpos": data.qpos.copy()})
@@ -176,7 +177,7 @@ def simulate_towing(
         data.ctrl[0] = target
         for step in range(settle + window):
             v = float(data.qvel[0])
-            data.qfrc_applied[0] = -(truth.linear_damping + truth.quadratic_damping * abs(v)) * v
+            data.qfrc_applied[0] = drag(-v, truth.linear_damping, truth.quadratic_damping)  # flow -v
             mujoco.mj_step(model, data)
             if step >= settle:
                 force[step - settle] = data.actuator_force[0]

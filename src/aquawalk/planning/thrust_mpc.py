@@ -61,6 +61,7 @@ from ..errors import SolverError
 from ..hydro.thrust import ThrustPendulum
 from ..params import MpcParams, Params, ThrustParams
 from ..thrusters import thrust_box
+from ..water.law import drag
 from .mpc import CondensedQp, build_qp
 from .planner import FloatArray, JerkModel, Planner
 
@@ -254,8 +255,8 @@ class ThrustMpcPlanner(Planner):
 
     def uzmp(self, x: float, xd: float, xdd: float, thrust_x: float) -> float:
         """The planner's Uzmp with thrust (Eq 8 + T, its own pendulum, still water), m."""
-        drag = (self._pxu + self._pxuu * abs(xd)) * xd
-        return x + self._ga * xdd - self._zw * drag + self.thrust_gain_m_per_n * thrust_x
+        water = drag(-xd, self._pxu, self._pxuu)  # still water: the flow relative to the body is -xd
+        return x + self._ga * xdd + self._zw * water + self.thrust_gain_m_per_n * thrust_x
 
     def _rows_for(
         self, state: FloatArray, ref_window: FloatArray, lower: FloatArray | None, upper: FloatArray | None
@@ -413,8 +414,8 @@ class ThrustMpcPlanner(Planner):
         """The planner's ground friction force (N) for ``state`` with the thrust applied now."""
         del jerk
         xd, xdd = float(state[1]), float(state[2])
-        drag = self._xu * xd + self._xuu * abs(xd) * xd
-        return float(self._mass * xdd + drag - self.thrust_xz[0])
+        water = drag(-xd, self._xu, self._xuu)  # still water: the flow relative to the body is -xd
+        return float(self._mass * xdd - water - self.thrust_xz[0])
 
 
 def make_thrust_planner(

@@ -67,6 +67,7 @@ from ..errors import ParameterError, SimulationError
 from ..files import write_columns_csv
 from ..hydro import UnderwaterPendulum
 from ..params import Params
+from ..water.law import drag
 from .case import Case
 
 FloatArray = NDArray[np.float64]
@@ -248,16 +249,16 @@ def _push_loop(
             if detected and t <= detected_at + REACTION_WINDOW_S + 1e-12:
                 if abs(v_meas) > abs(v_extreme):
                     v_extreme = v_meas
-                ref = z * (xu_b + xuu_b * abs(v_extreme)) * v_extreme / w_b  # Uzmp_aux, Eq 14
+                ref = z * drag(v_extreme, xu_b, xuu_b) / w_b  # Uzmp_aux, Eq 14
             if detected and not stepped and t >= detected_at + REACTION_WINDOW_S - 1e-12:
                 step_back = max(-MAX_STEP_M, min(MAX_STEP_M, ref))
                 lo, hi = min(lo, step_back - FOOT_HALF_LENGTH_M), max(hi, step_back + FOOT_HALF_LENGTH_M)
                 stepped = True
             v_seen = v_meas
-            x_target = ref - z * (xu_b + xuu_b * abs(v_seen)) * v_seen / w_b
+            x_target = ref - z * drag(v_seen, xu_b, xuu_b) / w_b
         a_star = -KP_PER_S2 * (x - x_target) - KD_PER_S * xd
         vr_b = v_seen - xd
-        p_des = x - z * m_b * a_star / w_b + z * (xu_b + xuu_b * abs(vr_b)) * vr_b / w_b
+        p_des = x - z * m_b * a_star / w_b + z * drag(vr_b, xu_b, xuu_b) / w_b
         p = max(lo, min(hi, p_des))
 
         logs[0, k], logs[1, k], logs[2, k], logs[3, k] = x, xd, p, ref
@@ -269,8 +270,8 @@ def _push_loop(
         if k == n - 1:
             break
         # RK4 on the true plant (Eq 5-6), ground point held; its acceleration
-        #   xdd = (W (x - p) + z (X_u + X_u|u| |v - xd|) (v - xd)) / (z (m + m'))
-        # and push_velocity() are written inline (the same arithmetic, in the same order)
+        #   xdd = (W (x - p) + z D(v - xd)) / (z (m + m')),  D(u) = (X_u + X_u|u| |u|) u (Eq 4: drag)
+        # with push_velocity() written inline (the same arithmetic, in the same order)
         for j in range(sub):
             tj = t + j * h
             tb, tc = tj + h2, tj + h
@@ -279,16 +280,16 @@ def _push_loop(
             vc = peak * math.sin(math.pi * tc / dur) ** 2 if 0.0 <= tc <= dur else 0.0
             k1x = xd
             vr = va - xd
-            k1v = (w_t * (x - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            k1v = (w_t * (x - p) + z * drag(vr, xu_t, xuu_t)) / zm
             k2x = xd + h2 * k1v
             vr = vb - k2x
-            k2v = (w_t * ((x + h2 * k1x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            k2v = (w_t * ((x + h2 * k1x) - p) + z * drag(vr, xu_t, xuu_t)) / zm
             k3x = xd + h2 * k2v
             vr = vb - k3x
-            k3v = (w_t * ((x + h2 * k2x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            k3v = (w_t * ((x + h2 * k2x) - p) + z * drag(vr, xu_t, xuu_t)) / zm
             k4x = xd + h * k3v
             vr = vc - k4x
-            k4v = (w_t * ((x + h * k3x) - p) + z * (xu_t + xuu_t * abs(vr)) * vr) / zm
+            k4v = (w_t * ((x + h * k3x) - p) + z * drag(vr, xu_t, xuu_t)) / zm
             x += h6 * (k1x + 2 * k2x + 2 * k3x + k4x)
             xd += h6 * (k1v + 2 * k2v + 2 * k3v + k4v)
     return _RUNNING, n - 1, -1, step_back, (x, xd, 0.0)
