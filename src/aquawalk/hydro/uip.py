@@ -287,12 +287,13 @@ class UnderwaterPendulum:
     gravity: float
     lateral_linear_damping: float | None = None
     lateral_quadratic_damping: float | None = None
+    lateral_added_mass: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("lateral_linear_damping", "lateral_quadratic_damping"):
+        for name in ("lateral_linear_damping", "lateral_quadratic_damping", "lateral_added_mass"):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value >= 0.0):
-                raise ParameterError(name, value, "must be finite and >= 0 (N s/m, N s^2/m^2), or None")
+                raise ParameterError(name, value, "must be finite and >= 0 (N s/m, N s^2/m^2, kg), or None")
 
     @classmethod
     def from_params(cls, params: Params | None = None) -> Self:
@@ -322,12 +323,18 @@ class UnderwaterPendulum:
             quadratic_damping=0.0,
             lateral_linear_damping=None,
             lateral_quadratic_damping=None,
+            lateral_added_mass=None,
         )
 
     def damping_only(self) -> Self:
         """Kojio et al.'s model: terrestrial ZMP plus quadratic damping only (no m', no buoyancy)."""
         return dataclasses.replace(
-            self, added_mass=0.0, buoyancy_factor=1.0, linear_damping=0.0, lateral_linear_damping=None
+            self,
+            added_mass=0.0,
+            buoyancy_factor=1.0,
+            linear_damping=0.0,
+            lateral_linear_damping=None,
+            lateral_added_mass=None,
         )
 
     # -- Eq 1-4 ------------------------------------------------------------------------------
@@ -340,6 +347,27 @@ class UnderwaterPendulum:
     def apparent_mass_kg(self) -> float:
         """``m + m'``, the inertia the pendulum shows along x, in kg."""
         return self.mass + self.added_mass
+
+    @property
+    def apparent_mass_xy(self) -> FloatArray:
+        """``(m + m'_x, m + m'_y)``, kg: ``m'_y`` is ``lateral_added_mass`` (None: ``m'``)."""
+        y = self.lateral_added_mass
+        return np.array([self.apparent_mass_kg, self.mass + (self.added_mass if y is None else y)])
+
+    def along_y(self) -> Self:
+        """The pendulum seen along y: y's added mass and damping as its x ones (and x's as its
+        lateral ones), so that the planar methods (and a planner built on them) act along y."""
+        y_lin, y_quad = self.linear_damping_xy[1], self.quadratic_damping_xy[1]
+        y_add = self.apparent_mass_xy[1] - self.mass
+        return dataclasses.replace(
+            self,
+            added_mass=float(y_add),
+            linear_damping=float(y_lin),
+            quadratic_damping=float(y_quad),
+            lateral_added_mass=self.added_mass,
+            lateral_linear_damping=self.linear_damping,
+            lateral_quadratic_damping=self.quadratic_damping,
+        )
 
     @property
     def linear_damping_xy(self) -> FloatArray:
@@ -400,7 +428,7 @@ class UnderwaterPendulum:
     def _acceleration_xy(self, c: FloatArray, cd: FloatArray, p: FloatArray, vf: FloatArray) -> FloatArray:
         z = self.com_height
         return np.asarray(
-            (self.net_weight_n * (c - p) + z * self._damping_xy(vf - cd)) / (z * self.apparent_mass_kg),
+            (self.net_weight_n * (c - p) + z * self._damping_xy(vf - cd)) / (z * self.apparent_mass_xy),
             dtype=float,
         )
 
@@ -466,7 +494,7 @@ class UnderwaterPendulum:
     def _uzmp_xy(self, c: FloatArray, cd: FloatArray, cdd: FloatArray, vf: FloatArray) -> FloatArray:
         z, w = self.com_height, self.net_weight_n
         return np.asarray(
-            c - z * self.apparent_mass_kg * cdd / w + z * self._damping_xy(vf - cd) / w, dtype=float
+            c - z * self.apparent_mass_xy * cdd / w + z * self._damping_xy(vf - cd) / w, dtype=float
         )
 
     # -- Eq 9-12 -----------------------------------------------------------------------------

@@ -23,7 +23,7 @@ from .current import CurrentParams
 from .hydro import BodyParams, FluidParams
 from .identification import IdentificationParams
 from .planner import FootstepParams, GaitParams, MpcParams, PreviewParams, ReactionParams
-from .quadruped import QuadrupedActuatorParams, QuadrupedLegParams, QuadrupedParams
+from .quadruped import QuadrupedActuatorParams, QuadrupedGaitParams, QuadrupedLegParams, QuadrupedParams
 from .robot import ActuatorParams, BoomParams, LegParams, RobotParams, SensorParams
 from .sensor import ExtraSensorParams, UpstreamSensorParams
 from .thrust import ThrustersParams, ThrustParams
@@ -47,6 +47,7 @@ __all__ = [
     "Params",
     "PreviewParams",
     "QuadrupedActuatorParams",
+    "QuadrupedGaitParams",
     "QuadrupedLegParams",
     "QuadrupedParams",
     "ReactionParams",

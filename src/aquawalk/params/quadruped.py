@@ -123,6 +123,85 @@ class QuadrupedActuatorParams(Section):
 
 
 @section
+class QuadrupedGaitParams(Section):
+    """The walking controller of the quadruped (docs/quadruped.md, The controller): the gait, the
+    commanded motion, the swing, the joint servos' gains."""
+
+    SECTION = "quadruped.gait"
+
+    gait: str = spec(
+        "crawl",
+        doc="crawl: one leg at a time (hl, fl, hr, fr), three feet always down; trot: diagonal pairs",
+        choices=("crawl", "trot"),
+    )
+    speed: float = spec(
+        0.1, unit="m/s", doc="commanded forward speed (the trunk's x axis)", low=-1.0, high=1.0
+    )
+    yaw_rate: float = spec(
+        0.0, unit="rad/s", doc="commanded turn rate about the vertical", low=-2.0, high=2.0
+    )
+    start_s: float = spec(
+        1.0,
+        unit="s",
+        doc="standing before the first step (the CoM moves over the first support)",
+        low=0.0,
+        high=60.0,
+    )
+    crawl_cycle_s: float = spec(2.0, unit="s", doc="crawl: period of the four steps", low=0.2, high=60.0)
+    crawl_swing_s: float = spec(
+        0.4, unit="s", doc="crawl: one leg's swing (< a quarter of the cycle)", low=0.05, high=15.0
+    )
+    trot_cycle_s: float = spec(
+        0.8, unit="s", doc="trot: period of the two diagonal steps", low=0.1, high=60.0
+    )
+    trot_swing_s: float = spec(
+        0.3, unit="s", doc="trot: a diagonal pair's swing (< half the cycle)", low=0.05, high=30.0
+    )
+    swing_height: float = spec(0.05, unit="m", doc="foot lift at mid-swing", low=0.0, high=0.5)
+    transfer_fraction: float = spec(
+        1.0,
+        doc="share of the four-feet phase over which the Uzmp reference moves from one support to the next",
+        low=0.0,
+        high=1.0,
+    )
+    kp: float = spec(60.0, unit="N m/rad", doc="a swinging leg's joint servo stiffness", low=0.0, high=1.0e4)
+    kd: float = spec(1.5, unit="N m s/rad", doc="a swinging leg's joint servo damping", low=0.0, high=1.0e3)
+    trunk_frequency: float = spec(
+        1.0,
+        unit="Hz",
+        doc="natural frequency of the trunk's position servo in the contact wrench",
+        low=0.01,
+        high=20.0,
+    )
+    trunk_damping_ratio: float = spec(
+        1.0, doc="damping ratio of the trunk's position servo", low=0.0, high=10.0
+    )
+    attitude_kp: float = spec(
+        40.0, unit="N m/rad", doc="the trunk's attitude servo stiffness", low=0.0, high=1.0e4
+    )
+    attitude_kd: float = spec(
+        4.0, unit="N m s/rad", doc="the trunk's attitude servo damping", low=0.0, high=1.0e3
+    )
+    friction_margin: float = spec(
+        0.7, doc="share of the friction coefficient the contact forces may use", low=0.05, high=1.0
+    )
+
+    def check(self) -> None:
+        if self.crawl_swing_s > 0.25 * self.crawl_cycle_s:
+            raise ParameterError(
+                "quadruped.gait.crawl_swing_s",
+                self.crawl_swing_s,
+                f"must be <= crawl_cycle_s / 4 = {0.25 * self.crawl_cycle_s}",
+            )
+        if self.trot_swing_s > 0.5 * self.trot_cycle_s:
+            raise ParameterError(
+                "quadruped.gait.trot_swing_s",
+                self.trot_swing_s,
+                f"must be <= trot_cycle_s / 2 = {0.5 * self.trot_cycle_s}",
+            )
+
+
+@section
 class QuadrupedParams(Section):
     """The quadruped's trunk: a sealed hull (a box, centred on the trunk's frame) with a float of
     syntactic foam on it, and the four hips on the hull's underside (``hip_x`` ahead of and
@@ -175,3 +254,4 @@ class QuadrupedParams(Section):
     )
     leg: QuadrupedLegParams = spec(QuadrupedLegParams(), doc="each leg")
     actuator: QuadrupedActuatorParams = spec(QuadrupedActuatorParams(), doc="joint motors")
+    gait: QuadrupedGaitParams = spec(QuadrupedGaitParams(), doc="walking controller")

@@ -262,7 +262,7 @@ class RobotParams(Section):
     model: str = spec(
         "biped",
         doc="biped: the paper's planar biped (everything below); quadruped: the built-in quadruped "
-        "twin ([quadruped]; a model only, no walking controller yet)",
+        "twin ([quadruped]; `walk` with [quadruped.gait]; recover and sweeps are the biped's only)",
         choices=("biped", "quadruped"),
     )
     mount: str = spec(
