@@ -1,0 +1,289 @@
+"""The quadruped's walking controller (docs/quadruped.md, The controller).
+
+Each physics step (1 kHz), from the robot's sensors (joint encoders, the IMU's orientation and
+rate, the trunk's position from the legs' odometry; here read from the twin's state) and the flow
+sensor:
+
+1. **Pattern**: every ``[mpc] dt`` the paper's MPC of the Uzmp (Eq 9-12, Np and Nc of ``[mpc]``)
+   runs once per horizontal axis on the whole robot's pendulum (:func:`whole_robot`: net
+   weight, apparent mass, CoM height and every body's drag from the model), tracking the gait's
+   Uzmp reference (:class:`~aquawalk.quadruped.gait.GaitPlan`) less the current's auxiliary Uzmp
+   (Eq 14 in x and y, :meth:`~aquawalk.hydro.UnderwaterPendulum.uzmp_aux_xy`, the vector law): in
+   a current the CoM is planned upstream so that the feet's centre of pressure stays where the
+   gait wants it. Between samples the CoM plan follows the exact jerk step (Eq 10-11).
+2. **Kinematics**: the trunk's reference pose (its origin from the CoM plan less the CoM's offset
+   in the trunk, level, heading from the path), the feet's targets (a foot down stays on its
+   foothold, a swinging foot follows its curve), joint targets by closed-form inverse kinematics
+   (:mod:`aquawalk.quadruped.kinematics`).
+3. **Contact forces**: the wrench the feet down must give the robot, ``F = M a_plan - D(v_rel) +
+   (0, 0, W)`` (apparent mass times the CoM plan's acceleration, the whole robot's drag in the
+   sensed flow, the net weight) with no moment about the CoM, shared between the feet down by a
+   QP with friction pyramids (:func:`contact_forces`, DAQP).
+4. **Torques**: per joint ``tau = kp (q_ref - q) + kd (qd_ref - qd) + b - J^T f``, with ``b`` the
+   legs' own weight less buoyancy and velocity terms (MuJoCo's ``qfrc_bias - qfrc_gravcomp``) and
+   ``J`` the foot's contact-point Jacobian (``mj_jac``); the motor command ``u = tau / T_max + qd /
+   w_max`` (the motor's back-EMF line, :class:`~aquawalk.params.QuadrupedActuatorParams`),
+   within [-1, 1].
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import daqp
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from ..hydro import UnderwaterPendulum
+from ..params import Params
+from ..planning.mpc import MpcPlanner
+from ..planning.planner import JerkModel, jerk_step
+from ..water.callback import model_water, water_state
+from ..water.law import KIND_CYLINDER
+from .design import LEGS
+from .gait import GaitPlan
+from .kinematics import LegKinematics
+from .model import LEG_JOINTS
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclasses.dataclass(frozen=True)
+class WholeRobot:
+    """The whole robot as an Underwater Inverted Pendulum in x and y, from its model.
+
+    ``pendulum``: net weight ``W``, apparent mass per axis, CoM height, every body's drag summed
+    per axis (the vector law of Eq 4, 8, 14); ``com_offset``: the CoM from the trunk's origin in
+    the trunk's frame (m), in the pose it was built in.
+    """
+
+    pendulum: UnderwaterPendulum
+    com_offset: FloatArray
+
+    @property
+    def net_weight_n(self) -> float:
+        return self.pendulum.net_weight_n
+
+
+def whole_robot(model: mujoco.MjModel, data: mujoco.MjData, params: Params) -> WholeRobot:
+    """The whole robot's pendulum in the pose of ``data`` (the standing pose; after mj_forward).
+
+    Net weight ``sum m_b g (1 - gravcomp_b)`` (the model's buoyancy); apparent mass along an axis
+    ``sum m_b`` (the links carry their added mass in their mass) plus the trunk slide's armature;
+    drag along a world axis ``e``: per body axis ``i`` of a box ``sum_i R_ei^2 X_i``, a cylinder's
+    cross-flow ``X (1 - R_ez^2)`` (``R`` the body's orientation).
+    """
+    water = model_water(model)
+    if water is None:
+        raise ValueError("the model carries no water")
+    g = params.fluid.gravity
+    trunk = model.body("trunk").id
+    bodies = range(trunk, model.nbody)
+    mass = float(sum(model.body_mass[b] for b in bodies))
+    net = float(sum(model.body_mass[b] * g * (1.0 - model.body_gravcomp[b]) for b in bodies))
+    lin = np.zeros(2)
+    quad = np.zeros(2)
+    for rec in water.bodies:
+        r = data.xmat[int(rec["body"])].reshape(3, 3)
+        for e in range(2):
+            if rec["kind"] == KIND_CYLINDER:
+                share = 1.0 - r[e, 2] ** 2
+                lin[e] += share * rec["linear"][0]
+                quad[e] += share * rec["quadratic"][0]
+            else:
+                lin[e] += float(np.dot(r[e] ** 2, rec["linear"]))
+                quad[e] += float(np.dot(r[e] ** 2, rec["quadratic"]))
+    armature = [float(model.dof_armature[model.joint(n).dofadr[0]]) for n in ("x", "y")]
+    com = data.subtree_com[trunk]
+    pendulum = UnderwaterPendulum(
+        mass=mass,
+        added_mass=armature[0],
+        com_height=float(com[2]),
+        buoyancy_factor=net / (mass * g),
+        linear_damping=float(lin[0]),
+        quadratic_damping=float(quad[0]),
+        friction=params.body.friction,
+        gravity=g,
+        lateral_linear_damping=float(lin[1]),
+        lateral_quadratic_damping=float(quad[1]),
+        lateral_added_mass=armature[1],
+    )
+    rot = data.xmat[trunk].reshape(3, 3)
+    return WholeRobot(pendulum, np.asarray(rot.T @ (com - data.xpos[trunk])))
+
+
+def contact_forces(
+    points: FloatArray, com: FloatArray, wrench: FloatArray, mu: float, fz_min: float = 1.0
+) -> FloatArray:
+    """Ground forces on the feet down (n, 3), N, that best give ``wrench`` = (force, moment about
+    ``com``) within friction pyramids ``|f_x|, |f_y| <= mu f_z`` and ``f_z >= fz_min``.
+
+    ``min |A f - w|^2_W + 1e-4 |f|^2`` with ``A = [I ... ; [p_k - c]x ...]``, moments weighted
+    100 (a moment of 1 N m is a force of about 1 N at 0.1 m); solved by DAQP.
+    """
+    n = len(points)
+    a = np.zeros((6, 3 * n))
+    for k, p in enumerate(points):
+        r = p - com
+        a[:3, 3 * k : 3 * k + 3] = np.eye(3)
+        a[3:, 3 * k : 3 * k + 3] = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+    w = np.array([1.0, 1.0, 1.0, 100.0, 100.0, 100.0])
+    h = a.T @ (w[:, None] * a) + 1e-4 * np.eye(3 * n)
+    f = -a.T @ (w * wrench)
+    rows = np.zeros((5 * n, 3 * n))
+    upper = np.zeros(5 * n)
+    lower = np.full(5 * n, -1e30)
+    for k in range(n):
+        c = 3 * k
+        for j, (ax, sgn) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
+            rows[5 * k + j, c + ax] = sgn
+            rows[5 * k + j, c + 2] = -mu
+        rows[5 * k + 4, c + 2] = 1.0
+        lower[5 * k + 4] = fz_min
+        upper[5 * k + 4] = 1e30
+    x, _, flag, _ = daqp.solve(h, f, rows, upper, lower)
+    if flag < 1:
+        x = np.linalg.lstsq(a, wrench, rcond=None)[0]
+    return np.asarray(x).reshape(n, 3)
+
+
+class QuadrupedController:
+    """The walking controller of the built-in quadruped on its MuJoCo model (see the module)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: Params, plan: GaitPlan) -> None:
+        self.model, self.data, self.params, self.plan = model, data, params, plan
+        self.gait = params.quadruped.gait
+        self.kin = LegKinematics(params)
+        self.robot = whole_robot(model, data, params)
+        uip = self.robot.pendulum
+        mpc = params.mpc
+        self.dt = mpc.dt
+        speed = abs(self.gait.speed)
+        self.mpc_x = MpcPlanner(JerkModel.build(uip, speed, mpc.dt), mpc)
+        self.mpc_y = MpcPlanner(JerkModel.build(uip.along_y(), 0.0, mpc.dt), mpc)
+        self.horizon = np.arange(self.mpc_x.window_length) * mpc.dt
+        trunk = model.body("trunk").id
+        self.trunk = trunk
+        com = data.subtree_com[trunk]
+        self.com_state = np.array([[com[0], 0.0, 0.0], [com[1], 0.0, 0.0]])
+        self.sample_state = self.com_state.copy()
+        self.jerk = np.zeros(2)
+        self.next_sample = 0.0
+        self.last_sample = 0.0
+        self.height = float(data.xpos[trunk][2])
+        self.foot_height = params.quadruped.leg.foot_radius
+        self.qadr = np.array([model.joint(f"{k}_{j}").qposadr[0] for k in LEGS for j in LEG_JOINTS])
+        self.dadr = np.array([model.joint(f"{k}_{j}").dofadr[0] for k in LEGS for j in LEG_JOINTS])
+        self.act = np.array([model.actuator(f"{k}_{j}").id for k in LEGS for j in LEG_JOINTS])
+        self.tmax = model.actuator_gainprm[self.act, 0].copy()
+        self.wmax = self.tmax / -model.actuator_biasprm[self.act, 2]
+        self.sites = [model.site(f"{k}_foot").id for k in LEGS]
+        self.feet_bodies = [model.site_bodyid[s] for s in self.sites]
+        self.q_ref_last: FloatArray | None = None
+        self.jacp = np.zeros((3, model.nv))
+        self.mu = self.gait.friction_margin * params.body.friction
+        # the trunk's servo in the contact wrench: per axis apparent mass x (2 pi f)^2, 2 zeta 2 pi f
+        trunk_z = model.joint("z").dofadr[0]
+        self.mass = np.array([*uip.apparent_mass_xy, uip.mass + float(model.dof_armature[trunk_z])])
+        wn = 2.0 * math.pi * self.gait.trunk_frequency
+        self.kp_pos = self.mass * wn * wn
+        self.kd_pos = 2.0 * self.gait.trunk_damping_ratio * wn * self.mass
+        # what the log reads
+        self.com_ref = np.zeros(2)
+        self.yaw_ref = 0.0
+        self.stance = np.ones(len(LEGS), dtype=bool)
+        self.forces = np.zeros((len(LEGS), 3))
+        self.flow = np.zeros(3)
+
+    # ------------------------------------------------------------------------------------------
+    def _plan_at(self, axis: int, tau: float) -> tuple[float, float, float]:
+        """The CoM plan along ``axis`` ``tau`` s after the last sample (Eq 10-11, the jerk held)."""
+        x, xd, xdd = (float(v) for v in self.sample_state[axis])
+        return jerk_step(x, xd, xdd, float(self.jerk[axis]), tau)
+
+    def _replan(self, t: float) -> None:
+        ref = self.plan.uzmp_reference(t + self.horizon)
+        aux = self.robot.pendulum.uzmp_aux_xy(self.flow[:2])
+        for axis, mpc in enumerate((self.mpc_x, self.mpc_y)):
+            window = np.ascontiguousarray(ref[:, axis] - aux[axis])
+            self.jerk[axis] = mpc.update(self.com_state[axis], window)
+        self.sample_state = self.com_state.copy()
+        self.last_sample = t
+        self.next_sample = t + self.dt
+
+    def step(self, t: float) -> None:
+        """Write the motors' commands for the physics step at ``t`` (s) into ``data.ctrl``."""
+        m, d, g = self.model, self.data, self.gait
+        self.flow = np.array(water_state(d)[0]["velocity"], dtype=float)
+        if t >= self.next_sample - 1e-9:
+            if t > 0.0:
+                for axis in range(2):
+                    self.com_state[axis] = self._plan_at(axis, self.dt)
+            self._replan(t)
+        tau_s = t - self.last_sample
+        plan = np.array([self._plan_at(a, tau_s) for a in range(2)])
+        self.com_ref = plan[:, 0]
+        yaw = float(self.plan.path.at(t)[2])
+        wz = self.plan.path.velocity(t)[2]
+        self.yaw_ref = yaw
+        c, s_ = math.cos(yaw), math.sin(yaw)
+        rot_ref = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+        # the trunk as sensed (a real robot: leg odometry and the IMU; here the twin's state)
+        rot = d.xmat[self.trunk].reshape(3, 3)
+        origin = d.xpos[self.trunk].copy()
+        vel = d.qvel[:3].copy()
+        omega = d.cvel[self.trunk][:3].copy()
+        com = d.subtree_com[self.trunk].copy()
+        # the trunk's origin where the CoM plan wants the CoM (the CoM's offset of this pose)
+        offset = com - origin
+        origin_ref = np.array([plan[0, 0] - offset[0], plan[1, 0] - offset[1], self.height])
+        vel_ref = np.array([plan[0, 1], plan[1, 1], 0.0])
+        acc_ref = np.array([plan[0, 2], plan[1, 2], 0.0])
+        q = d.qpos[self.qadr]
+        qd = d.qvel[self.dadr]
+        tau = d.qfrc_bias[self.dadr] - d.qfrc_gravcomp[self.dadr]
+        for i in range(len(LEGS)):
+            pos, fvel, swinging = self.plan.foot_target(t, i, self.foot_height, g.swing_height)
+            self.stance[i] = not swinging
+            if swinging:
+                # a swinging foot goes where the plan wants it in the world, wherever the trunk is
+                local = rot.T @ (pos - origin)
+                rel = rot.T @ (fvel - vel - np.cross(omega, pos - origin))
+                angles = self.kin.inverse(i, local)
+                rates = self._joint_rates(i, angles, rel)
+                k = slice(3 * i, 3 * i + 3)
+                tau[k] += g.kp * (angles - q[k]) + g.kd * (rates - qd[k])
+        self.forces[:] = 0.0
+        down = [int(i) for i in np.flatnonzero(self.stance)]
+        if down:
+            # the wrench the feet down must give: the plan's motion, the water, the net weight,
+            # and the trunk's pose and rate pulled to the reference (Eq 8 in the moment balance)
+            vrel = self.flow[:2] - vel[:2]
+            drag = self.robot.pendulum.damping_xy(vrel)
+            force = (
+                self.mass * acc_ref
+                + self.kp_pos * (origin_ref - origin)
+                + self.kd_pos * (vel_ref - vel)
+                - np.array([drag[0], drag[1], 0.0])
+                + np.array([0.0, 0.0, self.robot.net_weight_n])
+            )
+            err = np.zeros(3)
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, (rot_ref @ rot.T).ravel())
+            mujoco.mju_quat2Vel(err, quat, 1.0)
+            moment = g.attitude_kp * err + g.attitude_kd * (np.array([0.0, 0.0, wz]) - omega)
+            points = np.array([d.site_xpos[self.sites[i]] - (0.0, 0.0, self.foot_height) for i in down])
+            f = contact_forces(points, com, np.concatenate([force, moment]), self.mu)
+            for j, i in enumerate(down):
+                self.forces[i] = f[j]
+                mujoco.mj_jac(m, d, self.jacp, None, points[j], self.feet_bodies[i])
+                cols = self.dadr[3 * i : 3 * i + 3]
+                tau[3 * i : 3 * i + 3] -= self.jacp[:, cols].T @ f[j]
+        u = tau / self.tmax + qd / self.wmax
+        d.ctrl[self.act] = np.clip(u, -1.0, 1.0)
+
+    def _joint_rates(self, leg: int, angles: FloatArray, foot_vel: FloatArray) -> FloatArray:
+        """Joint rates (rad/s) that move the foot at ``foot_vel`` (trunk frame, m/s)."""
+        return np.asarray(np.linalg.lstsq(self.kin.jacobian(leg, angles), foot_vel, rcond=None)[0])

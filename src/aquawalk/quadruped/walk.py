@@ -1,0 +1,297 @@
+"""``aquawalk walk --robot quadruped``: the quadruped walks on the twin, in 3-D.
+
+The run: the built-in quadruped's model (:mod:`aquawalk.quadruped.model`) with the water in
+MuJoCo's step (:func:`aquawalk.water.attach`), from the keyframe ``standing``, the controller of
+:mod:`aquawalk.quadruped.control` at every physics step (1 kHz), the gait of
+:mod:`aquawalk.quadruped.gait`, the current of ``[current]`` (its x and y: from any heading).
+
+The log (a row every :data:`LOG_PERIOD_S`; columns in :data:`COLUMNS`, docs/quadruped.md) and the
+summary (:func:`summarize`). A fall ends the run: the trunk rolled or pitched beyond
+:data:`FALL_TILT_RAD`, the hull centre below half its standing height, or anything but a foot
+touching the floor.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import ConvexHull, QhullError
+
+from ..experiments.smoothing import smoothed
+from ..params import Params
+from ..water import attach
+from ..water.callback import body_wrenches, model_water, water_state
+from .control import QuadrupedController
+from .design import LEGS
+from .gait import GaitPlan
+from .model import compile_model, standing_height
+
+FloatArray = NDArray[np.float64]
+
+LOG_PERIOD_S = 0.004
+FALL_TILT_RAD = 0.6
+#: the true CoM's acceleration in the logged Uzmp (Eq 8) is smoothed over this window, s
+UZMP_ACCEL_WINDOW_S = 0.02
+
+#: the log's columns: SI units (m, m/s, rad, N); world frame, x forward, y left, z up
+COLUMNS: tuple[str, ...] = (
+    "t",
+    "x", "y", "z", "roll", "pitch", "yaw", "yaw_ref",
+    "com_x", "com_y", "com_z", "com_xd", "com_yd", "com_x_ref", "com_y_ref",
+    "uzmp_x_ref", "uzmp_y_ref", "uzmp_x_true", "uzmp_y_true", "cop_x", "cop_y",
+    "path_x", "path_y",
+    "current_x", "current_y", "fluid_force_x", "fluid_force_y",
+    *(f"{k}_{c}" for k in LEGS for c in ("stance", "contact", "fz", "foot_x", "foot_y", "foot_z")),
+)  # fmt: skip
+
+
+@dataclasses.dataclass
+class QuadrupedRun:
+    """One run: the log (column -> array), the summary, the plan, wall time."""
+
+    log: dict[str, FloatArray]
+    summary: dict[str, Any]
+    plan: GaitPlan
+    params: Params
+    wall_time_s: float
+
+
+def _euler(quat: FloatArray) -> tuple[float, float, float]:
+    """Roll, pitch, yaw (rad, Z-Y-X) of a unit quaternion ``(w, x, y, z)``."""
+    w, x, y, z = (float(v) for v in quat)
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def run_quadruped_walk(
+    params: Params,
+    duration_s: float,
+    *,
+    progress: Callable[[float], None] | None = None,
+) -> QuadrupedRun:
+    """Walk the built-in quadruped for ``duration_s`` simulated seconds (see the module)."""
+    model = compile_model(params)
+    data = mujoco.MjData(model)
+    attach(model, data)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("standing").id)
+    mujoco.mj_forward(model, data)
+    horizon = params.mpc.prediction_horizon * params.mpc.dt
+    plan = GaitPlan(params, duration_s + horizon + 2.0)
+    ctl = QuadrupedController(model, data, params, plan)
+    water = model_water(model)
+    n_water = 0 if water is None else int(water.bodies.size)
+    floor = model.geom("floor").id
+    feet = {model.geom(f"{k}_foot").id for k in LEGS}
+    contact_adr = [int(model.sensor_adr[model.sensor(f"{k}_foot_contact").id]) for k in LEGS]
+    sites = [model.site(f"{k}_foot").id for k in LEGS]
+    trunk = model.body("trunk").id
+    stand = standing_height(params)
+    every = max(1, round(LOG_PERIOD_S / model.opt.timestep))
+    n_ticks = round(duration_s / model.opt.timestep)
+    rows: list[list[float]] = []
+    fall: tuple[float, str] | None = None
+    interrupted = False
+    start = time.perf_counter()
+    try:
+        for k in range(n_ticks):
+            t = float(data.time)
+            ctl.step(t)
+            mujoco.mj_step(model, data)
+            if k % every == 0:
+                rows.append(_row(model, data, ctl, plan, t, contact_adr, sites, trunk, n_water))
+                if progress is not None:
+                    progress(t)
+            fall = _fell(model, data, floor, feet, trunk, stand)
+            if fall is not None:
+                rows.append(
+                    _row(model, data, ctl, plan, float(data.time), contact_adr, sites, trunk, n_water)
+                )
+                break
+    except KeyboardInterrupt:  # Ctrl-C and the signals of aquawalk.cli.signals: keep what was run
+        interrupted = True
+    wall = time.perf_counter() - start
+    table = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
+    log = {c: table[:, i].copy() for i, c in enumerate(COLUMNS)}
+    _true_uzmp(log, ctl)
+    summary = summarize(log, params, ctl, duration_s, fall)
+    summary["wall_time_s"] = wall
+    summary["interrupted"] = interrupted
+    return QuadrupedRun(log, summary, plan, params, wall)
+
+
+def _row(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    ctl: QuadrupedController,
+    plan: GaitPlan,
+    t: float,
+    contact_adr: list[int],
+    sites: list[int],
+    trunk: int,
+    n_water: int,
+) -> list[float]:
+    roll, pitch, yaw = _euler(data.xquat[trunk])
+    mujoco.mj_subtreeVel(model, data)
+    com = data.subtree_com[trunk]
+    comv = data.subtree_linvel[trunk]
+    ref = plan.uzmp_reference(t)[0]
+    px, py, _ = plan.path.at(t)
+    flow = water_state(data)[0]["velocity"]
+    wrench = body_wrenches(data, n_water)
+    fx, fy = float(wrench[:, 0].sum()), float(wrench[:, 1].sum())
+    fz = []
+    cop_num = np.zeros(2)
+    legs: list[float] = []
+    for i, adr in enumerate(contact_adr):
+        found = data.sensordata[adr] > 0.0
+        force = data.sensordata[adr + 1 : adr + 4]
+        pos = data.sensordata[adr + 4 : adr + 7]
+        f = float(force[2]) if found else 0.0
+        fz.append(f)
+        if found:
+            cop_num += f * pos[:2]
+        foot = data.site_xpos[sites[i]]
+        legs += [float(ctl.stance[i]), float(found), f, float(foot[0]), float(foot[1]), float(foot[2])]
+    total = sum(fz)
+    cop = cop_num / total if total > 1e-9 else (math.nan, math.nan)
+    return [
+        t,
+        *(float(v) for v in data.xpos[trunk]),
+        roll, pitch, yaw, ctl.yaw_ref,
+        *(float(v) for v in com), float(comv[0]), float(comv[1]),
+        float(ctl.com_ref[0]), float(ctl.com_ref[1]),
+        float(ref[0]), float(ref[1]), math.nan, math.nan, float(cop[0]), float(cop[1]),
+        float(px), float(py),
+        float(flow[0]), float(flow[1]), fx, fy,
+        *legs,
+    ]  # fmt: skip
+
+
+def _true_uzmp(log: dict[str, FloatArray], ctl: QuadrupedController) -> None:
+    """``uzmp_x_true``, ``uzmp_y_true``: Eq 8 in x and y of the whole robot's pendulum on the
+    true CoM motion and current, the CoM's acceleration the gradient of its velocity smoothed over
+    :data:`UZMP_ACCEL_WINDOW_S`."""
+    t = log["t"]
+    if t.size < 3:
+        return
+    w = max(1, round(UZMP_ACCEL_WINDOW_S / LOG_PERIOD_S))
+    c = np.column_stack([log["com_x"], log["com_y"]])
+    cd = np.column_stack([log["com_xd"], log["com_yd"]])
+    cdd = np.column_stack([smoothed(np.gradient(cd[:, a], t), w) for a in range(2)])
+    vf = np.column_stack([log["current_x"], log["current_y"]])
+    u = ctl.robot.pendulum.uzmp_xy(c, cd, cdd, vf)
+    log["uzmp_x_true"], log["uzmp_y_true"] = u[:, 0], u[:, 1]
+
+
+def _fell(
+    model: mujoco.MjModel, data: mujoco.MjData, floor: int, feet: set[int], trunk: int, stand: float
+) -> tuple[float, str] | None:
+    roll, pitch, _ = _euler(data.xquat[trunk])
+    t = float(data.time)
+    if abs(roll) > FALL_TILT_RAD or abs(pitch) > FALL_TILT_RAD:
+        return t, f"trunk tilted (roll {roll:.2f} rad, pitch {pitch:.2f} rad)"
+    if data.xpos[trunk][2] < 0.5 * stand:
+        return t, f"trunk down to {data.xpos[trunk][2]:.3f} m"
+    for c in data.contact[: data.ncon] if data.ncon else ():
+        g1, g2 = int(c.geom1), int(c.geom2)
+        other = g2 if g1 == floor else g1 if g2 == floor else None
+        if other is not None and other not in feet:
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, other) or f"geom {other}"
+            return t, f"{name} touched the floor"
+    return None
+
+
+def inside_support(point: FloatArray, feet: FloatArray) -> bool:
+    """Whether ``point`` (x, y) lies in the convex hull of ``feet`` (n, 2): for 1 or 2 feet (or
+    collinear ones) within 1 mm of the point or segment."""
+    tol = 1e-3
+    if len(feet) == 0 or not np.all(np.isfinite(point)):
+        return False
+    if len(feet) >= 3:
+        try:
+            hull = ConvexHull(feet)
+            return bool(np.all(hull.equations[:, :2] @ point + hull.equations[:, 2] <= tol))
+        except QhullError:
+            pass
+    a = feet.min(axis=0) if len(feet) == 1 else feet[0]
+    b = a if len(feet) == 1 else feet[np.argmax(np.linalg.norm(feet - feet[0], axis=1))]
+    ab = b - a
+    s = 0.0 if float(ab @ ab) == 0.0 else float(np.clip((point - a) @ ab / (ab @ ab), 0.0, 1.0))
+    return bool(np.linalg.norm(point - (a + s * ab)) <= tol)
+
+
+def _wrap(a: FloatArray) -> FloatArray:
+    return np.asarray((a + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+def summarize(
+    log: dict[str, FloatArray],
+    params: Params,
+    ctl: QuadrupedController,
+    duration_s: float,
+    fall: tuple[float, str] | None,
+) -> dict[str, Any]:
+    """The run's summary (keys in docs/quadruped.md, The run's outputs)."""
+    g = params.quadruped.gait
+    t = log["t"]
+    yaw_path = ctl.plan.path.at(t)[2] if t.size else t
+    # the trunk from the nominal path, across the nominal heading; the drift: its mean over the
+    # last gait cycle (the sway of the gait averages out)
+    dx, dy = log["x"] - log["path_x"], log["y"] - log["path_y"]
+    lateral = -np.sin(yaw_path) * dx + np.cos(yaw_path) * dy
+    inside = []
+    for r in range(t.size):
+        on = [i for i, k in enumerate(LEGS) if log[f"{k}_contact"][r] > 0.0]
+        if not on:
+            continue
+        pts = np.array([[log[f"{LEGS[i]}_foot_x"][r], log[f"{LEGS[i]}_foot_y"][r]] for i in on])
+        inside.append(inside_support(np.array([log["uzmp_x_true"][r], log["uzmp_y_true"][r]]), pts))
+    walked = t >= g.start_s
+    heading = _wrap(log["yaw"] - log["yaw_ref"])
+    if t.size == 0:
+        return {
+            "robot": "quadruped",
+            "gait": g.gait,
+            "duration_s": duration_s,
+            "simulated_s": 0.0,
+            "fell": False,
+        }
+    start_xy = np.array([log["x"][0], log["y"][0]])
+    end_xy = np.array([log["x"][-1], log["y"][-1]])
+    elapsed = round(float(t[-1] - t[0]), 9)
+    walking = float(t[-1]) - g.start_s  # s stepped (the run stands still before start_s)
+    return {
+        "robot": "quadruped",
+        "gait": g.gait,
+        "speed_command_mps": g.speed,
+        "yaw_rate_command_radps": g.yaw_rate,
+        "start_s": g.start_s,
+        "current_mps": [float(v) for v in params.current.velocity[:2]],
+        "duration_s": duration_s,
+        "simulated_s": elapsed,
+        "fell": fall is not None,
+        "fall_time_s": None if fall is None else fall[0],
+        "fall_reason": None if fall is None else fall[1],
+        "distance_m": float(np.linalg.norm(end_xy - start_xy)),
+        "mean_speed_mps": float(np.linalg.norm(end_xy - start_xy) / walking) if walking > 0 else 0.0,
+        "max_abs_roll_rad": float(np.max(np.abs(log["roll"]))),
+        "max_abs_pitch_rad": float(np.max(np.abs(log["pitch"]))),
+        "heading_error_rad": float(np.max(np.abs(heading[walked]))) if np.any(walked) else 0.0,
+        "final_heading_error_rad": float(heading[-1]),
+        "lateral_drift_m": float(abs(np.mean(lateral[t >= t[-1] - ctl.plan.cycle_s]))),
+        "max_lateral_offset_m": float(np.max(np.abs(lateral))),
+        "com_plan_max_error_m": float(
+            np.max(np.hypot(log["com_x"] - log["com_x_ref"], log["com_y"] - log["com_y_ref"]))
+        ),
+        "uzmp_inside_support_fraction": float(np.mean(inside)) if inside else math.nan,
+        "n_steps": int(sum(1 for sw in ctl.plan.swings for s in sw if s.t_land <= float(t[-1]))),
+    }
