@@ -17,6 +17,7 @@ from .common import (
     add_mount_argument,
     add_overwrite_argument,
     add_params_argument,
+    add_robot_argument,
     dumps,
     ensure_out_dir,
     params_from_args,
@@ -162,6 +163,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     w = sub.add_parser("walk", help="experiment 1: walk the twin (default 54 s at about 0.02 m/s)")
     _common(w, "walk")
     add_walk_arguments(w)
+    add_robot_argument(w)
+    w.add_argument(
+        "--gait",
+        choices=("crawl", "trot"),
+        help="--robot quadruped: crawl (one leg at a time) or trot (diagonal pairs) "
+        "(default: [quadruped.gait] gait, crawl)",
+    )
+    w.add_argument(
+        "--yaw-rate",
+        type=float,
+        metavar="W",
+        help="--robot quadruped: turn at W rad/s (default: [quadruped.gait] yaw_rate, 0)",
+    )
     w.set_defaults(func=run_walk_cmd)
     r = sub.add_parser("recover", help="experiment 2: balance recovery from pushes of water")
     _common(r, "recover")
@@ -338,6 +352,11 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
     from ..experiments.walk import run_walk
     from ..provenance import provenance
 
+    if params_from_args(args).robot.model == "quadruped":
+        return run_quadruped_walk_cmd(args)
+    for flag, value in (("--gait", args.gait), ("--yaw-rate", args.yaw_rate)):
+        if value is not None:
+            raise ParameterError(flag, value, "only with --robot quadruped (the biped's gait is [gait])")
     params = walk_params(args)
     duration = _positive("--duration", args.duration)
     steps = walk_steps(args)
@@ -366,6 +385,91 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
         lambda: _video(args, params, log, out, summary),
         walk_lines,
     )
+
+
+def quadruped_walk_params(args: argparse.Namespace) -> Params:
+    """``--params``, ``--robot quadruped``, then ``--gait``, ``--speed``, ``--yaw-rate`` over
+    ``[quadruped.gait]``."""
+    params = params_from_args(args)
+    gait: dict[str, Any] = {}
+    for key, value in (("gait", args.gait), ("speed", args.speed), ("yaw_rate", args.yaw_rate)):
+        if value is not None:
+            gait[key] = value
+    if not gait:
+        return params
+    try:
+        return params.with_overrides(quadruped={"gait": gait})
+    except ParameterError as e:
+        flag = {"quadruped.gait.speed": "--speed", "quadruped.gait.yaw_rate": "--yaw-rate"}.get(e.name)
+        if flag is None:
+            raise
+        raise ParameterError(flag, e.value, e.valid) from None
+
+
+def run_quadruped_walk_cmd(args: argparse.Namespace) -> int:
+    """``walk --robot quadruped``: the built-in quadruped's walk (docs/quadruped.md)."""
+    from ..provenance import provenance
+    from ..quadruped.plots import quadruped_figures
+    from ..quadruped.walk import COLUMNS, run_quadruped_walk
+
+    params = quadruped_walk_params(args)
+    for flag, value, allowed in (
+        ("--steps", args.steps, None),
+        ("--thrust", args.thrust, None),
+        ("--video", args.video or None, None),
+        ("--method", None if args.method == "mpc" else args.method, "mpc"),
+        ("--log-format", None if args.log_format == "csv" else args.log_format, "csv"),
+    ):
+        if value is not None:
+            why = f"must be {allowed}" if allowed else "not available"
+            raise ParameterError(flag, value, f"{why} with --robot quadruped")
+    duration = _positive("--duration", args.duration)
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
+    with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "walk") as progress:
+        res = run_quadruped_walk(params, duration, progress=progress)
+    summary = dict(res.summary)
+    summary["provenance"] = provenance(params, args.params, args.seed)
+    log = res.log
+
+    def write_logs() -> list[str]:
+        from ..files import write_columns_csv
+
+        return [str(write_columns_csv(out / "log.csv", COLUMNS, [log[c] for c in COLUMNS]))]
+
+    return _write_outputs(
+        args,
+        out,
+        summary,
+        len(log["t"]),
+        write_logs,
+        lambda: quadruped_figures(log, res.plan),
+        lambda: None,
+        quadruped_walk_lines,
+    )
+
+
+def quadruped_walk_lines(summary: dict[str, Any]) -> list[str]:
+    wall = summary.get("wall_time_s")
+    state = (
+        f"FELL at {summary['fall_time_s']:.2f} s ({summary['fall_reason']})"
+        if summary["fell"]
+        else "did not fall"
+    )
+    lines = [
+        f"walk (quadruped, {summary['gait']}): {state} in {summary['simulated_s']:.1f} s simulated "
+        f"({wall:.1f} s wall)"
+    ]
+    if "distance_m" in summary:
+        lines += [
+            f"  distance {summary['distance_m']:.3f} m, mean speed {summary['mean_speed_mps']:.4f} m/s "
+            f"(command {summary['speed_command_mps']:g} m/s after {summary.get('start_s', 0):g} s standing)",
+            f"  heading error max {summary['heading_error_rad']:.4f} rad, "
+            f"lateral drift {summary['lateral_drift_m']:.4f} m, "
+            f"max |roll| {summary['max_abs_roll_rad']:.4f} rad",
+            f"  Uzmp inside the support polygon "
+            f"{100 * summary['uzmp_inside_support_fraction']:.1f} % of the time",
+        ]
+    return lines
 
 
 def run_recover_cmd(args: argparse.Namespace) -> int:
