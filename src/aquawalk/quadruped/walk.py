@@ -269,6 +269,12 @@ def summarize(
     end_xy = np.array([log["x"][-1], log["y"][-1]])
     elapsed = round(float(t[-1] - t[0]), 9)
     walking = float(t[-1]) - g.start_s  # s stepped (the run stands still before start_s)
+    # the trunk's track, sampled once a gait cycle from the end back (the gait's sway averages
+    # out): its length is the distance walked, on a straight path or a turn
+    step = max(1, round(ctl.plan.cycle_s / float(np.median(np.diff(t))))) if t.size > 1 else 1
+    picks = np.arange(t.size - 1, -1, -step)[::-1]
+    picks = np.concatenate([[0], picks]) if picks[0] != 0 else picks
+    track = float(np.sum(np.hypot(np.diff(log["x"][picks]), np.diff(log["y"][picks]))))
     return {
         "robot": "quadruped",
         "gait": g.gait,
@@ -279,10 +285,11 @@ def summarize(
         "duration_s": duration_s,
         "simulated_s": elapsed,
         "fell": fall is not None,
-        "fall_time_s": None if fall is None else fall[0],
+        "fall_time_s": None if fall is None else round(fall[0], 9),
         "fall_reason": None if fall is None else fall[1],
-        "distance_m": float(np.linalg.norm(end_xy - start_xy)),
-        "mean_speed_mps": float(np.linalg.norm(end_xy - start_xy) / walking) if walking > 0 else 0.0,
+        "distance_m": track,
+        "displacement_m": float(np.linalg.norm(end_xy - start_xy)),
+        "mean_speed_mps": track / walking if walking > 0 else 0.0,
         "max_abs_roll_rad": float(np.max(np.abs(log["roll"]))),
         "max_abs_pitch_rad": float(np.max(np.abs(log["pitch"]))),
         "heading_error_rad": float(np.max(np.abs(heading[walked]))) if np.any(walked) else 0.0,
