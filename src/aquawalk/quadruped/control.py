@@ -11,19 +11,24 @@ sensor:
    (Eq 14 in x and y, :meth:`~aquawalk.hydro.UnderwaterPendulum.uzmp_aux_xy`, the vector law): in
    a current the CoM is planned upstream so that the feet's centre of pressure stays where the
    gait wants it. Between samples the CoM plan follows the exact jerk step (Eq 10-11).
-2. **Kinematics**: the trunk's reference pose (its origin from the CoM plan less the CoM's offset
-   in the trunk, level, heading from the path), the feet's targets (a foot down stays on its
-   foothold, a swinging foot follows its curve), joint targets by closed-form inverse kinematics
-   (:mod:`aquawalk.quadruped.kinematics`).
-3. **Contact forces**: the wrench the feet down must give the robot, ``F = M a_plan - D(v_rel) +
-   (0, 0, W)`` (apparent mass times the CoM plan's acceleration, the whole robot's drag in the
-   sensed flow, the net weight) with no moment about the CoM, shared between the feet down by a
-   QP with friction pyramids (:func:`contact_forces`, DAQP).
-4. **Torques**: per joint ``tau = kp (q_ref - q) + kd (qd_ref - qd) + b - J^T f``, with ``b`` the
-   legs' own weight less buoyancy and velocity terms (MuJoCo's ``qfrc_bias - qfrc_gravcomp``) and
-   ``J`` the foot's contact-point Jacobian (``mj_jac``); the motor command ``u = tau / T_max + qd /
-   w_max`` (the motor's back-EMF line, :class:`~aquawalk.params.QuadrupedActuatorParams`),
-   within [-1, 1].
+2. **Swing legs**: a swinging foot follows its curve in the world (from its last foothold to the
+   next, :meth:`~aquawalk.quadruped.gait.GaitPlan.foot_target`) wherever the trunk is: its target
+   and velocity in the sensed trunk frame, joint targets by closed-form inverse kinematics
+   (:mod:`aquawalk.quadruped.kinematics`), a joint servo ``kp (q_ref - q) + kd (qd_ref - qd)``
+   (``[quadruped.gait] kp, kd``).
+3. **Contact forces**: the wrench the feet down must give the robot, ``F = M a_plan + K_p (r_ref -
+   r) + K_d (v_ref - v) - D(v_flow - v) + (0, 0, W)`` (apparent mass per axis times the CoM
+   plan's acceleration; the trunk's position pulled to the plan at ``trunk_frequency`` with
+   ``trunk_damping_ratio``; the whole robot's drag in the sensed flow, Eq 4 as a vector; the net
+   weight), and the moment ``attitude_kp e_R + attitude_kd (w_ref - w)`` about the CoM (level,
+   the path's heading), shared between the feet down by a QP with friction pyramids of
+   ``friction_margin`` times the floor's friction (:func:`contact_forces`, DAQP).
+4. **Torques**: the stance legs are force-controlled (no joint servo: a stiff servo on four feet
+   fights itself and slides them): ``tau = b - J^T f`` per stance leg, the swing legs ``b`` plus
+   their servo, with ``b`` the legs' own weight less buoyancy and velocity terms (MuJoCo's
+   ``qfrc_bias - qfrc_gravcomp``) and ``J`` the foot's contact-point Jacobian (``mj_jac``); the
+   motor command ``u = tau / T_max + qd / w_max`` (the motor's back-EMF line,
+   :class:`~aquawalk.params.QuadrupedActuatorParams`), within [-1, 1].
 """
 
 from __future__ import annotations
@@ -259,7 +264,7 @@ class QuadrupedController:
         down = [int(i) for i in np.flatnonzero(self.stance)]
         if down:
             # the wrench the feet down must give: the plan's motion, the water, the net weight,
-            # and the trunk's pose and rate pulled to the reference (Eq 8 in the moment balance)
+            # and the trunk's pose and rate pulled to the reference
             vrel = self.flow[:2] - vel[:2]
             drag = self.robot.pendulum.damping_xy(vrel)
             force = (

@@ -63,11 +63,13 @@ def top_view_figure(log: dict[str, FloatArray], plan: GaitPlan, *, polygons_ever
     )
     cx, cy = log["current_x"], log["current_y"]
     speed = np.hypot(cx, cy)
+    ax.set_aspect("equal", adjustable="datalim")
     if t.size and float(np.max(speed)) > 0.0:
         r = int(np.argmax(speed))
+        ax.apply_aspect()  # the limits the equal aspect gives, for arrows that can be seen
         x0, x1 = ax.get_xlim()
         y0, y1 = ax.get_ylim()
-        scale = 0.5 * min(x1 - x0, y1 - y0) / float(speed[r])
+        scale = 0.3 * min(x1 - x0, y1 - y0) / float(speed[r])
         for fx in np.linspace(x0, x1, 5)[1:-1]:
             ax.annotate(
                 "", xy=(fx + scale * 0.5 * cx[r], y0 + 0.1 * (y1 - y0) + scale * 0.5 * cy[r]),
@@ -75,7 +77,6 @@ def top_view_figure(log: dict[str, FloatArray], plan: GaitPlan, *, polygons_ever
             )  # fmt: skip
         heading = math.degrees(math.atan2(cy[r], cx[r]))
         ax.plot([], [], color="tab:cyan", label=f"current {speed[r]:.2f} m/s toward {heading:.0f} deg")
-    ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(f"quadruped {plan.gait}: top view, {end:.1f} s")
