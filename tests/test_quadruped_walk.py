@@ -185,6 +185,7 @@ def test_contact_forces_stay_inside_the_friction_pyramids() -> None:
 
 
 # ---------------------------------------------------------------------------- closed loops
+@pytest.mark.slow
 @pytest.mark.parametrize(("gait", "duration"), [("crawl", 8.0), ("trot", 6.0)])
 def test_walks_straight_at_the_commanded_speed(gait: str, duration: float) -> None:
     run = run_quadruped_walk(_gait(gait=gait), duration)
@@ -215,6 +216,7 @@ def test_walks_straight_at_the_commanded_speed(gait: str, duration: float) -> No
                 assert len(near) == 1 and other[near[0]] == seen[i], (k, t[i])
 
 
+@pytest.mark.slow
 def test_turns_at_the_commanded_rate() -> None:
     params = _gait(gait="crawl", yaw_rate=0.1)
     run = run_quadruped_walk(params, 10.0)
@@ -227,6 +229,7 @@ def test_turns_at_the_commanded_rate() -> None:
     assert s["distance_m"] == pytest.approx(0.1 * 9.0, rel=0.1)
 
 
+@pytest.mark.slow
 def test_cross_current_leans_upstream_without_drifting_away() -> None:
     params = QUAD.with_overrides(current={"velocity": [0.0, 0.15, 0.0]})
     run = run_quadruped_walk(params, 10.0)
@@ -249,6 +252,7 @@ def test_cross_current_leans_upstream_without_drifting_away() -> None:
     assert abs(np.mean(still.log["com_y_ref"][(ts >= 1.0) & (ts < 5.0)])) < 0.1 * aux[1]
 
 
+@pytest.mark.slow
 def test_a_current_beyond_its_reach_tips_it() -> None:
     params = QUAD.with_overrides(current={"velocity": [0.0, 1.0, 0.0]})
     s = run_quadruped_walk(params, 3.0).summary
@@ -256,6 +260,7 @@ def test_a_current_beyond_its_reach_tips_it() -> None:
     assert "tilted" in s["fall_reason"]
 
 
+@pytest.mark.slow
 def test_an_interrupted_walk_keeps_what_it_ran() -> None:
     def stop(t: float) -> None:
         if t > 0.5:
@@ -268,6 +273,7 @@ def test_an_interrupted_walk_keeps_what_it_ran() -> None:
 
 
 # ---------------------------------------------------------------------------------- the CLI
+@pytest.mark.slow
 def test_cli_walk_quadruped_writes_its_outputs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "q"
     code = main(["walk", "--robot", "quadruped", "--gait", "trot", "--duration", "1.5", "--out", str(out)])
