@@ -35,6 +35,7 @@ from .common import (
 from .demo_context import DemoContext
 from .demo_experiments import ablation_step, recover_step, walk_step
 from .demo_mounts import mounts_step
+from .demo_quadruped import quadruped_step
 from .demo_strategies import strategies_step
 from .demo_thrust import thrust_step
 from .outputs import keep_summary_on_signal, write_summary
@@ -383,6 +384,7 @@ DEMO_STEPS: list[tuple[str, Callable[[DemoContext], None]]] = [
     ("mounts", mounts_step),
     ("strategies", strategies_step),
     ("thrust", thrust_step),
+    ("quadruped", quadruped_step),
 ]
 
 

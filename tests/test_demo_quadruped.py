@@ -1,0 +1,41 @@
+"""The demo's quadruped section (aquawalk.cli.demo_quadruped) on short runs: each run's outcome,
+top view and log land in the report and the summary, and a run that falls is reported as
+fallen, not as walked."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from aquawalk.cli import demo_quadruped as dq
+from aquawalk.cli.demo import run_demo
+from aquawalk.params import Params
+
+pytestmark = pytest.mark.slow
+
+
+def test_the_quadruped_section_reports_its_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(dq, "RUN_S", 2.0)
+    # the cross-current strong enough to tip it: the section must say so
+    runs = (
+        *dq.RUNS[:2],
+        ("crawl_cross", "crawl in a strong cross-current", {"gait": "crawl"}, (0.0, 1.0, 0.0)),
+    )
+    monkeypatch.setattr(dq, "RUNS", runs)
+    ctx = run_demo(tmp_path, Params(), video=False, steps=[("quadruped", dq.quadruped_step)])
+    q = ctx.summary["quadruped"]
+    assert set(q["runs"]) == {"crawl", "trot_turn", "crawl_cross"}
+    assert not q["runs"]["crawl"]["fell"] and not q["runs"]["trot_turn"]["fell"]
+    assert q["runs"]["trot_turn"]["gait"] == "trot"
+    assert q["runs"]["crawl_cross"]["fell"]
+    for key in q["runs"]:
+        assert (tmp_path / "quadruped" / f"{key}_top_view.png").stat().st_size > 10_000
+        header = (tmp_path / "quadruped" / f"{key}_log.csv").read_text().splitlines()[0]
+        assert header.startswith("t,x,y,z,roll,pitch,yaw")
+    page = (tmp_path / "index.html").read_text(encoding="utf-8")
+    assert "2 of 3 runs walked 2 s without a fall" in page
+    assert "(not: crawl_cross)" in page
+    rows = [r for r in ctx.report.summary if r.quantity.startswith("quadruped")]
+    assert len(rows) == 3 and all(r.verdict == "beyond the paper" for r in rows)
+    assert any(str(r.ours).startswith("fell at") for r in rows)
