@@ -604,6 +604,9 @@ class UnderwaterPendulum:
         def excess(s: float) -> float:
             return s * math.hypot(lu[0] + s * qu[0], lu[1] + s * qu[1]) - force
 
+        if excess(low) >= 0.0:  # L u and Q u parallel to rounding (L = c Q): the quadratic's root
+            return low
+
         from scipy.optimize import brentq  # (here: the controller's imports do without it)
 
         return float(brentq(excess, low, _drag_root(a, b, 2.0 * force), xtol=1e-15, rtol=1e-14))
