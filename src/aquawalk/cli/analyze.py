@@ -9,7 +9,7 @@ from typing import Any
 from ..analysis import analyze
 from ..errors import ParameterError
 from ..hydro.thrust import thrust_analysis
-from .common import add_params_argument, dumps, params_from_args
+from .common import add_params_argument, add_robot_argument, dumps, params_from_args
 
 #: the largest current ``analyze`` evaluates Eq 14 for, m/s (a fast tidal stream is 2-3 m/s)
 MAX_FLUID_VELOCITY_MPS = 10.0
@@ -55,8 +55,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--push-ceiling",
         action="store_true",
         help="also the strongest push of water the free-standing robot could survive "
-        "(0.5, 1, 1.5, 2 s and steady; ankle only, one step, one step at the hardware's limits, slip)",
+        "(0.5, 1, 1.5, 2 s and steady; ankle only, one step, one step at the hardware's limits, slip); "
+        "--robot quadruped: the strongest steady current from each heading (slip, tip)",
     )
+    add_robot_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -76,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
         if value is not None and not (math.isfinite(value) and abs(value) <= bound):
             unit = "m/s" if flag == "--walk-speed" else "N"
             raise ParameterError(flag, value, f"must be in [-{bound:g}, {bound:g}] {unit}")
+    if params.robot.model == "quadruped":
+        return _quadruped(args, params, v)
     result = analyze(params, v).to_json_dict()
     if args.thrust_z is not None and args.thrust_z >= result["net_weight_n"]:
         raise ParameterError(
@@ -123,3 +127,60 @@ def _print_ceiling(result: dict[str, object]) -> None:
                 f"  {d:<24} {row['ankle_only_mps']:>10.3f} {row['one_step_mps']:>9.3f} "
                 f"{row['one_step_hardware_mps']:>9.3f} {row['slip_mps']:>7.3f}"
             )
+
+
+def _quadruped(args: argparse.Namespace, params: Any, v: float | None) -> int:
+    """``analyze --robot quadruped``: the whole quadruped's pendulum (docs/quadruped.md, Ceilings)."""
+    from ..quadruped.ceiling import current_ceilings, standing_pendulum
+
+    for flag, value in (
+        ("--thrust-x", args.thrust_x),
+        ("--thrust-z", args.thrust_z),
+        ("--walk-speed", args.walk_speed),
+    ):
+        if value is not None:
+            raise ParameterError(flag, value, "not available with --robot quadruped (it has no thrusters)")
+    uip = standing_pendulum(params).pendulum
+    result: dict[str, Any] = {
+        "robot": "quadruped",
+        "net_weight_n": uip.net_weight_n,
+        "apparent_mass_x_kg": float(uip.apparent_mass_xy[0]),
+        "apparent_mass_y_kg": float(uip.apparent_mass_xy[1]),
+        "com_height_m": uip.com_height,
+        "slip_velocity_limit_mps": uip.slip_velocity_limit_heading(0.0),
+        "slip_velocity_limit_y_mps": uip.slip_velocity_limit_heading(90.0),
+        "uzmp_aux_m": None if v is None else float(uip.uzmp_aux_xy((v, 0.0))[0]),
+    }
+    if args.push_ceiling:
+        result.update(current_ceilings(params))
+    if args.json:
+        print(dumps(result))
+        return 0
+    rows = (
+        ("net_weight_n", "net weight (whole robot)", "N"),
+        ("apparent_mass_x_kg", "apparent mass along x", "kg"),
+        ("apparent_mass_y_kg", "apparent mass along y", "kg"),
+        ("com_height_m", "CoM height, standing", "m"),
+        ("slip_velocity_limit_mps", "slip limit along x (Eq 24, 3-D)", "m/s"),
+        ("slip_velocity_limit_y_mps", "slip limit along y (Eq 24, 3-D)", "m/s"),
+        ("uzmp_aux_m", "Uzmp_aux for the fluid velocity along x (Eq 14)", "m"),
+    )
+    width = max(len(label) for _, label, _ in rows)
+    for key, label, unit in rows:
+        value = result[key]
+        text = "—" if value is None else f"{value:.6g}"
+        print(f"{label:<{width}}  {text:>12} {unit}")
+    if args.push_ceiling:
+        print()
+        print(
+            "strongest steady current held standing on four feet, m/s (docs/quadruped.md, Ceilings): "
+            "toward the heading (0 deg: +x)"
+        )
+        print(f"  {'heading':>8} {'slip':>7} {'slip at margin':>15} {'tip':>7} {'tip, lean':>10}")
+        for row in result["push_ceiling"]:
+            print(
+                f"  {row['heading_deg']:>6g} ° {row['slip_mps']:>7.3f} "
+                f"{row['slip_at_friction_margin_mps']:>15.3f} {row['tip_mps']:>7.3f} "
+                f"{row['tip_lean_mps']:>10.3f}"
+            )
+    return 0
