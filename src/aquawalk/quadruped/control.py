@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Protocol
 
 import daqp
 import mujoco
@@ -53,6 +54,7 @@ from .kinematics import LegKinematics
 from .model import LEG_JOINTS
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int_]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,7 +74,94 @@ class WholeRobot:
         return self.pendulum.net_weight_n
 
 
-def whole_robot(model: mujoco.MjModel, data: mujoco.MjData, params: Params) -> WholeRobot:
+@dataclasses.dataclass(frozen=True)
+class LegLayout:
+    """Where the controller finds a four-legged robot in its model, legs in the order of
+    :data:`~aquawalk.quadruped.design.LEGS` (front left, front right, hind left, hind right).
+
+    ``base``: the base body's id; ``base_dofs``: its translational dofs (x, y, z; world axes);
+    per leg the joints' ``qadr`` (qpos) and ``dadr`` (dof) addresses, ``act`` the actuator of
+    each joint; ``sites``: the feet's sites; ``foot_radius``: the foot's centre above the floor
+    when down (m); ``foot_geoms``: the geoms that may touch the floor (the rest is a fall).
+    """
+
+    base: int
+    base_dofs: tuple[int, int, int]
+    qadr: tuple[IntArray, ...]
+    dadr: tuple[IntArray, ...]
+    act: tuple[IntArray, ...]
+    sites: tuple[int, ...]
+    foot_radius: float
+    foot_geoms: frozenset[int]
+
+
+def builtin_layout(model: mujoco.MjModel, params: Params) -> LegLayout:
+    """The built-in quadruped's layout (:mod:`aquawalk.quadruped.model`)."""
+
+    def ids(kind: str) -> tuple[IntArray, ...]:
+        if kind == "act":
+            return tuple(np.array([model.actuator(f"{k}_{j}").id for j in LEG_JOINTS]) for k in LEGS)
+        field = "qposadr" if kind == "q" else "dofadr"
+        return tuple(np.array([getattr(model.joint(f"{k}_{j}"), field)[0] for j in LEG_JOINTS]) for k in LEGS)
+
+    dofs = tuple(int(model.joint(a).dofadr[0]) for a in ("x", "y", "z"))
+    return LegLayout(
+        base=model.body("trunk").id,
+        base_dofs=(dofs[0], dofs[1], dofs[2]),
+        qadr=ids("q"),
+        dadr=ids("d"),
+        act=ids("act"),
+        sites=tuple(model.site(f"{k}_foot").id for k in LEGS),
+        foot_radius=params.quadruped.leg.foot_radius,
+        foot_geoms=frozenset(model.geom(f"{k}_foot").id for k in LEGS),
+    )
+
+
+def check_actuators(model: mujoco.MjModel, act: IntArray) -> None:
+    """Refuse actuators whose force is not affine in ``ctrl`` (what :func:`actuator_controls`
+    inverts): a fixed gain, an affine bias (or none), a joint transmission."""
+    for a in (int(i) for i in act):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"#{a}"
+        if int(model.actuator_gaintype[a]) != int(mujoco.mjtGain.mjGAIN_FIXED) or int(
+            model.actuator_biastype[a]
+        ) not in (
+            int(mujoco.mjtBias.mjBIAS_NONE),
+            int(mujoco.mjtBias.mjBIAS_AFFINE),
+        ):
+            raise ValueError(
+                f"actuator {name!r}: only fixed-gain, affine-bias actuators (motor, position, ...)"
+            )
+        if int(model.actuator_dyntype[a]) != int(mujoco.mjtDyn.mjDYN_NONE):
+            raise ValueError(f"actuator {name!r}: actuator dynamics (filters, integrators) are not supported")
+        if model.actuator_gainprm[a, 0] == 0.0 or model.actuator_gear[a, 0] == 0.0:
+            raise ValueError(f"actuator {name!r}: zero gain or gear")
+
+
+def actuator_controls(
+    model: mujoco.MjModel, data: mujoco.MjData, act: IntArray, tau: FloatArray
+) -> FloatArray:
+    """The controls that make the actuators ``act`` give the joint torques ``tau`` (N m): MuJoCo's
+    affine actuator ``force = g ctrl + b0 + b1 length + b2 velocity`` and ``tau = gear force``
+    inverted, within each actuator's control range. The built-in motor (``g = T_max``, ``b2 =
+    -T_max / w_max``) gives ``tau / T_max + qd / w_max``; a position servo (``g = kp``, ``b1 =
+    -kp``) gives ``q + tau / kp``."""
+    gear = model.actuator_gear[act, 0]
+    bias = model.actuator_biasprm[act, :3]
+    force = (
+        tau / gear
+        - bias[:, 0]
+        - bias[:, 1] * data.actuator_length[act]
+        - bias[:, 2] * data.actuator_velocity[act]
+    )
+    u = force / model.actuator_gainprm[act, 0]
+    lo, hi = model.actuator_ctrlrange[act, 0], model.actuator_ctrlrange[act, 1]
+    limited = model.actuator_ctrllimited[act].astype(bool)
+    return np.asarray(np.where(limited, np.clip(u, lo, hi), u), dtype=float)
+
+
+def whole_robot(
+    model: mujoco.MjModel, data: mujoco.MjData, params: Params, layout: LegLayout | None = None
+) -> WholeRobot:
     """The whole robot's pendulum in the pose of ``data`` (the standing pose; after mj_forward).
 
     Net weight ``sum m_b g (1 - gravcomp_b)`` (the model's buoyancy); apparent mass along an axis
@@ -83,9 +172,10 @@ def whole_robot(model: mujoco.MjModel, data: mujoco.MjData, params: Params) -> W
     water = model_water(model)
     if water is None:
         raise ValueError("the model carries no water")
+    lay = layout if layout is not None else builtin_layout(model, params)
     g = params.fluid.gravity
-    trunk = model.body("trunk").id
-    bodies = range(trunk, model.nbody)
+    trunk = lay.base
+    bodies = [b for b in range(model.nbody) if model.body_rootid[b] == model.body_rootid[trunk]]
     mass = float(sum(model.body_mass[b] for b in bodies))
     net = float(sum(model.body_mass[b] * g * (1.0 - model.body_gravcomp[b]) for b in bodies))
     lin = np.zeros(2)
@@ -100,7 +190,7 @@ def whole_robot(model: mujoco.MjModel, data: mujoco.MjData, params: Params) -> W
             else:
                 lin[e] += float(np.dot(r[e] ** 2, rec["linear"]))
                 quad[e] += float(np.dot(r[e] ** 2, rec["quadratic"]))
-    armature = [float(model.dof_armature[model.joint(n).dofadr[0]]) for n in ("x", "y")]
+    armature = [float(model.dof_armature[lay.base_dofs[a]]) for a in range(2)]
     com = data.subtree_com[trunk]
     pendulum = UnderwaterPendulum(
         mass=mass,
@@ -154,14 +244,33 @@ def contact_forces(
     return np.asarray(x).reshape(n, 3)
 
 
+class Kinematics(Protocol):
+    """A leg's kinematics in the base's frame: the joint angles that put the foot's centre at a
+    point, and the Jacobian of the foot's centre in the joint angles (3 x n)."""
+
+    def inverse(self, leg: int, foot: FloatArray) -> FloatArray: ...
+
+    def jacobian(self, leg: int, angles: FloatArray) -> FloatArray: ...
+
+
 class QuadrupedController:
     """The walking controller of the built-in quadruped on its MuJoCo model (see the module)."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: Params, plan: GaitPlan) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        params: Params,
+        plan: GaitPlan,
+        layout: LegLayout | None = None,
+        kinematics: Kinematics | None = None,
+    ) -> None:
         self.model, self.data, self.params, self.plan = model, data, params, plan
         self.gait = params.quadruped.gait
-        self.kin = LegKinematics(params)
-        self.robot = whole_robot(model, data, params)
+        lay = layout if layout is not None else builtin_layout(model, params)
+        self.layout = lay
+        self.kin: Kinematics = kinematics if kinematics is not None else LegKinematics(params)
+        self.robot = whole_robot(model, data, params, lay)
         uip = self.robot.pendulum
         mpc = params.mpc
         self.dt = mpc.dt
@@ -169,7 +278,7 @@ class QuadrupedController:
         self.mpc_x = MpcPlanner(JerkModel.build(uip, speed, mpc.dt), mpc)
         self.mpc_y = MpcPlanner(JerkModel.build(uip.along_y(), 0.0, mpc.dt), mpc)
         self.horizon = np.arange(self.mpc_x.window_length) * mpc.dt
-        trunk = model.body("trunk").id
+        trunk = lay.base
         self.trunk = trunk
         com = data.subtree_com[trunk]
         self.com_state = np.array([[com[0], 0.0, 0.0], [com[1], 0.0, 0.0]])
@@ -178,20 +287,16 @@ class QuadrupedController:
         self.next_sample = 0.0
         self.last_sample = 0.0
         self.height = float(data.xpos[trunk][2])
-        self.foot_height = params.quadruped.leg.foot_radius
-        self.qadr = np.array([model.joint(f"{k}_{j}").qposadr[0] for k in LEGS for j in LEG_JOINTS])
-        self.dadr = np.array([model.joint(f"{k}_{j}").dofadr[0] for k in LEGS for j in LEG_JOINTS])
-        self.act = np.array([model.actuator(f"{k}_{j}").id for k in LEGS for j in LEG_JOINTS])
-        self.tmax = model.actuator_gainprm[self.act, 0].copy()
-        self.wmax = self.tmax / -model.actuator_biasprm[self.act, 2]
-        self.sites = [model.site(f"{k}_foot").id for k in LEGS]
+        self.foot_height = lay.foot_radius
+        self.act = np.concatenate(lay.act)
+        check_actuators(model, self.act)
+        self.base_dofs = np.array(lay.base_dofs)
+        self.sites = list(lay.sites)
         self.feet_bodies = [model.site_bodyid[s] for s in self.sites]
-        self.q_ref_last: FloatArray | None = None
         self.jacp = np.zeros((3, model.nv))
         self.mu = self.gait.friction_margin * params.body.friction
         # the trunk's servo in the contact wrench: per axis apparent mass x (2 pi f)^2, 2 zeta 2 pi f
-        trunk_z = model.joint("z").dofadr[0]
-        self.mass = np.array([*uip.apparent_mass_xy, uip.mass + float(model.dof_armature[trunk_z])])
+        self.mass = np.array([*uip.apparent_mass_xy, uip.mass + float(model.dof_armature[lay.base_dofs[2]])])
         wn = 2.0 * math.pi * self.gait.trunk_frequency
         self.kp_pos = self.mass * wn * wn
         self.kd_pos = 2.0 * self.gait.trunk_damping_ratio * wn * self.mass
@@ -238,7 +343,7 @@ class QuadrupedController:
         # the trunk as sensed (a real robot: leg odometry and the IMU; here the twin's state)
         rot = d.xmat[self.trunk].reshape(3, 3)
         origin = d.xpos[self.trunk].copy()
-        vel = d.qvel[:3].copy()
+        vel = d.qvel[self.base_dofs].copy()
         omega = d.cvel[self.trunk][:3].copy()
         com = d.subtree_com[self.trunk].copy()
         # the trunk's origin where the CoM plan wants the CoM (the CoM's offset of this pose)
@@ -246,9 +351,8 @@ class QuadrupedController:
         origin_ref = np.array([plan[0, 0] - offset[0], plan[1, 0] - offset[1], self.height])
         vel_ref = np.array([plan[0, 1], plan[1, 1], 0.0])
         acc_ref = np.array([plan[0, 2], plan[1, 2], 0.0])
-        q = d.qpos[self.qadr]
-        qd = d.qvel[self.dadr]
-        tau = d.qfrc_bias[self.dadr] - d.qfrc_gravcomp[self.dadr]
+        lay = self.layout
+        taus = [d.qfrc_bias[a] - d.qfrc_gravcomp[a] for a in lay.dadr]
         for i in range(len(LEGS)):
             pos, fvel, swinging = self.plan.foot_target(t, i, self.foot_height, g.swing_height)
             self.stance[i] = not swinging
@@ -258,8 +362,7 @@ class QuadrupedController:
                 rel = rot.T @ (fvel - vel - np.cross(omega, pos - origin))
                 angles = self.kin.inverse(i, local)
                 rates = self._joint_rates(i, angles, rel)
-                k = slice(3 * i, 3 * i + 3)
-                tau[k] += g.kp * (angles - q[k]) + g.kd * (rates - qd[k])
+                taus[i] += g.kp * (angles - d.qpos[lay.qadr[i]]) + g.kd * (rates - d.qvel[lay.dadr[i]])
         self.forces[:] = 0.0
         down = [int(i) for i in np.flatnonzero(self.stance)]
         if down:
@@ -284,10 +387,8 @@ class QuadrupedController:
             for j, i in enumerate(down):
                 self.forces[i] = f[j]
                 mujoco.mj_jac(m, d, self.jacp, None, points[j], self.feet_bodies[i])
-                cols = self.dadr[3 * i : 3 * i + 3]
-                tau[3 * i : 3 * i + 3] -= self.jacp[:, cols].T @ f[j]
-        u = tau / self.tmax + qd / self.wmax
-        d.ctrl[self.act] = np.clip(u, -1.0, 1.0)
+                taus[i] -= self.jacp[:, lay.dadr[i]].T @ f[j]
+        d.ctrl[self.act] = actuator_controls(m, d, self.act, np.concatenate(taus))
 
     def _joint_rates(self, leg: int, angles: FloatArray, foot_vel: FloatArray) -> FloatArray:
         """Joint rates (rad/s) that move the foot at ``foot_vel`` (trunk frame, m/s)."""
