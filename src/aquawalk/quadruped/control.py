@@ -301,6 +301,7 @@ class QuadrupedController:
         self.kp_pos = self.mass * wn * wn
         self.kd_pos = 2.0 * self.gait.trunk_damping_ratio * wn * self.mass
         # what the log reads
+        self.robot_name = "quadruped"
         self.com_ref = np.zeros(2)
         self.yaw_ref = 0.0
         self.stance = np.ones(len(LEGS), dtype=bool)

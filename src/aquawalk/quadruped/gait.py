@@ -110,11 +110,18 @@ def gait_timing(params: Params) -> tuple[float, float]:
 class GaitPlan:
     """Every swing of every leg until ``until_s``, and the Uzmp reference they make.
 
-    ``feet0`` (4, 2): where the feet stand at t = 0 (world x, y); ``path``: the nominal motion.
+    ``feet0`` (4, 2): where the feet stand at t = 0 (world x, y); ``path``: the nominal motion;
+    ``nominal`` (4, 2): the feet in the trunk's frame when standing (default: the built-in
+    quadruped's, :func:`nominal_feet`).
     """
 
     def __init__(
-        self, params: Params, until_s: float, path: Path | None = None, feet0: ArrayLike | None = None
+        self,
+        params: Params,
+        until_s: float,
+        path: Path | None = None,
+        feet0: ArrayLike | None = None,
+        nominal: ArrayLike | None = None,
     ) -> None:
         g = params.quadruped.gait
         self.gait = g.gait
@@ -124,7 +131,11 @@ class GaitPlan:
         self.gap_s = share * self.cycle_s - self.swing_s
         self.transfer_s = g.transfer_fraction * self.gap_s
         self.path = path if path is not None else Path(g.speed, g.yaw_rate, g.start_s)
-        self.nominal = nominal_feet(params)
+        self.nominal = (
+            nominal_feet(params)
+            if nominal is None
+            else np.asarray(nominal, dtype=float).reshape(len(LEGS), 2)
+        )
         x0, y0, yaw0 = (float(a) for a in self.path.at(0.0))
         rot0 = _rotation(yaw0)
         self.feet0 = (

@@ -28,10 +28,11 @@ from ..experiments.smoothing import smoothed
 from ..params import Params
 from ..water import attach
 from ..water.callback import body_wrenches, model_water, water_state
-from .control import QuadrupedController
+from .control import Kinematics, LegLayout, QuadrupedController, builtin_layout
 from .design import LEGS
-from .gait import GaitPlan
-from .model import compile_model, standing_height
+from .gait import GaitPlan, nominal_feet
+from .kinematics import LegKinematics
+from .model import compile_model
 
 FloatArray = NDArray[np.float64]
 
@@ -84,17 +85,46 @@ def run_quadruped_walk(
     attach(model, data)
     mujoco.mj_resetDataKeyframe(model, data, model.key("standing").id)
     mujoco.mj_forward(model, data)
+    layout = builtin_layout(model, params)
+    return walk_model(
+        model,
+        data,
+        params,
+        layout,
+        LegKinematics(params),
+        nominal_feet(params),
+        duration_s,
+        progress=progress,
+    )
+
+
+def walk_model(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    params: Params,
+    layout: LegLayout,
+    kinematics: Kinematics,
+    nominal: FloatArray,
+    duration_s: float,
+    *,
+    progress: Callable[[float], None] | None = None,
+    robot: str = "quadruped",
+) -> QuadrupedRun:
+    """Walk a four-legged model standing in ``data`` (after mj_forward, the water attached, a geom
+    ``floor``) for ``duration_s`` s: ``layout`` and ``kinematics`` its legs, ``nominal`` (4, 2)
+    its feet in the base's frame (x, y, m) when standing; ``robot`` names it in the summary."""
     horizon = params.mpc.prediction_horizon * params.mpc.dt
-    plan = GaitPlan(params, duration_s + horizon + 2.0)
-    ctl = QuadrupedController(model, data, params, plan)
+    plan = GaitPlan(params, duration_s + horizon + 2.0, nominal=nominal)
+    ctl = QuadrupedController(model, data, params, plan, layout, kinematics)
+    ctl.robot_name = robot
     water = model_water(model)
     n_water = 0 if water is None else int(water.bodies.size)
     floor = model.geom("floor").id
-    feet = {model.geom(f"{k}_foot").id for k in LEGS}
-    contact_adr = [int(model.sensor_adr[model.sensor(f"{k}_foot_contact").id]) for k in LEGS]
-    sites = [model.site(f"{k}_foot").id for k in LEGS]
-    trunk = model.body("trunk").id
-    stand = standing_height(params)
+    feet = set(layout.foot_geoms)
+    contact_geoms = foot_geoms_by_leg(model, layout)
+    sites = list(layout.sites)
+    trunk = layout.base
+    stand = float(data.xpos[trunk][2])
     every = max(1, round(LOG_PERIOD_S / model.opt.timestep))
     n_ticks = round(duration_s / model.opt.timestep)
     rows: list[list[float]] = []
@@ -107,13 +137,23 @@ def run_quadruped_walk(
             ctl.step(t)
             mujoco.mj_step(model, data)
             if k % every == 0:
-                rows.append(_row(model, data, ctl, plan, t, contact_adr, sites, trunk, n_water))
+                rows.append(_row(model, data, ctl, plan, t, (floor, contact_geoms), sites, trunk, n_water))
                 if progress is not None:
                     progress(t)
             fall = _fell(model, data, floor, feet, trunk, stand)
             if fall is not None:
                 rows.append(
-                    _row(model, data, ctl, plan, float(data.time), contact_adr, sites, trunk, n_water)
+                    _row(
+                        model,
+                        data,
+                        ctl,
+                        plan,
+                        float(data.time),
+                        (floor, contact_geoms),
+                        sites,
+                        trunk,
+                        n_water,
+                    )
                 )
                 break
     except KeyboardInterrupt:  # Ctrl-C and the signals of aquawalk.cli.signals: keep what was run
@@ -134,7 +174,7 @@ def _row(
     ctl: QuadrupedController,
     plan: GaitPlan,
     t: float,
-    contact_adr: list[int],
+    contacts: tuple[int, list[frozenset[int]]],
     sites: list[int],
     trunk: int,
     n_water: int,
@@ -151,11 +191,8 @@ def _row(
     fz = []
     cop_num = np.zeros(2)
     legs: list[float] = []
-    for i, adr in enumerate(contact_adr):
-        found = data.sensordata[adr] > 0.0
-        force = data.sensordata[adr + 1 : adr + 4]
-        pos = data.sensordata[adr + 4 : adr + 7]
-        f = float(force[2]) if found else 0.0
+    floor, by_leg = contacts
+    for i, (found, f, pos) in enumerate(foot_contacts(model, data, floor, by_leg)):
         fz.append(f)
         if found:
             cop_num += f * pos[:2]
@@ -174,6 +211,35 @@ def _row(
         float(flow[0]), float(flow[1]), fx, fy,
         *legs,
     ]  # fmt: skip
+
+
+def foot_geoms_by_leg(model: mujoco.MjModel, layout: LegLayout) -> list[frozenset[int]]:
+    """Per leg, the foot geoms (of ``layout.foot_geoms``) on the foot site's body."""
+    return [
+        frozenset(g for g in layout.foot_geoms if model.geom_bodyid[g] == model.site_bodyid[s])
+        for s in layout.sites
+    ]
+
+
+def foot_contacts(
+    model: mujoco.MjModel, data: mujoco.MjData, floor: int, by_leg: list[frozenset[int]]
+) -> list[tuple[bool, float, FloatArray]]:
+    """Per leg: in contact with the floor, the floor's vertical force on the foot (N, summed over
+    its contacts, ``mj_contactForce`` turned to the world) and where (the force-weighted mean of
+    the contact points, m)."""
+    out: list[tuple[bool, float, FloatArray]] = [(False, 0.0, np.zeros(3)) for _ in by_leg]
+    local = np.zeros(6)
+    for k in range(data.ncon):
+        c = data.contact[k]
+        g1, g2 = int(c.geom1), int(c.geom2)
+        other = g2 if g1 == floor else g1 if g2 == floor else -1
+        for i, geoms in enumerate(by_leg):
+            if other in geoms:
+                mujoco.mj_contactForce(model, data, k, local)
+                fz = abs(float(np.asarray(c.frame).reshape(3, 3)[:, 2] @ local[:3]))
+                _, f0, p0 = out[i]
+                out[i] = (True, f0 + fz, p0 + fz * np.asarray(c.pos))
+    return [(found, f, p / f if f > 0.0 else p) for found, f, p in out]
 
 
 def _true_uzmp(log: dict[str, FloatArray], ctl: QuadrupedController) -> None:
@@ -259,7 +325,7 @@ def summarize(
     heading = _wrap(log["yaw"] - log["yaw_ref"])
     if t.size == 0:
         return {
-            "robot": "quadruped",
+            "robot": ctl.robot_name,
             "gait": g.gait,
             "duration_s": duration_s,
             "simulated_s": 0.0,
@@ -276,7 +342,7 @@ def summarize(
     picks = np.concatenate([[0], picks]) if picks[0] != 0 else picks
     track = float(np.sum(np.hypot(np.diff(log["x"][picks]), np.diff(log["y"][picks]))))
     return {
-        "robot": "quadruped",
+        "robot": ctl.robot_name,
         "gait": g.gait,
         "speed_command_mps": g.speed,
         "yaw_rate_command_radps": g.yaw_rate,
