@@ -21,6 +21,7 @@ from .common import (
     dumps,
     ensure_out_dir,
     params_from_args,
+    robot_file,
     seed_argument,
     write_text_atomic,
 )
@@ -163,18 +164,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     w = sub.add_parser("walk", help="experiment 1: walk the twin (default 54 s at about 0.02 m/s)")
     _common(w, "walk")
     add_walk_arguments(w)
-    add_robot_argument(w)
+    add_robot_argument(w, allow_file=True)
     w.add_argument(
         "--gait",
         choices=("crawl", "trot"),
-        help="--robot quadruped: crawl (one leg at a time) or trot (diagonal pairs) "
+        help="four legs (--robot quadruped or FILE.xml): crawl (one leg at a time) or trot (diagonal pairs) "
         "(default: [quadruped.gait] gait, crawl)",
     )
     w.add_argument(
         "--yaw-rate",
         type=float,
         metavar="W",
-        help="--robot quadruped: turn at W rad/s (default: [quadruped.gait] yaw_rate, 0)",
+        help="four legs (--robot quadruped or FILE.xml): turn at W rad/s "
+        "(default: [quadruped.gait] yaw_rate, 0)",
     )
     w.set_defaults(func=run_walk_cmd)
     r = sub.add_parser("recover", help="experiment 2: balance recovery from pushes of water")
@@ -352,11 +354,15 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
     from ..experiments.walk import run_walk
     from ..provenance import provenance
 
-    if params_from_args(args).robot.model == "quadruped":
+    if robot_file(args) is not None or params_from_args(args).robot.model == "quadruped":
         return run_quadruped_walk_cmd(args)
     for flag, value in (("--gait", args.gait), ("--yaw-rate", args.yaw_rate)):
         if value is not None:
-            raise ParameterError(flag, value, "only with --robot quadruped (the biped's gait is [gait])")
+            raise ParameterError(
+                flag,
+                value,
+                "only with a four-legged robot, --robot quadruped or FILE.xml (the biped's gait is [gait])",
+            )
     params = walk_params(args)
     duration = _positive("--duration", args.duration)
     steps = walk_steps(args)
@@ -422,11 +428,18 @@ def run_quadruped_walk_cmd(args: argparse.Namespace) -> int:
     ):
         if value is not None:
             why = f"must be {allowed}" if allowed else "not available"
-            raise ParameterError(flag, value, f"{why} with --robot quadruped")
+            raise ParameterError(
+                flag, value, f"{why} with a four-legged robot (--robot quadruped or FILE.xml)"
+            )
     duration = _positive("--duration", args.duration)
     out = ensure_out_dir(args.out, overwrite=args.overwrite)
     with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "walk") as progress:
-        res = run_quadruped_walk(params, duration, progress=progress)
+        if robot_file(args) is not None:
+            from ..quadruped.user_walk import run_user_walk
+
+            res = run_user_walk(str(robot_file(args)), params, duration, progress=progress)
+        else:
+            res = run_quadruped_walk(params, duration, progress=progress)
     summary = dict(res.summary)
     summary["provenance"] = provenance(params, args.params, args.seed)
     log = res.log
@@ -456,7 +469,7 @@ def quadruped_walk_lines(summary: dict[str, Any]) -> list[str]:
         else "did not fall"
     )
     lines = [
-        f"walk (quadruped, {summary['gait']}): {state} in {summary['simulated_s']:.1f} s simulated "
+        f"walk ({summary['robot']}, {summary['gait']}): {state} in {summary['simulated_s']:.1f} s simulated "
         f"({wall:.1f} s wall)"
     ]
     if "distance_m" in summary:
