@@ -124,7 +124,9 @@ def test_case_id_is_a_hash_of_the_inputs() -> None:
         {"sweep": {"scenario": "pendulum", "peak_velocity_mps": [-0.1], "duration_s": [1.0]}}
     )
     (case,) = build_cases(cfg)
-    text = json.dumps(case.inputs(), sort_keys=True, separators=(",", ":"))
+    # the inputs of before the current's heading: the heading (0 here) is not hashed
+    old = {k: v for k, v in case.inputs().items() if k != "current_heading_deg"}
+    text = json.dumps(old, sort_keys=True, separators=(",", ":"))
     assert case.case_id == hashlib.sha256(text.encode()).hexdigest()[:16]
     assert case.inputs()["params_digest"] == cfg.params_digest
     other = build_cases(

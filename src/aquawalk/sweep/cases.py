@@ -12,7 +12,8 @@ __all__ = ["INPUT_COLUMNS", "Case", "build_cases"]
 
 
 def build_cases(config: SweepConfig) -> list[Case]:
-    """Every case of the grid, in a fixed order (push, duration, scales, reaction, seed)."""
+    """Every case of the grid, in a fixed order (push, duration, scales, reaction, mount, planner model,
+    seed, strategy, walk speed, thrust, current heading)."""
     digest = config.params_digest
     # two products (typed: itertools.product's overloads stop at 10 axes), in the same order
     head = itertools.product(
@@ -31,6 +32,7 @@ def build_cases(config: SweepConfig) -> list[Case]:
             config.strategy,
             config.walk_speed_mps,
             config.thrust,
+            config.current_heading_deg,
         )
     )
     grid = ((*h, *t) for h in head for t in tail)
@@ -52,6 +54,7 @@ def build_cases(config: SweepConfig) -> list[Case]:
             walk_speed_mps=speed,
             thrust=thrust,
             push_start_s=config.push_start_s,
+            current_heading_deg=heading,
         )
-        for peak, dur, ms, ds, bs, reaction, mount, model, seed, strategy, speed, thrust in grid
+        for peak, dur, ms, ds, bs, reaction, mount, model, seed, strategy, speed, thrust, heading in grid
     ]

@@ -15,6 +15,8 @@ Every key is optional; the defaults are those of :data:`DEFAULTS`::
     strategy = ["paper"]                  # balance strategies (aquawalk.control.strategies)
     walk_speed_mps = [0.0]                # the "walk" scenario's gait speed, m/s (0: standing)
     thrust = [false]                      # [thrust] enabled (default: the parameters' own)
+    current_heading_deg = [0.0]           # heading the current flows toward, deg (0: +x, 90: +y;
+                                          # scenario "quadruped-current")
     seeds = 1                             # repetitions with different sensor-noise seeds
     duration_after_s = 8.0                # simulated time after the push ends, s
     push_start_s = 1.0                    # when the push reaches the robot (scenario recover), s
@@ -60,7 +62,11 @@ AXES: tuple[str, ...] = (
     "planner_model",
     "walk_speed_mps",
     "thrust",
+    "current_heading_deg",
 )
+#: Axes added after sweeps were stored, with their default: left out of ``sweep.json`` at it, so
+#: that those sweeps resume (their case ids leave them out too, :data:`~aquawalk.sweep.case.LATER_INPUTS`).
+LATER_AXES: dict[str, tuple[Any, ...]] = {"current_heading_deg": (0.0,)}
 
 #: Valid values of the string axes other than ``strategy``.
 STR_AXES: dict[str, tuple[str, ...]] = {
@@ -120,6 +126,14 @@ class SweepTable(Section):
     )
     thrust: tuple[bool, ...] = spec(
         (), doc="[thrust] enabled: false and/or true (empty: the parameters' [thrust] enabled)"
+    )
+    current_heading_deg: tuple[float, ...] = spec(
+        (0.0,),
+        unit="deg",
+        doc="heading the current flows toward, from +x (the walking direction; 90: +y), scenario "
+        "'quadruped-current' (0: the other scenarios)",
+        low=-360.0,
+        high=360.0,
     )
     seeds: int = spec(1, doc="repetitions with different sensor-noise seeds", low=1, high=MAX_SEEDS)
     duration_after_s: float = spec(
@@ -204,6 +218,7 @@ class SweepConfig:
     planner_model: tuple[str, ...] = ("full",)
     walk_speed_mps: tuple[float, ...] = (0.0,)
     thrust: tuple[bool, ...] = (False,)
+    current_heading_deg: tuple[float, ...] = (0.0,)
     seeds: int = 1
     duration_after_s: float = 8.0
     push_start_s: float = 1.0
@@ -232,6 +247,8 @@ class SweepConfig:
         """The sweep as plain JSON types (axes, scenario, parameter digest and values)."""
         out: dict[str, Any] = {"scenario": self.scenario}
         for name in AXES:
+            if LATER_AXES.get(name) == getattr(self, name):
+                continue  # (absent at the default: sweeps stored before the axis resume)
             out[name] = list(getattr(self, name))
         out["seeds"] = self.seeds
         out["duration_after_s"] = self.duration_after_s

@@ -14,6 +14,10 @@ A row file is Parquet with two guards against a file that changed on disk after 
 :func:`read_row_file` raises :class:`~aquawalk.errors.DataError` for a file that fails either
 check, or is not a row file at all (truncated, empty, another table); the store then moves it
 aside and its cases run again.
+
+A file written before a column was added (:data:`LATER_COLUMNS`: the columns of
+:data:`LEGACY_ROW_SCHEMA`, its digests over them) is checked as it was written and read with the
+column at its default, so that a sweep stored then resumes without running its cases again.
 """
 
 from __future__ import annotations
@@ -49,6 +53,7 @@ ROW_SCHEMA = pa.schema(
         ("strategy", pa.string()),
         ("walk_speed_mps", pa.float64()),
         ("thrust", pa.bool_()),
+        ("current_heading_deg", pa.float64()),
         ("fell", pa.bool_()),
         ("fall_reason", pa.string()),
         ("recovered_at_s", pa.float64()),
@@ -63,14 +68,21 @@ ROW_SCHEMA = pa.schema(
 COLUMNS: tuple[str, ...] = tuple(ROW_SCHEMA.names)
 assert COLUMNS[1 : 1 + len(INPUT_COLUMNS)] == INPUT_COLUMNS
 
+#: Columns added after row files were stored, with the value an older file's rows read as.
+LATER_COLUMNS: dict[str, Any] = {"current_heading_deg": 0.0}
+#: The row of files written before :data:`LATER_COLUMNS` were added.
+LEGACY_ROW_SCHEMA = pa.schema([f for f in ROW_SCHEMA if f.name not in LATER_COLUMNS])
+
 DIGEST_COLUMN = "row_digest"
 #: the columns of a row file: a row's, then its digest
 FILE_SCHEMA = ROW_SCHEMA.append(pa.field(DIGEST_COLUMN, pa.string()))
+LEGACY_FILE_SCHEMA = LEGACY_ROW_SCHEMA.append(pa.field(DIGEST_COLUMN, pa.string()))
 
 
-def row_digest(row: Mapping[str, Any], index: int, count: int) -> str:
-    """The digest of a row's values, row ``index`` of ``count`` in its file (module docstring)."""
-    text = json.dumps([index, count, *(row[c] for c in COLUMNS)], separators=(",", ":"), allow_nan=True)
+def row_digest(row: Mapping[str, Any], index: int, count: int, columns: Sequence[str] = COLUMNS) -> str:
+    """The digest of a row's values, row ``index`` of ``count`` in its file (module docstring);
+    ``columns``: those of the file's schema."""
+    text = json.dumps([index, count, *(row[c] for c in columns)], separators=(",", ":"), allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
@@ -112,17 +124,24 @@ class _Unfit(Exception):
 
 def _checked_rows(path: Path) -> pa.Table:
     table = pq.read_table(path, page_checksum_verification=True)
-    if table.schema.names != FILE_SCHEMA.names:
+    for schema in (FILE_SCHEMA, LEGACY_FILE_SCHEMA):
+        if table.schema.names == schema.names:
+            break
+    else:
         raise _Unfit("not the columns of a sweep row")
-    table = table.cast(FILE_SCHEMA)
+    table = table.cast(schema)
     if table.num_rows == 0 or table.column("case_id").null_count:
         raise _Unfit("no rows, or a row without case_id")
     digests = table.column(DIGEST_COLUMN).to_pylist()
     rows = table.drop_columns([DIGEST_COLUMN])
     n = rows.num_rows
     for k, row in enumerate(rows.to_pylist()):
-        if digests[k] != row_digest(row, k, n):
+        if digests[k] != row_digest(row, k, n, rows.schema.names):
             raise _Unfit(f"row {k} ({row['case_id']}) does not match its digest: the file changed")
+    for name, value in LATER_COLUMNS.items():
+        if name not in rows.schema.names:
+            field = ROW_SCHEMA.field(name)
+            rows = rows.add_column(ROW_SCHEMA.get_field_index(name), field, pa.array([value] * n, field.type))
     return rows
 
 
@@ -130,6 +149,9 @@ __all__ = [
     "COLUMNS",
     "DIGEST_COLUMN",
     "FILE_SCHEMA",
+    "LATER_COLUMNS",
+    "LEGACY_FILE_SCHEMA",
+    "LEGACY_ROW_SCHEMA",
     "ROW_SCHEMA",
     "encode_row_file",
     "read_row_file",
