@@ -22,7 +22,11 @@ The contract of a scenario function ``fn(case: Case, params: Params) -> dict``:
 ``"pendulum"`` is the reduced model of :mod:`aquawalk.sweep.pendulum`; ``"recover"`` calls
 ``aquawalk.experiments.recover.run_recover_case(case, params)``, the closed loop on the MuJoCo twin,
 imported when a case runs; ``"walk"`` walks the ``walk --speed`` gait at the case's
-``walk_speed_mps`` with its ``thrust`` (:mod:`aquawalk.experiments.walk_sweep`).
+``walk_speed_mps`` with its ``thrust`` (:mod:`aquawalk.experiments.walk_sweep`);
+``"quadruped-current"`` stands or walks the built-in quadruped in a steady current of speed
+``|peak_velocity_mps|`` toward ``current_heading_deg`` (:mod:`aquawalk.quadruped.current_case`;
+no sensor noise: its seeds give identical runs). The biped's scenarios refuse a heading other
+than 0 (:func:`check_planar`).
 
 A scenario may come with a rough cost (``seconds_per_case``: the runner sends cheap cases to the
 workers in chunks of about :data:`~aquawalk.sweep.runner.CHUNK_TARGET_S` of work) and a ``check``
@@ -36,7 +40,7 @@ import dataclasses
 from collections.abc import Callable
 from typing import Any
 
-from ..errors import AquawalkError
+from ..errors import AquawalkError, ParameterError
 from ..params import Params
 from .case import Case
 from .pendulum import check_pendulum_sweep, run_pendulum_case
@@ -60,6 +64,18 @@ OUTCOME_COLUMNS: tuple[str, ...] = (
 OPTIONAL_OUTCOME_COLUMNS: tuple[str, ...] = ("trunk_speed_mps",)
 
 
+def check_planar(config: Any, scenario: str) -> None:
+    """The biped's scenarios push along x only: ``current_heading_deg`` must be [0.0]."""
+    headings = list(getattr(config, "current_heading_deg", (0.0,)))
+    if headings != [0.0]:
+        raise ParameterError(
+            "sweep.current_heading_deg",
+            headings,
+            f"must be [0.0] for scenario '{scenario}' (the biped is planar, its pushes along x); "
+            "a current from a heading is scenario 'quadruped-current'",
+        )
+
+
 def run_recover(case: Case, params: Params) -> dict[str, Any]:
     """The ``recover`` scenario: one push through the closed loop on the MuJoCo twin.
 
@@ -75,6 +91,7 @@ def check_recover(config: Any) -> None:
     :func:`aquawalk.experiments.recover.check_recover_sweep`)."""
     from ..experiments.recover import check_recover_sweep
 
+    check_planar(config, "recover")
     check_recover_sweep(config)
 
 
@@ -90,7 +107,31 @@ def check_walk(config: Any) -> None:
     """The ``walk`` scenario's checks (:func:`aquawalk.experiments.walk_sweep.check_walk_sweep`)."""
     from ..experiments.walk_sweep import check_walk_sweep
 
+    check_planar(config, "walk")
     check_walk_sweep(config)
+
+
+def check_pendulum(config: Any) -> None:
+    """The ``pendulum`` scenario's checks (:func:`aquawalk.sweep.pendulum.check_pendulum_sweep`)."""
+    check_planar(config, "pendulum")
+    check_pendulum_sweep(config)
+
+
+def run_quadruped_current(case: Case, params: Params) -> dict[str, Any]:
+    """The ``quadruped-current`` scenario: the built-in quadruped in a steady current toward the
+    case's ``current_heading_deg`` (:mod:`aquawalk.quadruped.current_case`), imported when a case
+    runs. Its runs have no sensor noise: the seeds give identical runs."""
+    from ..quadruped.current_case import run_quadruped_current_case
+
+    return run_quadruped_current_case(case, params)
+
+
+def check_quadruped_current(config: Any) -> None:
+    """The ``quadruped-current`` scenario's checks
+    (:func:`aquawalk.quadruped.current_case.check_quadruped_current_sweep`)."""
+    from ..quadruped.current_case import check_quadruped_current_sweep
+
+    check_quadruped_current_sweep(config)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,8 +145,11 @@ class Scenario:
 
 _REGISTRY: dict[str, Scenario] = {
     "recover": Scenario(run_recover, seconds_per_case=1.0, check=check_recover),
-    "pendulum": Scenario(run_pendulum_case, seconds_per_case=0.001, check=check_pendulum_sweep),
+    "pendulum": Scenario(run_pendulum_case, seconds_per_case=0.001, check=check_pendulum),
     "walk": Scenario(run_walk, seconds_per_case=10.0, check=check_walk),
+    "quadruped-current": Scenario(
+        run_quadruped_current, seconds_per_case=10.0, check=check_quadruped_current
+    ),
 }
 
 
