@@ -373,10 +373,15 @@ class Sweep:
         return RowStore(self.out).read_rows()
 
     def figures(self) -> dict[str, Figure]:
-        """``{"robustness": Figure}``: success over push x duration and over each model-error axis swept."""
-        from .sweep.summary import plot_robustness
+        """``{"robustness": Figure}``: success over push x duration and over each model-error axis
+        swept; with ``"envelope"`` (the strongest current survived per heading) for scenario
+        ``quadruped-current``."""
+        from .sweep.summary import plot_envelope, plot_robustness
 
-        return {"robustness": plot_robustness(self.log, self.config)}
+        out = {"robustness": plot_robustness(self.log, self.config)}
+        if "envelope" in self.summary:
+            out["envelope"] = plot_envelope(self.summary["envelope"], self.config)
+        return out
 
     def save(self, dir: str | Path, *, figure_format: Literal["png", "svg", "pdf"] = "png") -> list[Path]:
         """Write ``summary.json``, every row as one ``rows.parquet`` and the figures into ``dir``;

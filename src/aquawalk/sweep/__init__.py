@@ -36,7 +36,7 @@ if TYPE_CHECKING:
     from .runner import StopRequest, SweepRun, check_outcome, execute_case, run_sweep
     from .scenarios import OUTCOME_COLUMNS, ScenarioFn, get_scenario, register_scenario, scenario_names
     from .store import RowStore
-    from .summary import plot_robustness, summarize, write_summary
+    from .summary import envelope, plot_envelope, plot_robustness, summarize, write_summary
 
 #: where each name of the API lives: imported at its first use, so that a sweep's worker process,
 #: which needs the case runner only, does not import the summary's plotting or the row store
@@ -51,7 +51,9 @@ _WHERE = {
     ),
     **dict.fromkeys(("COLUMNS", "ROW_SCHEMA"), ".rowfile"),
     "RowStore": ".store",
-    **dict.fromkeys(("plot_robustness", "summarize", "write_summary"), ".summary"),
+    **dict.fromkeys(
+        ("envelope", "plot_envelope", "plot_robustness", "summarize", "write_summary"), ".summary"
+    ),
 }
 
 
@@ -84,9 +86,11 @@ __all__ = [
     "check_outcome",
     "config_from_mapping",
     "default_workers",
+    "envelope",
     "execute_case",
     "get_scenario",
     "load_sweep_config",
+    "plot_envelope",
     "plot_robustness",
     "register_scenario",
     "run_pendulum_case",

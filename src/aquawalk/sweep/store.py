@@ -10,6 +10,7 @@ Layout of the output folder ``DIR``::
     DIR/rows-dropped/       row files holding rows a resume dropped (their other rows rewritten)
     DIR/summary.json        written by :mod:`aquawalk.sweep.summary`
     DIR/robustness.png
+    DIR/envelope.png        scenario ``quadruped-current``: the operating envelope
 
 A row file is written under a temporary name starting with a dot in ``DIR/rows/`` and renamed
 into place with :func:`os.replace` (atomic on POSIX), so a reader never sees a partial file,
@@ -50,7 +51,16 @@ from .rowfile import COLUMNS, ROW_SCHEMA, encode_row_file, read_row_file, row_ta
 UNREADABLE_DIR = "rows-unreadable"
 DROPPED_DIR = "rows-dropped"
 SWEEP_ENTRIES = frozenset(
-    {"sweep.json", "sweep.lock", "rows", UNREADABLE_DIR, DROPPED_DIR, "summary.json", "robustness.png"}
+    {
+        "sweep.json",
+        "sweep.lock",
+        "rows",
+        UNREADABLE_DIR,
+        DROPPED_DIR,
+        "summary.json",
+        "robustness.png",
+        "envelope.png",
+    }
 )
 #: why a resume drops a row
 DROP_REASONS = ("duplicate", "foreign")

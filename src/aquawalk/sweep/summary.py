@@ -1,4 +1,5 @@
-"""The summary of a sweep (``summary.json``) and its robustness map (``robustness.png``).
+"""The summary of a sweep (``summary.json``), its robustness map (``robustness.png``) and, for the
+quadruped in a current, its operating envelope (``envelope.png``).
 
 Definitions (every count over the cases of the grid):
 
@@ -18,6 +19,13 @@ Definitions (every count over the cases of the grid):
   the highest ``trunk_speed_mps`` (the trunk's mean speed over the full steps) of a walk that did
   not fall, per thrust setting (a gait the legs do not follow walks slower than its speed);
   ``fastest_walk_by_setting`` both per combination of the other axes swept (mount, thrust, ...).
+* scenario ``quadruped-current``: a case succeeds (*survives*) when it ran and did not fall;
+  ``envelope``: for each ``current_heading_deg`` and ``walk_speed_mps`` of the grid, one entry
+  with ``strongest_survived_mps``, the strongest current speed ``|peak_velocity_mps|`` such that
+  it and every weaker speed of the grid survived in every seed (null when even the weakest did
+  not: a hole below, an error row or a case not run counts as not survived), and
+  ``weakest_fallen_mps``, the weakest speed at which some case fell (null when none fell). Drawn
+  in ``envelope.png`` (:func:`plot_envelope`), a polar plot over the heading.
 * ``rows_dropped``: the rows this invocation's resume dropped, by reason (``duplicate``: a case
   stored twice; ``foreign``: a case that is not in the sweep); ``row_files_unreadable``: the row
   files it moved aside as unreadable (truncated, not a row file, or changed on disk: their cases
@@ -49,6 +57,7 @@ MODEL_AXES: tuple[str, ...] = (
     "mount",
     "walk_speed_mps",
     "thrust",
+    "current_heading_deg",
 )
 
 _AXIS_LABELS = {
@@ -62,12 +71,19 @@ _AXIS_LABELS = {
     "mount": "mount",
     "walk_speed_mps": "walk speed (m/s)",
     "thrust": "thrust",
+    "current_heading_deg": "current heading (deg)",
 }
 
 
+#: scenarios whose cases succeed by not falling (nothing to recover from)
+NO_RECOVERY_SCENARIOS: tuple[str, ...] = ("walk", "quadruped-current")
+ENVELOPE_SCENARIO = "quadruped-current"
+
+
 def success_mask(rows: pd.DataFrame) -> pd.Series:
-    """True for the rows that ran, did not fall and recovered (a walk: ran and did not fall)."""
-    walk = rows["scenario"] == "walk" if "scenario" in rows else False
+    """True for the rows that ran, did not fall and recovered (a walk or a quadruped in a current:
+    ran and did not fall)."""
+    walk = rows["scenario"].isin(NO_RECOVERY_SCENARIOS) if "scenario" in rows else False
     ok = rows["error"].isna() & (rows["fell"] == False) & (rows["recovered_at_s"].notna() | walk)  # noqa: E712
     return ok.astype(bool)
 
@@ -143,6 +159,38 @@ def _max_recoverable(
     return best
 
 
+def envelope(rows: pd.DataFrame, config: SweepConfig, cases: Sequence[Case]) -> list[dict[str, Any]]:
+    """The ``envelope`` of the summary (module docstring): one entry per heading and walk speed,
+    sorted by walk speed, then heading."""
+    rows = rows[rows["case_id"].isin({c.case_id for c in cases})]
+    ok_by_id = dict(zip(rows["case_id"], success_mask(rows), strict=True))
+    fell_by_id = dict(zip(rows["case_id"], rows["fell"].fillna(False).astype(bool), strict=True))
+    speeds = sorted({abs(v) for v in config.peak_velocity_mps})
+    out = []
+    for walk in sorted(config.walk_speed_mps):
+        for heading in sorted(config.current_heading_deg):
+            at = [c for c in cases if c.walk_speed_mps == walk and c.current_heading_deg == heading]
+            strongest: float | None = None
+            weakest_fallen: float | None = None
+            held = True
+            for v in speeds:
+                here = [c for c in at if abs(c.peak_velocity_mps) == v]
+                held = held and bool(here) and all(ok_by_id.get(c.case_id, False) for c in here)
+                if held:
+                    strongest = v
+                if weakest_fallen is None and any(fell_by_id.get(c.case_id, False) for c in here):
+                    weakest_fallen = v
+            out.append(
+                {
+                    "current_heading_deg": heading,
+                    "walk_speed_mps": walk,
+                    "strongest_survived_mps": strongest,
+                    "weakest_fallen_mps": weakest_fallen,
+                }
+            )
+    return out
+
+
 def summarize(rows: pd.DataFrame, config: SweepConfig, cases: Sequence[Case]) -> dict[str, Any]:
     """The numbers of ``summary.json`` (see the module docstring)."""
     ids = {c.case_id for c in cases}
@@ -181,6 +229,8 @@ def summarize(rows: pd.DataFrame, config: SweepConfig, cases: Sequence[Case]) ->
         out["fastest_walk_without_slide_mps"], out["walk_falls"] = fastest, falls
         out["fastest_trunk_speed_mps"] = _fastest_trunk(rows, config)
         out["fastest_walk_by_setting"] = _fastest_by_setting(cases, ok_by_id, rows)
+    if config.scenario == ENVELOPE_SCENARIO:
+        out["envelope"] = envelope(rows, config, cases)
     return out
 
 
@@ -230,7 +280,11 @@ def plot_robustness(rows: pd.DataFrame, config: SweepConfig) -> Figure:
                 ax.text(j, i, text[i][j] or "—", ha="center", va="center", fontsize=8)
         ax.set_xticks(range(len(pushes)), [f"{p:g}" for p in pushes])
         ax.set_yticks(range(len(values)), [_tick(v) for v in values])
-        ax.set_xlabel("peak fluid velocity of the push (m/s)")
+        ax.set_xlabel(
+            "current speed |v| (m/s, toward the heading)"
+            if config.scenario == ENVELOPE_SCENARIO
+            else "peak fluid velocity of the push (m/s)"
+        )
         ax.set_ylabel(_AXIS_LABELS[axis])
         ax.set_title(f"push × {_AXIS_LABELS[axis].split(' (')[0]}", fontsize=9)
     if image is not None:
@@ -243,8 +297,81 @@ def plot_robustness(rows: pd.DataFrame, config: SweepConfig) -> Figure:
     return fig
 
 
+def _speed_label(walk: float) -> str:
+    return "standing" if walk == 0.0 else f"walking at {walk:g} m/s"
+
+
+def plot_envelope(summary_envelope: Sequence[dict[str, Any]], config: SweepConfig) -> Figure:
+    """The operating envelope (``envelope.png``): the strongest current survived against the heading
+    it flows toward, one closed line per walk speed, on a polar plot read as a top view (the walking
+    direction, +x, up; +y, the robot's left, to the left). A heading where even the weakest speed
+    of the grid fell is drawn at 0 with an x; the weakest speed that fell, dashed."""
+    fig = new_figure(6.8, 6.4)
+    from matplotlib.projections.polar import PolarAxes
+
+    ax = fig.add_subplot(projection="polar")
+    assert isinstance(ax, PolarAxes)
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(1)
+    speeds = sorted({abs(v) for v in config.peak_velocity_mps})
+    colors = [f"C{k}" for k in range(10)]
+    for k, walk in enumerate(sorted(config.walk_speed_mps)):
+        entries = sorted(
+            (e for e in summary_envelope if e["walk_speed_mps"] == walk),
+            key=lambda e: float(e["current_heading_deg"]) % 360.0,
+        )
+        if not entries:
+            continue
+        theta = np.radians([float(e["current_heading_deg"]) % 360.0 for e in entries])
+        held = np.array([np.nan if e["strongest_survived_mps"] is None else e["strongest_survived_mps"]
+                         for e in entries], dtype=float)  # fmt: skip
+        fallen = np.array([np.nan if e["weakest_fallen_mps"] is None else e["weakest_fallen_mps"]
+                           for e in entries], dtype=float)  # fmt: skip
+        close = len(entries) > 2  # a closed line around the headings swept
+        t_line = np.append(theta, theta[0]) if close else theta
+        color = colors[k % len(colors)]
+        r_line = np.nan_to_num(held, nan=0.0)
+        ax.plot(
+            t_line,
+            np.append(r_line, r_line[0]) if close else r_line,
+            "-o",
+            color=color,
+            label=f"{_speed_label(walk)}: strongest survived",
+        )
+        if np.any(np.isnan(held)):
+            ax.plot(theta[np.isnan(held)], np.zeros(int(np.isnan(held).sum())), "x", color=color, ms=9,
+                    label=f"{_speed_label(walk)}: even the weakest speed fell")  # fmt: skip
+        if np.any(np.isfinite(fallen)):
+            ax.plot(
+                t_line,
+                np.append(fallen, fallen[0]) if close else fallen,
+                "--",
+                color=color,
+                lw=1.0,
+                alpha=0.8,
+                label=f"{_speed_label(walk)}: the weakest speed that fell",
+            )
+    if speeds:
+        ax.set_rlim(0.0, 1.08 * speeds[-1])
+        ax.set_rticks(speeds)
+        ax.set_yticklabels([f"{v:g}" for v in speeds], fontsize=7)
+    ax.set_rlabel_position(112.5)
+    ax.set_thetagrids(range(0, 360, 30), [f"{d}°" for d in range(0, 360, 30)])
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), fontsize=8, ncols=1)
+    walks = sorted(config.walk_speed_mps)
+    what = " and ".join(dict.fromkeys("standing" if w == 0.0 else "walking" for w in walks))
+    fig.suptitle(
+        f"Operating envelope of the quadruped, {what}: the strongest steady current survived (m/s)\n"
+        f"against the heading it flows toward (0° = the walking direction +x, 90° = +y, left); "
+        f"{config.duration_after_s:g} s runs, {config.seeds} seed(s), no hole below",
+        fontsize=9,
+    )
+    return fig
+
+
 def write_summary(store: RowStore, config: SweepConfig, cases: Sequence[Case]) -> dict[str, Any]:
-    """Write ``summary.json`` and ``robustness.png`` into the store's folder; return the summary.
+    """Write ``summary.json`` and ``robustness.png`` (and, scenario ``quadruped-current``,
+    ``envelope.png``) into the store's folder; return the summary.
 
     The rows are the store's in memory (:meth:`RowStore.rows`): nothing is read back from disk.
     """
@@ -254,4 +381,6 @@ def write_summary(store: RowStore, config: SweepConfig, cases: Sequence[Case]) -
     summary["row_files_unreadable"] = store.unreadable
     write_json(store.out_dir / "summary.json", summary)
     save_figure(plot_robustness(rows, config), store.out_dir / "robustness.png")
+    if "envelope" in summary:
+        save_figure(plot_envelope(summary["envelope"], config), store.out_dir / "envelope.png")
     return summary
