@@ -355,15 +355,16 @@ def plot_envelope(summary_envelope: Sequence[dict[str, Any]], config: SweepConfi
         ax.set_rlim(0.0, 1.08 * speeds[-1])
         ax.set_rticks(speeds)
         ax.set_yticklabels([f"{v:g}" for v in speeds], fontsize=7)
-    ax.set_rlabel_position(112.5)
+    ax.set_rlabel_position(195.0)  # between the 180° and 210° spokes
     ax.set_thetagrids(range(0, 360, 30), [f"{d}°" for d in range(0, 360, 30)])
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), fontsize=8, ncols=1)
     walks = sorted(config.walk_speed_mps)
     what = " and ".join(dict.fromkeys("standing" if w == 0.0 else "walking" for w in walks))
     fig.suptitle(
         f"Operating envelope of the quadruped, {what}: the strongest steady current survived (m/s)\n"
-        f"against the heading it flows toward (0° = the walking direction +x, 90° = +y, left); "
-        f"{config.duration_after_s:g} s runs, {config.seeds} seed(s), no hole below",
+        "against the heading it flows toward (0° = the walking direction +x, 90° = +y, left)\n"
+        f"{config.duration_after_s:g} s runs, {config.seeds} seed(s); every weaker speed of the grid "
+        "survived too",
         fontsize=9,
     )
     return fig
