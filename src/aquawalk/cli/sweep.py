@@ -36,7 +36,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("sweep", help="Monte Carlo sweep of pushes and model errors (resumable)")
     p.add_argument("--config", required=True, metavar="SWEEP.toml", help="sweep file with a [sweep] table")
     p.add_argument(
-        "--out", required=True, metavar="DIR", help="output folder (rows/, summary.json, robustness.png)"
+        "--out",
+        required=True,
+        metavar="DIR",
+        help="output folder (rows/, summary.json, robustness.png; envelope.png for scenario "
+        "quadruped-current)",
     )
     where = p.add_mutually_exclusive_group()
     where.add_argument(
@@ -135,6 +139,7 @@ def run(args: argparse.Namespace) -> int:
             f"{s['cases_done']}/{s['cases_total']} cases done ({result.cases_run} now, "
             f"{result.cases_skipped} before), {s['cases_failed']} failed, success {rate}; "
             f"{args.out}/summary.json, {args.out}/robustness.png"
+            + (f", {args.out}/envelope.png" if "envelope" in s else "")
         )
     for line in result.lost_errors[:5]:
         print(f"aquawalk sweep: lost (rerun with --resume): {line}", file=sys.stderr)

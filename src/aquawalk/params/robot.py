@@ -262,7 +262,8 @@ class RobotParams(Section):
     model: str = spec(
         "biped",
         doc="biped: the paper's planar biped (everything below); quadruped: the built-in quadruped "
-        "twin ([quadruped]; `walk` with [quadruped.gait]; recover and sweeps are the biped's only)",
+        "twin ([quadruped]; `walk` with [quadruped.gait], sweep scenario 'quadruped-current'; recover and "
+        "the other sweep scenarios are the biped's only)",
         choices=("biped", "quadruped"),
     )
     mount: str = spec(
