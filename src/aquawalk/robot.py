@@ -192,8 +192,8 @@ def check_robot(params: Params) -> None:
         raise ParameterError(
             "robot.model",
             r.model,
-            "must be 'biped' here: the quadruped has a model (aquawalk model --robot quadruped) and no "
-            "walking controller yet",
+            "must be 'biped' here: the quadruped walks with aquawalk walk --robot quadruped "
+            "(docs/quadruped.md); this command is the biped's",
         )
     stand = standing_leg_length(params)
     if not leg.min_length <= stand <= leg.max_length:

@@ -1,6 +1,8 @@
 """The built-in quadruped twin (``[robot] model = "quadruped"``, docs/quadruped.md): its design
-from the parameters (:mod:`.design`) and its watered MuJoCo model (:mod:`.model`). A model only:
-the 3-D walking controller is not built yet."""
+from the parameters (:mod:`.design`), its watered MuJoCo model (:mod:`.model`), its 3-D walking
+controller (:mod:`.gait`, :mod:`.kinematics`, :mod:`.control`) and run (:mod:`.walk`), its
+ceilings in a current (:mod:`.ceiling`); a user's four-legged MJCF watered (:mod:`.user`) and
+walked (:mod:`.user_walk`)."""
 
 from __future__ import annotations
 
