@@ -15,6 +15,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from aquawalk.errors import ParameterError
+from aquawalk.quadruped.ceiling import current_ceilings
 from aquawalk.quadruped.current_case import case_params, max_contact_slip
 from aquawalk.sweep import (
     LocalPoolEngine,
@@ -230,6 +231,21 @@ def test_the_envelope_of_a_table_of_rows() -> None:
     }
     for key, (held, fallen) in expected.items():
         assert (got[key]["strongest_survived_mps"], got[key]["weakest_fallen_mps"]) == (held, fallen), key
+    # beside each: the standing robot's ceilings at its heading (analyze --robot quadruped --push-ceiling)
+    ceilings = {
+        r["heading_deg"]: r
+        for r in current_ceilings(cfg.params.with_overrides(robot={"model": "quadruped"}))["push_ceiling"]
+    }
+    for (_, h), e in got.items():
+        c = ceilings[h]
+        assert (e["ceiling_slip_mps"], e["ceiling_tip_mps"], e["ceiling_tip_lean_mps"]) == (
+            c["slip_mps"],
+            c["tip_mps"],
+            c["tip_lean_mps"],
+        )
+        held = e["strongest_survived_mps"]
+        want = None if held is None else held / min(c["slip_mps"], c["tip_mps"])
+        assert e["fraction_of_ceiling"] == want
     fig = plot_envelope(s["envelope"], cfg)
     ax = fig.axes[0]
     lines = {line.get_label(): line for line in ax.get_lines()}
@@ -243,6 +259,9 @@ def test_the_envelope_of_a_table_of_rows() -> None:
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert legend == [line.get_label() for line in ax.get_lines()]
     assert "standing and walking" in fig.get_suptitle() and "3 s runs" in fig.get_suptitle()
+    phys = lines["ceiling standing on four feet: slip or tip (analyze --push-ceiling)"]
+    want = [min(ceilings[h]["slip_mps"], ceilings[h]["tip_mps"]) for h in (0.0, 90.0, 180.0, 270.0, 0.0)]
+    assert np.asarray(phys.get_ydata()) == pytest.approx(want)
 
 
 @pytest.mark.slow
@@ -257,14 +276,15 @@ def test_two_short_cases_through_the_sweep_runner(tmp_path: Path) -> None:
     assert rows.loc[1.0, "fell"] and rows.loc[1.0, "fall_reason"] == "tilt"
     assert rows.loc[0.1, "max_slip_m"] < 0.02 < rows.loc[1.0, "max_uzmp_error_m"]
     assert rows.loc[1.0, "wall_time_s"] < rows.loc[0.1, "wall_time_s"]  # the fall ends its run early
-    assert run.summary["envelope"] == [
-        {
-            "current_heading_deg": 90.0,
-            "walk_speed_mps": 0.1,
-            "strongest_survived_mps": 0.1,
-            "weakest_fallen_mps": 1.0,
-        }
-    ]
+    (entry,) = run.summary["envelope"]
+    assert {k: entry[k] for k in ("current_heading_deg", "walk_speed_mps", "strongest_survived_mps")} == {
+        "current_heading_deg": 90.0,
+        "walk_speed_mps": 0.1,
+        "strongest_survived_mps": 0.1,
+    }
+    assert entry["weakest_fallen_mps"] == 1.0
+    # 1.0 m/s across is past the standing robot's ceiling (slip or tip)
+    assert min(entry["ceiling_slip_mps"], entry["ceiling_tip_mps"]) < 1.0
     assert (tmp_path / "out" / "envelope.png").read_bytes().startswith(b"\x89PNG")
     # the folder, with its envelope, resumes as a sweep's folder
     again = run_sweep(cfg, tmp_path / "out", LocalPoolEngine(1), resume=True)

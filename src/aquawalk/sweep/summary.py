@@ -230,7 +230,35 @@ def summarize(rows: pd.DataFrame, config: SweepConfig, cases: Sequence[Case]) ->
         out["fastest_trunk_speed_mps"] = _fastest_trunk(rows, config)
         out["fastest_walk_by_setting"] = _fastest_by_setting(cases, ok_by_id, rows)
     if config.scenario == ENVELOPE_SCENARIO:
-        out["envelope"] = envelope(rows, config, cases)
+        out["envelope"] = with_ceilings(envelope(rows, config, cases), config)
+    return out
+
+
+def with_ceilings(entries: list[dict[str, Any]], config: SweepConfig) -> list[dict[str, Any]]:
+    """The envelope's entries with the standing robot's ceilings at their headings
+    (:func:`aquawalk.quadruped.ceiling.current_ceilings`, ``analyze --robot quadruped
+    --push-ceiling``): ``ceiling_slip_mps``, ``ceiling_tip_mps``, ``ceiling_tip_lean_mps``, and
+    ``fraction_of_ceiling``, the strongest current survived over the lower of slip and tip (null
+    when none was survived)."""
+    from ..quadruped.ceiling import current_ceilings
+
+    params = config.params.with_overrides(robot={"model": "quadruped"})
+    headings = tuple(sorted({float(e["current_heading_deg"]) for e in entries}))
+    rows = {r["heading_deg"]: r for r in current_ceilings(params, headings)["push_ceiling"]}
+    out = []
+    for e in entries:
+        c = rows[float(e["current_heading_deg"])]
+        ceiling = min(c["slip_mps"], c["tip_mps"])
+        held = e["strongest_survived_mps"]
+        out.append(
+            {
+                **e,
+                "ceiling_slip_mps": c["slip_mps"],
+                "ceiling_tip_mps": c["tip_mps"],
+                "ceiling_tip_lean_mps": c["tip_lean_mps"],
+                "fraction_of_ceiling": None if held is None else held / ceiling,
+            }
+        )
     return out
 
 
@@ -351,8 +379,26 @@ def plot_envelope(summary_envelope: Sequence[dict[str, Any]], config: SweepConfi
                 alpha=0.8,
                 label=f"{_speed_label(walk)}: the weakest speed that fell",
             )
+    top = speeds[-1] if speeds else 0.0
+    ceil = sorted(
+        (
+            e
+            for e in summary_envelope
+            if "ceiling_tip_mps" in e and e["walk_speed_mps"] == min(config.walk_speed_mps)
+        ),
+        key=lambda e: float(e["current_heading_deg"]) % 360.0,
+    )
+    if len(ceil) > 2:
+        theta = np.radians([float(e["current_heading_deg"]) % 360.0 for e in ceil])
+        phys = np.array([min(e["ceiling_slip_mps"], e["ceiling_tip_mps"]) for e in ceil])
+        lean = np.array([e["ceiling_tip_lean_mps"] for e in ceil])
+        ax.plot(np.append(theta, theta[0]), np.append(phys, phys[0]), ":", color="0.3", lw=1.2,
+                label="ceiling standing on four feet: slip or tip (analyze --push-ceiling)")  # fmt: skip
+        ax.plot(np.append(theta, theta[0]), np.append(lean, lean[0]), "-.", color="0.5", lw=1.0,
+                label="tip ceiling, Uzmp held at the support centre (the plan)")  # fmt: skip
+        top = max(top, float(np.max(phys)))
     if speeds:
-        ax.set_rlim(0.0, 1.08 * speeds[-1])
+        ax.set_rlim(0.0, 1.08 * top)
         ax.set_rticks(speeds)
         ax.set_yticklabels([f"{v:g}" for v in speeds], fontsize=7)
     ax.set_rlabel_position(195.0)  # between the 180° and 210° spokes
