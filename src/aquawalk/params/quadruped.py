@@ -185,6 +185,14 @@ class QuadrupedGaitParams(Section):
     friction_margin: float = spec(
         0.7, doc="share of the friction coefficient the contact forces may use", low=0.05, high=1.0
     )
+    stance_kp: float = spec(
+        400.0,
+        unit="N/m",
+        doc="a stance foot's hold on its foothold (a foot the load leaves stays put)",
+        low=0.0,
+        high=1.0e5,
+    )
+    stance_kd: float = spec(10.0, unit="N s/m", doc="a stance foot's hold: damping", low=0.0, high=1.0e4)
 
     def check(self) -> None:
         if self.crawl_swing_s > 0.25 * self.crawl_cycle_s:

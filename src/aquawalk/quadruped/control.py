@@ -389,6 +389,15 @@ class QuadrupedController:
                 self.forces[i] = f[j]
                 mujoco.mj_jac(m, d, self.jacp, None, points[j], self.feet_bodies[i])
                 taus[i] -= self.jacp[:, lay.dadr[i]].T @ f[j]
+                # the foot held on its foothold through its own leg: nothing while friction holds
+                # it, but a foot the load leaves (the upstream feet in a current) is not carried off
+                site = d.site_xpos[self.sites[i]]
+                mujoco.mj_jac(m, d, self.jacp, None, site, self.feet_bodies[i])
+                hx, hy = self.plan.foothold(t, i)
+                hold = g.stance_kp * (np.array([hx, hy, self.foot_height]) - site) - g.stance_kd * (
+                    self.jacp @ d.qvel
+                )
+                taus[i] += self.jacp[:, lay.dadr[i]].T @ hold
         d.ctrl[self.act] = actuator_controls(m, d, self.act, np.concatenate(taus))
 
     def _joint_rates(self, leg: int, angles: FloatArray, foot_vel: FloatArray) -> FloatArray:
