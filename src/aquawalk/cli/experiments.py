@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -424,7 +425,7 @@ def run_quadruped_walk_cmd(args: argparse.Namespace) -> int:
         ("--thrust", args.thrust, None),
         ("--video", args.video or None, None),
         ("--method", None if args.method == "mpc" else args.method, "mpc"),
-        ("--log-format", None if args.log_format == "csv" else args.log_format, "csv"),
+        ("--log-format", None if args.log_format in ("csv", "mcap") else args.log_format, "csv or mcap"),
     ):
         if value is not None:
             why = f"must be {allowed}" if allowed else "not available"
@@ -445,6 +446,12 @@ def run_quadruped_walk_cmd(args: argparse.Namespace) -> int:
     log = res.log
 
     def write_logs() -> list[str]:
+        if args.log_format == "mcap":
+            from ..quadruped.mcap_log import write_quadruped_mcap
+
+            meta = {k: v for k, v in summary["provenance"].items() if not isinstance(v, dict)}
+            start = time.time() - res.wall_time_s
+            return [str(write_quadruped_mcap(res, out / "log.mcap", meta, start_unix_s=start))]
         from ..files import write_columns_csv
 
         return [str(write_columns_csv(out / "log.csv", COLUMNS, [log[c] for c in COLUMNS]))]

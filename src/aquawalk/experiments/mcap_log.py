@@ -105,50 +105,49 @@ def channel_columns(columns: Sequence[str]) -> dict[str, tuple[str, ...]]:
     return out
 
 
-def _json_schema(fields: Sequence[str]) -> dict[str, Any]:
+def json_schema(fields: Sequence[str], doc: str = "docs/logs.md") -> dict[str, Any]:
+    """The JSON schema of a channel of log columns (``doc``: where the columns are described)."""
     props: dict[str, Any] = {"t": {"type": "number", "description": "run clock, s"}}
-    props |= {
-        k: {"type": ["number", "null"], "description": f"log column {k} (docs/logs.md)"} for k in fields
-    }
+    props |= {k: {"type": ["number", "null"], "description": f"log column {k} ({doc})"} for k in fields}
     return {"type": "object", "properties": props, "required": list(props)}
 
 
-def _num(v: float) -> float | None:
+def finite_or_none(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
 
 
-def _stamp(ns: int) -> Any:
+def timestamp_ns(ns: int) -> Any:
     from foxglove.messages import Timestamp
 
     return Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
 
 
-def _color(r: float, g: float, b: float, a: float = 1.0) -> Any:
+def rgba(r: float, g: float, b: float, a: float = 1.0) -> Any:
     from foxglove.messages import Color
 
     return Color(r=r, g=g, b=b, a=a)
 
 
-def _pose(x: float, y: float, z: float, q: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)) -> Any:
+def pose_at(x: float, y: float, z: float, q: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)) -> Any:
     """A pose at (x, y, z), orientation ``q`` = (w, x, y, z)."""
     from foxglove.messages import Pose, Quaternion, Vector3
 
     return Pose(position=Vector3(x=x, y=y, z=z), orientation=Quaternion(w=q[0], x=q[1], y=q[2], z=q[3]))
 
 
-def _box(x: float, y: float, z: float, sx: float, sy: float, sz: float, color: Any) -> Any:
+def box_at(x: float, y: float, z: float, sx: float, sy: float, sz: float, color: Any) -> Any:
     from foxglove.messages import CubePrimitive, Vector3
 
-    return CubePrimitive(pose=_pose(x, y, z), size=Vector3(x=sx, y=sy, z=sz), color=color)
+    return CubePrimitive(pose=pose_at(x, y, z), size=Vector3(x=sx, y=sy, z=sz), color=color)
 
 
-def _ball(x: float, y: float, z: float, d: float, color: Any) -> Any:
+def ball_at(x: float, y: float, z: float, d: float, color: Any) -> Any:
     from foxglove.messages import SpherePrimitive, Vector3
 
-    return SpherePrimitive(pose=_pose(x, y, z), size=Vector3(x=d, y=d, z=d), color=color)
+    return SpherePrimitive(pose=pose_at(x, y, z), size=Vector3(x=d, y=d, z=d), color=color)
 
 
-def _turn_from_x(u: Sequence[float]) -> tuple[float, float, float, float]:
+def turn_from_x(u: Sequence[float]) -> tuple[float, float, float, float]:
     """The quaternion (w, x, y, z) that turns +x onto the unit vector ``u`` (the shortest turn)."""
     w, x, y, z = 1.0 + u[0], 0.0, -u[2], u[1]
     n = math.sqrt(w * w + x * x + y * y + z * z)
@@ -157,7 +156,7 @@ def _turn_from_x(u: Sequence[float]) -> tuple[float, float, float, float]:
     return (w / n, x / n, y / n, z / n)
 
 
-def _robot_entities(model: Any, body_names: list[str], stamp: Any) -> Any:
+def robot_entities(model: Any, body_names: list[str], stamp: Any) -> Any:
     """The visual geoms of the twin as scene primitives, each in its body's frame."""
     import mujoco
     from foxglove.messages import (
@@ -177,10 +176,10 @@ def _robot_entities(model: Any, body_names: list[str], stamp: Any) -> Any:
             if int(model.geom_bodyid[g]) != b or int(model.geom_group[g]) > 2 or model.geom_rgba[g][3] == 0:
                 continue
             p, q, s = model.geom_pos[g], model.geom_quat[g], model.geom_size[g]
-            pose = _pose(
+            pose = pose_at(
                 float(p[0]), float(p[1]), float(p[2]), (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
             )
-            color = _color(*(float(c) for c in model.geom_rgba[g]))
+            color = rgba(*(float(c) for c in model.geom_rgba[g]))
             kind = int(model.geom_type[g])
             if kind == g_type.mjGEOM_BOX:
                 size = Vector3(x=2 * float(s[0]), y=2 * float(s[1]), z=2 * float(s[2]))
@@ -282,9 +281,9 @@ def _static_scene(params: Params, log: RunLog, stamp: Any) -> Any:
     xs = xs[np.isfinite(xs)]
     lo, hi = (float(xs.min()), float(xs.max())) if xs.size else (0.0, 0.0)
     length = hi - lo + 2 * FLOOR_MARGIN_M
-    floor = _box(0.5 * (lo + hi), 0.0, -0.005, length, 2 * FLOOR_HALF_WIDTH_M, 0.01, _color(*_FLOOR))
+    floor = box_at(0.5 * (lo + hi), 0.0, -0.005, length, 2 * FLOOR_HALF_WIDTH_M, 0.01, rgba(*_FLOOR))
     plan = [
-        _box(x, half_y if k == 1 else -half_y, 0.001, sole, 0.04, 0.002, _color(*_FOOT[k]))
+        box_at(x, half_y if k == 1 else -half_y, 0.001, sole, 0.04, 0.002, rgba(*_FOOT[k]))
         for k, _t, x in footholds(log)
     ]
     return SceneUpdate(
@@ -311,31 +310,31 @@ def _row_scene(log_cols: Mapping[str, Any], k: int, stamp: Any, half_y: float) -
     arrows = []
     if speed > FLOW_ARROW_MIN_MPS and fin(x, z):
         length = FLOW_ARROW_M_PER_MPS * speed
-        q = _turn_from_x([c / speed for c in cur])
+        q = turn_from_x([c / speed for c in cur])
         arrows.append(
             ArrowPrimitive(
-                pose=_pose(x, 0.0, z + FLOW_ARROW_ABOVE_M, q),
+                pose=pose_at(x, 0.0, z + FLOW_ARROW_ABOVE_M, q),
                 shaft_length=0.75 * length,
                 shaft_diameter=0.015,
                 head_length=0.25 * length,
                 head_diameter=0.04,
-                color=_color(*_FLOW),
+                color=rgba(*_FLOW),
             )
         )
 
-    def region(lo: float, hi: float, z0: float, rgba: tuple[float, ...]) -> list[Any]:
+    def region(lo: float, hi: float, z0: float, colour: tuple[float, ...]) -> list[Any]:
         if not fin(lo, hi) or hi < lo:
             return []
-        return [_box(0.5 * (lo + hi), 0.0, z0, max(hi - lo, 1e-4), 2 * half_y + 0.06, 0.003, _color(*rgba))]
+        return [box_at(0.5 * (lo + hi), 0.0, z0, max(hi - lo, 1e-4), 2 * half_y + 0.06, 0.003, rgba(*colour))]
 
-    com = [_ball(x, 0.0, z, 0.05, _color(*_COM))] if fin(x, z) else []
+    com = [ball_at(x, 0.0, z, 0.05, rgba(*_COM))] if fin(x, z) else []
     if fin(v("com_ref_x"), z):
-        com.append(_ball(v("com_ref_x"), 0.0, z, 0.035, _color(*_COM_REF)))
-    uzmp = [_ball(v("uzmp_true"), 0.0, 0.01, 0.03, _color(*_UZMP))] if fin(v("uzmp_true")) else []
+        com.append(ball_at(v("com_ref_x"), 0.0, z, 0.035, rgba(*_COM_REF)))
+    uzmp = [ball_at(v("uzmp_true"), 0.0, 0.01, 0.03, rgba(*_UZMP))] if fin(v("uzmp_true")) else []
     if fin(v("uzmp_ref")):
-        uzmp.append(_ball(v("uzmp_ref"), 0.0, 0.01, 0.02, _color(*_UZMP_REF)))
+        uzmp.append(ball_at(v("uzmp_ref"), 0.0, 0.01, 0.02, rgba(*_UZMP_REF)))
     feet = [
-        _ball(v(f"foot_{i}_ref_x"), y, v(f"foot_{i}_ref_z") + 0.01, 0.02, _color(*_FOOT_REF))
+        ball_at(v(f"foot_{i}_ref_x"), y, v(f"foot_{i}_ref_z") + 0.01, 0.02, rgba(*_FOOT_REF))
         for i, y in ((1, half_y), (2, -half_y))
         if fin(v(f"foot_{i}_ref_x"), v(f"foot_{i}_ref_z"))
     ]
@@ -500,7 +499,7 @@ def _write_messages(
             schema=foxglove.Schema(
                 name=f"aquawalk.{topic.strip('/').title().replace('_', '')}",
                 encoding="jsonschema",
-                data=json.dumps(_json_schema(cols)).encode(),
+                data=json.dumps(json_schema(cols)).encode(),
             ),
             message_encoding="json",
             context=ctx,
@@ -511,8 +510,8 @@ def _write_messages(
     scene_cols = {c: log[c] for c in SCENE_COLUMNS}
     half_y = params.robot.hip_spacing / 2
     t_col = log["t"]
-    stamp0 = _stamp(start_ns)
-    robot.log(_robot_entities(kin.model, kin.body_names, stamp0), log_time=start_ns)
+    stamp0 = timestamp_ns(start_ns)
+    robot.log(robot_entities(kin.model, kin.body_names, stamp0), log_time=start_ns)
     static.log(_static_scene(params, log, stamp0), log_time=start_ns)
     levels = {"INFO": LogLevel.Info, "WARNING": LogLevel.Warning, "ERROR": LogLevel.Error}
     pending = list(events)
@@ -521,18 +520,19 @@ def _write_messages(
             return
         t = float(t_col[k])
         ns = start_ns + round(t * 1e9)
-        stamp = _stamp(ns)
+        stamp = timestamp_ns(ns)
         while pending and (pending[0][0] <= t or k == t_col.size - 1):
             te, level, text = pending.pop(0)
             ens = start_ns + round(te * 1e9)
             log_channel.log(
-                Log(timestamp=_stamp(ens), level=levels[level], message=text, name="aquawalk"), log_time=ens
+                Log(timestamp=timestamp_ns(ens), level=levels[level], message=text, name="aquawalk"),
+                log_time=ens,
             )
         tf.log(kin.transforms(k, stamp), log_time=ns)
         scene.log(_row_scene(scene_cols, k, stamp, half_y), log_time=ns)
         for topic, channel in channels.items():
             msg: dict[str, float | None] = {"t": t}
-            msg |= {name: _num(col[k]) for name, col in json_cols[topic]}
+            msg |= {name: finite_or_none(col[k]) for name, col in json_cols[topic]}
             channel.log(msg, log_time=ns)
 
 

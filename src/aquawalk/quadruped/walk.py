@@ -62,6 +62,10 @@ class QuadrupedRun:
     plan: GaitPlan
     params: Params
     wall_time_s: float
+    #: the model run and its ``qpos`` at each row of the log (rows x nq): the poses of every body
+    #: (the MCAP log's 3-D scene, :mod:`aquawalk.quadruped.mcap_log`)
+    model: mujoco.MjModel | None = None
+    qpos: FloatArray | None = None
 
 
 def _euler(quat: FloatArray) -> tuple[float, float, float]:
@@ -128,6 +132,7 @@ def walk_model(
     every = max(1, round(LOG_PERIOD_S / model.opt.timestep))
     n_ticks = round(duration_s / model.opt.timestep)
     rows: list[list[float]] = []
+    poses: list[FloatArray] = []
     fall: tuple[float, str] | None = None
     interrupted = False
     start = time.perf_counter()
@@ -135,9 +140,12 @@ def walk_model(
         for k in range(n_ticks):
             t = float(data.time)
             ctl.step(t)
+            # the pose the step's kinematics (the row's xpos, sites, CoM) were computed from
+            q_before = data.qpos.copy()
             mujoco.mj_step(model, data)
             if k % every == 0:
                 rows.append(_row(model, data, ctl, plan, t, (floor, contact_geoms), sites, trunk, n_water))
+                poses.append(q_before)
                 if progress is not None:
                     progress(t)
             fall = _fell(model, data, floor, feet, trunk, stand)
@@ -155,17 +163,21 @@ def walk_model(
                         n_water,
                     )
                 )
+                poses.append(q_before)
                 break
     except KeyboardInterrupt:  # Ctrl-C and the signals of aquawalk.cli.signals: keep what was run
         interrupted = True
     wall = time.perf_counter() - start
+    n = min(len(rows), len(poses))  # an interruption may fall between a row and its pose
+    rows, poses = rows[:n], poses[:n]
     table = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
     log = {c: table[:, i].copy() for i, c in enumerate(COLUMNS)}
     _true_uzmp(log, ctl)
     summary = summarize(log, params, ctl, duration_s, fall)
     summary["wall_time_s"] = wall
     summary["interrupted"] = interrupted
-    return QuadrupedRun(log, summary, plan, params, wall)
+    qpos = np.array(poses, dtype=float).reshape(-1, model.nq)
+    return QuadrupedRun(log, summary, plan, params, wall, model, qpos)
 
 
 def _row(
