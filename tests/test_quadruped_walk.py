@@ -23,7 +23,7 @@ from aquawalk.quadruped.control import contact_forces, whole_robot
 from aquawalk.quadruped.design import LEGS
 from aquawalk.quadruped.gait import GaitPlan
 from aquawalk.quadruped.kinematics import LegKinematics
-from aquawalk.quadruped.walk import COLUMNS, inside_support, run_quadruped_walk
+from aquawalk.quadruped.walk import COLUMNS, distance_outside_support, inside_support, run_quadruped_walk
 from aquawalk.water import attach
 
 QUAD = Params().with_overrides(robot={"model": "quadruped"})
@@ -158,6 +158,23 @@ def test_whole_robot_pendulum_weighs_what_the_design_says() -> None:
     # symmetric robot: drag along x and y both positive, the CoM on the trunk's centre line
     assert robot.pendulum.linear_damping > 0 and robot.pendulum.linear_damping_xy[1] > 0
     assert abs(robot.com_offset[1]) < 1e-9
+
+
+def test_distance_outside_the_support() -> None:
+    square = np.array([[0.2, 0.15], [0.2, -0.15], [-0.2, 0.15], [-0.2, -0.15]])
+    assert distance_outside_support(np.array([0.05, -0.1]), square) == 0.0
+    assert distance_outside_support(np.array([0.3, 0.0]), square) == pytest.approx(0.1)
+    assert distance_outside_support(np.array([0.23, 0.19]), square) == pytest.approx(0.05)  # the corner
+    # two feet: the segment between them; one foot: the point; collinear feet: their span
+    diagonal = square[[0, 3]]
+    assert distance_outside_support(np.array([0.0, 0.0]), diagonal) == pytest.approx(0.0, abs=1e-15)
+    assert distance_outside_support(np.array([-0.15, 0.2]), diagonal) == pytest.approx(0.25)
+    assert distance_outside_support(np.array([0.2, 0.25]), square[:1]) == pytest.approx(0.1)
+    line = np.array([[0.0, 0.0], [0.1, 0.0], [0.3, 0.0]])
+    assert distance_outside_support(np.array([0.2, 0.02]), line) == pytest.approx(0.02)
+    assert inside_support(np.array([0.2005, 0.0]), square) and not inside_support(
+        np.array([0.202, 0.0]), square
+    )
 
 
 # --------------------------------------------------------------------------- contact forces

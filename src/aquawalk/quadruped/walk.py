@@ -288,23 +288,41 @@ def _fell(
     return None
 
 
-def inside_support(point: FloatArray, feet: FloatArray) -> bool:
-    """Whether ``point`` (x, y) lies in the convex hull of ``feet`` (n, 2): for 1 or 2 feet (or
-    collinear ones) within 1 mm of the point or segment."""
-    tol = 1e-3
+#: a point this close to the support polygon (m) counts as inside (a segment or a point, for two
+#: feet or one, has no inside)
+SUPPORT_TOLERANCE_M = 1e-3
+
+
+def _segment_distance(point: FloatArray, a: FloatArray, b: FloatArray) -> float:
+    ab = b - a
+    s = 0.0 if float(ab @ ab) == 0.0 else float(np.clip((point - a) @ ab / (ab @ ab), 0.0, 1.0))
+    return float(np.linalg.norm(point - (a + s * ab)))
+
+
+def distance_outside_support(point: FloatArray, feet: FloatArray) -> float:
+    """How far ``point`` (x, y) lies outside the convex hull of ``feet`` (n, 2), m (0 inside; for
+    one or two feet, or collinear ones, its distance to the point or segment; inf with no feet)."""
     if len(feet) == 0 or not np.all(np.isfinite(point)):
-        return False
+        return math.inf
     if len(feet) >= 3:
         try:
             hull = ConvexHull(feet)
-            return bool(np.all(hull.equations[:, :2] @ point + hull.equations[:, 2] <= tol))
         except QhullError:
             pass
-    a = feet.min(axis=0) if len(feet) == 1 else feet[0]
-    b = a if len(feet) == 1 else feet[np.argmax(np.linalg.norm(feet - feet[0], axis=1))]
-    ab = b - a
-    s = 0.0 if float(ab @ ab) == 0.0 else float(np.clip((point - a) @ ab / (ab @ ab), 0.0, 1.0))
-    return bool(np.linalg.norm(point - (a + s * ab)) <= tol)
+        else:
+            if np.all(hull.equations[:, :2] @ point + hull.equations[:, 2] <= 0.0):
+                return 0.0
+            ring = feet[hull.vertices]
+            return min(_segment_distance(point, ring[k], ring[(k + 1) % len(ring)]) for k in range(len(ring)))
+    a = feet[0]
+    b = feet[np.argmax(np.linalg.norm(feet - feet[0], axis=1))]
+    return _segment_distance(point, a, b)
+
+
+def inside_support(point: FloatArray, feet: FloatArray) -> bool:
+    """Whether ``point`` (x, y) lies in the convex hull of ``feet`` (n, 2), within
+    :data:`SUPPORT_TOLERANCE_M`."""
+    return distance_outside_support(point, feet) <= SUPPORT_TOLERANCE_M
 
 
 def _wrap(a: FloatArray) -> FloatArray:
@@ -326,13 +344,15 @@ def summarize(
     # last gait cycle (the sway of the gait averages out)
     dx, dy = log["x"] - log["path_x"], log["y"] - log["path_y"]
     lateral = -np.sin(yaw_path) * dx + np.cos(yaw_path) * dy
-    inside = []
+    outside: list[float] = []
     for r in range(t.size):
         on = [i for i, k in enumerate(LEGS) if log[f"{k}_contact"][r] > 0.0]
         if not on:
             continue
         pts = np.array([[log[f"{LEGS[i]}_foot_x"][r], log[f"{LEGS[i]}_foot_y"][r]] for i in on])
-        inside.append(inside_support(np.array([log["uzmp_x_true"][r], log["uzmp_y_true"][r]]), pts))
+        outside.append(
+            distance_outside_support(np.array([log["uzmp_x_true"][r], log["uzmp_y_true"][r]]), pts)
+        )
     walked = t >= g.start_s
     heading = _wrap(log["yaw"] - log["yaw_ref"])
     if t.size == 0:
@@ -377,6 +397,10 @@ def summarize(
         "com_plan_max_error_m": float(
             np.max(np.hypot(log["com_x"] - log["com_x_ref"], log["com_y"] - log["com_y_ref"]))
         ),
-        "uzmp_inside_support_fraction": float(np.mean(inside)) if inside else math.nan,
+        "uzmp_inside_support_fraction": (
+            float(np.mean(np.array(outside) <= SUPPORT_TOLERANCE_M)) if outside else math.nan
+        ),
+        "uzmp_outside_support_max_m": float(np.max(outside)) if outside else math.nan,
+        "uzmp_outside_support_p95_m": float(np.percentile(outside, 95)) if outside else math.nan,
         "n_steps": int(sum(1 for sw in ctl.plan.swings for s in sw if s.t_land <= float(t[-1]))),
     }
