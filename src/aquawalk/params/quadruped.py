@@ -188,11 +188,20 @@ class QuadrupedGaitParams(Section):
     stance_kp: float = spec(
         400.0,
         unit="N/m",
-        doc="a stance foot's hold on its foothold (a foot the load leaves stays put)",
+        doc="a stance foot's hold near where it landed (a foot the load leaves stays put)",
         low=0.0,
         high=1.0e5,
     )
-    stance_kd: float = spec(10.0, unit="N s/m", doc="a stance foot's hold: damping", low=0.0, high=1.0e4)
+    stance_kd: float = spec(
+        10.0, unit="N s/m", doc="a stance foot's hold: damping (beyond the slack)", low=0.0, high=1.0e4
+    )
+    stance_slack: float = spec(
+        0.02,
+        unit="m",
+        doc="a stance foot's hold acts beyond this distance from where it landed (its rolling is free)",
+        low=0.0,
+        high=0.5,
+    )
 
     def check(self) -> None:
         if self.crawl_swing_s > 0.25 * self.crawl_cycle_s:

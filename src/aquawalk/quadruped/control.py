@@ -306,6 +306,8 @@ class QuadrupedController:
         self.yaw_ref = 0.0
         self.stance = np.ones(len(LEGS), dtype=bool)
         self.forces = np.zeros((len(LEGS), 3))
+        #: where each stance foot is held (world, m): where it stood at the start or last landed
+        self.hold = np.array([[*data.site_xpos[s][:2], lay.foot_radius] for s in self.sites])
         self.flow = np.zeros(3)
 
     # ------------------------------------------------------------------------------------------
@@ -356,6 +358,8 @@ class QuadrupedController:
         taus = [d.qfrc_bias[a] - d.qfrc_gravcomp[a] for a in lay.dadr]
         for i in range(len(LEGS)):
             pos, fvel, swinging = self.plan.foot_target(t, i, self.foot_height, g.swing_height)
+            if self.stance[i] and swinging:
+                self.hold[i] = np.nan  # lifted: its next hold is where it lands
             self.stance[i] = not swinging
             if swinging:
                 # a swinging foot goes where the plan wants it in the world, wherever the trunk is
@@ -389,15 +393,19 @@ class QuadrupedController:
                 self.forces[i] = f[j]
                 mujoco.mj_jac(m, d, self.jacp, None, points[j], self.feet_bodies[i])
                 taus[i] -= self.jacp[:, lay.dadr[i]].T @ f[j]
-                # the foot held on its foothold through its own leg: nothing while friction holds
-                # it, but a foot the load leaves (the upstream feet in a current) is not carried off
+                # a stance foot held, through its own leg, near where it landed: a foot the load
+                # leaves (the upstream feet while a current's moment is met) is not carried off
+                # by the water; within stance_slack of it nothing acts (a sphere's centre moves
+                # as the leg turns over it; friction holds the rest)
                 site = d.site_xpos[self.sites[i]]
-                mujoco.mj_jac(m, d, self.jacp, None, site, self.feet_bodies[i])
-                hx, hy = self.plan.foothold(t, i)
-                hold = g.stance_kp * (np.array([hx, hy, self.foot_height]) - site) - g.stance_kd * (
-                    self.jacp @ d.qvel
-                )
-                taus[i] += self.jacp[:, lay.dadr[i]].T @ hold
+                if np.isnan(self.hold[i, 0]):  # touched down: held where it landed
+                    self.hold[i] = (site[0], site[1], self.foot_height)
+                err = self.hold[i] - site
+                dist = float(np.linalg.norm(err))
+                if dist > g.stance_slack:
+                    mujoco.mj_jac(m, d, self.jacp, None, site, self.feet_bodies[i])
+                    pull = g.stance_kp * (dist - g.stance_slack) * err / dist
+                    taus[i] += self.jacp[:, lay.dadr[i]].T @ (pull - g.stance_kd * (self.jacp @ d.qvel))
         d.ctrl[self.act] = actuator_controls(m, d, self.act, np.concatenate(taus))
 
     def _joint_rates(self, leg: int, angles: FloatArray, foot_vel: FloatArray) -> FloatArray:
