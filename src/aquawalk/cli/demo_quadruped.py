@@ -155,8 +155,9 @@ def quadruped_step(ctx: DemoContext) -> None:
         f"{len(met)} of {len(RUNS)} runs walked {RUN_S:.0f} s without a fall, with heading error under "
         f"{HEADING_TARGET_RAD} rad and lateral drift under {DRIFT_TARGET_M} m"
         + (f" (not: {', '.join(k for k in runs if k not in met)})" if len(met) < len(runs) else "")
-        + ". Not built yet: the quadruped under pushes (recover), its operating envelope against the "
-        "current's heading, and a compiled controller (the loop runs at about 0.05 of a bare mj_step)."
+        + ". Its operating envelope against the current's heading is a sweep of 72 runs, not run here "
+        "(examples/sweep_quadruped_envelope.toml; docs/quadruped.md). Not built yet: the quadruped under "
+        "pushes (recover), and a compiled controller (the loop runs at about 0.05 of a bare mj_step)."
     )
     ctx.summary["quadruped"] = {
         "run_s": RUN_S,
