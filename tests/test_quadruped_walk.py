@@ -24,7 +24,6 @@ from aquawalk.quadruped.design import LEGS
 from aquawalk.quadruped.gait import GaitPlan
 from aquawalk.quadruped.kinematics import LegKinematics
 from aquawalk.quadruped.walk import COLUMNS, distance_outside_support, inside_support, run_quadruped_walk
-from aquawalk.water import attach
 
 QUAD = Params().with_overrides(robot={"model": "quadruped"})
 
@@ -34,12 +33,7 @@ def _gait(**gait: object) -> Params:
 
 
 def _standing() -> tuple[mujoco.MjModel, mujoco.MjData]:
-    m = qm.compile_model(QUAD)
-    d = mujoco.MjData(m)
-    attach(m, d)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("standing").id)
-    mujoco.mj_forward(m, d)
-    return m, d
+    return qm.standing_model(QUAD)
 
 
 # ------------------------------------------------------------------------------- kinematics

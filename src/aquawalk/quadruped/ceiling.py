@@ -30,16 +30,14 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from ..hydro import UnderwaterPendulum
 from ..hydro.uip import heading_unit
 from ..params import Params
-from ..water import attach
 from .control import WholeRobot, whole_robot
 from .gait import nominal_feet
-from .model import compile_model
+from .model import standing_model
 
 #: the headings of the table, deg (0: +x, the walking direction; 90: +y)
 HEADINGS_DEG: tuple[float, ...] = tuple(float(h) for h in range(0, 360, 30))
@@ -61,11 +59,7 @@ class CurrentCeiling:
 
 def standing_pendulum(params: Params) -> WholeRobot:
     """The whole robot's pendulum in the standing pose (the model's keyframe ``standing``)."""
-    model = compile_model(params)
-    data = mujoco.MjData(model)
-    attach(model, data)
-    mujoco.mj_resetDataKeyframe(model, data, model.key("standing").id)
-    mujoco.mj_forward(model, data)
+    model, data = standing_model(params)
     return whole_robot(model, data, params)
 
 

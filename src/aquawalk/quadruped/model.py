@@ -387,6 +387,18 @@ def compile_model(params: Params, *, held: Mapping[str, float] | None = None) ->
     return copy.copy(_compile(scene_xml(params), robot_xml(params, held=held)))
 
 
+def standing_model(params: Params) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """The scene compiled, its water attached, in the keyframe ``standing`` (after ``mj_forward``)."""
+    from ..water import attach
+
+    model = compile_model(params)
+    data = mujoco.MjData(model)
+    attach(model, data)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("standing").id)
+    mujoco.mj_forward(model, data)
+    return model, data
+
+
 @functools.lru_cache(maxsize=8)
 def _compile(scene: str, robot: str) -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_string(scene, {"robot.xml": robot.encode()})
@@ -401,6 +413,7 @@ __all__ = [
     "robot_xml",
     "scene_xml",
     "standing_height",
+    "standing_model",
     "standing_pose",
     "water_bodies",
     "water_record",

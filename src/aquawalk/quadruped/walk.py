@@ -26,13 +26,12 @@ from scipy.spatial import ConvexHull, QhullError
 
 from ..experiments.smoothing import smoothed
 from ..params import Params
-from ..water import attach
 from ..water.callback import body_wrenches, model_water, water_state
 from .control import Kinematics, LegLayout, QuadrupedController, builtin_layout
 from .design import LEGS
 from .gait import GaitPlan, nominal_feet
 from .kinematics import LegKinematics
-from .model import compile_model
+from .model import standing_model
 
 FloatArray = NDArray[np.float64]
 
@@ -84,11 +83,7 @@ def run_quadruped_walk(
     progress: Callable[[float], None] | None = None,
 ) -> QuadrupedRun:
     """Walk the built-in quadruped for ``duration_s`` simulated seconds (see the module)."""
-    model = compile_model(params)
-    data = mujoco.MjData(model)
-    attach(model, data)
-    mujoco.mj_resetDataKeyframe(model, data, model.key("standing").id)
-    mujoco.mj_forward(model, data)
+    model, data = standing_model(params)
     layout = builtin_layout(model, params)
     return walk_model(
         model,
