@@ -95,14 +95,19 @@ def run(args: argparse.Namespace) -> int:
         print(dumps(result))
         return 0
     rows = _ROWS + tuple(row for row in _THRUST_ROWS if row[0] in extra)
+    _print_rows(result, rows)
+    if args.push_ceiling:
+        _print_ceiling(result)
+    return 0
+
+
+def _print_rows(result: dict[str, Any], rows: tuple[tuple[str, str, str], ...]) -> None:
+    """``label  value unit`` per row (``rows``: key, label, unit), the labels aligned."""
     width = max(len(label) for _, label, _ in rows)
     for key, label, unit in rows:
         value = result[key]
         text = "—" if value is None else f"{value:.6g}"
         print(f"{label:<{width}}  {text:>12} {unit}")
-    if args.push_ceiling:
-        _print_ceiling(result)
-    return 0
 
 
 def _print_ceiling(result: dict[str, object]) -> None:
@@ -165,11 +170,7 @@ def _quadruped(args: argparse.Namespace, params: Any, v: float | None) -> int:
         ("slip_velocity_limit_y_mps", "slip limit along y (Eq 24, 3-D)", "m/s"),
         ("uzmp_aux_m", "Uzmp_aux for the fluid velocity along x (Eq 14)", "m"),
     )
-    width = max(len(label) for _, label, _ in rows)
-    for key, label, unit in rows:
-        value = result[key]
-        text = "—" if value is None else f"{value:.6g}"
-        print(f"{label:<{width}}  {text:>12} {unit}")
+    _print_rows(result, rows)
     if args.push_ceiling:
         print()
         print(

@@ -29,7 +29,6 @@ from numpy.typing import NDArray
 from ..params import Params
 from ..water import attach
 from .control import IntArray, LegLayout
-from .design import LEGS
 from .user import RobotModelError, UserRobot, load, water_spec
 from .walk import QuadrupedRun, walk_model
 
@@ -237,4 +236,4 @@ def run_user_walk(
     )
 
 
-__all__ = ["CROUCH", "LEGS", "ModelKinematics", "run_user_walk", "stand_user_robot", "watered_scene"]
+__all__ = ["CROUCH", "ModelKinematics", "run_user_walk", "stand_user_robot", "watered_scene"]
