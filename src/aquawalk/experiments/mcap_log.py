@@ -112,6 +112,44 @@ def json_schema(fields: Sequence[str], doc: str = "docs/logs.md") -> dict[str, A
     return {"type": "object", "properties": props, "required": list(props)}
 
 
+def json_channels(
+    ctx: Any, groups: Mapping[str, Sequence[str]], schema_prefix: str, doc: str = "docs/logs.md"
+) -> dict[str, Any]:
+    """A JSON channel per topic of ``groups`` (topic -> the log columns it carries), its schema
+    named ``schema_prefix`` + the topic in title case (``doc``: where the columns are described)."""
+    import foxglove
+
+    return {
+        topic: foxglove.Channel(
+            topic,
+            schema=foxglove.Schema(
+                name=f"{schema_prefix}{topic.strip('/').title().replace('_', '')}",
+                encoding="jsonschema",
+                data=json.dumps(json_schema(cols, doc)).encode(),
+            ),
+            message_encoding="json",
+            context=ctx,
+        )
+        for topic, cols in groups.items()
+    }
+
+
+def log_due_events(
+    channel: Any, pending: list[tuple[float, str, str]], t: float, last: bool, start_ns: int
+) -> None:
+    """Log (and take from ``pending``, in time order) the events ``(t_s, level, text)`` due by the
+    run time ``t`` (s), or all that are left at the ``last`` row, each stamped at its own time."""
+    from foxglove.messages import Log, LogLevel
+
+    levels = {"INFO": LogLevel.Info, "WARNING": LogLevel.Warning, "ERROR": LogLevel.Error}
+    while pending and (pending[0][0] <= t or last):
+        te, level, text = pending.pop(0)
+        ens = start_ns + round(te * 1e9)
+        channel.log(
+            Log(timestamp=timestamp_ns(ens), level=levels[level], message=text, name="aquawalk"), log_time=ens
+        )
+
+
 def finite_or_none(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
 
@@ -483,9 +521,7 @@ def _write_messages(
     events: list[tuple[float, str, str]],
 ) -> None:
     """Every message of ``log`` on the channels of :data:`TOPICS` (until a write of ``sink`` fails)."""
-    import foxglove
     from foxglove.channels import FrameTransformsChannel, LogChannel, SceneUpdateChannel
-    from foxglove.messages import Log, LogLevel
 
     tf = FrameTransformsChannel("/tf", context=ctx)
     robot = SceneUpdateChannel(ROBOT_TOPIC, context=ctx)
@@ -493,19 +529,7 @@ def _write_messages(
     scene = SceneUpdateChannel(SCENE_TOPIC, context=ctx)
     log_channel = LogChannel(EVENTS_TOPIC, context=ctx)
     groups = channel_columns(log.columns)
-    channels = {
-        topic: foxglove.Channel(
-            topic,
-            schema=foxglove.Schema(
-                name=f"aquawalk.{topic.strip('/').title().replace('_', '')}",
-                encoding="jsonschema",
-                data=json.dumps(json_schema(cols)).encode(),
-            ),
-            message_encoding="json",
-            context=ctx,
-        )
-        for topic, cols in groups.items()
-    }
+    channels = json_channels(ctx, groups, "aquawalk.")
     json_cols = {topic: [(c, log[c]) for c in cols] for topic, cols in groups.items()}
     scene_cols = {c: log[c] for c in SCENE_COLUMNS}
     half_y = params.robot.hip_spacing / 2
@@ -513,7 +537,6 @@ def _write_messages(
     stamp0 = timestamp_ns(start_ns)
     robot.log(robot_entities(kin.model, kin.body_names, stamp0), log_time=start_ns)
     static.log(_static_scene(params, log, stamp0), log_time=start_ns)
-    levels = {"INFO": LogLevel.Info, "WARNING": LogLevel.Warning, "ERROR": LogLevel.Error}
     pending = list(events)
     for k in range(t_col.size):
         if k % _CHECK_EVERY == 0 and sink.error is not None:
@@ -521,13 +544,7 @@ def _write_messages(
         t = float(t_col[k])
         ns = start_ns + round(t * 1e9)
         stamp = timestamp_ns(ns)
-        while pending and (pending[0][0] <= t or k == t_col.size - 1):
-            te, level, text = pending.pop(0)
-            ens = start_ns + round(te * 1e9)
-            log_channel.log(
-                Log(timestamp=timestamp_ns(ens), level=levels[level], message=text, name="aquawalk"),
-                log_time=ens,
-            )
+        log_due_events(log_channel, pending, t, k == t_col.size - 1, start_ns)
         tf.log(kin.transforms(k, stamp), log_time=ns)
         scene.log(_row_scene(scene_cols, k, stamp, half_y), log_time=ns)
         for topic, channel in channels.items():

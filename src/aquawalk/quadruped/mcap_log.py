@@ -23,7 +23,6 @@ The file's metadata record ``aquawalk`` holds the provenance and ``start_time_ut
 from __future__ import annotations
 
 import datetime
-import json
 import math
 import time
 from collections.abc import Mapping
@@ -37,7 +36,8 @@ from ..experiments.mcap_log import (
     ball_at,
     box_at,
     finite_or_none,
-    json_schema,
+    json_channels,
+    log_due_events,
     pose_at,
     rgba,
     robot_entities,
@@ -180,7 +180,7 @@ def write_quadruped_mcap(
     write raises one :class:`OSError` naming ``path`` and removes the partial file."""
     import foxglove
     from foxglove.channels import FrameTransformsChannel, LogChannel, SceneUpdateChannel
-    from foxglove.messages import FrameTransform, FrameTransforms, Log, LogLevel, Quaternion, Vector3
+    from foxglove.messages import FrameTransform, FrameTransforms, Quaternion, Vector3
 
     if run.model is None or run.qpos is None:
         raise ValueError("the run carries no model and poses")
@@ -196,7 +196,6 @@ def write_quadruped_mcap(
     ]
     meta = {str(k): "" if v is None else str(v) for k, v in (metadata or {}).items()}
     meta["start_time_utc"] = datetime.datetime.fromtimestamp(start_unix_s, datetime.UTC).isoformat()
-    levels = {"INFO": LogLevel.Info, "WARNING": LogLevel.Warning, "ERROR": LogLevel.Error}
     pending = events(run)
     target = Path(path)
     ctx = foxglove.Context()
@@ -208,19 +207,7 @@ def write_quadruped_mcap(
             static = SceneUpdateChannel(STATIC_TOPIC, context=ctx)
             scene = SceneUpdateChannel(SCENE_TOPIC, context=ctx)
             log_channel = LogChannel(EVENTS_TOPIC, context=ctx)
-            channels = {
-                topic: foxglove.Channel(
-                    topic,
-                    schema=foxglove.Schema(
-                        name=f"aquawalk.quadruped.{topic.strip('/').title()}",
-                        encoding="jsonschema",
-                        data=json.dumps(json_schema(cols, DOC)).encode(),
-                    ),
-                    message_encoding="json",
-                    context=ctx,
-                )
-                for topic, cols in LOG_CHANNELS.items()
-            }
+            channels = json_channels(ctx, LOG_CHANNELS, "aquawalk.quadruped.", DOC)
             stamp0 = timestamp_ns(start_ns)
             robot.log(robot_entities(model, names, stamp0), log_time=start_ns)
             static.log(_static(run, stamp0), log_time=start_ns)
@@ -230,13 +217,7 @@ def write_quadruped_mcap(
                 t = float(t_col[k])
                 ns = start_ns + round(t * 1e9)
                 stamp = timestamp_ns(ns)
-                while pending and (pending[0][0] <= t or k == t_col.size - 1):
-                    te, level, text = pending.pop(0)
-                    ens = start_ns + round(te * 1e9)
-                    log_channel.log(
-                        Log(timestamp=timestamp_ns(ens), level=levels[level], message=text, name="aquawalk"),
-                        log_time=ens,
-                    )
+                log_due_events(log_channel, pending, t, k == t_col.size - 1, start_ns)
                 data.qpos[:] = run.qpos[k]
                 mujoco.mj_kinematics(model, data)
                 transforms = [
