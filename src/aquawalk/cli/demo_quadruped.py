@@ -9,12 +9,14 @@ The controller and the columns: docs/quadruped.md.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from ..files import write_columns_csv
 from ..params import Params
 from ..quadruped.plots import top_view_figure
 from ..quadruped.walk import COLUMNS, QuadrupedRun, run_quadruped_walk
+from ..report.html import Section
 from . import signals
 from .demo_context import DemoContext
 from .progress import simulated_time_bar
@@ -76,6 +78,33 @@ def _fate(s: dict[str, Any]) -> str:
     return f"walked {s['simulated_s']:.0f} s"
 
 
+def _run_outputs(s: Section, folder: Path, key: str, what: str, run: QuadrupedRun) -> list[Any]:
+    """One run's log and top view into section ``s``; its row of the section's table."""
+    m = run.summary
+    log = run.log
+    path = write_columns_csv(folder / f"{key}_log.csv", COLUMNS, [log[c] for c in COLUMNS])
+    s.link(path, f"the {what} run's log (columns in docs/quadruped.md)")
+    s.figure(
+        top_view_figure(log, run.plan),
+        f"quadruped/{key}_top_view",
+        f"Top view of the {what} run: support polygons of the feet in contact (every 1 s), "
+        "planned footholds, the CoM and its plan, the Uzmp reference and the Uzmp of Eq 8 from "
+        "the true motion, the current as arrows.",
+        "the CoM on its plan; in the cross-current the CoM held upstream (toward -y) of the feet's middle",
+    )
+    return [
+        what,
+        _fate(m),
+        m["distance_m"],
+        m["mean_speed_mps"],
+        m["heading_error_rad"],
+        m["lateral_drift_m"],
+        m["max_abs_roll_rad"],
+        m["com_plan_max_error_m"],
+        m["uzmp_inside_support_fraction"],
+    ]
+
+
 def quadruped_step(ctx: DemoContext) -> None:
     """The "quadruped" section: the runs of :data:`RUNS`, their table, top views, logs, outcome."""
     runs: dict[str, tuple[str, QuadrupedRun]] = {}
@@ -97,34 +126,7 @@ def quadruped_step(ctx: DemoContext) -> None:
         f"{RUN_S:.0f} s at 0.1 m/s after 1 s standing (`aquawalk walk --robot quadruped`); it may "
         "fall (trunk tilted past 0.6 rad, the hull on the floor)."
     )
-    rows = []
-    for key, (what, run) in runs.items():
-        m = run.summary
-        rows.append(
-            [
-                what,
-                _fate(m),
-                m["distance_m"],
-                m["mean_speed_mps"],
-                m["heading_error_rad"],
-                m["lateral_drift_m"],
-                m["max_abs_roll_rad"],
-                m["com_plan_max_error_m"],
-                m["uzmp_inside_support_fraction"],
-            ]
-        )
-        log = run.log
-        path = write_columns_csv(folder / f"{key}_log.csv", COLUMNS, [log[c] for c in COLUMNS])
-        s.link(path, f"the {what} run's log (columns in docs/quadruped.md)")
-        s.figure(
-            top_view_figure(log, run.plan),
-            f"quadruped/{key}_top_view",
-            f"Top view of the {what} run: support polygons of the feet in contact (every 1 s), "
-            "planned footholds, the CoM and its plan, the Uzmp reference and the Uzmp of Eq 8 from "
-            "the true motion, the current as arrows.",
-            "the CoM on its plan; in the cross-current the CoM held upstream (toward -y) of the feet's "
-            "middle",
-        )
+    rows = [_run_outputs(s, folder, key, what, run) for key, (what, run) in runs.items()]
     s.add_table(
         "The quadruped's runs (heading error: the largest after the first step; lateral drift: the "
         "trunk's mean offset across the path over the last gait cycle, the planned lean into a "
