@@ -274,11 +274,12 @@ def _fell(
         return t, f"trunk tilted (roll {roll:.2f} rad, pitch {pitch:.2f} rad)"
     if data.xpos[trunk][2] < 0.5 * stand:
         return t, f"trunk down to {data.xpos[trunk][2]:.3f} m"
-    for c in data.contact[: data.ncon] if data.ncon else ():
-        g1, g2 = int(c.geom1), int(c.geom2)
-        other = g2 if g1 == floor else g1 if g2 == floor else None
-        if other is not None and other not in feet:
-            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, other) or f"geom {other}"
+    # the contacts' geom pairs as one array (no per-contact object: this runs every tick)
+    pairs = data.contact.geom
+    on_floor = pairs[(pairs[:, 0] == floor) | (pairs[:, 1] == floor)]
+    for other in on_floor[on_floor != floor]:
+        if int(other) not in feet:
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, int(other)) or f"geom {other}"
             return t, f"{name} touched the floor"
     return None
 
