@@ -17,6 +17,7 @@ pytestmark = pytest.mark.slow
 
 def test_the_quadruped_section_reports_its_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(dq, "RUN_S", 2.0)
+    monkeypatch.setattr(dq, "RECOVER_S", 4.0)
     # the cross-current strong enough to tip it: the section must say so
     runs = (
         *dq.RUNS[:2],
@@ -37,5 +38,13 @@ def test_the_quadruped_section_reports_its_runs(tmp_path: Path, monkeypatch: pyt
     assert "2 of 3 runs walked 2 s without a fall" in page
     assert "(not: crawl_cross)" in page
     rows = [r for r in ctx.report.summary if r.quantity.startswith("quadruped")]
-    assert len(rows) == 3 and all(r.verdict == "beyond the paper" for r in rows)
+    assert len(rows) == 4 and all(r.verdict == "beyond the paper" for r in rows)
     assert any(str(r.ours).startswith("fell at") for r in rows)
+    # the standing recovery: the paper's two pushes turned to flow toward +y; in 4 s only the
+    # first has come (and passed, and been recovered from: 1.1 s after it, held 0.5 s)
+    rec = q["recover"]
+    assert [d["heading_deg"] for d in rec["disturbances"]] == [90.0]
+    assert rec["disturbances"][0]["peak_velocity_mps"] == [0.0, 0.15]
+    assert rec["disturbances"][0]["recovered_at_s"] is not None
+    assert "recovered from 1 of 1 pushes" in page
+    assert (tmp_path / "quadruped" / "recover.png").stat().st_size > 10_000

@@ -14,7 +14,8 @@ from typing import Any
 
 from ..files import write_columns_csv
 from ..params import Params
-from ..quadruped.plots import top_view_figure
+from ..quadruped.plots import recover_figure, top_view_figure
+from ..quadruped.recover import run_quadruped_recover
 from ..quadruped.walk import COLUMNS, QuadrupedRun, run_quadruped_walk
 from ..report.html import Section
 from . import signals
@@ -43,6 +44,10 @@ RUNS: tuple[tuple[str, str, dict[str, Any], tuple[float, float, float]], ...] = 
 )
 HEADING_TARGET_RAD = 0.1
 DRIFT_TARGET_M = 0.1
+#: the standing recovery: simulated time (s) and the heading its pushes flow toward (deg, the
+#: paper's two pushes turned to come from the robot's right, its narrower side)
+RECOVER_S = 12.0
+PUSH_HEADING_DEG = 90.0
 
 #: the summary keys each run reports in the demo's summary.json (the run's own summary has more)
 KEYS = (
@@ -158,13 +163,15 @@ def quadruped_step(ctx: DemoContext) -> None:
         f"{HEADING_TARGET_RAD} rad and lateral drift under {DRIFT_TARGET_M} m"
         + (f" (not: {', '.join(k for k in runs if k not in met)})" if len(met) < len(runs) else "")
         + ". Its operating envelope against the current's heading is a sweep of 72 runs, not run here "
-        "(examples/sweep_quadruped_envelope.toml; docs/quadruped.md). Not built yet: the quadruped under "
-        "pushes (recover), and a compiled controller (the loop runs at about 0.05 of a bare mj_step)."
+        "(examples/sweep_quadruped_envelope.toml; docs/quadruped.md). Not built yet: a compiled "
+        "controller (the loop runs at about 0.05 of a bare mj_step)."
     )
     ctx.summary["quadruped"] = {
         "run_s": RUN_S,
         "runs": {key: {k: run.summary.get(k) for k in KEYS} for key, (_, run) in runs.items()},
     }
+    if signals.received() is None:
+        ctx.summary["quadruped"]["recover"] = _recover_part(ctx, s, folder)
     for what, run in runs.values():
         m = run.summary
         ctx.report.add_summary(
@@ -179,3 +186,75 @@ def quadruped_step(ctx: DemoContext) -> None:
             doc="docs/quadruped.md",
             doc_section="The run's outputs",
         )
+
+
+def _recover_part(ctx: DemoContext, s: Section, folder: Path) -> dict[str, Any]:
+    """The standing recovery from the paper's two pushes turned to :data:`PUSH_HEADING_DEG`
+    (``recover --robot quadruped --push-heading-deg``): its log, figure, table, outcome."""
+    params = ctx.params.with_overrides(robot={"model": "quadruped"})
+    with simulated_time_bar(RECOVER_S, "demo: quadruped recover") as progress:
+        run, summary = run_quadruped_recover(
+            params, RECOVER_S, push_heading_deg=PUSH_HEADING_DEG, progress=progress
+        )
+    path = write_columns_csv(folder / "recover_log.csv", COLUMNS, [run.log[c] for c in COLUMNS])
+    s.paragraph(
+        "Standing in pushes (`aquawalk recover --robot quadruped --push-heading-deg "
+        f"{PUSH_HEADING_DEG:g}`): the paper's two pushes (0.15 and 0.2 m/s peaks, 1.5 s each) turned to "
+        "flow across the robot, from its right toward +y. It stands on its four feet the whole run; "
+        "its answer is the walking controller's re-planning from the sensed flow (Eq 14 in x and y)."
+    )
+    s.link(path, "the recovery's log (the walk's columns)")
+    s.figure(
+        recover_figure(run.log, summary["disturbances"]),
+        "quadruped/recover",
+        "The quadruped standing in two pushes from its right: the flow at the trunk, the CoM from "
+        "where it stood, the Uzmp of the true motion from its reference, in x and y; the pushes "
+        "shaded, each recovery marked.",
+        "the CoM leans upstream (-y) as each push builds and comes back after it; the Uzmp's error "
+        "returns to zero",
+    )
+    rows = [
+        [
+            f"{d['t_start_s']:.1f}",
+            d["peak_speed_mps"],
+            d["fraction_of_steady_ceiling"],
+            d["max_com_excursion_m"],
+            d["max_tilt_rad"],
+            "not recovered" if d["recovery_s"] is None else d["recovery_s"],
+        ]
+        for d in summary["disturbances"]
+    ]
+    s.add_table(
+        "The pushes (steady ceiling: the standing robot's slip and tip limit in a steady current from "
+        "the same side, analyze --robot quadruped --push-ceiling; recovery: from the push's end until "
+        "the CoM is at rest and the Uzmp on its reference for 0.5 s)",
+        [
+            "push at (s)",
+            "peak (m/s)",
+            "of the steady ceiling",
+            "CoM moved, max (m)",
+            "tilt, max (rad)",
+            "recovery (s)",
+        ],
+        rows,
+    )
+    fate = (
+        f"fell at {summary['fall_time_s']:.2f} s ({summary['fall_reason']})" if summary["fell"] else "stood"
+    )
+    n_ok = sum(d["recovered_at_s"] is not None for d in summary["disturbances"])
+    s.outcome(
+        f"Pushed from its right, the quadruped {fate}; it recovered from {n_ok} of "
+        f"{len(summary['disturbances'])} pushes."
+    )
+    ctx.report.add_summary(
+        "quadruped standing, two pushes from its right: recovered",
+        f"{n_ok} of {len(summary['disturbances'])}",
+        None,
+        "",
+        f"{fate} (free on the floor: it can fall)",
+        section=s,
+        verdict="beyond the paper",
+        doc="docs/quadruped.md",
+        doc_section="Pushes",
+    )
+    return summary

@@ -184,6 +184,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     _common(r, "recover")
     add_reaction_arguments(r)
     r.add_argument("--duration", type=float, default=12.0, help="simulated time, s (default: %(default)g)")
+    add_robot_argument(r, allow_file=True)
+    r.add_argument(
+        "--push-heading-deg",
+        type=float,
+        metavar="DEG",
+        help="four legs (--robot quadruped or FILE.xml): every push of [current] flows toward DEG, deg "
+        "from +x (0: +x, 90: +y, 180: -x as the paper's pushes), its peak speed kept "
+        "(default: the pushes as [current] gives them)",
+    )
     r.set_defaults(func=run_recover_cmd)
     a = sub.add_parser("ablation", help="walk and recover with each planner model; reaction on and off")
     add_params_argument(a)
@@ -413,25 +422,49 @@ def quadruped_walk_params(args: argparse.Namespace) -> Params:
         raise ParameterError(flag, e.value, e.valid) from None
 
 
-def run_quadruped_walk_cmd(args: argparse.Namespace) -> int:
-    """``walk --robot quadruped``: the built-in quadruped's walk (docs/quadruped.md)."""
-    from ..provenance import provenance
-    from ..quadruped.plots import quadruped_figures
-    from ..quadruped.walk import COLUMNS, run_quadruped_walk
-
-    params = quadruped_walk_params(args)
-    for flag, value, allowed in (
-        ("--steps", args.steps, None),
-        ("--thrust", args.thrust, None),
-        ("--video", args.video or None, None),
-        ("--method", None if args.method == "mpc" else args.method, "mpc"),
-        ("--log-format", None if args.log_format in ("csv", "mcap") else args.log_format, "csv or mcap"),
-    ):
+def refuse_biped_options(checks: Sequence[tuple[str, Any, str | None]]) -> None:
+    """Exit 2 on the first of ``checks`` (flag, value or None when unset or at its allowed
+    value, what it must be or None for "not available") set for a four-legged robot."""
+    for flag, value, allowed in checks:
         if value is not None:
             why = f"must be {allowed}" if allowed else "not available"
             raise ParameterError(
                 flag, value, f"{why} with a four-legged robot (--robot quadruped or FILE.xml)"
             )
+
+
+def _quadruped_logs(args: argparse.Namespace, res: Any, out: Path, summary: dict[str, Any]) -> list[str]:
+    """A quadruped run's log: ``out/log.mcap`` (``--log-format mcap``) or ``out/log.csv``."""
+    if args.log_format == "mcap":
+        from ..quadruped.mcap_log import write_quadruped_mcap
+
+        meta = {k: v for k, v in summary["provenance"].items() if not isinstance(v, dict)}
+        start = time.time() - res.wall_time_s
+        return [str(write_quadruped_mcap(res, out / "log.mcap", meta, start_unix_s=start))]
+    from ..files import write_columns_csv
+    from ..quadruped.walk import COLUMNS
+
+    return [str(write_columns_csv(out / "log.csv", COLUMNS, [res.log[c] for c in COLUMNS]))]
+
+
+def _common_quadruped_checks(args: argparse.Namespace) -> list[tuple[str, Any, str | None]]:
+    return [
+        ("--video", args.video or None, None),
+        ("--method", None if args.method == "mpc" else args.method, "mpc"),
+        ("--log-format", None if args.log_format in ("csv", "mcap") else args.log_format, "csv or mcap"),
+    ]
+
+
+def run_quadruped_walk_cmd(args: argparse.Namespace) -> int:
+    """``walk --robot quadruped``: the built-in quadruped's walk (docs/quadruped.md)."""
+    from ..provenance import provenance
+    from ..quadruped.plots import quadruped_figures
+    from ..quadruped.walk import run_quadruped_walk
+
+    params = quadruped_walk_params(args)
+    refuse_biped_options(
+        [("--steps", args.steps, None), ("--thrust", args.thrust, None), *_common_quadruped_checks(args)]
+    )
     duration = _positive("--duration", args.duration)
     out = ensure_out_dir(args.out, overwrite=args.overwrite)
     with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "walk") as progress:
@@ -443,29 +476,85 @@ def run_quadruped_walk_cmd(args: argparse.Namespace) -> int:
             res = run_quadruped_walk(params, duration, progress=progress)
     summary = dict(res.summary)
     summary["provenance"] = provenance(params, args.params, args.seed)
-    log = res.log
-
-    def write_logs() -> list[str]:
-        if args.log_format == "mcap":
-            from ..quadruped.mcap_log import write_quadruped_mcap
-
-            meta = {k: v for k, v in summary["provenance"].items() if not isinstance(v, dict)}
-            start = time.time() - res.wall_time_s
-            return [str(write_quadruped_mcap(res, out / "log.mcap", meta, start_unix_s=start))]
-        from ..files import write_columns_csv
-
-        return [str(write_columns_csv(out / "log.csv", COLUMNS, [log[c] for c in COLUMNS]))]
-
     return _write_outputs(
         args,
         out,
         summary,
-        len(log["t"]),
-        write_logs,
-        lambda: quadruped_figures(log, res.plan),
+        len(res.log["t"]),
+        lambda: _quadruped_logs(args, res, out, summary),
+        lambda: quadruped_figures(res.log, res.plan),
         lambda: None,
         quadruped_walk_lines,
     )
+
+
+def run_quadruped_recover_cmd(args: argparse.Namespace) -> int:
+    """``recover --robot quadruped``: the quadruped standing in pushes from any heading
+    (docs/quadruped.md, Pushes)."""
+    from ..provenance import provenance
+    from ..quadruped.plots import quadruped_recover_figures
+    from ..quadruped.recover import pushes_toward, run_quadruped_recover
+
+    params = params_from_args(args)
+    refuse_biped_options(
+        [
+            ("--strategy", args.strategy, None),
+            ("--no-reaction", args.no_reaction or None, None),
+            ("--planner-model", None if args.planner_model == "full" else args.planner_model, "full"),
+            ("--fluid-feedforward", args.fluid_feedforward or None, None),
+            *_common_quadruped_checks(args),
+        ]
+    )
+    duration = _positive("--duration", args.duration)
+    true = pushes_toward(params, args.push_heading_deg)  # a bad heading before the folder is made
+    out = ensure_out_dir(args.out, overwrite=args.overwrite)
+    with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "recover") as progress:
+        res, summary = run_quadruped_recover(
+            params,
+            duration,
+            push_heading_deg=args.push_heading_deg,
+            robot_file=robot_file(args),
+            progress=progress,
+        )
+    summary["provenance"] = provenance(true, args.params, args.seed)
+    return _write_outputs(
+        args,
+        out,
+        summary,
+        len(res.log["t"]),
+        lambda: _quadruped_logs(args, res, out, summary),
+        lambda: quadruped_recover_figures(res.log, res.plan, summary["disturbances"]),
+        lambda: None,
+        quadruped_recover_lines,
+    )
+
+
+def quadruped_recover_lines(summary: dict[str, Any]) -> list[str]:
+    """A short account of the quadruped's recovery for a person, with units."""
+    state = (
+        f"FELL at {summary['fall_time_s']:.2f} s ({summary['fall_reason']})"
+        if summary["fell"]
+        else "did not fall"
+    )
+    lines = [f"recover ({summary['robot']}, standing): {state} in {summary['simulated_s']:.1f} s simulated"]
+    for d in summary["disturbances"]:
+        rec = (
+            "not recovered"
+            if d["recovered_at_s"] is None
+            else f"recovered at {d['recovered_at_s']:.2f} s ({d['recovery_s']:.2f} s after it passed)"
+        )
+        ceiling = (
+            ""
+            if d["steady_ceiling_mps"] is None
+            else f", {d['fraction_of_steady_ceiling']:.2f} of the steady ceiling "
+            f"{d['steady_ceiling_mps']:.2f} m/s"
+        )
+        lines.append(
+            f"  push at {d['t_start_s']:.1f} s: {d['peak_speed_mps']:.3f} m/s toward "
+            f"{d['heading_deg']:.0f} deg{ceiling}; CoM moved {_mm(d['max_com_excursion_m'])}, "
+            f"tilt {d['max_tilt_rad']:.3f} rad; {rec}"
+        )
+    return lines
 
 
 def quadruped_walk_lines(summary: dict[str, Any]) -> list[str]:
@@ -497,6 +586,15 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
     from ..experiments.recover import run_recover, with_default_pushes
     from ..provenance import provenance
 
+    if robot_file(args) is not None or params_from_args(args).robot.model == "quadruped":
+        return run_quadruped_recover_cmd(args)
+    if args.push_heading_deg is not None:
+        raise ParameterError(
+            "--push-heading-deg",
+            args.push_heading_deg,
+            "only with a four-legged robot, --robot quadruped or FILE.xml "
+            "(the biped is planar: its pushes are [current] pulses along x)",
+        )
     params = params_from_args(args)
     duration = _positive("--duration", args.duration)
     out = ensure_out_dir(args.out, overwrite=args.overwrite)

@@ -88,3 +88,51 @@ def top_view_figure(log: dict[str, FloatArray], plan: GaitPlan, *, polygons_ever
 def quadruped_figures(log: dict[str, FloatArray], plan: GaitPlan) -> dict[str, Any]:
     """The figures of a quadruped walk by file stem."""
     return {"top_view": top_view_figure(log, plan)}
+
+
+def recover_figure(log: dict[str, FloatArray], disturbances: list[dict[str, Any]]) -> Any:
+    """A standing recovery against time: the flow at the trunk, the CoM from where it stood at the
+    start, the Uzmp of the true motion (Eq 8) from its reference, each in x and y; every push
+    shaded from its start to its end, its recovery marked."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(10, 7), sharex=True, layout="constrained")
+    t = log["t"]
+    panels = (
+        ("flow (m/s)", log["current_x"], log["current_y"]),
+        ("CoM from its start (m)", log["com_x"] - log["com_x"][:1], log["com_y"] - log["com_y"][:1]),
+        (
+            "Uzmp (true) - reference (m)",
+            log["uzmp_x_true"] - log["uzmp_x_ref"],
+            log["uzmp_y_true"] - log["uzmp_y_ref"],
+        ),
+    )
+    for ax, (label, x, y) in zip(axes, panels, strict=True):
+        ax.plot(t, x, color="tab:blue", lw=1.0, label="x")
+        ax.plot(t, y, color="tab:orange", lw=1.0, label="y")
+        ax.set_ylabel(label)
+        ax.grid(True, lw=0.3)
+    for n, d in enumerate(disturbances):
+        for ax in axes:
+            ax.axvspan(
+                d["t_start_s"], d["t_end_s"], color="tab:cyan", alpha=0.15, label="push" if n == 0 else None
+            )
+            if d["recovered_at_s"] is not None:
+                ax.axvline(
+                    d["recovered_at_s"],
+                    color="tab:green",
+                    ls="--",
+                    lw=1.0,
+                    label="recovered" if n == 0 else None,
+                )
+    axes[0].legend(loc="upper right", fontsize=7, ncols=4)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle("quadruped standing in pushes of water: flow, CoM, Uzmp")
+    return fig
+
+
+def quadruped_recover_figures(
+    log: dict[str, FloatArray], plan: GaitPlan, disturbances: list[dict[str, Any]]
+) -> dict[str, Any]:
+    """The figures of a quadruped recovery by file stem."""
+    return {"top_view": top_view_figure(log, plan), "recover": recover_figure(log, disturbances)}

@@ -227,12 +227,27 @@ def stand_user_robot(
 
 
 def run_user_walk(
-    path: str | Path, params: Params, duration_s: float, *, progress: Callable[[float], None] | None = None
+    path: str | Path,
+    params: Params,
+    duration_s: float,
+    *,
+    progress: Callable[[float], None] | None = None,
+    standing: bool = False,
 ) -> QuadrupedRun:
-    """Walk the user's MJCF ``path`` for ``duration_s`` s (the summary's ``robot``: the file's name)."""
+    """Walk the user's MJCF ``path`` for ``duration_s`` s (the summary's ``robot``: the file's name;
+    ``standing``: no step, as :func:`~aquawalk.quadruped.walk.walk_model`)."""
     model, data, layout, kin, nominal = stand_user_robot(path, params)
     return walk_model(
-        model, data, params, layout, kin, nominal, duration_s, progress=progress, robot=Path(path).name
+        model,
+        data,
+        params,
+        layout,
+        kin,
+        nominal,
+        duration_s,
+        progress=progress,
+        robot=Path(path).name,
+        standing=standing,
     )
 
 

@@ -29,7 +29,7 @@ from ..params import Params
 from ..water.callback import body_wrenches, model_water, water_state
 from .control import Kinematics, LegLayout, QuadrupedController, builtin_layout
 from .design import LEGS
-from .gait import GaitPlan, nominal_feet
+from .gait import GaitPlan, Path, nominal_feet
 from .kinematics import LegKinematics
 from .model import standing_model
 
@@ -81,8 +81,10 @@ def run_quadruped_walk(
     duration_s: float,
     *,
     progress: Callable[[float], None] | None = None,
+    standing: bool = False,
 ) -> QuadrupedRun:
-    """Walk the built-in quadruped for ``duration_s`` simulated seconds (see the module)."""
+    """Walk the built-in quadruped for ``duration_s`` simulated seconds (see the module);
+    ``standing``: it stands the whole run, its four feet down (``aquawalk recover``)."""
     model, data = standing_model(params)
     layout = builtin_layout(model, params)
     return walk_model(
@@ -94,6 +96,7 @@ def run_quadruped_walk(
         nominal_feet(params),
         duration_s,
         progress=progress,
+        standing=standing,
     )
 
 
@@ -108,12 +111,15 @@ def walk_model(
     *,
     progress: Callable[[float], None] | None = None,
     robot: str = "quadruped",
+    standing: bool = False,
 ) -> QuadrupedRun:
     """Walk a four-legged model standing in ``data`` (after mj_forward, the water attached, a geom
     ``floor``) for ``duration_s`` s: ``layout`` and ``kinematics`` its legs, ``nominal`` (4, 2)
-    its feet in the base's frame (x, y, m) when standing; ``robot`` names it in the summary."""
+    its feet in the base's frame (x, y, m) when standing; ``robot`` names it in the summary;
+    ``standing``: no step the whole run (the nominal path never starts)."""
     horizon = params.mpc.prediction_horizon * params.mpc.dt
-    plan = GaitPlan(params, duration_s + horizon + 2.0, nominal=nominal)
+    path = Path(0.0, 0.0, math.inf) if standing else None
+    plan = GaitPlan(params, duration_s + horizon + 2.0, path=path, nominal=nominal)
     ctl = QuadrupedController(model, data, params, plan, layout, kinematics)
     ctl.robot_name = robot
     water = model_water(model)
