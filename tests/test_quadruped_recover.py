@@ -9,6 +9,7 @@ import json
 import math
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -16,7 +17,11 @@ from aquawalk.cli.main import main
 from aquawalk.errors import ParameterError
 from aquawalk.params import Params
 from aquawalk.quadruped.ceiling import current_ceilings
+from aquawalk.quadruped.control import QuadrupedController, whole_robot
+from aquawalk.quadruped.gait import GaitPlan
+from aquawalk.quadruped.model import standing_model
 from aquawalk.quadruped.recover import pushes_toward, run_quadruped_recover
+from aquawalk.water.callback import body_wrenches, model_water, water_state
 
 QUAD = Params().with_overrides(robot={"model": "quadruped"})
 
@@ -106,6 +111,7 @@ def test_cli_recover_quadruped_writes_its_outputs(tmp_path: Path, capsys: pytest
         (["--robot", "quadruped", "--no-reaction"], "--no-reaction"),
         (["--robot", "quadruped", "--planner-model", "terrestrial"], "--planner-model"),
         (["--robot", "quadruped", "--log-format", "parquet"], "--log-format"),
+        (["--robot", "quadruped", "--method", "preview"], "--method"),
     ],
 )
 def test_cli_recover_refuses_in_one_line(
@@ -115,3 +121,40 @@ def test_cli_recover_refuses_in_one_line(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and names in err[0], err
     assert not (tmp_path / "x" / "summary.json").exists()
+
+
+# ---------------------------------------------------------------------- the flow's acceleration
+def test_the_whole_robots_morison_mass_is_the_waters_force_per_unit_flow_acceleration() -> None:
+    model, data = standing_model(QUAD)
+    robot = whole_robot(model, data, QUAD)
+    head = water_state(data)
+    n = model_water(model).bodies.size  # type: ignore[union-attr]
+    for axis in range(2):
+        head["given"] = 1.0  # the flow as set here, not the model's current
+        head["velocity"] = 0.0
+        head["acceleration"] = np.eye(3)[axis]
+        data.qvel[:] = 0.0  # at rest: no drag, only the Morison term
+        mujoco.mj_forward(model, data)
+        force = float(body_wrenches(data, n)[:, axis].sum())
+        assert force == pytest.approx(float(robot.morison_xy[axis]), rel=1e-9)
+        assert force > 10.0  # the trunk's rho V alone is several kg
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_the_feet_meet_the_morison_force_of_an_accelerating_flow(axis: int) -> None:
+    totals = {}
+    for ff in (False, True):
+        params = QUAD.with_overrides(quadruped={"gait": {"flow_acceleration_feedforward": ff}})
+        model, data = standing_model(params)
+        head = water_state(data)
+        head["given"] = 1.0
+        head["velocity"] = 0.0
+        head["acceleration"] = 0.3 * np.eye(3)[axis]  # m/s^2: within the feet's friction
+        mujoco.mj_forward(model, data)
+        ctl = QuadrupedController(model, data, params, GaitPlan(params, 10.0))
+        ctl.step(0.0)
+        totals[ff] = ctl.forces.sum(axis=0)
+    morison = float(whole_robot(*standing_model(QUAD), QUAD).morison_xy[axis])
+    # the feet push against the water's force, M a_f, on top of what they gave without it
+    assert totals[True][axis] - totals[False][axis] == pytest.approx(-0.3 * morison, rel=0.02)
+    assert totals[True][2] == pytest.approx(totals[False][2], rel=0.02)

@@ -51,7 +51,7 @@ def walk_step(ctx: DemoContext) -> None:
     s.link(out / "log.csv", "the run's log, one row per 4 ms (columns in docs/logs.md)")
     s.link(out / "log.mcap", "the same log as MCAP, with the robot in 3D: open it in Foxglove")
     if ctx.video:
-        m["video"] = _add_video(
+        m["video"] = add_video(
             ctx,
             s,
             lambda: render_video(
@@ -84,7 +84,7 @@ def _run_walk(ctx: DemoContext, out: Path) -> WalkResult:
     return res
 
 
-def _add_video(ctx: DemoContext, s: Section, render: Callable[[], Path], caption: str) -> str | None:
+def add_video(ctx: DemoContext, s: Section, render: Callable[[], Path], caption: str) -> str | None:
     """The video ``render()`` makes, added to ``s``; its path relative to the report, or None (and a
     line saying why) when it could not be rendered."""
     try:
@@ -316,7 +316,7 @@ def recover_step(ctx: DemoContext) -> None:
     s.link(out / "log.mcap", "the same log as MCAP, with the robot in 3D: open it in Foxglove")
     _recover_summary(ctx, s, m)
     if ctx.video:
-        m["video"] = _add_video(
+        m["video"] = add_video(
             ctx,
             s,
             lambda: render_video(true_params, log, out / "recover.mp4", fall=_fall_of(res.run)),

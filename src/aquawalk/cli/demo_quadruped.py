@@ -224,6 +224,18 @@ def _recover_part(ctx: DemoContext, s: Section, folder: Path) -> dict[str, Any]:
         ]
         for d in summary["disturbances"]
     ]
+    if ctx.video:
+        from ..quadruped.video import render_quadruped_video
+        from .demo_experiments import add_video
+
+        fall = (str(summary["fall_reason"]), float(summary["fall_time_s"])) if summary["fell"] else None
+        summary["video"] = add_video(
+            ctx,
+            s,
+            lambda: render_quadruped_video(run, folder / "recover.mp4", fall=fall),
+            "The quadruped standing in the two pushes from its right, seen from its front left "
+            "(the camera follows the trunk; the arrow: the current's direction in the frame).",
+        )
     s.add_table(
         "The pushes (steady ceiling: the standing robot's slip and tip limit in a steady current from "
         "the same side, analyze --robot quadruped --push-ceiling; recovery: from the push's end until "

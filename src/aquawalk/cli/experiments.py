@@ -407,7 +407,7 @@ def quadruped_walk_params(args: argparse.Namespace) -> Params:
     """``--params``, ``--robot quadruped``, then ``--gait``, ``--speed``, ``--yaw-rate`` over
     ``[quadruped.gait]``."""
     params = params_from_args(args)
-    gait: dict[str, Any] = {}
+    gait: dict[str, Any] = quadruped_method(args)
     for key, value in (("gait", args.gait), ("speed", args.speed), ("yaw_rate", args.yaw_rate)):
         if value is not None:
             gait[key] = value
@@ -420,6 +420,21 @@ def quadruped_walk_params(args: argparse.Namespace) -> Params:
         if flag is None:
             raise
         raise ParameterError(flag, e.value, e.valid) from None
+
+
+def quadruped_method(args: argparse.Namespace) -> dict[str, Any]:
+    """``--method`` as the ``[quadruped.gait]`` override it makes: ``mpc-constrained`` sets
+    ``method``; ``mpc`` (the option's default) leaves the parameter file's; ``preview`` is the
+    biped's."""
+    if args.method == "mpc":
+        return {}
+    if args.method != "mpc-constrained":
+        raise ParameterError(
+            "--method",
+            args.method,
+            "must be mpc or mpc-constrained with a four-legged robot (--robot quadruped or FILE.xml)",
+        )
+    return {"method": args.method}
 
 
 def refuse_biped_options(checks: Sequence[tuple[str, Any, str | None]]) -> None:
@@ -447,10 +462,20 @@ def _quadruped_logs(args: argparse.Namespace, res: Any, out: Path, summary: dict
     return [str(write_columns_csv(out / "log.csv", COLUMNS, [res.log[c] for c in COLUMNS]))]
 
 
+def _quadruped_video(args: argparse.Namespace, res: Any, out: Path, summary: dict[str, Any]) -> None:
+    """``--video``: ``out/walk.mp4`` or ``out/recover.mp4``, the run from a 3/4 view."""
+    if not args.video:
+        return
+    from ..experiments.video import replay_speed
+    from ..quadruped.video import render_quadruped_video
+
+    fall = (str(summary["fall_reason"]), float(summary["fall_time_s"])) if summary.get("fell") else None
+    path = out / VIDEO_NAMES[args.command]
+    summary["video"] = str(render_quadruped_video(res, path, speed=replay_speed(res.log), fall=fall))
+
+
 def _common_quadruped_checks(args: argparse.Namespace) -> list[tuple[str, Any, str | None]]:
     return [
-        ("--video", args.video or None, None),
-        ("--method", None if args.method == "mpc" else args.method, "mpc"),
         ("--log-format", None if args.log_format in ("csv", "mcap") else args.log_format, "csv or mcap"),
     ]
 
@@ -483,7 +508,7 @@ def run_quadruped_walk_cmd(args: argparse.Namespace) -> int:
         len(res.log["t"]),
         lambda: _quadruped_logs(args, res, out, summary),
         lambda: quadruped_figures(res.log, res.plan),
-        lambda: None,
+        lambda: _quadruped_video(args, res, out, summary),
         quadruped_walk_lines,
     )
 
@@ -496,6 +521,9 @@ def run_quadruped_recover_cmd(args: argparse.Namespace) -> int:
     from ..quadruped.recover import pushes_toward, run_quadruped_recover
 
     params = params_from_args(args)
+    method = quadruped_method(args)
+    if method:
+        params = params.with_overrides(quadruped={"gait": method})
     refuse_biped_options(
         [
             ("--strategy", args.strategy, None),
@@ -524,7 +552,7 @@ def run_quadruped_recover_cmd(args: argparse.Namespace) -> int:
         len(res.log["t"]),
         lambda: _quadruped_logs(args, res, out, summary),
         lambda: quadruped_recover_figures(res.log, res.plan, summary["disturbances"]),
-        lambda: None,
+        lambda: _quadruped_video(args, res, out, summary),
         quadruped_recover_lines,
     )
 

@@ -9,10 +9,12 @@ clear :class:`VideoError` instead of a crash.
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -111,7 +113,7 @@ LONG_RUN_S = 20.0
 LONG_RUN_SPEED = 4.0
 
 
-def replay_speed(log: RunLog) -> float:
+def replay_speed(log: RunLog | Mapping[str, Any]) -> float:
     """How much faster than real time a run's video plays: :data:`LONG_RUN_SPEED` past
     :data:`LONG_RUN_S` simulated, else 1."""
     return LONG_RUN_SPEED if float(log["t"][-1]) > LONG_RUN_S else 1.0
@@ -166,11 +168,16 @@ BANNER_FALL = (200, 20, 20, 230)
 
 
 def overlay(
-    frame: np.ndarray[Any, Any], lines: list[str], current_mps: float, banner: tuple[str, Any] | None
+    frame: np.ndarray[Any, Any],
+    lines: list[str],
+    current_mps: float,
+    banner: tuple[str, Any] | None,
+    direction: tuple[float, float] = (1.0, 0.0),
 ) -> np.ndarray[Any, Any]:
     """``frame`` with ``lines`` in the top-left corner, an arrow of the current (its length
-    :data:`ARROW_PX_PER_MPS` per m/s, pointing with the flow) and, ``banner = (text, colour)``, a
-    banner across the bottom."""
+    :data:`ARROW_PX_PER_MPS` per m/s, pointing with the flow: ``direction`` is where a positive
+    ``current_mps`` points on the frame, a unit (right, up) vector; the side view's +x is to the
+    right) and, ``banner = (text, colour)``, a banner across the bottom."""
     from PIL import Image, ImageDraw, ImageFont
 
     img = Image.fromarray(frame)
@@ -190,10 +197,16 @@ def overlay(
     length = int(np.clip(ARROW_PX_PER_MPS * current_mps, -longest, longest))
     draw.text((pad, y - 12), "flow", font=font, fill=(160, 210, 255, 255))
     if length:
-        tip = x0 + length
-        draw.line((x0, y, tip, y), fill=(160, 210, 255, 255), width=4)
-        head = 10 if length > 0 else -10
-        draw.polygon(((tip, y), (tip - head, y - 7), (tip - head, y + 7)), fill=(160, 210, 255, 255))
+        # along the unit direction (right, up) on the frame, image rows counting down
+        ux, uy = (math.copysign(1.0, length) * c for c in direction)
+        tip = (x0 + abs(length) * ux, y - abs(length) * uy)
+        draw.line((x0, y, *tip), fill=(160, 210, 255, 255), width=4)
+        back = (tip[0] - 10 * ux, tip[1] + 10 * uy)
+        side = (7 * uy, 7 * ux)  # across the arrow, on the frame
+        draw.polygon(
+            (tip, (back[0] - side[0], back[1] - side[1]), (back[0] + side[0], back[1] + side[1])),
+            fill=(160, 210, 255, 255),
+        )
     else:
         draw.ellipse((x0 - 4, y - 4, x0 + 4, y + 4), fill=(160, 210, 255, 255))
     if banner is not None:

@@ -134,6 +134,12 @@ class QuadrupedGaitParams(Section):
         doc="crawl: one leg at a time (hl, fl, hr, fr), three feet always down; trot: diagonal pairs",
         choices=("crawl", "trot"),
     )
+    method: str = spec(
+        "mpc",
+        doc="pattern generator: mpc, the paper's; mpc-constrained, the planned Uzmp kept inside the box of "
+        "the feet down (uzmp_margin)",
+        choices=("mpc", "mpc-constrained"),
+    )
     speed: float = spec(
         0.1, unit="m/s", doc="commanded forward speed (the trunk's x axis)", low=-1.0, high=1.0
     )
@@ -199,6 +205,18 @@ class QuadrupedGaitParams(Section):
         0.02,
         unit="m",
         doc="a stance foot's hold acts beyond this distance from where it landed (its rolling is free)",
+        low=0.0,
+        high=0.5,
+    )
+    flow_acceleration_feedforward: bool = spec(
+        True,
+        doc="the feet's wrench meets the water's Morison force on the robot in an accelerating flow "
+        "(the sensed flow's acceleration times every body's rho V + m')",
+    )
+    uzmp_margin: float = spec(
+        0.02,
+        unit="m",
+        doc="mpc-constrained: the planned Uzmp kept this far inside the box of the feet down",
         low=0.0,
         high=0.5,
     )

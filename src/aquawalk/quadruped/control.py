@@ -11,6 +11,12 @@ sensor:
    (Eq 14 in x and y, :meth:`~aquawalk.hydro.UnderwaterPendulum.uzmp_aux_xy`, the vector law): in
    a current the CoM is planned upstream so that the feet's centre of pressure stays where the
    gait wants it. Between samples the CoM plan follows the exact jerk step (Eq 10-11).
+   With ``[quadruped.gait] method = "mpc-constrained"`` (``--method mpc-constrained``) the MPC of each axis is
+   the biped's constrained one (:class:`~aquawalk.planning.mpc_constrained.ConstrainedMpcPlanner`,
+   DAQP): its planned Uzmp kept, over the whole horizon, inside the box of the feet down
+   (:meth:`~aquawalk.quadruped.gait.GaitPlan.support_box`) shrunk by ``uzmp_margin`` and shifted
+   by the same Uzmp_aux (the model's Uzmp plus Uzmp_aux is the true one), so that a change of
+   the flow is met no faster than the feet can carry.
 2. **Swing legs**: a swinging foot follows its curve in the world (from its last foothold to the
    next, :meth:`~aquawalk.quadruped.gait.GaitPlan.foot_target`) wherever the trunk is: its target
    and velocity in the sensed trunk frame, joint targets by closed-form inverse kinematics
@@ -45,6 +51,7 @@ from numpy.typing import NDArray
 from ..hydro import UnderwaterPendulum
 from ..params import Params
 from ..planning.mpc import MpcPlanner
+from ..planning.mpc_constrained import ConstrainedMpcPlanner
 from ..planning.planner import JerkModel, jerk_step
 from ..water.callback import model_water, water_state
 from ..water.law import KIND_CYLINDER
@@ -63,11 +70,14 @@ class WholeRobot:
 
     ``pendulum``: net weight ``W``, apparent mass per axis, CoM height, every body's drag summed
     per axis (the vector law of Eq 4, 8, 14); ``com_offset``: the CoM from the trunk's origin in
-    the trunk's frame (m), in the pose it was built in.
+    the trunk's frame (m), in the pose it was built in; ``morison_xy``: every body's Morison mass
+    ``rho V + m'`` summed per world axis x, y (kg): the water's force on the robot in a current
+    accelerating at ``a_f`` is ``morison_xy * a_f`` (:mod:`aquawalk.water.law`).
     """
 
     pendulum: UnderwaterPendulum
     com_offset: FloatArray
+    morison_xy: FloatArray
 
     @property
     def net_weight_n(self) -> float:
@@ -167,7 +177,8 @@ def whole_robot(
     Net weight ``sum m_b g (1 - gravcomp_b)`` (the model's buoyancy); apparent mass along an axis
     ``sum m_b`` (the links carry their added mass in their mass) plus the trunk slide's armature;
     drag along a world axis ``e``: per body axis ``i`` of a box ``sum_i R_ei^2 X_i``, a cylinder's
-    cross-flow ``X (1 - R_ez^2)`` (``R`` the body's orientation).
+    cross-flow ``X (1 - R_ez^2)`` (``R`` the body's orientation); the Morison mass along ``e``,
+    every body's ``sum_i R_ei^2 M_i`` (the term is per body axis for a cylinder too).
     """
     water = model_water(model)
     if water is None:
@@ -180,9 +191,11 @@ def whole_robot(
     net = float(sum(model.body_mass[b] * g * (1.0 - model.body_gravcomp[b]) for b in bodies))
     lin = np.zeros(2)
     quad = np.zeros(2)
+    morison = np.zeros(2)
     for rec in water.bodies:
         r = data.xmat[int(rec["body"])].reshape(3, 3)
         for e in range(2):
+            morison[e] += float(np.dot(r[e] ** 2, rec["morison"]))
             if rec["kind"] == KIND_CYLINDER:
                 share = 1.0 - r[e, 2] ** 2
                 lin[e] += share * rec["linear"][0]
@@ -206,7 +219,7 @@ def whole_robot(
         lateral_added_mass=armature[1],
     )
     rot = data.xmat[trunk].reshape(3, 3)
-    return WholeRobot(pendulum, np.asarray(rot.T @ (com - data.xpos[trunk])))
+    return WholeRobot(pendulum, np.asarray(rot.T @ (com - data.xpos[trunk])), morison)
 
 
 def contact_forces(
@@ -265,6 +278,8 @@ class QuadrupedController:
         layout: LegLayout | None = None,
         kinematics: Kinematics | None = None,
     ) -> None:
+        method = params.quadruped.gait.method
+        self.method = method
         self.model, self.data, self.params, self.plan = model, data, params, plan
         self.gait = params.quadruped.gait
         lay = layout if layout is not None else builtin_layout(model, params)
@@ -275,8 +290,12 @@ class QuadrupedController:
         mpc = params.mpc
         self.dt = mpc.dt
         speed = abs(self.gait.speed)
-        self.mpc_x = MpcPlanner(JerkModel.build(uip, speed, mpc.dt), mpc)
-        self.mpc_y = MpcPlanner(JerkModel.build(uip.along_y(), 0.0, mpc.dt), mpc)
+        jx, jy = JerkModel.build(uip, speed, mpc.dt), JerkModel.build(uip.along_y(), 0.0, mpc.dt)
+        if method == "mpc-constrained":  # the Uzmp bounded; the CoM's speed not (inf)
+            self.mpc_x: MpcPlanner = ConstrainedMpcPlanner(jx, mpc, math.inf)
+            self.mpc_y: MpcPlanner = ConstrainedMpcPlanner(jy, mpc, math.inf)
+        else:
+            self.mpc_x, self.mpc_y = MpcPlanner(jx, mpc), MpcPlanner(jy, mpc)
         self.horizon = np.arange(self.mpc_x.window_length) * mpc.dt
         trunk = lay.base
         self.trunk = trunk
@@ -309,6 +328,7 @@ class QuadrupedController:
         #: where each stance foot is held (world, m): where it stood at the start or last landed
         self.hold = np.array([[*data.site_xpos[s][:2], lay.foot_radius] for s in self.sites])
         self.flow = np.zeros(3)
+        self.flow_acc = np.zeros(3)
 
     # ------------------------------------------------------------------------------------------
     def _plan_at(self, axis: int, tau: float) -> tuple[float, float, float]:
@@ -317,11 +337,22 @@ class QuadrupedController:
         return jerk_step(x, xd, xdd, float(self.jerk[axis]), tau)
 
     def _replan(self, t: float) -> None:
-        ref = self.plan.uzmp_reference(t + self.horizon)
+        times = t + self.horizon
+        ref = self.plan.uzmp_reference(times)
         aux = self.robot.pendulum.uzmp_aux_xy(self.flow[:2])
+        bounds: tuple[FloatArray, FloatArray] | None = None
+        if self.method == "mpc-constrained":
+            lo, hi = self.plan.support_box(times)
+            margin = self.gait.uzmp_margin
+            bounds = (lo + margin - aux, hi - margin - aux)
         for axis, mpc in enumerate((self.mpc_x, self.mpc_y)):
             window = np.ascontiguousarray(ref[:, axis] - aux[axis])
-            self.jerk[axis] = mpc.update(self.com_state[axis], window)
+            if bounds is None:
+                self.jerk[axis] = mpc.update(self.com_state[axis], window)
+            else:
+                lower = np.ascontiguousarray(np.minimum(bounds[0][:, axis], window))
+                upper = np.ascontiguousarray(np.maximum(bounds[1][:, axis], window))
+                self.jerk[axis] = mpc.update(self.com_state[axis], window, lower, upper)
         self.sample_state = self.com_state.copy()
         self.last_sample = t
         self.next_sample = t + self.dt
@@ -329,7 +360,9 @@ class QuadrupedController:
     def step(self, t: float) -> None:
         """Write the motors' commands for the physics step at ``t`` (s) into ``data.ctrl``."""
         m, d, g = self.model, self.data, self.gait
-        self.flow = np.array(water_state(d)[0]["velocity"], dtype=float)
+        sensed = water_state(d)[0]
+        self.flow = np.array(sensed["velocity"], dtype=float)
+        self.flow_acc = np.array(sensed["acceleration"], dtype=float)
         if t >= self.next_sample - 1e-9:
             if t > 0.0:
                 for axis in range(2):
@@ -374,12 +407,14 @@ class QuadrupedController:
             # the wrench the feet down must give: the plan's motion, the water, the net weight,
             # and the trunk's pose and rate pulled to the reference
             vrel = self.flow[:2] - vel[:2]
-            drag = self.robot.pendulum.damping_xy(vrel)
+            water = self.robot.pendulum.damping_xy(vrel)
+            if g.flow_acceleration_feedforward:  # the Morison force of an accelerating flow
+                water = water + self.robot.morison_xy * self.flow_acc[:2]
             force = (
                 self.mass * acc_ref
                 + self.kp_pos * (origin_ref - origin)
                 + self.kd_pos * (vel_ref - vel)
-                - np.array([drag[0], drag[1], 0.0])
+                - np.array([water[0], water[1], 0.0])
                 + np.array([0.0, 0.0, self.robot.net_weight_n])
             )
             err = np.zeros(3)

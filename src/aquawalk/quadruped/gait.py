@@ -201,6 +201,30 @@ class GaitPlan:
             out[:, i] = np.where((j >= 0)[:, None], ends[np.maximum(j, 0)], self.feet0[i])
         return out
 
+    def swinging(self, t: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each foot is in swing (lifted) at the times ``t``: shape (n, 4)."""
+        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.zeros((tt.size, len(LEGS)), dtype=bool)
+        for i in range(len(LEGS)):
+            lift, land = self._lift[i], self._land[i]
+            if lift.size == 0:
+                continue
+            j = np.searchsorted(lift, tt, side="right") - 1
+            out[:, i] = (j >= 0) & (tt < land[np.maximum(j, 0)])
+        return out
+
+    def support_box(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """The smallest axis-aligned box (world x, y, m) holding the planned footholds of the feet
+        down at the times ``t``: ``(lower, upper)``, each of shape (n, 2). The box of a crawl's
+        triangle or of a trot's diagonal pair is larger than its support; of four feet standing
+        square to the axes, it is the support."""
+        p = self.footholds(t)
+        down = ~self.swinging(t)[:, :, None]
+        return (
+            np.asarray(np.where(down, p, np.inf).min(axis=1)),
+            np.asarray(np.where(down, p, -np.inf).max(axis=1)),
+        )
+
     def uzmp_reference(self, t: ArrayLike) -> FloatArray:
         """The Uzmp reference (world x, y, m) at the times ``t``: shape (n, 2)."""
         w = self.weights(t)

@@ -190,6 +190,7 @@ def push_outcomes(run: QuadrupedRun, params: Params, *, builtin: bool) -> list[P
 #: the walk's summary keys a recovery keeps
 SUMMARY_KEYS = (
     "robot",
+    "planner_method",
     "duration_s",
     "simulated_s",
     "fell",

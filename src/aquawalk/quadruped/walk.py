@@ -361,6 +361,7 @@ def summarize(
         return {
             "robot": ctl.robot_name,
             "gait": g.gait,
+            "planner_method": ctl.method,
             "duration_s": duration_s,
             "simulated_s": 0.0,
             "fell": False,
@@ -378,6 +379,7 @@ def summarize(
     return {
         "robot": ctl.robot_name,
         "gait": g.gait,
+        "planner_method": ctl.method,
         "speed_command_mps": g.speed,
         "yaw_rate_command_radps": g.yaw_rate,
         "start_s": g.start_s,
