@@ -47,15 +47,19 @@ def test_the_support_box_holds_the_feet_down_and_only_them() -> None:
 
 @pytest.mark.slow
 def test_in_a_side_current_the_constrained_plan_keeps_the_uzmp_nearer_the_feet() -> None:
-    current = {"velocity": [0.0, 0.3, 0.0]}
-    free = run_quadruped_walk(QUAD.with_overrides(current=current), 8.0).summary
+    # ideal sensors: the planners compared on the same readings (with noise the effect is the
+    # same in kind, smaller: docs/quadruped.md)
+    base = QUAD.with_overrides(current={"velocity": [0.0, 0.3, 0.0]}, quadruped={"sensor": {"ideal": True}})
+    free = run_quadruped_walk(base, 8.0).summary
     bounded = run_quadruped_walk(
-        QUAD.with_overrides(current=current, quadruped={"gait": {"method": "mpc-constrained"}}), 8.0
+        base.with_overrides(quadruped={"gait": {"method": "mpc-constrained"}}), 8.0
     ).summary
     assert free["planner_method"] == "mpc" and bounded["planner_method"] == "mpc-constrained"
     assert not free["fell"] and not bounded["fell"]
-    # measured: 0.177 m unconstrained, 0.043 m constrained (docs/quadruped.md)
+    # measured: 0.177 m and 3.5 % of the time outside unconstrained, 0.043 m and 1.1 % constrained
     assert bounded["uzmp_outside_support_max_m"] < 0.5 * free["uzmp_outside_support_max_m"]
+    outside = {k: 1.0 - r["uzmp_inside_support_fraction"] for k, r in (("free", free), ("bounded", bounded))}
+    assert outside["bounded"] < 0.5 * outside["free"]
 
 
 @pytest.mark.slow

@@ -144,7 +144,9 @@ def test_the_whole_robots_morison_mass_is_the_waters_force_per_unit_flow_acceler
 def test_the_feet_meet_the_morison_force_of_an_accelerating_flow(axis: int) -> None:
     totals = {}
     for ff in (False, True):
-        params = QUAD.with_overrides(quadruped={"gait": {"flow_acceleration_feedforward": ff}})
+        # ideal sensors: the flow's acceleration as set here reaches the controller unfiltered
+        gait = {"flow_acceleration_feedforward": ff}
+        params = QUAD.with_overrides(quadruped={"gait": gait, "sensor": {"ideal": True}})
         model, data = standing_model(params)
         head = water_state(data)
         head["given"] = 1.0

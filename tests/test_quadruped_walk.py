@@ -209,22 +209,27 @@ def test_walks_straight_at_the_commanded_speed(gait: str, duration: float) -> No
     if gait == "crawl":  # a crawl always has three feet down around the Uzmp
         assert s["uzmp_inside_support_fraction"] > 0.95
     # every lift-off and touch-down the plan makes, the foot's contact makes within 50 ms, and no
-    # other (measured: the foot leaves the floor 20-40 ms after its planned lift-off, the servo
-    # lifting it against the lag of its joints, and touches 20-30 ms before its planned landing)
-    t = run.log["t"]
-    inner = (t > 0.05) & (t < t[-1] - 0.05)  # the first row is before the first step
-    for k in LEGS:
-        stance, contact = run.log[f"{k}_stance"], run.log[f"{k}_contact"]
-        plan_at = [i for i in np.flatnonzero(np.diff(stance)) + 1 if inner[i]]
-        touch_at = [i for i in np.flatnonzero(np.diff(contact)) + 1 if inner[i]]
-        assert len(plan_at) >= 4
-        for mine, theirs, other, seen in (
-            (plan_at, touch_at, contact, stance),
-            (touch_at, plan_at, stance, contact),
-        ):
-            for i in mine:
-                near = [j for j in theirs if abs(t[j] - t[i]) <= 0.05]
-                assert len(near) == 1 and other[near[0]] == seen[i], (k, t[i])
+    # contact changes anywhere else; with the sensors' noise a foot may bounce as it lands (two
+    # more changes in those 50 ms), with ideal sensors it makes exactly one (measured: the foot
+    # leaves the floor 20-40 ms after its planned lift-off, the servo lifting it against the lag
+    # of its joints, and touches 20-30 ms before its planned landing)
+    ideal = run_quadruped_walk(
+        _gait(gait=gait).with_overrides(quadruped={"sensor": {"ideal": True}}), duration
+    )
+    for r, exact in ((run, False), (ideal, True)):
+        t = r.log["t"]
+        inner = (t > 0.05) & (t < t[-1] - 0.05)  # the first row is before the first step
+        for k in LEGS:
+            stance, contact = r.log[f"{k}_stance"], r.log[f"{k}_contact"]
+            plan_at = [i for i in np.flatnonzero(np.diff(stance)) + 1 if inner[i]]
+            touch_at = [i for i in np.flatnonzero(np.diff(contact)) + 1 if inner[i]]
+            assert len(plan_at) >= 4
+            for i in plan_at:
+                near = [j for j in touch_at if abs(t[j] - t[i]) <= 0.05]
+                assert near and contact[near[-1]] == stance[i], (k, t[i], exact)
+                assert len(near) == 1 or (not exact and len(near) % 2 == 1), (k, t[i], len(near))
+            for j in touch_at:
+                assert any(abs(t[j] - t[i]) <= 0.05 for i in plan_at), (k, t[j], exact)
 
 
 @pytest.mark.slow

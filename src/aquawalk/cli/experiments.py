@@ -496,9 +496,9 @@ def run_quadruped_walk_cmd(args: argparse.Namespace) -> int:
         if robot_file(args) is not None:
             from ..quadruped.user_walk import run_user_walk
 
-            res = run_user_walk(str(robot_file(args)), params, duration, progress=progress)
+            res = run_user_walk(str(robot_file(args)), params, duration, progress=progress, seed=args.seed)
         else:
-            res = run_quadruped_walk(params, duration, progress=progress)
+            res = run_quadruped_walk(params, duration, progress=progress, seed=args.seed)
     summary = dict(res.summary)
     summary["provenance"] = provenance(params, args.params, args.seed)
     return _write_outputs(
@@ -543,6 +543,7 @@ def run_quadruped_recover_cmd(args: argparse.Namespace) -> int:
             push_heading_deg=args.push_heading_deg,
             robot_file=robot_file(args),
             progress=progress,
+            seed=args.seed,
         )
     summary["provenance"] = provenance(true, args.params, args.seed)
     return _write_outputs(

@@ -23,7 +23,13 @@ from .current import CurrentParams
 from .hydro import BodyParams, FluidParams
 from .identification import IdentificationParams
 from .planner import FootstepParams, GaitParams, MpcParams, PreviewParams, ReactionParams
-from .quadruped import QuadrupedActuatorParams, QuadrupedGaitParams, QuadrupedLegParams, QuadrupedParams
+from .quadruped import (
+    QuadrupedActuatorParams,
+    QuadrupedGaitParams,
+    QuadrupedLegParams,
+    QuadrupedParams,
+    QuadrupedSensorParams,
+)
 from .robot import ActuatorParams, BoomParams, LegParams, RobotParams, SensorParams
 from .sensor import ExtraSensorParams, UpstreamSensorParams
 from .thrust import ThrustersParams, ThrustParams
@@ -50,6 +56,7 @@ __all__ = [
     "QuadrupedGaitParams",
     "QuadrupedLegParams",
     "QuadrupedParams",
+    "QuadrupedSensorParams",
     "ReactionParams",
     "RobotParams",
     "Section",

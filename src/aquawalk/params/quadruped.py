@@ -237,6 +237,32 @@ class QuadrupedGaitParams(Section):
 
 
 @section
+class QuadrupedSensorParams(Section):
+    """What the quadruped's controller reads (docs/quadruped.md, Sensors): its IMU, its joint
+    encoders, its trunk's position from leg odometry and the flow sensor of Fig 11 (the sphere of
+    ``[robot.sensor]``), each with white noise; the velocity, joint and sphere noises are
+    ``[robot.sensor]``'s."""
+
+    SECTION = "quadruped.sensor"
+
+    ideal: bool = spec(
+        False,
+        doc="true: the controller reads the twin's state and the true flow (no noise, no sensor dynamics)",
+    )
+    attitude_noise: float = spec(
+        0.002, unit="rad", doc="IMU orientation noise, per axis (a small rotation)", low=0.0, high=1.0
+    )
+    gyro_noise: float = spec(0.01, unit="rad/s", doc="IMU rate noise, per axis", low=0.0, high=10.0)
+    position_noise: float = spec(
+        0.001,
+        unit="m",
+        doc="trunk position (leg odometry) noise, per axis; the CoM's the same",
+        low=0.0,
+        high=1.0,
+    )
+
+
+@section
 class QuadrupedParams(Section):
     """The quadruped's trunk: a sealed hull (a box, centred on the trunk's frame) with a float of
     syntactic foam on it, and the four hips on the hull's underside (``hip_x`` ahead of and
@@ -290,3 +316,4 @@ class QuadrupedParams(Section):
     leg: QuadrupedLegParams = spec(QuadrupedLegParams(), doc="each leg")
     actuator: QuadrupedActuatorParams = spec(QuadrupedActuatorParams(), doc="joint motors")
     gait: QuadrupedGaitParams = spec(QuadrupedGaitParams(), doc="walking controller")
+    sensor: QuadrupedSensorParams = spec(QuadrupedSensorParams(), doc="what the controller reads")

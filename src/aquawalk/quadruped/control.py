@@ -53,12 +53,13 @@ from ..params import Params
 from ..planning.mpc import MpcPlanner
 from ..planning.mpc_constrained import ConstrainedMpcPlanner
 from ..planning.planner import JerkModel, jerk_step
-from ..water.callback import model_water, water_state
+from ..water.callback import model_water
 from ..water.law import KIND_CYLINDER
 from .design import LEGS
 from .gait import GaitPlan
 from .kinematics import LegKinematics
 from .model import LEG_JOINTS
+from .sensing import QuadrupedSensing
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int_]
@@ -277,6 +278,7 @@ class QuadrupedController:
         plan: GaitPlan,
         layout: LegLayout | None = None,
         kinematics: Kinematics | None = None,
+        seed: int = 0,
     ) -> None:
         method = params.quadruped.gait.method
         self.method = method
@@ -329,6 +331,17 @@ class QuadrupedController:
         self.hold = np.array([[*data.site_xpos[s][:2], lay.foot_radius] for s in self.sites])
         self.flow = np.zeros(3)
         self.flow_acc = np.zeros(3)
+        #: the sensors it reads (``seed``: their noise)
+        self.sense = QuadrupedSensing(
+            model,
+            data,
+            params,
+            trunk,
+            lay.base_dofs,
+            np.concatenate(lay.qadr),
+            np.concatenate(lay.dadr),
+            seed,
+        )
 
     # ------------------------------------------------------------------------------------------
     def _plan_at(self, axis: int, tau: float) -> tuple[float, float, float]:
@@ -360,9 +373,9 @@ class QuadrupedController:
     def step(self, t: float) -> None:
         """Write the motors' commands for the physics step at ``t`` (s) into ``data.ctrl``."""
         m, d, g = self.model, self.data, self.gait
-        sensed = water_state(d)[0]
-        self.flow = np.array(sensed["velocity"], dtype=float)
-        self.flow_acc = np.array(sensed["acceleration"], dtype=float)
+        sense = self.sense
+        sense.read()
+        self.flow, self.flow_acc = sense.flow, sense.flow_acc
         if t >= self.next_sample - 1e-9:
             if t > 0.0:
                 for axis in range(2):
@@ -376,12 +389,8 @@ class QuadrupedController:
         self.yaw_ref = yaw
         c, s_ = math.cos(yaw), math.sin(yaw)
         rot_ref = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
-        # the trunk as sensed (a real robot: leg odometry and the IMU; here the twin's state)
-        rot = d.xmat[self.trunk].reshape(3, 3)
-        origin = d.xpos[self.trunk].copy()
-        vel = d.qvel[self.base_dofs].copy()
-        omega = d.cvel[self.trunk][:3].copy()
-        com = d.subtree_com[self.trunk].copy()
+        # the trunk as sensed: the IMU, the velocity estimate, leg odometry (aquawalk.quadruped.sensing)
+        rot, origin, vel, omega, com = sense.rot, sense.origin, sense.vel, sense.omega, sense.com
         # the trunk's origin where the CoM plan wants the CoM (the CoM's offset of this pose)
         offset = com - origin
         origin_ref = np.array([plan[0, 0] - offset[0], plan[1, 0] - offset[1], self.height])
@@ -400,7 +409,9 @@ class QuadrupedController:
                 rel = rot.T @ (fvel - vel - np.cross(omega, pos - origin))
                 angles = self.kin.inverse(i, local)
                 rates = self._joint_rates(i, angles, rel)
-                taus[i] += g.kp * (angles - d.qpos[lay.qadr[i]]) + g.kd * (rates - d.qvel[lay.dadr[i]])
+                taus[i] += g.kp * (angles - sense.qpos[lay.qadr[i]]) + g.kd * (
+                    rates - sense.qvel[lay.dadr[i]]
+                )
         self.forces[:] = 0.0
         down = [int(i) for i in np.flatnonzero(self.stance)]
         if down:
@@ -440,7 +451,7 @@ class QuadrupedController:
                 if dist > g.stance_slack:
                     mujoco.mj_jac(m, d, self.jacp, None, site, self.feet_bodies[i])
                     pull = g.stance_kp * (dist - g.stance_slack) * err / dist
-                    taus[i] += self.jacp[:, lay.dadr[i]].T @ (pull - g.stance_kd * (self.jacp @ d.qvel))
+                    taus[i] += self.jacp[:, lay.dadr[i]].T @ (pull - g.stance_kd * (self.jacp @ sense.qvel))
         d.ctrl[self.act] = actuator_controls(m, d, self.act, np.concatenate(taus))
 
     def _joint_rates(self, leg: int, angles: FloatArray, foot_vel: FloatArray) -> FloatArray:

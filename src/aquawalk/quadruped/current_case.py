@@ -182,7 +182,7 @@ def run_quadruped_current_case(case: Any, params: Params) -> dict[str, Any]:
 
     start = time.perf_counter()
     p = case_params(case, params)
-    run = run_quadruped_walk(p, float(case.duration_after_s))
+    run = run_quadruped_walk(p, float(case.duration_after_s), seed=int(case.seed))
     if run.summary.get("interrupted"):
         raise AquawalkError("the run was interrupted")
     return {

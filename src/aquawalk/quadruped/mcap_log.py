@@ -52,7 +52,7 @@ LOG_CHANNELS: dict[str, tuple[str, ...]] = {
     "/trunk": ("x", "y", "z", "roll", "pitch", "yaw", "yaw_ref", "path_x", "path_y"),
     "/com": ("com_x", "com_y", "com_z", "com_xd", "com_yd", "com_x_ref", "com_y_ref"),
     "/uzmp": ("uzmp_x_ref", "uzmp_y_ref", "uzmp_x_true", "uzmp_y_true", "cop_x", "cop_y"),
-    "/fluid": ("current_x", "current_y", "fluid_force_x", "fluid_force_y"),
+    "/fluid": ("current_x", "current_y", "flow_x_est", "flow_y_est", "fluid_force_x", "fluid_force_y"),
     "/legs": tuple(c for c in COLUMNS if c.split("_", 1)[0] in LEGS),
 }
 ROBOT_TOPIC, STATIC_TOPIC, SCENE_TOPIC, EVENTS_TOPIC = "/robot", "/scene/static", "/scene", "/events"

@@ -191,6 +191,8 @@ def push_outcomes(run: QuadrupedRun, params: Params, *, builtin: bool) -> list[P
 SUMMARY_KEYS = (
     "robot",
     "planner_method",
+    "sensors",
+    "seed",
     "duration_s",
     "simulated_s",
     "fell",
@@ -214,6 +216,7 @@ def run_quadruped_recover(
     push_heading_deg: float | None = None,
     robot_file: str | None = None,
     progress: Callable[[float], None] | None = None,
+    seed: int = 0,
 ) -> tuple[QuadrupedRun, dict[str, Any]]:
     """Stand the built-in quadruped (or the MJCF ``robot_file``) in the pushes of ``params`` (see
     the module) for ``duration_s`` s; returns the run and its summary (JSON-ready)."""
@@ -221,9 +224,9 @@ def run_quadruped_recover(
     if robot_file is not None:
         from .user_walk import run_user_walk
 
-        run = run_user_walk(robot_file, true, duration_s, progress=progress, standing=True)
+        run = run_user_walk(robot_file, true, duration_s, progress=progress, standing=True, seed=seed)
     else:
-        run = run_quadruped_walk(true, duration_s, progress=progress, standing=True)
+        run = run_quadruped_walk(true, duration_s, progress=progress, standing=True, seed=seed)
     pushes = push_outcomes(run, true, builtin=robot_file is None)
     summary: dict[str, Any] = {k: run.summary.get(k) for k in SUMMARY_KEYS}
     summary["push_heading_deg"] = push_heading_deg

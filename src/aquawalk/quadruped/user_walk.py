@@ -233,9 +233,11 @@ def run_user_walk(
     *,
     progress: Callable[[float], None] | None = None,
     standing: bool = False,
+    seed: int = 0,
 ) -> QuadrupedRun:
     """Walk the user's MJCF ``path`` for ``duration_s`` s (the summary's ``robot``: the file's name;
-    ``standing``: no step, as :func:`~aquawalk.quadruped.walk.walk_model`)."""
+    ``standing``: no step, ``seed``: the sensors' noise, as
+    :func:`~aquawalk.quadruped.walk.walk_model`)."""
     model, data, layout, kin, nominal = stand_user_robot(path, params)
     return walk_model(
         model,
@@ -248,6 +250,7 @@ def run_user_walk(
         progress=progress,
         robot=Path(path).name,
         standing=standing,
+        seed=seed,
     )
 
 

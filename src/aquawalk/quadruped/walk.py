@@ -47,7 +47,7 @@ COLUMNS: tuple[str, ...] = (
     "com_x", "com_y", "com_z", "com_xd", "com_yd", "com_x_ref", "com_y_ref",
     "uzmp_x_ref", "uzmp_y_ref", "uzmp_x_true", "uzmp_y_true", "cop_x", "cop_y",
     "path_x", "path_y",
-    "current_x", "current_y", "fluid_force_x", "fluid_force_y",
+    "current_x", "current_y", "flow_x_est", "flow_y_est", "fluid_force_x", "fluid_force_y",
     *(f"{k}_{c}" for k in LEGS for c in ("stance", "contact", "fz", "foot_x", "foot_y", "foot_z")),
 )  # fmt: skip
 
@@ -82,9 +82,11 @@ def run_quadruped_walk(
     *,
     progress: Callable[[float], None] | None = None,
     standing: bool = False,
+    seed: int = 0,
 ) -> QuadrupedRun:
     """Walk the built-in quadruped for ``duration_s`` simulated seconds (see the module);
-    ``standing``: it stands the whole run, its four feet down (``aquawalk recover``)."""
+    ``standing``: it stands the whole run, its four feet down (``aquawalk recover``); ``seed``:
+    its sensors' noise (:mod:`aquawalk.quadruped.sensing`)."""
     model, data = standing_model(params)
     layout = builtin_layout(model, params)
     return walk_model(
@@ -97,6 +99,7 @@ def run_quadruped_walk(
         duration_s,
         progress=progress,
         standing=standing,
+        seed=seed,
     )
 
 
@@ -112,15 +115,17 @@ def walk_model(
     progress: Callable[[float], None] | None = None,
     robot: str = "quadruped",
     standing: bool = False,
+    seed: int = 0,
 ) -> QuadrupedRun:
     """Walk a four-legged model standing in ``data`` (after mj_forward, the water attached, a geom
     ``floor``) for ``duration_s`` s: ``layout`` and ``kinematics`` its legs, ``nominal`` (4, 2)
     its feet in the base's frame (x, y, m) when standing; ``robot`` names it in the summary;
-    ``standing``: no step the whole run (the nominal path never starts)."""
+    ``standing``: no step the whole run (the nominal path never starts); ``seed``: the sensors'
+    noise."""
     horizon = params.mpc.prediction_horizon * params.mpc.dt
     path = Path(0.0, 0.0, math.inf) if standing else None
     plan = GaitPlan(params, duration_s + horizon + 2.0, path=path, nominal=nominal)
-    ctl = QuadrupedController(model, data, params, plan, layout, kinematics)
+    ctl = QuadrupedController(model, data, params, plan, layout, kinematics, seed)
     ctl.robot_name = robot
     water = model_water(model)
     n_water = 0 if water is None else int(water.bodies.size)
@@ -175,6 +180,8 @@ def walk_model(
     log = {c: table[:, i].copy() for i, c in enumerate(COLUMNS)}
     _true_uzmp(log, ctl)
     summary = summarize(log, params, ctl, duration_s, fall)
+    summary["seed"] = seed
+    summary["sensors"] = "ideal" if params.quadruped.sensor.ideal else "noisy"
     summary["wall_time_s"] = wall
     summary["interrupted"] = interrupted
     qpos = np.array(poses, dtype=float).reshape(-1, model.nq)
@@ -221,7 +228,7 @@ def _row(
         float(ctl.com_ref[0]), float(ctl.com_ref[1]),
         float(ref[0]), float(ref[1]), math.nan, math.nan, float(cop[0]), float(cop[1]),
         float(px), float(py),
-        float(flow[0]), float(flow[1]), fx, fy,
+        float(flow[0]), float(flow[1]), float(ctl.flow[0]), float(ctl.flow[1]), fx, fy,
         *legs,
     ]  # fmt: skip
 

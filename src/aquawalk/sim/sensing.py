@@ -160,9 +160,13 @@ def sense(b: Any, nstep: int, noise_row: int, extra_row: int, t: float) -> int:
     else:
         h = nstep * c["dt"]
         ax, az, scale = (xd - io["vx0"]) / h, (zd - io["vz0"]) / h, 1.0 / math.sqrt(nstep)
+    v_mount = np.empty(3)
+    a_mount = np.empty(3)
+    v_mount[0], v_mount[1], v_mount[2] = xd, 0.0, zd  # the planar trunk: no y motion
+    a_mount[0], a_mount[1], a_mount[2] = ax, 0.0, az
     fluid_sensor_advance(
-        b.sensor_constants, b.sensor_state, xd, zd, ax, az, flow, noise["deflection"], noise["sphere_accel"],
-        h, scale,
+        b.sensor_constants, b.sensor_state, v_mount, a_mount, flow, noise["deflection"],
+        noise["sphere_accel"], h, scale,
     )  # fmt: skip
     fill_readings(b, noise)
     return OK

@@ -77,16 +77,18 @@ FLUID_SENSOR_STATE = record_type(
 
 @jitable
 def fluid_sensor_advance(
-    c: NDArray[np.void], st: NDArray[np.void], v_trunk_x: float, v_trunk_z: float, a_trunk_x: float,
-    a_trunk_z: float, flow: FloatArray, deflection_noise: FloatArray, accel_noise: FloatArray, dt: float,
+    c: NDArray[np.void], st: NDArray[np.void], v_trunk: FloatArray, a_trunk: FloatArray,
+    flow: FloatArray, deflection_noise: FloatArray, accel_noise: FloatArray, dt: float,
     noise_scale: float,
 ) -> None:  # fmt: skip
     """Advance the Fig 11 sensor (constants ``c[0]``, state ``st[0]``) over ``dt`` s (semi-implicit
     Euler): ``M s'' = -k s - c s' + 1/2 rho C_d A |w| w + M (a_fluid - a_trunk)``, the
-    low-passed read-back and the Morison observer (see :class:`FluidVelocitySensor`). ``flow``
-    (6,): the current's velocity (m/s) and acceleration (m/s^2); ``deflection_noise`` (3, m) and
-    ``accel_noise`` (3, m/s^2), times ``noise_scale``. A ``dt`` other than ``c.dt`` (the multi-rate step)
-    gives the low-pass the gain ``dt / (filter_time + dt)``, the same first-order filter."""
+    low-passed read-back and the Morison observer (see :class:`FluidVelocitySensor`). ``v_trunk``,
+    ``a_trunk`` (3,): the mount's velocity (m/s) and acceleration (m/s^2), world axes (the planar
+    biped's y parts are 0); ``flow`` (6,): the current's velocity (m/s) and acceleration (m/s^2);
+    ``deflection_noise`` (3, m) and ``accel_noise`` (3, m/s^2), times ``noise_scale``. A ``dt``
+    other than ``c.dt`` (the multi-rate step) gives the low-pass the gain
+    ``dt / (filter_time + dt)``, the same first-order filter."""
     k0 = c[0]
     m, k, cd, gain = k0["mass_kg"], k0["k"], k0["c"], k0["drag_gain"]
     alpha = k0["alpha"] if dt == k0["dt"] else dt / (k0["filter_time"] + dt)
@@ -94,14 +96,14 @@ def fluid_sensor_advance(
     s, sd, ff, sf, rate, acc, wr, est = (
         r["s"], r["sd"], r["ff"], r["sf"], r["rate"], r["acc"], r["wr"], r["est"]
     )  # fmt: skip
-    w0 = flow[0] - v_trunk_x - sd[0]
-    w1 = flow[1] - sd[1]
-    w2 = flow[2] - v_trunk_z - sd[2]
+    w0 = flow[0] - v_trunk[0] - sd[0]
+    w1 = flow[1] - v_trunk[1] - sd[1]
+    w2 = flow[2] - v_trunk[2] - sd[2]
     g = gain * math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
     fsq = 0.0
     for i in range(3):
         wi = w0 if i == 0 else (w1 if i == 1 else w2)
-        ati = a_trunk_x if i == 0 else (0.0 if i == 1 else a_trunk_z)
+        ati = a_trunk[i]
         sdd = (-k * s[i] - cd * sd[i] + g * wi) / m + flow[3 + i] - ati
         sd[i] += dt * sdd
         s[i] += dt * sd[i]
@@ -305,16 +307,16 @@ class FluidVelocitySensor:
     def step(
         self, v_trunk_x: float, v_trunk_z: float, a_trunk_x: float, a_trunk_z: float,
         v_fluid: ArrayLike, a_fluid: ArrayLike, noise: ArrayLike, dt: float | None = None,
-        noise_scale: float = 1.0,
+        noise_scale: float = 1.0, v_trunk_y: float = 0.0, a_trunk_y: float = 0.0,
     ) -> FloatArray:  # fmt: skip
-        """Advance over ``dt`` (default: the constructor's) with the trunk's x, z velocity and
-        acceleration, the current's velocity and acceleration (3 each) and ``noise`` (3 deflection
-        then 3 acceleration noises): :func:`fluid_sensor_advance`. Returns the estimate."""
+        """Advance over ``dt`` (default: the constructor's) with the trunk's x, z (and, in 3-D,
+        y) velocity and acceleration, the current's velocity and acceleration (3 each) and
+        ``noise`` (3 deflection then 3 acceleration noises): :func:`fluid_sensor_advance`.
+        Returns the estimate."""
         flow = np.concatenate([np.ravel(v_fluid), np.ravel(a_fluid)]).astype(float)
         nz = np.asarray(noise, dtype=float).reshape(6)
         h = self.dt if dt is None else float(dt)
-        fluid_sensor_advance(
-            self.constants, self.state, float(v_trunk_x), float(v_trunk_z), float(a_trunk_x),
-            float(a_trunk_z), flow, nz[:3], nz[3:], h, float(noise_scale),
-        )  # fmt: skip
+        v = np.array([v_trunk_x, v_trunk_y, v_trunk_z], dtype=float)
+        a = np.array([a_trunk_x, a_trunk_y, a_trunk_z], dtype=float)
+        fluid_sensor_advance(self.constants, self.state, v, a, flow, nz[:3], nz[3:], h, float(noise_scale))
         return self.estimate
