@@ -18,6 +18,10 @@ pytestmark = pytest.mark.slow
 def test_the_quadruped_section_reports_its_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(dq, "RUN_S", 2.0)
     monkeypatch.setattr(dq, "RECOVER_S", 4.0)
+    # the envelope on a small grid: 2.5 s runs, a current it stands and one that tips it at once
+    monkeypatch.setattr(dq, "ENVELOPE_HEADINGS_DEG", (0.0, 90.0))
+    monkeypatch.setattr(dq, "ENVELOPE_SPEEDS_MPS", (0.1, 2.0))
+    monkeypatch.setattr(dq, "ENVELOPE_RUN_S", 2.5)
     # the cross-current strong enough to tip it: the section must say so
     runs = (
         *dq.RUNS[:2],
@@ -48,3 +52,10 @@ def test_the_quadruped_section_reports_its_runs(tmp_path: Path, monkeypatch: pyt
     assert rec["disturbances"][0]["recovered_at_s"] is not None
     assert "recovered from 1 of 1 pushes" in page
     assert (tmp_path / "quadruped" / "recover.png").stat().st_size > 10_000
+    env = {e["current_heading_deg"]: e for e in q["envelope"]}
+    assert set(env) == {0.0, 90.0}
+    for e in env.values():
+        assert e["strongest_survived_mps"] == 0.1 and e["weakest_fallen_mps"] == 2.0
+        assert 0.0 < e["fraction_of_ceiling"] < 1.0
+    assert (tmp_path / "quadruped" / "envelope.png").stat().st_size > 10_000
+    assert "Walking, it survived 0.1 to 0.1 m/s across the headings" in page

@@ -9,6 +9,7 @@ The controller and the columns: docs/quadruped.md.
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +45,11 @@ RUNS: tuple[tuple[str, str, dict[str, Any], tuple[float, float, float]], ...] = 
 )
 HEADING_TARGET_RAD = 0.1
 DRIFT_TARGET_M = 0.1
+#: the demo's operating envelope (a coarser slice of examples/sweep_quadruped_envelope.toml):
+#: the crawl at 0.1 m/s for ENVELOPE_RUN_S in a steady current of each speed toward each heading
+ENVELOPE_HEADINGS_DEG: tuple[float, ...] = tuple(float(h) for h in range(0, 360, 30))
+ENVELOPE_SPEEDS_MPS: tuple[float, ...] = (0.2, 0.3, 0.4, 0.5)
+ENVELOPE_RUN_S = 10.0
 #: the standing recovery: simulated time (s) and the heading its pushes flow toward (deg, the
 #: paper's two pushes turned to come from the robot's right, its narrower side)
 RECOVER_S = 12.0
@@ -162,14 +168,14 @@ def quadruped_step(ctx: DemoContext) -> None:
         f"{len(met)} of {len(RUNS)} runs walked {RUN_S:.0f} s without a fall, with heading error under "
         f"{HEADING_TARGET_RAD} rad and lateral drift under {DRIFT_TARGET_M} m"
         + (f" (not: {', '.join(k for k in runs if k not in met)})" if len(met) < len(runs) else "")
-        + ". Its operating envelope against the current's heading is a sweep of 72 runs, not run here "
-        "(examples/sweep_quadruped_envelope.toml; docs/quadruped.md). Not built yet: a compiled "
-        "controller (the loop runs at about 0.05 of a bare mj_step)."
+        + ". Not built yet: a compiled controller (the loop runs at about 0.05 of a bare mj_step)."
     )
     ctx.summary["quadruped"] = {
         "run_s": RUN_S,
         "runs": {key: {k: run.summary.get(k) for k in KEYS} for key, (_, run) in runs.items()},
     }
+    if signals.received() is None:
+        ctx.summary["quadruped"]["envelope"] = _envelope_part(ctx, s, folder)
     if signals.received() is None:
         ctx.summary["quadruped"]["recover"] = _recover_part(ctx, s, folder)
     for what, run in runs.values():
@@ -270,3 +276,63 @@ def _recover_part(ctx: DemoContext, s: Section, folder: Path) -> dict[str, Any]:
         doc_section="Pushes",
     )
     return summary
+
+
+def _envelope_part(ctx: DemoContext, s: Section, folder: Path) -> list[dict[str, Any]]:
+    """The operating envelope on the demo's grid (scenario ``quadruped-current``, a sweep on two
+    workers): its polar figure, its table against the standing ceilings, its outcome."""
+    from ..api import sweep
+
+    grid = {
+        "scenario": "quadruped-current",
+        "peak_velocity_mps": list(ENVELOPE_SPEEDS_MPS),
+        "current_heading_deg": list(ENVELOPE_HEADINGS_DEG),
+        "walk_speed_mps": [0.1],
+        "duration_s": [1.0],
+        "duration_after_s": ENVELOPE_RUN_S,
+        "seeds": 1,
+    }
+    out = folder / "envelope"
+    if out.exists():  # the demo's own sweep of an earlier run: run afresh
+        shutil.rmtree(out)
+    done = sweep(grid, out=out, params=ctx.params, workers=2)
+    entries: list[dict[str, Any]] = done.summary.get("envelope", [])
+    s.paragraph(
+        "Its operating envelope (`aquawalk sweep`, scenario `quadruped-current`): the crawl at 0.1 m/s "
+        f"for {ENVELOPE_RUN_S:g} s in a steady current of "
+        f"{', '.join(f'{v:g}' for v in ENVELOPE_SPEEDS_MPS)} m/s toward each of "
+        f"{len(ENVELOPE_HEADINGS_DEG)} headings, one seed; the full one (20 s, 0.1 to 0.6 m/s, three seeds) "
+        "is examples/sweep_quadruped_envelope.toml, measured in docs/quadruped.md."
+    )
+    s.figure(
+        done.figures()["envelope"],
+        "quadruped/envelope",
+        "The strongest steady current the walking crawl survived against the heading it flows "
+        "toward (every weaker speed of the grid survived too), the weakest that felled it, and the "
+        "standing robot's ceilings (analyze --robot quadruped --push-ceiling).",
+        "the survived line inside both ceilings, mirror-symmetric about x as the robot is",
+    )
+    rows = [
+        [
+            f"{e['current_heading_deg']:g}",
+            "none" if e["strongest_survived_mps"] is None else e["strongest_survived_mps"],
+            "none" if e["weakest_fallen_mps"] is None else e["weakest_fallen_mps"],
+            min(e["ceiling_slip_mps"], e["ceiling_tip_mps"]),
+            "" if e["fraction_of_ceiling"] is None else e["fraction_of_ceiling"],
+        ]
+        for e in entries
+    ]
+    s.add_table(
+        "The envelope per heading (m/s; the ceiling: the lower of slip and tip standing on four feet)",
+        ["heading (deg)", "strongest survived", "weakest fallen", "standing ceiling", "of the ceiling"],
+        rows,
+    )
+    held = [e["strongest_survived_mps"] for e in entries if e["strongest_survived_mps"] is not None]
+    fractions = [e["fraction_of_ceiling"] for e in entries if e["fraction_of_ceiling"] is not None]
+    s.outcome(
+        f"Walking, it survived {min(held):g} to {max(held):g} m/s across the headings, "
+        f"{min(fractions):.2f} to {max(fractions):.2f} of the standing ceiling"
+        if held and fractions
+        else "Walking, it survived no current of the grid from some heading."
+    )
+    return entries
