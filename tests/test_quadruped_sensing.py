@@ -40,7 +40,9 @@ def test_ideal_readings_are_the_twins_state() -> None:
 
 
 def test_noisy_readings_scatter_by_their_deviations_and_repeat_with_the_seed() -> None:
-    data, s, lay = _sensing(QUAD, seed=3)
+    # the raw readings (no filter: the twin is not stepped between them here)
+    raw = QUAD.with_overrides(quadruped={"sensor": {"estimator": False}})
+    data, s, lay = _sensing(raw, seed=3)
     q, r = QUAD.quadruped.sensor, QUAD.robot.sensor
     b = lay.base  # type: ignore[attr-defined]
     qadr = np.concatenate(lay.qadr)  # type: ignore[attr-defined]
@@ -126,3 +128,32 @@ def test_seeds_give_different_walks_and_a_seed_the_same_walk() -> None:
     assert np.array_equal(a["com_x"], b["com_x"])
     assert not np.array_equal(a["com_x"], c["com_x"])
     assert np.max(np.abs(a["com_x"] - c["com_x"])) < 0.005  # noise, not another gait
+
+
+def _standing_errors(estimator: bool, seconds: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The controller's position and velocity readings less the truth, standing ``seconds``."""
+    from aquawalk.quadruped.control import QuadrupedController
+    from aquawalk.quadruped.gait import GaitPlan
+
+    params = QUAD.with_overrides(quadruped={"sensor": {"estimator": estimator}})
+    model, data = standing_model(params)
+    ctl = QuadrupedController(model, data, params, GaitPlan(params, 10.0))
+    b = ctl.trunk
+    pos, vel = [], []
+    for _ in range(round(seconds / model.opt.timestep)):
+        ctl.step(float(data.time))
+        pos.append(ctl.sense.origin - data.xpos[b])
+        vel.append(ctl.sense.vel - data.qvel[ctl.base_dofs])
+        mujoco.mj_step(model, data)
+    return np.array(pos[100:]), np.array(vel[100:])  # after the filter's first 0.1 s
+
+
+def test_the_estimator_filters_the_odometry_and_the_velocity_estimate() -> None:
+    raw_p, raw_v = _standing_errors(False)
+    est_p, est_v = _standing_errors(True)
+    q, r = QUAD.quadruped.sensor, QUAD.robot.sensor
+    # the raw readings scatter by their noise; the filter, driven by the accelerometer, far less
+    assert np.sqrt(np.mean(raw_p**2)) == pytest.approx(q.position_noise, rel=0.15)
+    assert np.sqrt(np.mean(raw_v**2)) == pytest.approx(r.imu_velocity_noise, rel=0.15)
+    assert np.sqrt(np.mean(est_p**2)) < 0.5 * q.position_noise
+    assert np.sqrt(np.mean(est_v**2)) < 0.5 * r.imu_velocity_noise

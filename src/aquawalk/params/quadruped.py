@@ -249,6 +249,10 @@ class QuadrupedSensorParams(Section):
         False,
         doc="true: the controller reads the twin's state and the true flow (no noise, no sensor dynamics)",
     )
+    estimator: bool = spec(
+        True,
+        doc="a Kalman filter per axis fuses the accelerometer with the odometry and the velocity estimate",
+    )
     attitude_noise: float = spec(
         0.002, unit="rad", doc="IMU orientation noise, per axis (a small rotation)", low=0.0, high=1.0
     )
