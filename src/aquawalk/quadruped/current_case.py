@@ -9,8 +9,8 @@ left), ``[current] velocity = |v| (cos h, sin h, 0)`` from the first instant, fo
 ``start_s`` = 60 s (the parameter's largest), after the run (at most 59 s standing). The
 ``duration_s`` axis has no meaning here: the sweep must give it one value, stored in the rows.
 
-The quadruped has no sensor noise yet (it reads the twin's state and the true flow,
-docs/quadruped.md): the seeds of a sweep give identical runs, and one seed is enough.
+A case's seed is the quadruped's sensors' noise (:mod:`aquawalk.quadruped.sensing`; with
+``[quadruped.sensor] ideal = true`` the seeds give identical runs).
 
 Outcome columns (:data:`~aquawalk.sweep.scenarios.OUTCOME_COLUMNS`):
 

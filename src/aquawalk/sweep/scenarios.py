@@ -25,7 +25,7 @@ imported when a case runs; ``"walk"`` walks the ``walk --speed`` gait at the cas
 ``walk_speed_mps`` with its ``thrust`` (:mod:`aquawalk.experiments.walk_sweep`);
 ``"quadruped-current"`` stands or walks the built-in quadruped in a steady current of speed
 ``|peak_velocity_mps|`` toward ``current_heading_deg`` (:mod:`aquawalk.quadruped.current_case`;
-no sensor noise: its seeds give identical runs). The biped's scenarios refuse a heading other
+the seed is its sensors' noise). The biped's scenarios refuse a heading other
 than 0 (:func:`check_planar`).
 
 A scenario may come with a rough cost (``seconds_per_case``: the runner sends cheap cases to the
@@ -120,7 +120,7 @@ def check_pendulum(config: Any) -> None:
 def run_quadruped_current(case: Case, params: Params) -> dict[str, Any]:
     """The ``quadruped-current`` scenario: the built-in quadruped in a steady current toward the
     case's ``current_heading_deg`` (:mod:`aquawalk.quadruped.current_case`), imported when a case
-    runs. Its runs have no sensor noise: the seeds give identical runs."""
+    runs; the case's seed is its sensors' noise (:mod:`aquawalk.quadruped.sensing`)."""
     from ..quadruped.current_case import run_quadruped_current_case
 
     return run_quadruped_current_case(case, params)
