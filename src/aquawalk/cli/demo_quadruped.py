@@ -310,7 +310,8 @@ def _envelope_part(ctx: DemoContext, s: Section, folder: Path) -> list[dict[str,
         "The strongest steady current the walking crawl survived against the heading it flows "
         "toward (every weaker speed of the grid survived too), the weakest that felled it, and the "
         "standing robot's ceilings (analyze --robot quadruped --push-ceiling).",
-        "the survived line inside both ceilings, mirror-symmetric about x as the robot is",
+        "the survived line inside both ceilings; the robot is mirror-symmetric about x, its crawl's "
+        "leg order is not",
     )
     rows = [
         [
