@@ -168,7 +168,7 @@ def quadruped_step(ctx: DemoContext) -> None:
         f"{len(met)} of {len(RUNS)} runs walked {RUN_S:.0f} s without a fall, with heading error under "
         f"{HEADING_TARGET_RAD} rad and lateral drift under {DRIFT_TARGET_M} m"
         + (f" (not: {', '.join(k for k in runs if k not in met)})" if len(met) < len(runs) else "")
-        + ". Not built yet: a compiled controller (the loop runs at about 0.05 of a bare mj_step)."
+        + ". Not built yet: a compiled controller (the loop runs at about 0.03 of a bare mj_step)."
     )
     ctx.summary["quadruped"] = {
         "run_s": RUN_S,

@@ -26,7 +26,7 @@ from .common import (
     seed_argument,
     write_text_atomic,
 )
-from .outputs import interrupted_before_run, keep_summary, write_summary
+from .outputs import keep_summary, run_folder, write_summary
 from .progress import simulated_time_bar
 
 PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
@@ -376,8 +376,10 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
     params = walk_params(args)
     duration = _positive("--duration", args.duration)
     steps = walk_steps(args)
-    out = ensure_out_dir(args.out, overwrite=args.overwrite)
-    with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "walk") as progress:
+    with (
+        run_folder(args.out, overwrite=args.overwrite) as out,
+        simulated_time_bar(duration, "walk") as progress,
+    ):
         res = run_walk(
             params,
             duration_s=duration,
@@ -491,8 +493,10 @@ def run_quadruped_walk_cmd(args: argparse.Namespace) -> int:
         [("--steps", args.steps, None), ("--thrust", args.thrust, None), *_common_quadruped_checks(args)]
     )
     duration = _positive("--duration", args.duration)
-    out = ensure_out_dir(args.out, overwrite=args.overwrite)
-    with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "walk") as progress:
+    with (
+        run_folder(args.out, overwrite=args.overwrite) as out,
+        simulated_time_bar(duration, "walk") as progress,
+    ):
         if robot_file(args) is not None:
             from ..quadruped.user_walk import run_user_walk
 
@@ -535,8 +539,10 @@ def run_quadruped_recover_cmd(args: argparse.Namespace) -> int:
     )
     duration = _positive("--duration", args.duration)
     true = pushes_toward(params, args.push_heading_deg)  # a bad heading before the folder is made
-    out = ensure_out_dir(args.out, overwrite=args.overwrite)
-    with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "recover") as progress:
+    with (
+        run_folder(args.out, overwrite=args.overwrite) as out,
+        simulated_time_bar(duration, "recover") as progress,
+    ):
         res, summary = run_quadruped_recover(
             params,
             duration,
@@ -626,9 +632,11 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
         )
     params = params_from_args(args)
     duration = _positive("--duration", args.duration)
-    out = ensure_out_dir(args.out, overwrite=args.overwrite)
     cfg = controller_config(args)
-    with interrupted_before_run(out / "summary.json"), simulated_time_bar(duration, "recover") as progress:
+    with (
+        run_folder(args.out, overwrite=args.overwrite) as out,
+        simulated_time_bar(duration, "recover") as progress,
+    ):
         res = run_recover(params, duration_s=duration, config=cfg, seed=args.seed, progress=progress)
     log = res.run.log
     summary = res.to_json_dict()

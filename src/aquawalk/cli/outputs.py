@@ -54,6 +54,26 @@ def interrupted_before_run(path: Path) -> Iterator[None]:
 
 
 @contextlib.contextmanager
+def run_folder(path: str | Path, *, overwrite: bool) -> Iterator[Path]:
+    """The run's output folder (``--out``, :func:`~aquawalk.cli.common.ensure_out_dir`), made with
+    a signal held until it is ready, and :func:`interrupted_before_run` around the block: a
+    signal from the moment the folder is this run's leaves a summary in it; one before (the
+    folder not yet checked, perhaps another run's) writes nothing there."""
+    from .common import ensure_out_dir
+
+    ready: Path | None = None
+    try:
+        with signals.deferred():  # a signal while the folder is made waits until it is ready
+            ready = ensure_out_dir(path, overwrite=overwrite)
+        yield ready
+    except KeyboardInterrupt:
+        signals.hold()
+        if ready is not None:
+            write_summary(ready / "summary.json", {"interrupted": True, "duration_s": 0.0})
+        raise
+
+
+@contextlib.contextmanager
 def keep_summary_on_signal(path: Path, summary: dict[str, Any]) -> Iterator[None]:
     """A signal inside the block writes ``summary`` with ``"interrupted": true`` before it goes on."""
     try:
