@@ -145,12 +145,20 @@ def render_video(
         replay = Path(tmp) / "replay.npy"
         shown = np.column_stack([log["current_x"], step_count(log)])
         np.save(replay, np.column_stack([*(log[c] for c in replay_columns(params)), shown]))
-        env = dict(os.environ)
-        env.setdefault("MUJOCO_GL", "egl")
-        cmd = [sys.executable, "-m", __name__, str(params_file), str(replay), str(out), str(fps), str(speed)]
-        if fall is not None:
-            cmd += [fall[0], repr(float(fall[1]))]
-        proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
+        args = [str(params_file), str(replay), str(out), str(fps), str(speed)]
+        return render_in_child(__name__, args, out, fall)
+
+
+def render_in_child(module: str, args: list[str], out: Path, fall: tuple[str, float] | None) -> Path:
+    """Run ``python -m module ARGS [REASON T]`` (``fall``) with ``MUJOCO_GL`` (default ``egl``):
+    the child renders ``out`` offscreen; it is listed in the output folder's manifest here.
+    Raises :class:`VideoError` with the child's last line of stderr when it fails."""
+    env = dict(os.environ)
+    env.setdefault("MUJOCO_GL", "egl")
+    cmd = [sys.executable, "-m", module, *args]
+    if fall is not None:
+        cmd += [fall[0], repr(float(fall[1]))]
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
         reason = lines[-1] if lines else f"exit code {proc.returncode}"
@@ -158,7 +166,7 @@ def render_video(
             f"no video (MUJOCO_GL={env['MUJOCO_GL']}): {reason}; offscreen rendering needs Mesa's EGL "
             "(MUJOCO_GL=egl, Debian libegl1) or OSMesa (MUJOCO_GL=osmesa, libosmesa6), and imageio-ffmpeg"
         )
-    record_output(out)  # written by the child: listed in the output folder's manifest here
+    record_output(out)  # written by the child
     return out
 
 

@@ -14,8 +14,6 @@ more than :data:`PUSH_MARK_MPS`) and after a fall. Rendered offscreen in a child
 from __future__ import annotations
 
 import math
-import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -23,8 +21,17 @@ from typing import Any
 
 import numpy as np
 
-from ..experiments.video import BANNER_FALL, BANNER_PUSH, FALL_HOLD_S, HEIGHT, WIDTH, VideoError, overlay
-from ..files import atomic_path, record_output
+from ..experiments.video import (
+    BANNER_FALL,
+    BANNER_PUSH,
+    FALL_HOLD_S,
+    HEIGHT,
+    WIDTH,
+    VideoError,
+    overlay,
+    render_in_child,
+)
+from ..files import atomic_path
 from .design import LEGS
 from .walk import QuadrupedRun
 
@@ -90,22 +97,9 @@ def render_quadruped_video(
         mujoco.mj_saveModel(run.model, str(model_file), None)
         replay = Path(tmp) / "replay.npy"
         np.save(replay, np.column_stack([shown, run.qpos]))
-        env = dict(os.environ)
-        env.setdefault("MUJOCO_GL", "egl")
-        cmd = [sys.executable, "-m", __name__, str(model_file), str(replay), str(out), str(fps), str(speed)]
-        cmd += [repr(float(steady[0])), repr(float(steady[1]))]
-        if fall is not None:
-            cmd += [fall[0], repr(float(fall[1]))]
-        proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
-    if proc.returncode != 0:
-        lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
-        reason = lines[-1] if lines else f"exit code {proc.returncode}"
-        raise VideoError(
-            f"no video (MUJOCO_GL={env['MUJOCO_GL']}): {reason}; offscreen rendering needs Mesa's EGL "
-            "(MUJOCO_GL=egl, Debian libegl1) or OSMesa (MUJOCO_GL=osmesa, libosmesa6), and imageio-ffmpeg"
-        )
-    record_output(out)
-    return out
+        args = [str(model_file), str(replay), str(out), str(fps), str(speed)]
+        args += [repr(float(steady[0])), repr(float(steady[1]))]
+        return render_in_child(__name__, args, out, fall)
 
 
 def _banner(
