@@ -115,15 +115,20 @@ def recovered_time(log: RunLog, params: Params, t_from: float, t_to: float) -> f
     speed = np.abs(smoothed(log["xd"], window))
     err = np.abs(smoothed(log["uzmp_true"] - log["uzmp_ref"], window))
     ok = (speed < out.recovered_speed_mps) & (err < out.recovered_uzmp_error_m)
-    idx = np.flatnonzero((t >= t_from) & (t < t_to))
+    return first_held(t, ok, t_from, t_to, out.recovered_hold_s)
+
+
+def first_held(t: np.ndarray, ok: np.ndarray, t_from: float, t_to: float, hold_s: float) -> float | None:
+    """The first time of ``t`` in ``[t_from, t_to)`` from which ``ok`` holds at every sample for
+    ``hold_s`` s, within ``[t_from, t_to)``; None if there is none."""
     run_start: int | None = None
-    for k in idx:
+    for k in np.flatnonzero((t >= t_from) & (t < t_to)):
         if not ok[k]:
             run_start = None
             continue
         if run_start is None:
             run_start = int(k)
-        if t[k] - t[run_start] >= out.recovered_hold_s - 1e-9:
+        if t[k] - t[run_start] >= hold_s - 1e-9:
             return float(t[run_start])
     return None
 

@@ -32,15 +32,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..experiments.recover import with_default_pushes
+from ..experiments.recover import RECOVERY_SMOOTHING_S, first_held, with_default_pushes
 from ..experiments.smoothing import smoothed
 from ..params import Params
 from .ceiling import current_ceilings
-from .design import LEGS
-from .walk import LOG_PERIOD_S, QuadrupedRun, distance_outside_support, run_quadruped_walk
-
-#: speed and Uzmp error are judged on moving averages over this window (s), as the biped's
-RECOVERY_SMOOTHING_S = 0.25
+from .walk import LOG_PERIOD_S, QuadrupedRun, run_quadruped_walk, uzmp_outside_support
 
 
 def pushes_toward(params: Params, heading_deg: float | None) -> Params:
@@ -107,29 +103,12 @@ def recovered_time(log: dict[str, np.ndarray], params: Params, t_from: float, t_
         smoothed(log["uzmp_y_true"] - log["uzmp_y_ref"], window),
     )
     ok = (speed < out.recovered_speed_mps) & (err < out.recovered_uzmp_error_m)
-    start: int | None = None
-    for k in np.flatnonzero((t >= t_from) & (t < t_to)):
-        if not ok[k]:
-            start = None
-            continue
-        if start is None:
-            start = int(k)
-        if t[k] - t[start] >= out.recovered_hold_s - 1e-9:
-            return float(t[start])
-    return None
+    return first_held(t, ok, t_from, t_to, out.recovered_hold_s)
 
 
 def _outside_support(log: dict[str, np.ndarray], rows: np.ndarray) -> float:
-    worst = 0.0
-    for r in rows:
-        on = [k for k in LEGS if log[f"{k}_contact"][r] > 0.0]
-        if not on:  # no foot on the floor (settling at the start): no support to be outside of
-            continue
-        feet = np.array([[log[f"{k}_foot_x"][r], log[f"{k}_foot_y"][r]] for k in on]).reshape(-1, 2)
-        point = np.array([log["uzmp_x_true"][r], log["uzmp_y_true"][r]])
-        if np.all(np.isfinite(point)):
-            worst = max(worst, distance_outside_support(point, feet))
-    return worst
+    """The largest finite distance of :func:`~aquawalk.quadruped.walk.uzmp_outside_support` over ``rows``."""
+    return max((d for d in uzmp_outside_support(log, rows) if math.isfinite(d)), default=0.0)
 
 
 def push_outcomes(run: QuadrupedRun, params: Params, *, builtin: bool) -> list[PushOutcome]:

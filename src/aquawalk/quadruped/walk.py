@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import mujoco
@@ -334,6 +334,20 @@ def inside_support(point: FloatArray, feet: FloatArray) -> bool:
     return distance_outside_support(point, feet) <= SUPPORT_TOLERANCE_M
 
 
+def uzmp_outside_support(log: dict[str, FloatArray], rows: Iterable[int]) -> list[float]:
+    """How far the Uzmp of the true motion lies outside the feet in contact (m,
+    :func:`distance_outside_support`; inf where it is not finite), at each of ``rows`` with a foot
+    on the floor (rows with none, as the robot settles at the start, are left out)."""
+    out: list[float] = []
+    for r in rows:
+        on = [k for k in LEGS if log[f"{k}_contact"][r] > 0.0]
+        if not on:
+            continue
+        pts = np.array([[log[f"{k}_foot_x"][r], log[f"{k}_foot_y"][r]] for k in on])
+        out.append(distance_outside_support(np.array([log["uzmp_x_true"][r], log["uzmp_y_true"][r]]), pts))
+    return out
+
+
 def _wrap(a: FloatArray) -> FloatArray:
     return np.asarray((a + np.pi) % (2.0 * np.pi) - np.pi)
 
@@ -353,15 +367,7 @@ def summarize(
     # last gait cycle (the sway of the gait averages out)
     dx, dy = log["x"] - log["path_x"], log["y"] - log["path_y"]
     lateral = -np.sin(yaw_path) * dx + np.cos(yaw_path) * dy
-    outside: list[float] = []
-    for r in range(t.size):
-        on = [i for i, k in enumerate(LEGS) if log[f"{k}_contact"][r] > 0.0]
-        if not on:
-            continue
-        pts = np.array([[log[f"{LEGS[i]}_foot_x"][r], log[f"{LEGS[i]}_foot_y"][r]] for i in on])
-        outside.append(
-            distance_outside_support(np.array([log["uzmp_x_true"][r], log["uzmp_y_true"][r]]), pts)
-        )
+    outside = uzmp_outside_support(log, range(t.size))
     walked = t >= g.start_s
     heading = _wrap(log["yaw"] - log["yaw_ref"])
     if t.size == 0:
