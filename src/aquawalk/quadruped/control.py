@@ -329,8 +329,6 @@ class QuadrupedController:
         self.forces = np.zeros((len(LEGS), 3))
         #: where each stance foot is held (world, m): where it stood at the start or last landed
         self.hold = np.array([[*data.site_xpos[s][:2], lay.foot_radius] for s in self.sites])
-        self.flow = np.zeros(3)
-        self.flow_acc = np.zeros(3)
         #: the sensors it reads (``seed``: their noise)
         self.sense = QuadrupedSensing(
             model,
@@ -342,6 +340,16 @@ class QuadrupedController:
             np.concatenate(lay.dadr),
             seed,
         )
+
+    @property
+    def flow(self) -> FloatArray:
+        """The flow as the controller last read it (world, m/s; :mod:`aquawalk.quadruped.sensing`)."""
+        return self.sense.flow
+
+    @property
+    def flow_acc(self) -> FloatArray:
+        """Its acceleration as read (world, m/s^2)."""
+        return self.sense.flow_acc
 
     # ------------------------------------------------------------------------------------------
     def _plan_at(self, axis: int, tau: float) -> tuple[float, float, float]:
@@ -375,7 +383,6 @@ class QuadrupedController:
         m, d, g = self.model, self.data, self.gait
         sense = self.sense
         sense.read()
-        self.flow, self.flow_acc = sense.flow, sense.flow_acc
         if t >= self.next_sample - 1e-9:
             if t > 0.0:
                 for axis in range(2):
