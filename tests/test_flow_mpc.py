@@ -163,3 +163,102 @@ def test_footstep_mpc_without_a_step_cannot_keep_the_uzmp_in_the_feet() -> None:
     flow = _rising_push(mpc.window_length, mpc.dt, -0.2, 1.5)
     sol = mpc.solve(state, flow, sched)
     assert sol.violation > 0.01
+
+
+def _schedules() -> list[StepSchedule]:
+    """Idle, the first step in flight (committed), between the steps, the second in flight; both
+    directions, the stepping foot A on the downstream side (the module's convention)."""
+    s: list[StepSchedule] = []
+    for dn in (-1, 1):
+        xa, xb = (-0.01, 0.02) if dn < 0 else (0.02, -0.01)
+        p1 = xa + dn * 0.15
+        s.append(StepSchedule(dn, xa, xb, 0.1, 0.61, 0.81, 1.32))
+        s.append(StepSchedule(dn, xa, xb, -0.2, 0.31, 0.51, 1.02, p1_fixed=p1))
+        s.append(StepSchedule(dn, xa, xb, -0.7, -0.19, 0.01, 0.52, p1_fixed=p1))
+        s.append(StepSchedule(dn, xa, xb, -0.9, -0.4, -0.2, 0.31, p1_fixed=p1, p2_fixed=p1 + dn * 0.1))
+    return s
+
+
+@pytest.mark.parametrize("k", range(8))
+def test_footstep_bounds_are_the_soles_support_less_the_predicted_uzmp(k: int) -> None:
+    """The kernel's Uzmp rows: for any footholds ``p``, the lower and upper edges they give
+    (bound + the predicted Uzmp of the state + the rows' ``p`` columns times ``p``) are the soles'
+    support of :meth:`FootstepMpc.support` (feet in contact per phase, written with NumPy there)
+    shrunk by the margin; the reach rows are ``reach_m`` about each foot in contact, the simple
+    bounds hold a committed foothold."""
+    params = Params()
+    fp = params.footstep
+    sched = _schedules()[k]
+    mpc = _footstep(params)
+    n = mpc.window_length
+    flow = _rising_push(n, mpc.dt, -0.15, 0.4)
+    state = np.array([0.01, -0.05, 0.2])
+    mpc.solve(state, flow, sched)
+    p = np.array([sched.foot_a_x + sched.direction * 0.12, sched.foot_b_x + sched.direction * 0.2])
+    if sched.p1_fixed is not None:
+        p[0] = sched.p1_fixed
+    if sched.p2_fixed is not None:
+        p[1] = sched.p2_fixed
+    np_ = mpc.np
+    a, bl, bu = mpc._A, mpc._bl[2:], mpc._bu[2:]
+    u = mpc._px @ state + mpc.model.offset_m + mpc.fluid_window[1:]
+    lo_rows = slice(mpc._r_lo, mpc._r_lo + np_)
+    hi_rows = slice(mpc._r_hi, mpc._r_hi + np_)
+    lower = bl[lo_rows] + u - a[lo_rows, :2] @ p
+    upper = bu[hi_rows] + u - a[hi_rows, :2] @ p
+    lo, hi = mpc.support(sched, p[0], p[1])
+    margin = fp.support_margin_m
+    np.testing.assert_allclose(lower, lo + margin, atol=1e-12)
+    np.testing.assert_allclose(upper, hi - margin, atol=1e-12)
+    # reach rows of foot A: |x_i - x_A| <= reach where A stands (unbounded while it swings)
+    t = np.arange(1, np_ + 1) * mpc.dt
+    xs = mpc._xx @ state
+    for j, i in enumerate(range(REACH_STRIDE - 1, np_, REACH_STRIDE)):
+        row = mpc._r_ra + j
+        swinging = sched.t_lift1 <= t[i] < sched.t_land1
+        foot = p[0] if t[i] >= sched.t_land1 else sched.foot_a_x
+        if swinging:
+            assert bu[row] > 1e19 and bl[row] < -1e19
+        else:
+            assert bu[row] + xs[i] - a[row, :2] @ p == pytest.approx(foot + fp.reach_m, abs=1e-12)
+            assert bl[row] + xs[i] - a[row, :2] @ p == pytest.approx(foot - fp.reach_m, abs=1e-12)
+    if sched.p1_fixed is not None:
+        assert mpc._bl[0] == mpc._bu[0] == sched.p1_fixed
+
+
+def test_footstep_phases_do_not_flip_on_a_round_off() -> None:
+    """An event on a sample's time, computed two ways that differ by round-off (0.1 as the
+    idle schedule's lift-off, 0.1 + 1e-16 once the step is under way), gives the same phases,
+    constraint matrix and bounds: the phases are the counts of samples before each event."""
+    params = Params()
+    fp = params.footstep
+    flow = np.full(params.mpc.prediction_horizon + 1, -0.1)
+    state = np.array([0.0, -0.04, 0.0])
+    out = []
+    for lift in (0.1, 0.1 + 1e-16, 0.1 - 1e-16):
+        mpc = _footstep(params)
+        sched = StepSchedule(-1, 0.0, 0.02, lift, lift + fp.swing_s, lift + 1.0, lift + 1.5)
+        mpc.solve(state, flow, sched)
+        out.append((mpc._A.copy(), mpc._bl.copy(), mpc._bu.copy()))
+    for a, bl, bu in out[1:]:
+        np.testing.assert_array_equal(a, out[0][0])
+        np.testing.assert_allclose(bl, out[0][1], atol=1e-12)
+        np.testing.assert_allclose(bu, out[0][2], atol=1e-12)
+
+
+def test_footstep_vectors_compiled_are_their_python_source() -> None:
+    """The kernel's machine code and its source run as Python give the same bounds and cost."""
+    params = Params()
+    results = []
+    for compiled in (True, False):
+        slip = UnderwaterPendulum.from_params(params).slip_velocity_limit()
+        mpc = FootstepMpc(
+            _model(params), params.mpc, params.footstep, params.gait.foot_length, slip, compiled=compiled
+        )
+        flow = _rising_push(mpc.window_length, mpc.dt, -0.2, 0.5)
+        for sched in _schedules():
+            mpc.solve(np.array([0.01, -0.05, 0.2]), flow, sched)
+            results.append(np.r_[mpc._bl, mpc._bu, mpc._f])
+    half = len(results) // 2
+    for fast, slow in zip(results[:half], results[half:], strict=True):
+        np.testing.assert_allclose(fast, slow, rtol=1e-12, atol=1e-12)

@@ -28,6 +28,7 @@ disturbances; only ``paper`` acts on its offset.
 from __future__ import annotations
 
 import abc
+import bisect
 import dataclasses
 import math
 from typing import TYPE_CHECKING, Any
@@ -180,10 +181,11 @@ class FootstepStrategy(Strategy):
         p = ctrl.params
         slip = UnderwaterPendulum.from_params(p).slip_velocity_limit()
         self.fp = self._footstep(p)
-        self.mpc = FootstepMpc(model, p.mpc, self.fp, p.gait.foot_length, slip)
+        self.mpc = FootstepMpc(
+            model, p.mpc, self.fp, p.gait.foot_length, slip, compiled=bool(p.control.compiled)
+        )
         self.forecast = _forecast(ctrl, forecast)
         self._flow = np.zeros(self.mpc.window_length)
-        self._d0 = np.zeros(1)
         self._est = np.zeros(3)
         self.reset()
 
@@ -199,7 +201,23 @@ class FootstepStrategy(Strategy):
             return True
         if not self.ctrl.config.reaction:  # the reaction off: the ankles alone
             return False
-        return not any(s.t_lift_s - 1.0 <= t <= s.t_land_s + 0.5 for s in self.ctrl.base_gait.steps)
+        gait = self.ctrl.base_gait
+        if self._busy_for is not gait:  # the gait's busy windows, merged and sorted (once a gait)
+            spans = sorted((s.t_lift_s - 1.0, s.t_land_s + 0.5) for s in gait.steps)
+            merged: list[list[float]] = []
+            for lo, hi in spans:
+                if merged and lo <= merged[-1][1]:
+                    merged[-1][1] = max(merged[-1][1], hi)
+                else:
+                    merged.append([lo, hi])
+            self._busy = ([m[0] for m in merged], [m[1] for m in merged])
+            self._busy_for = gait
+        starts, ends = self._busy
+        k = bisect.bisect_right(starts, t) - 1
+        return not (k >= 0 and t <= ends[k])
+
+    _busy_for: Any = None
+    _busy: tuple[list[float], list[float]] = ([], [])
 
     def _decision_state(self, c: WalkingController) -> FloatArray:
         """The state the steps are decided from: the plan's, or (``feedback``) the estimate's
@@ -282,7 +300,6 @@ class FootstepStrategy(Strategy):
 
     def tick(self, t: float, v_world_x: float, r: Readings) -> float:
         c = self.ctrl
-        fp = self.fp
         c.detector.update(t, v_world_x)  # detection for the record only
         self.forecast.observe(t, v_world_x, r)
         if self.mode == "step2" and t >= self.t_land2:
@@ -291,6 +308,27 @@ class FootstepStrategy(Strategy):
             return 0.0
         flow = self.forecast.window(t, self._flow)
         sched = self._schedule(t, flow)
+        before = (self.mode, self.p1, self.p2)
+        sol = self._decide(t, flow, sched)
+        if self.feedback:
+            # the motion: from the plan's own state, the steps as decided (the schedule made again
+            # where a decision changed it). Its Uzmp reference is centred with the footholds the
+            # decision's solve proposed (the solver's previous solution): the estimate reaches the
+            # motion through them, even where no step can be taken.
+            if (self.mode, self.p1, self.p2) != before:
+                sched = self._schedule(t, flow)
+            sol = self.mpc.solve(c.state, flow, sched)
+        # the planned Uzmp's share of the fluid and of the scheduled linearization (for the CoP)
+        m, base = self.mpc.model, c.planner.model
+        lin = float((m.C - base.C) @ c.state) + m.offset_m - base.offset_m
+        self.fluid_share_m = lin + float(self.mpc.fluid_window[0])  # this period's solve's, at now
+        c._advance(t, sol.jerk)
+        return 0.0
+
+    def _decide(self, t: float, flow: FloatArray, sched: StepSchedule) -> Any:
+        """The solve from the decision state and the steps it starts, moves or ends; its solution."""
+        c = self.ctrl
+        fp = self.fp
         decision = self._decision_state(c)
         try:
             sol = self.mpc.solve(decision, flow, sched)
@@ -328,14 +366,7 @@ class FootstepStrategy(Strategy):
         elif self.mode == "step2" and sched.p2_fixed is None and abs(sol.p2 - (self.p2 or 0.0)) > 1e-4:
             self.p2 = sol.p2
             self._commit(1 - self.foot_a, self._from_b, sol.p2, self.t_lift2, self.t_land2, False)
-        if self.feedback:  # the motion: from the plan's own state, the steps as decided
-            sol = self.mpc.solve(c.state, flow, self._schedule(t, flow))
-        # the planned Uzmp's share of the fluid and of the scheduled linearization (for the CoP)
-        m, base = self.mpc.model, c.planner.model
-        lin = float((m.C - base.C) @ c.state) + m.offset_m - base.offset_m
-        self.fluid_share_m = lin + float(self.mpc.fluid.into(flow[:1], self._d0)[0])
-        c._advance(t, sol.jerk)
-        return 0.0
+        return sol
 
     _from_a = 0.0
     _from_b = 0.0
@@ -375,7 +406,9 @@ class CaptureStrategy(FootstepStrategy):
         #: the MPC of its own steps (the hardware's pace) and the one within the walking gait's
         #: steps (``[footstep]``'s: the gait's pace, which the faster limits would not follow)
         self._own = (self.mpc, self.fp)
-        walk = FootstepMpc(self.mpc.model, p.mpc, p.footstep, p.gait.foot_length, slip)
+        walk = FootstepMpc(
+            self.mpc.model, p.mpc, p.footstep, p.gait.foot_length, slip, compiled=bool(p.control.compiled)
+        )
         self._walking = (walk, p.footstep)
 
     _own: tuple[Any, Any] | None = None

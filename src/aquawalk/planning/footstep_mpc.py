@@ -41,14 +41,19 @@ gives a plan; the largest violation is in :attr:`FootstepMpc.last_violation`.
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import math
+from typing import Any, NamedTuple
 
 import daqp
 import numpy as np
 
+from ..bundles import BundleKind
+from ..compiled import jitable, kernel, ready
 from ..errors import SolverError
 from ..params import FootstepParams, MpcParams
+from ..records import f8, i8, new_record, record_type
 from .flow_mpc import FluidTerm, schedule_thresholds, scheduled_models
 from .mpc import build_qp
 from .planner import FloatArray, JerkModel
@@ -62,8 +67,7 @@ REACH_STRIDE = 5
 MIN_JERK_PEAK = 1.875
 
 
-@dataclasses.dataclass(frozen=True)
-class StepSchedule:
+class StepSchedule(NamedTuple):
     """The two next steps relative to now (s; a past lift-off is <= 0) and the feet (m, world x).
 
     ``p1_fixed``/``p2_fixed``: a committed landing position (the swing is under way), else None.
@@ -91,6 +95,241 @@ class FootstepSolution:
     iterations: int
 
 
+#: the schedule's fields, in the order of :class:`StepSchedule` (one source for both)
+_SCHEDULE_FIELDS = StepSchedule._fields
+_SCHEDULE_DOCS = {
+    "direction": "the stepping direction, +1 or -1 (downstream)",
+    "foot_a_x": "the first stepping foot A now, m",
+    "foot_b_x": "the other foot B now, m",
+    "t_lift1": "A's lift-off from now, s",
+    "t_land1": "A's landing from now, s",
+    "t_lift2": "B's lift-off from now, s",
+    "t_land2": "B's landing from now, s",
+    "p1_fixed": "A's committed landing (NaN: free), m",
+    "p2_fixed": "B's committed landing (NaN: free), m",
+}
+
+#: one solve's schedule (:class:`StepSchedule`'s fields, a free foothold NaN) and the previous
+#: solution's footholds (the reference's, m): written as one tuple a solve
+FOOTSTEP_SCHEDULE = record_type(
+    (
+        *(f8(name, doc=_SCHEDULE_DOCS[name]) for name in _SCHEDULE_FIELDS),
+        f8("p1_prev", doc="A's landing in the previous solution, m"),
+        f8("p2_prev", doc="B's landing in the previous solution, m"),
+    )
+)
+
+#: the footstep MPC's limits and the constraint rows' layout (the first row of each block in the
+#: constraint matrix; the bound vectors hold the two footholds' simple bounds first, so row ``r``
+#: is bound ``r + 2``)
+FOOTSTEP_LIMITS = record_type(
+    (
+        f8("dt", doc="the planner's sample time, s"),
+        f8("half_sole", doc="half a sole less the support margin, m"),
+        f8("reach_m", doc="leg reach from a foot in contact to the CoM, m"),
+        f8("step_len_max", doc="the longest step the step time allows, m"),
+        f8("max_step_m", doc="the longest step from the stance foot, m"),
+        f8("slip_mps", doc="the CoM speed limit (Eq 24), m/s"),
+        f8("step_weight", doc="the cost of a foothold away from its foot, 1/m^2"),
+        i8("r_order", doc="the row p2 - p1"),
+        i8("r_lo", doc="the first Uzmp lower-bound row"),
+        i8("r_hi", doc="the first Uzmp upper-bound row"),
+        i8("r_vel", doc="the first CoM velocity row"),
+        i8("r_ra", doc="the first reach row of foot A"),
+        i8("r_rb", doc="the first reach row of foot B"),
+    )
+)
+
+_SOLVE_BUNDLE = BundleKind(
+    "FootstepSolveBundle",
+    (
+        "sched",
+        "lim",
+        "state",
+        "reach_idx",
+        "d",
+        "px",
+        "vx",
+        "xx_r",
+        "fx",
+        "f0",
+        "fr",
+        "bl",
+        "bu",
+        "f",
+        "ref",
+        "rd",
+        "offset_m",
+    ),
+    __name__,
+)
+
+
+@jitable
+def samples_before(t_rel: float, dt: float, n: int) -> int:
+    """How many horizon samples ``i dt`` (i = 1..n) lie before the event at ``t_rel`` (s) from
+    now: sample ``i`` is at or after it from ``i >= t_rel / dt`` less a round-off's 1e-9 (an event
+    computed as a sum of periods lands on a sample's time within round-off, on either side). The
+    phases of the samples are these counts: the constraint matrix's structure and the bounds read
+    the same ones."""
+    k = math.ceil(t_rel / dt - 1e-9) - 1
+    return 0 if k < 0 else (n if k > n else k)
+
+
+@kernel
+def footstep_vectors(b: Any) -> None:
+    """The bounds, the Uzmp reference and the cost's linear term of one solve (in place).
+
+    With the phase ``ph`` (0-4, the module docstring) of each sample ``i = 1..Np``, past how
+    many of the record's events it is (:func:`samples_before`), the predicted Uzmp
+    ``u_i = Px_i s_0 + offset + d_i`` (``state`` the planner's ``s_0``, ``d`` the fluid term):
+
+    - the support rows: each edge's fixed part (the feet not yet moved: ``x_A`` downstream in
+      phase 0, ``x_B`` in phase 1, ``x_B`` upstream in phases 0-2; the footholds' parts are the
+      constraint matrix's ``p`` columns) less ``u_i``, widened by the half sole;
+    - the velocity rows: ``+-v_slip - Vx_i s_0``; the reach rows: ``+-reach`` about each foot in
+      contact less the predicted CoM ``Xx_i s_0`` (a swinging foot's row unbounded);
+    - the footholds' simple bounds: ``p1`` between "no step" and the step-time length
+      downstream (within ``max_step_m`` of ``B``), ``p2`` within it of ``x_B``, or each its
+      committed landing; ``dir (p2 - p1)`` in ``[0, max_step_m]``;
+    - the reference: the centre of the support of each phase with the previous solution's
+      footholds (a committed one in their place); the linear term
+      ``f = [-w x_A, -w x_B, Fx s_0 + f0 - Fr (ref - d)]`` with ``w = 2 step_weight``.
+    """
+    r = b.sched[0]
+    lim = b.lim[0]
+    np_ = b.d.size - 1
+    dt = lim["dt"]
+    events = (
+        samples_before(r["t_lift1"], dt, np_),
+        samples_before(r["t_land1"], dt, np_),
+        samples_before(r["t_lift2"], dt, np_),
+        samples_before(r["t_land2"], dt, np_),
+    )
+    _support_rows_and_reference(b, r, lim, events)
+    _reach_rows(b, r, lim, events)
+    _foothold_bounds(b, r, lim)
+    _linear_term(b, r, lim)
+
+
+@jitable
+def _phase_of(i: int, events: tuple[int, int, int, int]) -> int:
+    """The phase (0-4) of sample ``i`` (1..Np): past how many of the events it is."""
+    return (
+        (1 if i > events[0] else 0)
+        + (1 if i > events[1] else 0)
+        + (1 if i > events[2] else 0)
+        + (1 if i > events[3] else 0)
+    )
+
+
+@jitable
+def _support_rows_and_reference(b: Any, r: Any, lim: Any, events: tuple[int, int, int, int]) -> None:
+    """The Uzmp rows (the support's fixed edges less the predicted Uzmp), the velocity rows and
+    the Uzmp reference (the support's centre with the previous footholds)."""
+    np_ = b.d.size - 1
+    xa = r["foot_a_x"]
+    xb = r["foot_b_x"]
+    dn = r["direction"]
+    h = lim["half_sole"]
+    p1 = r["p1_prev"] if math.isnan(r["p1_fixed"]) else r["p1_fixed"]
+    p2 = r["p2_prev"] if math.isnan(r["p2_fixed"]) else r["p2_fixed"]
+    bl, bu, ref = b.bl, b.bu, b.ref
+    pxs = np.dot(b.px, b.state)
+    vxs = np.dot(b.vx, b.state)
+    off = b.offset_m[0]
+    slip = lim["slip_mps"]
+    lo0 = 2 + lim["r_lo"]
+    hi0 = 2 + lim["r_hi"]
+    v0 = 2 + lim["r_vel"]
+    for k in range(np_):
+        ph = _phase_of(k + 1, events)
+        down_fixed = xa if ph == 0 else (xb if ph == 1 else 0.0)
+        up_fixed = xb if ph <= 2 else 0.0
+        if dn < 0:
+            lo_c = down_fixed - h
+            hi_c = up_fixed + h
+        else:
+            hi_c = down_fixed + h
+            lo_c = up_fixed - h
+        u = b.d[k + 1] + pxs[k] + off
+        bl[lo0 + k] = lo_c - u
+        bu[hi0 + k] = hi_c - u
+        bu[v0 + k] = slip - vxs[k]
+        bl[v0 + k] = -slip - vxs[k]
+        w_a = 0.0 if ph == 1 else (1.0 if ph == 3 else 0.5)
+        w_b = 1.0 - w_a
+        base = w_a * (xa if ph < 2 else 0.0) + w_b * (xb if ph < 4 else 0.0)
+        ref[k + 1] = (0.0 if ph < 2 else w_a) * p1 + base + p2 * (0.0 if ph < 4 else w_b)
+        if k == 0:
+            ref[0] = xb if ph == 1 else 0.5 * (xa + xb)
+
+
+@jitable
+def _reach_rows(b: Any, r: Any, lim: Any, events: tuple[int, int, int, int]) -> None:
+    """``+-reach`` about each foot in contact less the predicted CoM (unbounded while it swings)."""
+    xa = r["foot_a_x"]
+    xb = r["foot_b_x"]
+    bl, bu = b.bl, b.bu
+    xs = np.dot(b.xx_r, b.state)
+    reach = lim["reach_m"]
+    ra0 = 2 + lim["r_ra"]
+    rb0 = 2 + lim["r_rb"]
+    inf = _INF
+    for j in range(b.reach_idx.size):
+        ph = _phase_of(b.reach_idx[j] + 1, events)
+        a_const = 0.0 if ph >= 2 else xa
+        b_const = 0.0 if ph >= 4 else xb
+        bu[ra0 + j] = (reach + a_const if ph != 1 else inf) - xs[j]
+        bl[ra0 + j] = (-reach + a_const if ph != 1 else -inf) - xs[j]
+        bu[rb0 + j] = (reach + b_const if ph != 3 else inf) - xs[j]
+        bl[rb0 + j] = (-reach + b_const if ph != 3 else -inf) - xs[j]
+
+
+@jitable
+def _foothold_bounds(b: Any, r: Any, lim: Any) -> None:
+    """The footholds' simple bounds and the order row ``dir (p2 - p1)`` in ``[0, max_step_m]``."""
+    xa = r["foot_a_x"]
+    xb = r["foot_b_x"]
+    dn = r["direction"]
+    bl, bu = b.bl, b.bu
+    lmax = lim["step_len_max"]
+    max_step = lim["max_step_m"]
+    if math.isnan(r["p1_fixed"]):
+        # from the stance foot B at most max_step_m, and within the step-time length of both
+        # feet (so that the second step can still follow: dir (p2 - p1) >= 0, |p2 - x_B| <= l)
+        from_b = min(max_step, lmax)
+        if dn < 0:
+            bl[0], bu[0] = min(max(xa - lmax, xb - from_b), xa), xa
+        else:
+            bl[0], bu[0] = xa, max(min(xa + lmax, xb + from_b), xa)
+    else:
+        bl[0] = bu[0] = r["p1_fixed"]
+    if math.isnan(r["p2_fixed"]):
+        bl[1], bu[1] = xb - lmax, xb + lmax
+    else:
+        bl[1] = bu[1] = r["p2_fixed"]
+    o = 2 + lim["r_order"]
+    if dn < 0:
+        bl[o], bu[o] = -max_step, 0.0
+    else:
+        bl[o], bu[o] = 0.0, max_step
+
+
+@jitable
+def _linear_term(b: Any, r: Any, lim: Any) -> None:
+    """``f = [-w x_A, -w x_B, Fx s_0 + f0 - Fr (ref - d)]``, ``w = 2 step_weight``."""
+    for k in range(b.d.size):
+        b.rd[k] = b.ref[k] - b.d[k]
+    fxs = np.dot(b.fx, b.state)
+    frd = np.dot(b.fr, b.rd)
+    w = 2.0 * lim["step_weight"]
+    b.f[0] = -w * r["foot_a_x"]
+    b.f[1] = -w * r["foot_b_x"]
+    for k in range(fxs.size):
+        b.f[2 + k] = (fxs[k] + b.f0[k]) - frd[k]
+
+
 class FootstepMpc:
     """The footstep MPC: see the module docstring. ``solve(state, flow, schedule)`` per period."""
 
@@ -103,6 +342,8 @@ class FootstepMpc:
         footstep: FootstepParams,
         foot_length_m: float,
         slip_mps: float,
+        *,
+        compiled: bool = True,
     ) -> None:
         self._init_models(model, mpc, footstep, foot_length_m, slip_mps)
         self._init_prediction()
@@ -111,6 +352,7 @@ class FootstepMpc:
         self._init_bounds()
         self._init_phase_buffers()
         self._init_solver(footstep)
+        self._init_kernel(footstep, compiled)
 
     def _init_models(
         self,
@@ -132,6 +374,7 @@ class FootstepMpc:
         self.models = scheduled_models(model)
         self.qps = [build_qp(m, mpc) for m in self.models]
         self.thresholds = schedule_thresholds(mpc.linearization_speed)
+        self._thresholds = [float(x) for x in self.thresholds]
         self.bucket = 0
         self.qp = self.qps[0]
         self.fluid = FluidTerm(model.pendulum)
@@ -192,10 +435,9 @@ class FootstepMpc:
         self._f = np.zeros(n)
 
     def _init_bounds(self) -> None:
-        """The bound vectors (the two footholds' simple bounds first, then the rows), the rows'
-        senses (support, velocity and reach soft) and views of the bound vectors per row block."""
+        """The bound vectors (the two footholds' simple bounds first, then the rows) and the rows'
+        senses (support, velocity and reach soft)."""
         np_, m_a = self.np, self.m - 2
-        nr = self._reach_idx.size
         self._bu = np.full(self.m, _INF)
         self._bl = np.full(self.m, -_INF)
         sense = np.zeros(self.m, dtype=np.intc)
@@ -205,45 +447,19 @@ class FootstepMpc:
         sense[soft + 2] = _SOFT
         self._sense = sense
         self._hard_sense = sense.copy()
-        # views of the bound vectors, row blocks (bounds are offset by the two simple bounds)
-        lo0, hi0, v0, ra0, rb0 = (
-            2 + r for r in (self._r_lo, self._r_hi, self._r_vel, self._r_ra, self._r_rb)
-        )
-        self._bl_lo = self._bl[lo0 : lo0 + np_]
-        self._bu_hi = self._bu[hi0 : hi0 + np_]
-        self._bu_vel, self._bl_vel = self._bu[v0 : v0 + np_], self._bl[v0 : v0 + np_]
-        self._bu_ra, self._bl_ra = self._bu[ra0 : ra0 + nr], self._bl[ra0 : ra0 + nr]
-        self._bu_rb, self._bl_rb = self._bu[rb0 : rb0 + nr], self._bl[rb0 : rb0 + nr]
 
     def _init_phase_buffers(self) -> None:
-        """The keys of the schedule the rows were last built for, and the per-sample data of the
-        step schedule: support edges (m), Uzmp reference and fluid term (m), reach bounds (m)."""
+        """The key of the schedule the rows were last built for, the horizon's sample times (s),
+        the fluid term and the Uzmp reference over the window (m)."""
         np_ = self.np
-        nr = self._reach_idx.size
         self._key: tuple[int, ...] | None = None
-        self._feet_key = (math.nan, math.nan)
-        # per-sample phase data (filled by _structure): foot A/B in contact, A/B position source
         self._ref = np.zeros(np_ + 1)
         self._d = np.zeros(np_ + 1)
-        self._t_rel = np.arange(1, np_ + 1) * self.dt
-        self._lo_c = np.zeros(np_)
-        self._hi_c = np.zeros(np_)
-        self._tmp = np.zeros(np_)
-        self._ref_base = np.zeros(np_ + 1)
-        self._ref_c1 = np.zeros(np_ + 1)
-        self._ref_c2 = np.zeros(np_ + 1)
-        self._pxs = np.zeros(np_)
         self._xx_r = np.ascontiguousarray(self._xx[self._reach_idx])
-        self._xs = np.zeros(nr)
-        self._ra_u, self._ra_l = np.zeros(nr), np.zeros(nr)
-        self._rb_u, self._rb_l = np.zeros(nr), np.zeros(nr)
-        self._ra_on = self._rb_on = np.zeros(nr, dtype=bool)
 
     def _init_solver(self, footstep: FootstepParams) -> None:
-        """The buffers of the cost's linear term, the last solution, and DAQP's model with the soft
-        rows' weight (``1 / (soft_weight max diag H)``)."""
-        self._fx_buf = np.zeros(self.nc)
-        self._rd = np.zeros(self.np + 1)
+        """The last solution, and DAQP's model with the soft rows' weight (``1 / (soft_weight max
+        diag H)``)."""
         self._last_p = (math.nan, math.nan)
         self.last_violation = 0.0
         self.iterations = 0
@@ -253,19 +469,80 @@ class FootstepMpc:
         scale = float(np.max(np.diag(self.qp.H)))
         self._rho = 1.0 / (footstep.soft_weight * scale)
 
+    def _init_kernel(self, footstep: FootstepParams, compiled: bool) -> None:
+        """The records of a solve (:data:`FOOTSTEP_SCHEDULE`, written each solve, and
+        :data:`FOOTSTEP_LIMITS`: the limits and the rows' layout) and the kernel
+        :func:`footstep_vectors` ready to run, with one bundle per linearization (its prediction
+        rows and linear-term gains)."""
+        self._lim = new_record(
+            FOOTSTEP_LIMITS,
+            {
+                "dt": self.dt,
+                "half_sole": self.half_sole,
+                "reach_m": footstep.reach_m,
+                "step_len_max": self.step_len_max,
+                "max_step_m": footstep.max_step_m,
+                "slip_mps": self.slip_mps,
+                "step_weight": footstep.step_weight,
+                "r_order": self._r_order,
+                "r_lo": self._r_lo,
+                "r_hi": self._r_hi,
+                "r_vel": self._r_vel,
+                "r_ra": self._r_ra,
+                "r_rb": self._r_rb,
+            },
+        )
+        self._sched = new_record(FOOTSTEP_SCHEDULE)
+        self._state = np.zeros(3)
+        self._compiled = compiled
+        self._bundles: dict[int, Any] = {}
+        self._vectors = ready(footstep_vectors, self._bundle(0), compiled=compiled)
+
+    def _bundle(self, j: int) -> Any:
+        """The kernel's bundle for linearization ``j`` (built at its first use)."""
+        if j not in self._bundles:
+            qp = self.qps[j]
+            self._bundles[j] = _SOLVE_BUNDLE.make(
+                {
+                    "sched": self._sched,
+                    "lim": self._lim,
+                    "state": self._state,
+                    "reach_idx": self._reach_idx,
+                    "d": self._d,
+                    "px": np.ascontiguousarray(qp.prediction.Px),
+                    "vx": np.ascontiguousarray(self._vx),
+                    "xx_r": self._xx_r,
+                    "fx": np.ascontiguousarray(qp.Fx),
+                    "f0": np.ascontiguousarray(qp.f0),
+                    "fr": np.ascontiguousarray(qp.Fr),
+                    "bl": self._bl,
+                    "bu": self._bu,
+                    "f": self._f,
+                    "ref": self._ref,
+                    "rd": np.zeros(self.np + 1),
+                    "offset_m": np.array([self.models[j].offset_m]),
+                },
+                compiled=self._compiled,
+            )
+        return self._bundles[j]
+
     # ------------------------------------------------------------------------------------------
-    def _samples_before(self, t_rel: float) -> int:
-        """How many horizon samples ``i dt`` (i = 1..Np) lie strictly before ``t_rel`` (s)."""
-        k = math.ceil(t_rel / self.dt - 1e-9) - 1
-        return 0 if k < 0 else (self.np if k > self.np else k)
+    def _events(self, s: StepSchedule) -> tuple[int, ...]:
+        """The direction and the samples before each event (:func:`samples_before`): the phases."""
+        n, dt = self.np, self.dt
+        return (
+            s.direction,
+            samples_before(s.t_lift1, dt, n),
+            samples_before(s.t_land1, dt, n),
+            samples_before(s.t_lift2, dt, n),
+            samples_before(s.t_land2, dt, n),
+        )
 
     def _phase(self, s: StepSchedule) -> FloatArray:
-        """Phase (0-4) of each sample i = 1..Np."""
-        t = self._t_rel
-        return np.asarray(
-            (t >= s.t_lift1).astype(int) + (t >= s.t_land1) + (t >= s.t_lift2) + (t >= s.t_land2),
-            dtype=float,
-        )
+        """Phase (0-4) of each sample i = 1..Np: past how many of the schedule's events it is."""
+        i = np.arange(1, self.np + 1)
+        _, n1, n2, n3, n4 = self._events(s)
+        return np.asarray((i > n1).astype(int) + (i > n2) + (i > n3) + (i > n4), dtype=float)
 
     def _structure(self, s: StepSchedule, phase: FloatArray) -> None:
         """Fill the p-columns of the constraint matrix for this schedule (in place)."""
@@ -295,85 +572,6 @@ class FootstepMpc:
         a[rb, 1] = np.where(pr >= 4, -1.0, 0.0)
         self._order_dir = dn
 
-    def _constants(self, s: StepSchedule, phase: FloatArray) -> None:
-        """The parts of the bounds and of the reference that depend on the schedule only."""
-        h = self.half_sole
-        xa, xb, dn = s.foot_a_x, s.foot_b_x, s.direction
-        # support: the fixed parts of each edge, per phase
-        down_fixed = np.where(phase == 0, xa, np.where(phase == 1, xb, 0.0))
-        up_fixed = np.where(phase <= 2, xb, 0.0)
-        if dn < 0:
-            self._lo_c[:] = down_fixed - h
-            self._hi_c[:] = up_fixed + h
-        else:
-            self._hi_c[:] = down_fixed + h
-            self._lo_c[:] = up_fixed - h
-        # the Uzmp reference, the centre of the support: base + c1 p1 + c2 p2
-        a_fix = phase < 2
-        b_fix = phase < 4
-        w_a = np.where(phase == 1, 0.0, np.where(phase == 3, 1.0, 0.5))
-        w_b = 1.0 - w_a
-        self._ref_base[1:] = w_a * np.where(a_fix, xa, 0.0) + w_b * np.where(b_fix, xb, 0.0)
-        self._ref_base[0] = 0.5 * (xa + xb) if phase[0] != 1 else xb
-        self._ref_c1[1:] = np.where(a_fix, 0.0, w_a)
-        self._ref_c2[1:] = np.where(b_fix, 0.0, w_b)
-        # leg reach: |x_i - x_foot| <= reach for a foot in contact at sample i
-        pr = phase[self._reach_idx]
-        r = self.params.reach_m
-        a_on, b_on = pr != 1, pr != 3
-        a_const = np.where(pr >= 2, 0.0, xa)
-        b_const = np.where(pr >= 4, 0.0, xb)
-        self._ra_u[:] = np.where(a_on, r + a_const, _INF)
-        self._ra_l[:] = np.where(a_on, -r + a_const, -_INF)
-        self._rb_u[:] = np.where(b_on, r + b_const, _INF)
-        self._rb_l[:] = np.where(b_on, -r + b_const, -_INF)
-        self._ra_on, self._rb_on = a_on, b_on
-
-    def _bounds(self, s: StepSchedule, state: FloatArray, p_prev: tuple[float, float]) -> None:
-        """Bounds and the Uzmp reference of this solve (in place)."""
-        xa, xb, dn = s.foot_a_x, s.foot_b_x, s.direction
-        bu, bl = self._bu, self._bl
-        lmax = self.step_len_max
-        p = self.params
-        # simple bounds: p1 between "no step" and the reach/step-time limit, downstream
-        if s.p1_fixed is not None:
-            bl[0] = bu[0] = s.p1_fixed
-        else:
-            # from the stance foot B at most max_step_m, and within the step-time length of both
-            # feet (so that the second step can still follow: dir (p2 - p1) >= 0, |p2 - x_B| <= l)
-            from_b = min(p.max_step_m, lmax)
-            if dn < 0:
-                bl[0], bu[0] = min(max(xa - lmax, xb - from_b), xa), xa
-            else:
-                bl[0], bu[0] = xa, max(min(xa + lmax, xb + from_b), xa)
-        if s.p2_fixed is not None:
-            bl[1] = bu[1] = s.p2_fixed
-        else:
-            bl[1], bu[1] = xb - lmax, xb + lmax
-        # ordering and step reach of the second step: dir (p2 - p1) in [0, max_step]
-        o = 2 + self._r_order
-        bl[o], bu[o] = (-p.max_step_m, 0.0) if dn < 0 else (0.0, p.max_step_m)
-        ref = self._ref
-        np.multiply(self._ref_c1, p_prev[0], out=ref)
-        ref += self._ref_base
-        ref += p_prev[1] * self._ref_c2
-        off = self.model.offset_m
-        d1 = self._d[1:]
-        tmp = self._tmp
-        np.dot(self._px, state, out=self._pxs)
-        np.add(d1, self._pxs, out=tmp)
-        tmp += off
-        np.subtract(self._lo_c, tmp, out=self._bl_lo)
-        np.subtract(self._hi_c, tmp, out=self._bu_hi)
-        np.dot(self._vx, state, out=self._pxs)
-        np.subtract(self.slip_mps, self._pxs, out=self._bu_vel)
-        np.subtract(-self.slip_mps, self._pxs, out=self._bl_vel)
-        xs = np.dot(self._xx_r, state, out=self._xs)
-        np.subtract(self._ra_u, xs, out=self._bu_ra)
-        np.subtract(self._ra_l, xs, out=self._bl_ra)
-        np.subtract(self._rb_u, xs, out=self._bu_rb)
-        np.subtract(self._rb_l, xs, out=self._bl_rb)
-
     # ------------------------------------------------------------------------------------------
     def reset(self) -> None:
         self._last_p = (math.nan, math.nan)
@@ -384,43 +582,23 @@ class FootstepMpc:
         """One solve from the planner state ``[x, xdot, xddot]`` with the flow window (m/s)."""
         s = schedule
         self.fluid.into(flow_window, self._d)
-        j = int(np.searchsorted(self.thresholds, float(np.max(np.abs(flow_window))), side="right"))
+        j = bisect.bisect_right(self._thresholds, max(float(flow_window.max()), -float(flow_window.min())))
         new_model = j != self.bucket
         if new_model:
             self._use_model(j)
-        key = (
-            s.direction,
-            self._samples_before(s.t_lift1),
-            self._samples_before(s.t_land1),
-            self._samples_before(s.t_lift2),
-            self._samples_before(s.t_land2),
-        )
+        key = self._events(s)
         changed = key != self._key
         if changed:
-            phase = self._phase(s)
-            self._structure(s, phase)
+            self._structure(s, self._phase(s))
             self._key = key
-        if changed or (s.foot_a_x, s.foot_b_x) != self._feet_key:
-            self._constants(s, self._phase(s))
-            self._feet_key = (s.foot_a_x, s.foot_b_x)
         p_prev = self._last_p
         if not (math.isfinite(p_prev[0]) and math.isfinite(p_prev[1])):
             p_prev = (s.foot_a_x, s.foot_b_x)
-        if s.p1_fixed is not None:
-            p_prev = (s.p1_fixed, p_prev[1])
-        if s.p2_fixed is not None:
-            p_prev = (p_prev[0], s.p2_fixed)
-        self._bounds(s, state, p_prev)
+        # the schedule in its fields' order (a None foothold stored as NaN, NumPy's float of None)
+        self._sched[0] = (*s, *p_prev)
+        self._state[:] = state
+        self._vectors(self._bundle(self.bucket))
         f = self._f
-        qp = self.qp
-        np.subtract(self._ref, self._d, out=self._rd)
-        np.dot(qp.Fx, state, out=self._fx_buf)
-        self._fx_buf += qp.f0
-        f[2:] = self._fx_buf
-        f[2:] -= qp.Fr @ self._rd
-        w = 2.0 * self.params.step_weight
-        f[0] = -w * s.foot_a_x
-        f[1] = -w * s.foot_b_x
         if new_model and self._setup_done:
             self._solver.update(H=self._h, A=self._A)
             changed = False  # A is already refreshed
@@ -449,6 +627,11 @@ class FootstepMpc:
         sol = FootstepSolution(float(z[2]), float(z[0]), float(z[1]), viol, self.iterations)
         self.last_solution = sol
         return sol
+
+    @property
+    def fluid_window(self) -> FloatArray:
+        """The last solve's fluid term over its flow window, samples 0..Np (Eq 13-14, m; a view)."""
+        return self._d
 
     def _use_model(self, j: int) -> None:
         """Switch to linearization ``j`` of :func:`scheduled_models` (Hessian and Uzmp rows)."""
