@@ -102,3 +102,29 @@ def test_the_momentum_observer_reads_a_steady_current_on_the_free_robot() -> Non
     f, fo = log["fluid_force_x"][late], log["fluid_force_x_obs"][late]
     assert np.mean(f) < -1.0  # the current is felt
     assert abs(np.mean(fo) - np.mean(f)) < 0.2 * abs(np.mean(f))
+
+
+@pytest.mark.parametrize("gain", [0.0, 1.5])
+def test_the_ankles_centre_of_pressure_leads_by_the_dcm_feedback(gain: float) -> None:
+    """``[control] dcm_feedback_gain``: the centre of pressure asked of the ankles is the planned
+    Uzmp plus the gain times the estimated DCM's lead over the plan's (``x + x'/lambda``, the
+    whole robot's still-water rate), wherever that lies well inside the loaded soles."""
+    from aquawalk.balance.estimator import estimator_record
+
+    params = Params().with_overrides(robot={"mount": "free"}, control={"dcm_feedback_gain": gain})
+    rate = float(estimator_record(params)[0]["rate"])
+    log = run_walk(params, duration_s=4.0).run.log.to_frame()
+    leg = params.robot.leg
+    lead = log["dcm_x_est"] - (log["com_ref_x"] + log["com_ref_xd"] / rate)
+    asked = log["uzmp_plan"] + gain * lead
+    lo = np.full(len(log), np.inf)
+    hi = np.full(len(log), -np.inf)
+    for i in (1, 2):
+        on = log[f"foot_{i}_stance"].to_numpy() > 0
+        x = log[f"foot_{i}_x"].to_numpy()
+        lo = np.where(on, np.minimum(lo, x - leg.heel), lo)
+        hi = np.where(on, np.maximum(hi, x + leg.toe), hi)
+    inside = (asked > lo + 0.015) & (asked < hi - 0.015)
+    assert inside.sum() > 300
+    np.testing.assert_allclose(log["cop_target"][inside], asked[inside], atol=1e-9)
+    assert float(np.abs(lead[inside]).max()) > 0.003  # the estimate leaves the plan: the gain acts

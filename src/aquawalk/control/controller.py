@@ -144,15 +144,15 @@ class WalkingController:
         self._window, self._lower, self._upper = np.zeros(n), np.zeros(n), np.zeros(n)
         self._build_model()
         self.qp = FootWrenchQP(2, params.body.friction, moment_weight=c.cop_moment_weight)
+        #: the state estimator (the centre of mass, its divergent component, the water's force)
+        self.estimator = estimator_record(params)
+        self._estimator_start = self.estimator.copy()
         self.consts = self._constants()
         self.tick_state = new_record(TICK_STATE)
         self._st = self.tick_state[0]
         self.inputs = new_record(TICK_INPUT)
         self._in = self.inputs[0]
         self.readings = Readings.empty()
-        #: the state estimator (the centre of mass, its divergent component, the water's force)
-        self.estimator = estimator_record(params)
-        self._estimator_start = self.estimator.copy()
         self._ankles = np.zeros(2)
         self.telemetry = Telemetry.empty()
         self.command = Command.empty()
@@ -226,6 +226,8 @@ class WalkingController:
                 "force_weight": 1.0, "moment_weight": c.cop_moment_weight, "u_limit": 1.0,
                 "light_share": K.LIGHT_FOOT_SHARE, "light_leak": K.LIGHT_FOOT_LEAK_PER_S,
                 "sole_margin": K.SOLE_MARGIN, "max_wrench": MAX_WRENCH, "plan_dt": self.plan_dt,
+                "dcm_gain": c.dcm_feedback_gain if self.free else 0.0,
+                "dcm_rate": float(self.estimator[0]["rate"]),
                 "grid_dt": self.ref_grid.dt, "replan_s": self._replan_s, "free": int(self.free),
                 "alpha_sensor": self.period / (p.robot.sensor.fluid_filter_time + self.period),
                 "pitch_servo": int(c.stance_hip_pitch_servo), "clip": int(self.config.clip_reference),

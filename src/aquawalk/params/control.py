@@ -72,6 +72,14 @@ class ControlParams(Section):
         low=0.0,
         high=500.0,
     )
+    dcm_feedback_gain: float = spec(
+        0.0,
+        unit="1",
+        doc="free mount: the centre of pressure asked of the ankles leads the planned Uzmp by this "
+        "many times the estimated divergent component's lead over the plan's (0: the planned Uzmp)",
+        low=0.0,
+        high=10.0,
+    )
     encoder_filter_s: float = spec(
         0.01,
         unit="s",
