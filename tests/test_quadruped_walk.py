@@ -320,3 +320,28 @@ def test_cli_walk_refuses_in_one_line(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and names in err[0], err
     assert not (tmp_path / "x" / "summary.json").exists()
+
+
+@pytest.mark.parametrize("duration", [0.005, 0.008])
+def test_a_run_of_two_log_rows_has_a_true_uzmp(duration: float) -> None:
+    """Two or three log rows (a run stopped within 12 ms): the true Uzmp is computed (its velocity's
+    gradient needs two samples, its smoothing window is cut to the rows there are), so the
+    summary's support numbers are finite; these runs raised a NumPy error before."""
+
+    with np.errstate(all="raise"):
+        run = run_quadruped_walk(Params().with_overrides(robot={"model": "quadruped"}), duration)
+    assert 2 <= run.log["t"].size <= 3
+    assert np.all(np.isfinite(run.log["uzmp_x_true"])) and np.all(np.isfinite(run.log["uzmp_y_true"]))
+    assert math.isfinite(run.summary["uzmp_outside_support_p95_m"])
+
+
+def test_the_moving_average_keeps_the_length_of_a_short_series() -> None:
+    """A window longer than the series: the centred mean of the samples within it, as long as the
+    series (NumPy's "same" convolution would return the window's length)."""
+    from aquawalk.experiments.smoothing import smoothed
+
+    np.testing.assert_allclose(smoothed(np.array([0.0, 1.0, 2.0]), 5), [1.0, 1.0, 1.0])
+    np.testing.assert_allclose(smoothed(np.array([0.0, 3.0]), 4), [1.5, 1.5])
+    x = np.arange(10.0) ** 2
+    np.testing.assert_allclose(smoothed(x, 3)[1:-1], (x[:-2] + x[1:-1] + x[2:]) / 3)
+    np.testing.assert_allclose(smoothed(x, 3)[[0, -1]], [(x[0] + x[1]) / 2, (x[-2] + x[-1]) / 2])

@@ -10,6 +10,9 @@ def smoothed(values: np.ndarray, window: int) -> np.ndarray:
     if window <= 1:
         return values.copy()
     k = np.ones(window) / window
-    num = np.convolve(values, k, mode="same")
-    den = np.convolve(np.ones_like(values), k, mode="same")
+    # the centre of the full convolution, as long as ``values`` (NumPy's "same" for a window no
+    # longer than the values, and still their length for a longer one)
+    start, n = (window - 1) // 2, len(values)
+    num = np.convolve(values, k, mode="full")[start : start + n]
+    den = np.convolve(np.ones_like(values), k, mode="full")[start : start + n]
     return np.asarray(num / den)

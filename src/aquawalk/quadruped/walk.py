@@ -267,7 +267,7 @@ def _true_uzmp(log: dict[str, FloatArray], ctl: QuadrupedController) -> None:
     true CoM motion and current, the CoM's acceleration the gradient of its velocity smoothed over
     :data:`UZMP_ACCEL_WINDOW_S`."""
     t = log["t"]
-    if t.size < 3:
+    if t.size < 2:  # a velocity's gradient needs two samples
         return
     w = max(1, round(UZMP_ACCEL_WINDOW_S / LOG_PERIOD_S))
     c = np.column_stack([log["com_x"], log["com_y"]])
