@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 import pytest
@@ -102,3 +103,55 @@ def test_the_walk_figures_draw_the_run_s_own_soles(empty_folder: Path) -> None:
     ankles = float(np.nanmin(r.log[["foot_1_x", "foot_2_x"]].to_numpy()))
     edge = lowest_sole_edge(r.figures()["fig20_com_uzmp_feet"])
     assert edge == pytest.approx(ankles - 0.06, abs=0.005)  # the run's heel, not the default 0.03
+
+
+def test_a_quadruped_walks_and_stands_in_pushes_in_one_call(empty_folder: Path) -> None:
+    """``robot="quadruped"``: the built-in quadruped's walk (its gait a keyword) and its pushes
+    turned toward a heading, with the same summary, log, figures and save as the biped's."""
+    from aquawalk.quadruped.walk import COLUMNS, LOG_PERIOD_S
+
+    w = aquawalk.walk(robot="quadruped", gait="trot", duration=2.0)
+    assert w.summary["robot"] == "quadruped" and w.summary["gait"] == "trot" and not w.summary["fell"]
+    assert list(w.log.columns) == list(COLUMNS)
+    assert len(w.log) == pytest.approx(2.0 / LOG_PERIOD_S, abs=2)
+    assert w.log["x"].iloc[-1] > w.log["x"].iloc[0] + 0.05  # it walked forward
+    assert all(isinstance(f, Figure) for f in w.figures().values()) and "top_view" in w.figures()
+    paths = w.save("walk")
+    assert {p.name for p in paths} == {"summary.json", "log.csv", "top_view.png"}
+    back = pd.read_csv("walk/log.csv")
+    assert list(back.columns) == list(COLUMNS)
+    assert back["x"].to_numpy() == pytest.approx(w.log["x"].to_numpy(), abs=1e-9)
+    assert json.loads(Path("walk/summary.json").read_text())["distance_m"] == w.summary["distance_m"]
+    r = aquawalk.recover(robot="quadruped", duration=2.0, push_heading_deg=90.0)
+    (push,) = r.summary["disturbances"]
+    assert push["heading_deg"] == pytest.approx(90.0)
+    assert r.log["current_y"].max() > 0.1 and r.log["current_x"].abs().max() < 1e-9
+    assert {"top_view", "recover"} <= set(r.figures())
+
+
+def test_your_own_mjcf_walks_in_one_call(empty_folder: Path) -> None:
+    from test_user_walk import robot_xml
+
+    Path("mine.xml").write_text(robot_xml(), encoding="utf-8")
+    w = aquawalk.walk(robot="mine.xml", duration=1.0)
+    assert w.summary["robot"] == "mine.xml" and not w.summary["fell"]
+
+
+@pytest.mark.parametrize(
+    ("call", "name"),
+    [
+        (lambda: aquawalk.walk(robot="quadruped", steps=3), "steps"),
+        (lambda: aquawalk.walk(robot="quadruped", thrust=True), "thrust"),
+        (lambda: aquawalk.walk(robot="quadruped", method="preview"), "method"),
+        (lambda: aquawalk.walk(robot="quadruped", speed=5.0), "speed"),
+        (lambda: aquawalk.recover(robot="quadruped", strategy="capture"), "strategy"),
+        (lambda: aquawalk.recover(robot="quadruped", reaction=False), "reaction"),
+        (lambda: aquawalk.walk(gait="trot"), "gait"),
+        (lambda: aquawalk.recover(push_heading_deg=90.0), "push_heading_deg"),
+        (lambda: aquawalk.walk(robot="no_such_robot.xml"), "robot"),
+    ],
+)
+def test_options_of_the_other_robot_are_refused_by_name(call: Any, name: str) -> None:
+    with pytest.raises(aquawalk.ParameterError) as info:
+        call()
+    assert info.value.name == name

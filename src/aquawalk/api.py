@@ -39,6 +39,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
+from .api_legs import LeggedRun, four_legged, gait_params, recover_legged, refuse, robot_model, walk_legged
 from .errors import ParameterError
 from .experiments.runner import LOG_COLUMNS
 from .params import Params, load_params
@@ -238,8 +239,18 @@ def walk(
     mount: Literal["boom", "free"] | None = None,
     seed: int = 0,
     progress: Callable[[float], None] | None = None,
-) -> Walk:
+    robot: str | Path | None = None,
+    gait: Literal["crawl", "trot"] | None = None,
+    yaw_rate: float | None = None,
+) -> Walk | LeggedRun:
     """Walk the twin in closed loop, as ``aquawalk walk`` does (experiment 1, Figs 20-22).
+
+    With ``robot="quadruped"`` (or ``[robot] model = "quadruped"``) the built-in quadruped walks,
+    with ``robot="my_robot.xml"`` your own four-legged MJCF (``--robot``; docs/quadruped.md): the
+    result is then a :class:`~aquawalk.api_legs.LeggedRun` (the same ``.summary``, ``.log``,
+    ``.figures()``, ``.save(dir)``; a row every 4 ms), ``speed`` and ``gait``, ``yaw_rate`` set
+    ``[quadruped.gait]``, ``method`` is ``mpc`` or ``mpc-constrained``, and ``steps``, ``thrust``
+    and ``mount`` are the biped's.
 
     Args:
         params: the robot and its water (:data:`ParamsLike`; default the paper's Table 2).
@@ -251,9 +262,13 @@ def walk(
         mount: ``"boom"`` (the prototype's rig holds the pitch) or ``"free"`` (``--mount``).
         seed: the sensor-noise seed (``--seed``).
         progress: called with the simulated time (s) about every simulated second.
+        robot: ``"biped"`` (the paper's), ``"quadruped"`` or an MJCF file (``--robot``).
+        gait: a four-legged robot's gait, ``"crawl"`` or ``"trot"`` (``--gait``).
+        yaw_rate: a four-legged robot's turn, rad/s (``--yaw-rate``).
 
     Returns:
-        A :class:`Walk`: ``.summary`` (``fell``, ``fall_reason``, ``distance_m``, ``steps_taken``,
+        A :class:`Walk` (a four-legged robot's: a :class:`~aquawalk.api_legs.LeggedRun`):
+        ``.summary`` (``fell``, ``fall_reason``, ``distance_m``, ``steps_taken``,
         ``mean_speed_mps``, ``uzmp_rms_error_m``, ...), ``.log``, ``.figures()``, ``.save(dir)``.
 
     Raises:
@@ -265,8 +280,16 @@ def walk(
     from .experiments.walk import run_walk
     from .provenance import provenance
 
+    p, robot_file = robot_model(as_params(params), robot)
+    if four_legged(p, robot_file):
+        refuse([("steps", steps, None), ("thrust", thrust, None), ("mount", mount, None)])
+        p = gait_params(p, method, gait, speed, yaw_rate)
+        return walk_legged(
+            p, robot_file, _duration(duration), _check_seed(seed), progress, _params_file(params)
+        )
+    refuse_legged_options([("gait", gait), ("yaw_rate", yaw_rate)])
     _choice("method", method, PLANNER_METHODS)
-    p = walk_options(as_params(params, mount), speed, _thrust_option(thrust))
+    p = walk_options(as_params(p, mount), speed, _thrust_option(thrust))
     res = run_walk(
         p,
         duration_s=float(duration),
@@ -293,8 +316,16 @@ def recover(
     mount: Literal["boom", "free"] | None = None,
     seed: int = 0,
     progress: Callable[[float], None] | None = None,
-) -> Recovery:
+    robot: str | Path | None = None,
+    push_heading_deg: float | None = None,
+) -> Recovery | LeggedRun:
     """Stand in pushes of water and answer them, as ``aquawalk recover`` does (experiment 2, Figs 24-27).
+
+    With ``robot="quadruped"`` or an MJCF file (``--robot``) a four-legged robot stands in the
+    pushes, each turned to flow toward ``push_heading_deg`` (``--push-heading-deg``) if given:
+    the result is a :class:`~aquawalk.api_legs.LeggedRun`; ``method`` is ``mpc`` or
+    ``mpc-constrained``; ``reaction``, ``planner_model``, ``fluid_feedforward``, ``strategy``
+    and ``mount`` are the biped's.
 
     With no pulse in ``[current]`` the pushes are the paper's two (-0.15 m/s at 0 s, -0.2 m/s
     from 5 s, along -x).
@@ -311,9 +342,12 @@ def recover(
         mount: ``"boom"`` or ``"free"`` (``--mount``).
         seed: the sensor-noise seed (``--seed``).
         progress: called with the simulated time (s) about every simulated second.
+        robot: ``"biped"`` (the paper's), ``"quadruped"`` or an MJCF file (``--robot``).
+        push_heading_deg: a four-legged robot's pushes flow toward this heading, deg (0 = +x).
 
     Returns:
-        A :class:`Recovery`: ``.summary`` (``fell``, ``disturbances`` with each push's
+        A :class:`Recovery` (a four-legged robot's: a :class:`~aquawalk.api_legs.LeggedRun`):
+        ``.summary`` (``fell``, ``disturbances`` with each push's
         ``t_start_s``, ``peak_fluid_velocity_mps``, ``uzmp_aux_ref_m``, ``step_back_m``,
         ``recovered_at_s``; ...), ``.log``, ``.figures()``, ``.save(dir)``.
 
@@ -325,11 +359,33 @@ def recover(
     from .experiments.recover import run_recover, with_default_pushes
     from .provenance import provenance
 
+    p, robot_file = robot_model(as_params(params), robot)
+    if four_legged(p, robot_file):
+        refuse(
+            [
+                ("reaction", None if reaction is True else reaction, "True"),
+                ("planner_model", None if planner_model == "full" else planner_model, "'full'"),
+                ("fluid_feedforward", fluid_feedforward or None, None),
+                ("strategy", strategy, None),
+                ("mount", mount, None),
+            ]
+        )
+        p = gait_params(p, method, None, None, None)
+        return recover_legged(
+            p,
+            robot_file,
+            _duration(duration),
+            push_heading_deg,
+            _check_seed(seed),
+            progress,
+            _params_file(params),
+        )
+    refuse_legged_options([("push_heading_deg", push_heading_deg)])
     _choice("method", method, PLANNER_METHODS)
     _choice("planner_model", planner_model, PLANNER_MODELS)
     if strategy is not None:
         _choice("strategy", strategy, STRATEGIES)
-    p = as_params(params, mount)
+    p = as_params(p, mount)
     cfg = ControllerConfig(
         method=method,
         planner_model=planner_model,
@@ -342,6 +398,20 @@ def recover(
     summary["wall_time_s"] = res.run.wall_time_s
     summary["provenance"] = provenance(p, _params_file(params), seed)
     return Recovery(params=with_default_pushes(p), summary=summary, result=res)
+
+
+def _duration(duration: float) -> float:
+    d = float(duration)
+    if not (d > 0.0 and d < float("inf")):
+        raise ParameterError("duration", duration, "must be a finite number of seconds > 0")
+    return d
+
+
+def refuse_legged_options(options: list[tuple[str, Any]]) -> None:
+    """Raise on the first of ``options`` (name, value) given for the biped."""
+    for name, value in options:
+        if value is not None:
+            raise ParameterError(name, value, "only with a four-legged robot (robot='quadruped' or a .xml)")
 
 
 def _params_file(params: ParamsLike) -> str | None:

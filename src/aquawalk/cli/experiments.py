@@ -408,9 +408,22 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
 def quadruped_walk_params(args: argparse.Namespace) -> Params:
     """``--params``, ``--robot quadruped``, then ``--gait``, ``--speed``, ``--yaw-rate`` over
     ``[quadruped.gait]``."""
-    params = params_from_args(args)
-    gait: dict[str, Any] = quadruped_method(args)
-    for key, value in (("gait", args.gait), ("speed", args.speed), ("yaw_rate", args.yaw_rate)):
+    return quadruped_gait_overrides(
+        params_from_args(args),
+        quadruped_method(args),
+        {"gait": args.gait, "speed": args.speed, "yaw_rate": args.yaw_rate},
+        {"quadruped.gait.speed": "--speed", "quadruped.gait.yaw_rate": "--yaw-rate"},
+    )
+
+
+def quadruped_gait_overrides(
+    params: Params, method: dict[str, Any], values: Mapping[str, Any], names: Mapping[str, str]
+) -> Params:
+    """``params`` with ``[quadruped.gait]``'s ``method`` (:func:`quadruped_method`'s override) and
+    each of ``values`` (gait, speed, yaw_rate) that is not None; a value out of range is named
+    as ``names`` says (the option that gave it)."""
+    gait: dict[str, Any] = dict(method)
+    for key, value in values.items():
         if value is not None:
             gait[key] = value
     if not gait:
@@ -418,10 +431,10 @@ def quadruped_walk_params(args: argparse.Namespace) -> Params:
     try:
         return params.with_overrides(quadruped={"gait": gait})
     except ParameterError as e:
-        flag = {"quadruped.gait.speed": "--speed", "quadruped.gait.yaw_rate": "--yaw-rate"}.get(e.name)
-        if flag is None:
+        name = names.get(e.name)
+        if name is None:
             raise
-        raise ParameterError(flag, e.value, e.valid) from None
+        raise ParameterError(name, e.value, e.valid) from None
 
 
 def quadruped_method(args: argparse.Namespace) -> dict[str, Any]:
@@ -451,11 +464,15 @@ def refuse_biped_options(checks: Sequence[tuple[str, Any, str | None]]) -> None:
 
 
 def _quadruped_logs(args: argparse.Namespace, res: Any, out: Path, summary: dict[str, Any]) -> list[str]:
-    """A quadruped run's log: ``out/log.mcap`` (``--log-format mcap``) or ``out/log.csv``."""
-    if args.log_format == "mcap":
+    return write_quadruped_log(res, out, args.log_format, summary)
+
+
+def write_quadruped_log(res: Any, out: Path, log_format: str, summary: dict[str, Any]) -> list[str]:
+    """A quadruped run's log: ``out/log.mcap`` (``log_format`` mcap) or ``out/log.csv``."""
+    if log_format == "mcap":
         from ..quadruped.mcap_log import write_quadruped_mcap
 
-        meta = {k: v for k, v in summary["provenance"].items() if not isinstance(v, dict)}
+        meta = {k: v for k, v in summary.get("provenance", {}).items() if not isinstance(v, dict)}
         start = time.time() - res.wall_time_s
         return [str(write_quadruped_mcap(res, out / "log.mcap", meta, start_unix_s=start))]
     from ..files import write_columns_csv
@@ -466,14 +483,17 @@ def _quadruped_logs(args: argparse.Namespace, res: Any, out: Path, summary: dict
 
 def _quadruped_video(args: argparse.Namespace, res: Any, out: Path, summary: dict[str, Any]) -> None:
     """``--video``: ``out/walk.mp4`` or ``out/recover.mp4``, the run from a 3/4 view."""
-    if not args.video:
-        return
+    if args.video:
+        summary["video"] = str(quadruped_video(res, out / VIDEO_NAMES[args.command], summary))
+
+
+def quadruped_video(res: Any, path: Path, summary: dict[str, Any]) -> Path:
+    """The quadruped run ``res`` as an MP4 at ``path`` from a 3/4 view, its fall (``summary``) held."""
     from ..experiments.video import replay_speed
     from ..quadruped.video import render_quadruped_video
 
     fall = (str(summary["fall_reason"]), float(summary["fall_time_s"])) if summary.get("fell") else None
-    path = out / VIDEO_NAMES[args.command]
-    summary["video"] = str(render_quadruped_video(res, path, speed=replay_speed(res.log), fall=fall))
+    return Path(render_quadruped_video(res, path, speed=replay_speed(res.log), fall=fall))
 
 
 def _common_quadruped_checks(args: argparse.Namespace) -> list[tuple[str, Any, str | None]]:
