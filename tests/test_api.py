@@ -155,3 +155,13 @@ def test_options_of_the_other_robot_are_refused_by_name(call: Any, name: str) ->
     with pytest.raises(aquawalk.ParameterError) as info:
         call()
     assert info.value.name == name
+
+
+@pytest.mark.parametrize("robot", [None, "quadruped"])
+@pytest.mark.parametrize("duration", [0.0, -1.0, float("nan"), 1e9, "ten"])
+def test_a_duration_out_of_range_is_refused_by_name(robot: str | None, duration: Any) -> None:
+    """As ``--duration`` is: in (0, 3600] s (1e9 s of simulation ran until killed before)."""
+    for call in (aquawalk.walk, aquawalk.recover):
+        with pytest.raises(aquawalk.ParameterError) as info:
+            call(robot=robot, duration=duration)
+        assert info.value.name == "duration" and "3600" in str(info.value)

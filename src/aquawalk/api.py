@@ -292,7 +292,7 @@ def walk(
     p = walk_options(as_params(p, mount), speed, _thrust_option(thrust))
     res = run_walk(
         p,
-        duration_s=float(duration),
+        duration_s=_duration(duration),
         n_steps=steps,
         config=ControllerConfig(method=method),
         seed=_check_seed(seed),
@@ -393,18 +393,19 @@ def recover(
         fluid_feedforward=bool(fluid_feedforward),
         strategy=strategy,
     )
-    res = run_recover(p, duration_s=float(duration), config=cfg, seed=_check_seed(seed), progress=progress)
+    res = run_recover(
+        p, duration_s=_duration(duration), config=cfg, seed=_check_seed(seed), progress=progress
+    )
     summary = res.to_json_dict()
     summary["wall_time_s"] = res.run.wall_time_s
     summary["provenance"] = provenance(p, _params_file(params), seed)
     return Recovery(params=with_default_pushes(p), summary=summary, result=res)
 
 
-def _duration(duration: float) -> float:
-    d = float(duration)
-    if not (d > 0.0 and d < float("inf")):
-        raise ParameterError("duration", duration, "must be a finite number of seconds > 0")
-    return d
+def _duration(duration: Any) -> float:
+    from .cli.experiments import check_duration
+
+    return check_duration("duration", duration)
 
 
 def refuse_legged_options(options: list[tuple[str, Any]]) -> None:

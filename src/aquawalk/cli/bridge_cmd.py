@@ -22,11 +22,11 @@ from .common import (
 )
 from .experiments import (
     LOG_FORMATS,
-    MAX_DURATION_S,
     add_method_argument,
     add_reaction_arguments,
     add_speed_thrust_arguments,
     add_walk_arguments,
+    check_duration,
     controller_config,
     walk_params,
     walk_steps,
@@ -74,12 +74,6 @@ def _positive_int(text: str) -> int:
         value = 0
     if value < 1:
         raise argparse.ArgumentTypeError(f"{text!r}: must be an integer >= 1")
-    return value
-
-
-def _duration(name: str, value: float) -> float:
-    if not (math.isfinite(value) and 0 < value <= MAX_DURATION_S):
-        raise ParameterError(name, value, f"must be in (0, {MAX_DURATION_S:g}] s")
     return value
 
 
@@ -213,7 +207,7 @@ def run_control_cmd(args: argparse.Namespace) -> int:
 
     params = walk_params(args)
     address = parse_address(args.listen, "--listen")
-    duration = _duration("--duration", args.duration)
+    duration = check_duration("--duration", args.duration)
     log_dir = ensure_out_dir(args.log, "--log") if args.log else None
     gait = walking_gait(params, duration, walk_steps(args))
     config = controller_config(args)
@@ -270,7 +264,7 @@ def run_sim_robot_cmd(args: argparse.Namespace) -> int:
 
     params = walk_params(args)
     peer = parse_address(args.connect, "--connect")
-    duration = _duration("--duration", args.duration)
+    duration = check_duration("--duration", args.duration)
     faults = Faults(
         drop=args.drop,
         delay_ms=args.delay_ms,

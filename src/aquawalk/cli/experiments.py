@@ -41,10 +41,16 @@ LOG_FORMATS = ("csv", "parquet", "mcap")
 MAX_DURATION_S = 3600.0
 
 
-def _positive(name: str, value: float) -> float:
-    if not (math.isfinite(value) and 0 < value <= MAX_DURATION_S):
+def check_duration(name: str, value: Any) -> float:
+    """``value`` as a simulated time in (0, :data:`MAX_DURATION_S`] s, or :class:`ParameterError`
+    naming ``name`` (the option or keyword that gave it)."""
+    try:
+        seconds = float(value)
+    except (TypeError, ValueError):
+        seconds = math.nan
+    if not (math.isfinite(seconds) and 0 < seconds <= MAX_DURATION_S):
         raise ParameterError(name, value, f"must be in (0, {MAX_DURATION_S:g}] s")
-    return value
+    return seconds
 
 
 #: file name of the ``--video`` of each command, in DIR (as ``aquawalk demo`` names its videos)
@@ -374,7 +380,7 @@ def run_walk_cmd(args: argparse.Namespace) -> int:
                 "only with a four-legged robot, --robot quadruped or FILE.xml (the biped's gait is [gait])",
             )
     params = walk_params(args)
-    duration = _positive("--duration", args.duration)
+    duration = check_duration("--duration", args.duration)
     steps = walk_steps(args)
     with (
         run_folder(args.out, overwrite=args.overwrite) as out,
@@ -512,7 +518,7 @@ def run_quadruped_walk_cmd(args: argparse.Namespace) -> int:
     refuse_biped_options(
         [("--steps", args.steps, None), ("--thrust", args.thrust, None), *_common_quadruped_checks(args)]
     )
-    duration = _positive("--duration", args.duration)
+    duration = check_duration("--duration", args.duration)
     with (
         run_folder(args.out, overwrite=args.overwrite) as out,
         simulated_time_bar(duration, "walk") as progress,
@@ -557,7 +563,7 @@ def run_quadruped_recover_cmd(args: argparse.Namespace) -> int:
             *_common_quadruped_checks(args),
         ]
     )
-    duration = _positive("--duration", args.duration)
+    duration = check_duration("--duration", args.duration)
     true = pushes_toward(params, args.push_heading_deg)  # a bad heading before the folder is made
     with (
         run_folder(args.out, overwrite=args.overwrite) as out,
@@ -651,7 +657,7 @@ def run_recover_cmd(args: argparse.Namespace) -> int:
             "(the biped is planar: its pushes are [current] pulses along x)",
         )
     params = params_from_args(args)
-    duration = _positive("--duration", args.duration)
+    duration = check_duration("--duration", args.duration)
     cfg = controller_config(args)
     with (
         run_folder(args.out, overwrite=args.overwrite) as out,
@@ -701,7 +707,7 @@ def run_strategies_cmd(args: argparse.Namespace, params: Params, out: Path) -> i
             raise ParameterError(
                 "--sweep", folder, f"must be a finished sweep's folder with a summary.json ({err})"
             ) from err
-    recover_s = _positive("--recover-duration", args.recover_duration)
+    recover_s = check_duration("--recover-duration", args.recover_duration)
     from ..balance.ceiling import push_ceiling
 
     ceiling = push_ceiling(params)
@@ -767,8 +773,8 @@ def run_ablation_cmd(args: argparse.Namespace) -> int:
         return run_strategies_cmd(args, params, out)
     if args.sweep is not None:
         raise ParameterError("--sweep", args.sweep, "is an option of --strategies")
-    walk_s = _positive("--walk-duration", args.walk_duration)
-    recover_s = _positive("--recover-duration", args.recover_duration)
+    walk_s = check_duration("--walk-duration", args.walk_duration)
+    recover_s = check_duration("--recover-duration", args.recover_duration)
     total = len(PLANNER_MODELS) * walk_s + (len(PLANNER_MODELS) + 2) * recover_s
     with simulated_time_bar(total, "ablation") as progress:
         rows = run_ablation(
