@@ -45,7 +45,12 @@ def test_block_runs_in_an_empty_folder(k: int, tmp_path: Path) -> None:
         assert (tmp_path / "walk_log.csv").is_file()
         assert (tmp_path / "fig20.png").read_bytes().startswith(b"\x89PNG")
         assert "fell: False" in proc.stdout
-    if "aquawalk.walk(" in block:
+    if "aquawalk.walk(" in block and "robot=" not in block:
         assert "fell: False" in proc.stdout
         assert (tmp_path / "walk" / "summary.json").is_file()
         assert (tmp_path / "walk" / "fig20_com_uzmp_feet.png").read_bytes().startswith(b"\x89PNG")
+    if 'robot="quadruped"' in block:  # the four-legged example: it walks and saves its pushes
+        assert "fell: False" in proc.stdout
+        assert (tmp_path / "side_pushes" / "summary.json").is_file()
+        assert (tmp_path / "side_pushes" / "log.mcap").is_file()
+        assert (tmp_path / "side_pushes" / "top_view.png").read_bytes().startswith(b"\x89PNG")

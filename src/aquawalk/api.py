@@ -39,6 +39,9 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
+from .api_checks import check_figure_format as _check_figure_format
+from .api_checks import choice as _choice
+from .api_checks import out_dir as _out_dir
 from .api_legs import LeggedRun, four_legged, gait_params, recover_legged, refuse, robot_model, walk_legged
 from .errors import ParameterError
 from .experiments.runner import LOG_COLUMNS
@@ -83,11 +86,6 @@ def as_params(params: ParamsLike, mount: Literal["boom", "free"] | None = None) 
     return out
 
 
-def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
-    if value not in choices:
-        raise ParameterError(name, value, f"must be one of {', '.join(repr(c) for c in choices)}")
-
-
 def _thrust_option(thrust: bool | Literal["on", "off"] | None) -> str | None:
     """``thrust`` as ``walk --thrust``'s text (True/"on", False/"off", None: ``[thrust]``)."""
     if thrust is None or thrust in ("on", "off"):
@@ -101,19 +99,6 @@ def _check_seed(seed: int) -> int:
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ParameterError("seed", seed, "must be an integer >= 0")
     return seed
-
-
-def _check_figure_format(fmt: str) -> str:
-    from .figures import FIGURE_FORMATS
-
-    _choice("figure_format", fmt, FIGURE_FORMATS)
-    return fmt
-
-
-def _out_dir(path: str | Path) -> Path:
-    from .cli.common import ensure_out_dir
-
-    return ensure_out_dir(path, "dir")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

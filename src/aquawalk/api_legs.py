@@ -118,14 +118,14 @@ class LeggedRun:
         """Write what the command writes into ``--out DIR``: ``summary.json``, ``log.<log_format>``,
         the figures as ``<name>.<figure_format>`` and, with ``video=True``, ``walk.mp4`` or
         ``recover.mp4`` (a 3/4 view; needs offscreen OpenGL and ffmpeg). Returns the paths written."""
-        from .api import _check_figure_format, _choice, _out_dir
+        from .api_checks import check_figure_format, choice, out_dir
         from .cli.experiments import VIDEO_NAMES, quadruped_video, write_quadruped_log
         from .figures import save_figures
         from .files import write_json
 
-        _choice("log_format", log_format, LEG_LOG_FORMATS)
-        _check_figure_format(figure_format)
-        out = _out_dir(dir)
+        choice("log_format", log_format, LEG_LOG_FORMATS)
+        check_figure_format(figure_format)
+        out = out_dir(dir)
         summary: dict[str, Any] = {**self.summary, "logs": [], "figures": []}
         summary_path = out / "summary.json"
         write_json(summary_path, summary)
