@@ -149,6 +149,8 @@ def test_your_own_mjcf_walks_in_one_call(empty_folder: Path) -> None:
         (lambda: aquawalk.walk(gait="trot"), "gait"),
         (lambda: aquawalk.recover(push_heading_deg=90.0), "push_heading_deg"),
         (lambda: aquawalk.walk(robot="no_such_robot.xml"), "robot"),
+        (lambda: aquawalk.recover(robot="quadruped", push_heading_deg=float("inf")), "push_heading_deg"),
+        (lambda: aquawalk.recover(robot="quadruped", push_heading_deg="east"), "push_heading_deg"),
     ],
 )
 def test_options_of_the_other_robot_are_refused_by_name(call: Any, name: str) -> None:

@@ -176,7 +176,7 @@ def recover_legged(
     from .provenance import provenance
     from .quadruped.recover import pushes_toward, run_quadruped_recover
 
-    true = pushes_toward(params, push_heading_deg)
+    true = pushes_toward(params, push_heading_deg, "push_heading_deg")
     res, summary = run_quadruped_recover(
         params,
         duration,

@@ -39,18 +39,23 @@ from .ceiling import current_ceilings
 from .walk import LOG_PERIOD_S, QuadrupedRun, run_quadruped_walk, uzmp_outside_support
 
 
-def pushes_toward(params: Params, heading_deg: float | None) -> Params:
+def pushes_toward(params: Params, heading_deg: Any, name: str = "--push-heading-deg") -> Params:
     """``params`` with the paper's two pushes when ``[current]`` has no pulse, and, with
     ``heading_deg`` (deg from +x, toward which the water flows), every pulse's horizontal peak
-    turned to flow toward it, its speed kept (its vertical part as it was)."""
+    turned to flow toward it, its speed kept (its vertical part as it was). A heading that is
+    not a finite number raises :class:`ParameterError` naming ``name``."""
     true = with_default_pushes(params)
     if heading_deg is None:
         return true
-    if not math.isfinite(heading_deg):
+    try:
+        finite = math.isfinite(heading_deg) and not isinstance(heading_deg, bool)
+    except TypeError:
+        finite = False
+    if not finite:
         raise ParameterError(
-            "--push-heading-deg",
+            name,
             heading_deg,
-            "must be finite (deg toward which the push flows, 0 = +x, 90 = +y)",
+            "must be a finite number (deg toward which the push flows, 0 = +x, 90 = +y)",
         )
     c = true.current
     h = math.radians(heading_deg)
