@@ -366,9 +366,10 @@ def sole_wrenches(b: Any) -> int:
     c, st, tl, inp = b.consts[0], b.state[0], b.telemetry[0], b.inp[0]
     lo, hi, any_foot = sole_extents(b)
     u = tl["uzmp_plan"]
-    lead = tl["dcm_x_est"] - (tl["com_ref_x"] + tl["com_ref_xd"] / c["dcm_rate"])
-    if c["dcm_gain"] != 0.0 and math.isfinite(lead):
-        u += c["dcm_gain"] * lead  # DCM feedback: the CoP moves ahead of a DCM that runs ahead
+    if c["dcm_gain"] != 0.0:  # DCM feedback: the CoP moves ahead of a DCM that runs ahead
+        lead = tl["dcm_x_est"] - (tl["com_ref_x"] + tl["com_ref_xd"] / c["dcm_rate"])
+        if math.isfinite(lead):
+            u += c["dcm_gain"] * lead
     cop = smaller(larger(u, lo), hi) if any_foot else u
     tl["cop_target"] = cop
     # what the ground must supply: the trunk's generalized forces less the thrust's

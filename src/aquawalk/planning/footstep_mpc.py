@@ -177,8 +177,10 @@ def samples_before(t_rel: float, dt: float, n: int) -> int:
 
 
 @kernel
-def footstep_vectors(b: Any) -> None:
-    """The bounds, the Uzmp reference and the cost's linear term of one solve (in place).
+def footstep_vectors(b: Any) -> tuple[int, int, int, int]:
+    """The bounds, the Uzmp reference and the cost's linear term of one solve (in place); returns
+    the samples before each of the schedule's four events (:func:`samples_before`), the phases
+    the constraint matrix's structure must have.
 
     With the phase ``ph`` (0-4, the module docstring) of each sample ``i = 1..Np``, past how
     many of the record's events it is (:func:`samples_before`), the predicted Uzmp
@@ -210,6 +212,7 @@ def footstep_vectors(b: Any) -> None:
     _reach_rows(b, r, lim, events)
     _foothold_bounds(b, r, lim)
     _linear_term(b, r, lim)
+    return events
 
 
 @jitable
@@ -449,8 +452,9 @@ class FootstepMpc:
         self._hard_sense = sense.copy()
 
     def _init_phase_buffers(self) -> None:
-        """The key of the schedule the rows were last built for, the horizon's sample times (s),
-        the fluid term and the Uzmp reference over the window (m)."""
+        """The key of the schedule the rows were last built for (its direction and events), the
+        fluid term and the Uzmp reference over the window (m), and the predicted CoM's rows at
+        the reach samples."""
         np_ = self.np
         self._key: tuple[int, ...] | None = None
         self._ref = np.zeros(np_ + 1)
@@ -527,21 +531,20 @@ class FootstepMpc:
         return self._bundles[j]
 
     # ------------------------------------------------------------------------------------------
-    def _events(self, s: StepSchedule) -> tuple[int, ...]:
-        """The direction and the samples before each event (:func:`samples_before`): the phases."""
+    def _events(self, s: StepSchedule) -> tuple[int, int, int, int]:
+        """The samples before each of the schedule's events (:func:`samples_before`)."""
         n, dt = self.np, self.dt
         return (
-            s.direction,
             samples_before(s.t_lift1, dt, n),
             samples_before(s.t_land1, dt, n),
             samples_before(s.t_lift2, dt, n),
             samples_before(s.t_land2, dt, n),
         )
 
-    def _phase(self, s: StepSchedule) -> FloatArray:
-        """Phase (0-4) of each sample i = 1..Np: past how many of the schedule's events it is."""
+    def _phase(self, events: tuple[int, ...]) -> FloatArray:
+        """Phase (0-4) of each sample i = 1..Np: past how many of the ``events`` it is."""
         i = np.arange(1, self.np + 1)
-        _, n1, n2, n3, n4 = self._events(s)
+        n1, n2, n3, n4 = events
         return np.asarray((i > n1).astype(int) + (i > n2) + (i > n3) + (i > n4), dtype=float)
 
     def _structure(self, s: StepSchedule, phase: FloatArray) -> None:
@@ -586,18 +589,18 @@ class FootstepMpc:
         new_model = j != self.bucket
         if new_model:
             self._use_model(j)
-        key = self._events(s)
-        changed = key != self._key
-        if changed:
-            self._structure(s, self._phase(s))
-            self._key = key
         p_prev = self._last_p
         if not (math.isfinite(p_prev[0]) and math.isfinite(p_prev[1])):
             p_prev = (s.foot_a_x, s.foot_b_x)
         # the schedule in its fields' order (a None foothold stored as NaN, NumPy's float of None)
         self._sched[0] = (*s, *p_prev)
         self._state[:] = state
-        self._vectors(self._bundle(self.bucket))
+        events = self._vectors(self._bundle(self.bucket))
+        key = (s.direction, *events)
+        changed = key != self._key
+        if changed:
+            self._structure(s, self._phase(events))
+            self._key = key
         f = self._f
         if new_model and self._setup_done:
             self._solver.update(H=self._h, A=self._A)
@@ -667,7 +670,7 @@ class FootstepMpc:
     def support(self, schedule: StepSchedule, p1: float, p2: float) -> tuple[FloatArray, FloatArray]:
         """The soles' support (lower, upper; m) at samples 1..Np the schedule gives with ``p1``, ``p2``."""
         s, h = schedule, self.half_length
-        phase = self._phase(s)
+        phase = self._phase(self._events(s))
         pa = np.where(phase >= 2, p1, s.foot_a_x)
         pb = np.where(phase >= 4, p2, s.foot_b_x)
         a_on = phase != 1
