@@ -42,13 +42,16 @@ def four_legged(params: Params, robot_file: str | None) -> bool:
     return robot_file is not None or params.robot.model == "quadruped"
 
 
+#: how the API names a four-legged robot in its messages
+API_LEGS = "robot='quadruped' or a .xml"
+
+
 def refuse(options: Sequence[tuple[str, Any, str | None]]) -> None:
     """Raise on the first of ``options`` (name, value or None when unset or allowed, what it must
     be or None for "not available") given for a four-legged robot."""
-    for name, value, allowed in options:
-        if value is not None:
-            why = f"must be {allowed}" if allowed else "not available"
-            raise ParameterError(name, value, f"{why} with a four-legged robot (robot='quadruped' or a .xml)")
+    from .cli.experiments import refuse_biped_options
+
+    refuse_biped_options(options, API_LEGS)
 
 
 def gait_params(
@@ -59,13 +62,11 @@ def gait_params(
     yaw_rate: float | None,
 ) -> Params:
     """``[quadruped.gait]`` with the keywords given (``method`` ``mpc`` keeps the file's)."""
-    from .cli.experiments import quadruped_gait_overrides
+    from .cli.experiments import quadruped_gait_overrides, quadruped_method_override
 
-    if method not in ("mpc", "mpc-constrained"):
-        raise ParameterError("method", method, "must be 'mpc' or 'mpc-constrained' with a four-legged robot")
     return quadruped_gait_overrides(
         params,
-        {} if method == "mpc" else {"method": method},
+        quadruped_method_override(method, "method", API_LEGS),
         {"gait": gait, "speed": speed, "yaw_rate": yaw_rate},
         {
             "quadruped.gait.gait": "gait",

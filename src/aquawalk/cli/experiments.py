@@ -443,30 +443,37 @@ def quadruped_gait_overrides(
         raise ParameterError(name, e.value, e.valid) from None
 
 
+#: how a command names a four-legged robot in its messages
+CLI_LEGS = "--robot quadruped or FILE.xml"
+
+
 def quadruped_method(args: argparse.Namespace) -> dict[str, Any]:
-    """``--method`` as the ``[quadruped.gait]`` override it makes: ``mpc-constrained`` sets
-    ``method``; ``mpc`` (the option's default) leaves the parameter file's; ``preview`` is the
-    biped's."""
-    if args.method == "mpc":
+    """``--method`` as the ``[quadruped.gait]`` override it makes (:func:`quadruped_method_override`)."""
+    return quadruped_method_override(args.method, "--method", CLI_LEGS)
+
+
+def quadruped_method_override(method: str, name: str, legs: str) -> dict[str, Any]:
+    """``method`` as the ``[quadruped.gait]`` override it makes: ``mpc-constrained`` sets
+    ``method``; ``mpc`` (the default) leaves the parameter file's; anything else (``preview``,
+    the biped's) raises :class:`ParameterError` naming ``name``, ``legs`` saying how the caller
+    names a four-legged robot."""
+    if method == "mpc":
         return {}
-    if args.method != "mpc-constrained":
+    if method != "mpc-constrained":
         raise ParameterError(
-            "--method",
-            args.method,
-            "must be mpc or mpc-constrained with a four-legged robot (--robot quadruped or FILE.xml)",
+            name, method, f"must be mpc or mpc-constrained with a four-legged robot ({legs})"
         )
-    return {"method": args.method}
+    return {"method": method}
 
 
-def refuse_biped_options(checks: Sequence[tuple[str, Any, str | None]]) -> None:
-    """Exit 2 on the first of ``checks`` (flag, value or None when unset or at its allowed
-    value, what it must be or None for "not available") set for a four-legged robot."""
+def refuse_biped_options(checks: Sequence[tuple[str, Any, str | None]], legs: str = CLI_LEGS) -> None:
+    """Raise :class:`ParameterError` on the first of ``checks`` (name, value or None when unset or
+    at its allowed value, what it must be or None for "not available") set for a four-legged
+    robot; ``legs`` says how the caller names one."""
     for flag, value, allowed in checks:
         if value is not None:
             why = f"must be {allowed}" if allowed else "not available"
-            raise ParameterError(
-                flag, value, f"{why} with a four-legged robot (--robot quadruped or FILE.xml)"
-            )
+            raise ParameterError(flag, value, f"{why} with a four-legged robot ({legs})")
 
 
 def _quadruped_logs(args: argparse.Namespace, res: Any, out: Path, summary: dict[str, Any]) -> list[str]:

@@ -61,16 +61,14 @@ def run_folder(path: str | Path, *, overwrite: bool) -> Iterator[Path]:
     folder not yet checked, perhaps another run's) writes nothing there."""
     from .common import ensure_out_dir
 
-    ready: Path | None = None
     try:
         with signals.deferred():  # a signal while the folder is made waits until it is ready
             ready = ensure_out_dir(path, overwrite=overwrite)
-        yield ready
     except KeyboardInterrupt:
-        signals.hold()
-        if ready is not None:
-            write_summary(ready / "summary.json", {"interrupted": True, "duration_s": 0.0})
+        signals.hold()  # not this run's folder yet: nothing written there
         raise
+    with interrupted_before_run(ready / "summary.json"):
+        yield ready
 
 
 @contextlib.contextmanager
