@@ -31,15 +31,21 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def warm_up() -> None:
     """Call every kernel of the package once: short walks and recoveries on both mounts (the
-    default strategy of each), a pendulum sweep case, the push ceiling, the soles' wrench QP."""
+    default strategy of each), a pendulum sweep case, the push ceiling, the soles' wrench QP, a
+    quadruped's controller (its tick's kernels, and those for a user's legs, whose kinematics runs
+    in Python, for the same bundle's types)."""
     import numpy as np
 
     from ..balance.ceiling import push_ceiling
+    from ..compiled import ready
     from ..control.controller import ControllerConfig
     from ..control.sole_qp import FootWrenchQP
     from ..experiments.recover import run_recover
     from ..experiments.walk import run_walk
     from ..params import Params
+    from ..quadruped.control import QuadrupedController, quadruped_plan, quadruped_torques
+    from ..quadruped.gait import GaitPlan
+    from ..quadruped.model import standing_model
     from ..sweep.case import Case
     from ..sweep.pendulum import simulate_push
 
@@ -51,6 +57,12 @@ def warm_up() -> None:
     push_ceiling(Params().with_overrides(robot={"mount": "free"}))
     soles = np.array([[-0.03, 0.1], [-0.03, 0.1]])  # each sole's rear and front edge from its ankle, m
     FootWrenchQP(2, 0.5).solve(np.array([[-0.1, -0.8], [0.1, -0.8]]), soles, np.ones(2, bool), np.zeros(3))
+    quad = Params().with_overrides(robot={"model": "quadruped"})
+    model, data = standing_model(quad)
+    ctl = QuadrupedController(model, data, quad, GaitPlan(quad, 1.0))  # compiles its tick's kernels
+    ctl.step(0.0)  # and the gait's (the MPC's first sample)
+    ready(quadruped_plan, ctl.bundle, 0.0)
+    ready(quadruped_torques, ctl.bundle)
 
 
 def _import_package() -> None:

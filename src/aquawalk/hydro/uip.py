@@ -62,11 +62,12 @@ import dataclasses
 import math
 from collections.abc import Callable
 from pathlib import Path
-from typing import Self
+from typing import Any, Self
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..compiled import jitable
 from ..errors import ParameterError, SolverError
 from ..files import write_columns_csv
 from ..params import BodyParams, FluidParams, Params
@@ -170,10 +171,25 @@ def _on_x(value: ArrayLike) -> FloatArray:
     return out
 
 
+@jitable
+def horizontal_damping(
+    v_x: Any, v_y: Any, lin_x: float, lin_y: float, quad_x: float, quad_y: float
+) -> tuple[Any, Any]:
+    """Eq 4 on a horizontal relative flow ``(v_x, v_y)`` (m/s), unchecked: the one place the
+    damping law is written. ``D_i = (X_i + X_q,i |v|) v_i`` (N) with the Euclidean ``|v|``
+    (``hypot(u, 0) == |u|`` exactly: the planar law). Scalars in a compiled kernel, or arrays of
+    one shape from Python."""
+    speed = np.hypot(v_x, v_y)
+    return (lin_x + quad_x * speed) * v_x, (lin_y + quad_y * speed) * v_y
+
+
 def _damping_xy(v: FloatArray, linear: float | FloatArray, quadratic: float | FloatArray) -> FloatArray:
-    """Eq 4 on horizontal vectors, unchecked: the one place the damping law is written."""
-    speed = np.hypot(v[..., 0], v[..., 1])[..., None]  # hypot(u, 0) == |u| exactly
-    return np.asarray((linear + quadratic * speed) * v, dtype=float)
+    """:func:`horizontal_damping` on horizontal vectors (trailing axis (x, y))."""
+    lin = np.asarray(linear, dtype=float).reshape(-1)  # one number (isotropic) or a pair (x, y)
+    quad = np.asarray(quadratic, dtype=float).reshape(-1)
+    out = np.empty(np.shape(v), dtype=float)
+    out[..., 0], out[..., 1] = horizontal_damping(v[..., 0], v[..., 1], lin[0], lin[-1], quad[0], quad[-1])
+    return out
 
 
 def _drag_root(quadratic: float, linear: float, force: float) -> float:

@@ -27,13 +27,14 @@ triangle while a leg swings; in a trot it is the midpoint of the diagonal pair d
 
 from __future__ import annotations
 
-import bisect
 import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..compiled import jitable, kernel
 from ..params import Params
 from .design import LEGS, leg_side
 
@@ -70,23 +71,135 @@ class Path:
     yaw0: float = 0.0
 
     def at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(x, y, yaw)`` at the times ``t`` (s)."""
-        tau = np.maximum(np.asarray(t, dtype=float) - self.t0, 0.0)
-        v, w = self.speed, self.yaw_rate
-        dyaw = w * tau
-        if abs(w) < 1e-12:
-            dx, dy = v * tau, np.zeros_like(tau)
-        else:
-            dx, dy = (v / w) * np.sin(dyaw), (v / w) * (1.0 - np.cos(dyaw))
-        c, s = math.cos(self.yaw0), math.sin(self.yaw0)
-        return self.x0 + c * dx - s * dy, self.y0 + s * dx + c * dy, self.yaw0 + dyaw
+        """``(x, y, yaw)`` at the times ``t`` (s): :func:`unicycle_pose`."""
+        x, y, yaw = unicycle_pose(
+            self.speed, self.yaw_rate, self.t0, self.x0, self.y0, self.yaw0, np.asarray(t, dtype=float)
+        )
+        return np.asarray(x, dtype=float), np.asarray(y, dtype=float), np.asarray(yaw, dtype=float)
 
     def velocity(self, t: float) -> tuple[float, float, float]:
-        """``(vx, vy, yaw rate)`` of the nominal motion at ``t``."""
-        if t < self.t0:
-            return 0.0, 0.0, 0.0
-        yaw = float(self.at(t)[2])
-        return self.speed * math.cos(yaw), self.speed * math.sin(yaw), self.yaw_rate
+        """``(vx, vy, yaw rate)`` of the nominal motion at ``t``: :func:`unicycle_velocity`."""
+        return unicycle_velocity(self.speed, self.yaw_rate, self.t0, self.yaw0, float(t))
+
+    @property
+    def constants(self) -> FloatArray:
+        """``(speed, yaw_rate, t0, x0, y0, yaw0)``: what :func:`unicycle_pose` reads."""
+        return np.array([self.speed, self.yaw_rate, self.t0, self.x0, self.y0, self.yaw0])
+
+
+@kernel
+def gait_at(
+    lift: FloatArray, land: FloatArray, end: FloatArray, count: NDArray[np.int64], feet0: FloatArray,
+    transfer: float, times: FloatArray, weights: FloatArray, feet: FloatArray, swinging: NDArray[np.uint8],
+    reference: FloatArray,
+) -> None:  # fmt: skip
+    """The gait's tables (:class:`GaitPlan`: per leg its ``count`` swings' lift-off and touch-down
+    times, s, and footholds, m) at each of ``times``: each foot's weight in the Uzmp reference
+    (ramping over ``transfer`` s before a lift-off and after a touch-down, 0 in swing; the
+    module's law), where it stands or last stood (its start ``feet0`` before its first swing)
+    and whether it swings, into ``weights`` (n, legs), ``feet`` (n, legs, 2), ``swinging``, and
+    the Uzmp reference they make, the weighted centroid of the feet, into ``reference`` (n, 2)."""
+    for n in range(times.size):
+        t = times[n]
+        for i in range(count.size):
+            c = count[i]
+            w, lifted = 1.0, 0
+            feet[n, i, 0], feet[n, i, 1] = feet0[i, 0], feet0[i, 1]
+            if c > 0:
+                lo_t, la_t = lift[i, :c], land[i, :c]
+                # the one swing whose transfer window can hold t: the last to begin its ramp down
+                j = np.searchsorted(lo_t, t + transfer, side="right") - 1
+                if j >= 0:
+                    lo, la = lo_t[j], la_t[j]
+                    if transfer > 0.0:
+                        ramp = (lo - t) / transfer if t < lo else (0.0 if t < la else (t - la) / transfer)
+                    else:
+                        ramp = 0.0 if lo <= t < la else 1.0
+                    w = min(1.0, max(0.0, ramp))
+                k = np.searchsorted(lo_t, t, side="right") - 1
+                lifted = 1 if k >= 0 and t < la_t[k] else 0
+                m = np.searchsorted(la_t, t, side="right") - 1
+                if m >= 0:
+                    feet[n, i, 0], feet[n, i, 1] = end[i, m, 0], end[i, m, 1]
+            weights[n, i] = w
+            swinging[n, i] = lifted
+        total, rx, ry = 0.0, 0.0, 0.0
+        for i in range(count.size):
+            total += weights[n, i]
+            rx += weights[n, i] * feet[n, i, 0]
+            ry += weights[n, i] * feet[n, i, 1]
+        reference[n, 0], reference[n, 1] = rx / total, ry / total
+
+
+@jitable
+def unicycle_pose(
+    speed: float, yaw_rate: float, t0: float, x0: float, y0: float, yaw0: float, t: Any
+) -> tuple[Any, Any, Any]:
+    """The unicycle of :class:`Path` at ``t`` (s; a float in a kernel, an array from Python):
+    ``(x, y, yaw)``, still until ``t0``, then at ``speed`` (m/s) along the heading turning at
+    ``yaw_rate`` (rad/s): the chord ``(v / w) (sin w tau, 1 - cos w tau)`` in the start's frame."""
+    tau = np.maximum(t - t0, 0.0)
+    dyaw = yaw_rate * tau
+    if abs(yaw_rate) < 1e-12:
+        dx, dy = speed * tau, 0.0 * tau
+    else:
+        dx, dy = (speed / yaw_rate) * np.sin(dyaw), (speed / yaw_rate) * (1.0 - np.cos(dyaw))
+    c, s = math.cos(yaw0), math.sin(yaw0)
+    return x0 + c * dx - s * dy, y0 + s * dx + c * dy, yaw0 + dyaw
+
+
+@jitable
+def unicycle_velocity(
+    speed: float, yaw_rate: float, t0: float, yaw0: float, t: float
+) -> tuple[float, float, float]:
+    """``(vx, vy, yaw rate)`` of :func:`unicycle_pose` at ``t`` (s): zero before ``t0``."""
+    if t < t0:
+        return 0.0, 0.0, 0.0
+    yaw = yaw0 + yaw_rate * (t - t0)
+    return speed * math.cos(yaw), speed * math.sin(yaw), yaw_rate
+
+
+@jitable
+def swing_curve(
+    u: float, duration: float, ax: float, ay: float, bx: float, by: float, height: float, lift: float,
+    pos: FloatArray, vel: FloatArray,
+) -> None:  # fmt: skip
+    """A swing's foot at the share ``u`` in [0, 1] of its ``duration`` (s) from ``(ax, ay)`` to
+    ``(bx, by)`` (world, m): a minimum-jerk curve in x, y, lifted by ``lift`` (m) at mid-swing on
+    ``64 u^3 (1 - u)^3`` above ``height`` (zero velocity and acceleration at both ends); position
+    (m) and velocity (m/s) into ``pos``, ``vel`` (3,)."""
+    blend = u**3 * (10.0 - 15.0 * u + 6.0 * u * u)
+    dblend = 30.0 * u * u * (1.0 - u) ** 2 / duration
+    bump = 64.0 * u**3 * (1.0 - u) ** 3
+    dbump = 192.0 * u * u * (1.0 - u) ** 2 * (1.0 - 2.0 * u) / duration
+    pos[0], pos[1], pos[2] = ax + (bx - ax) * blend, ay + (by - ay) * blend, height + lift * bump
+    vel[0], vel[1], vel[2] = (bx - ax) * dblend, (by - ay) * dblend, lift * dbump
+
+
+@jitable
+def foot_target_at(
+    lift_t: FloatArray, land_t: FloatArray, start: FloatArray, end: FloatArray, count: int,
+    feet0: FloatArray, t: float, height: float, lift: float, pos: FloatArray, vel: FloatArray,
+) -> bool:  # fmt: skip
+    """One leg's planned foot at ``t`` (s) from its swings (``count`` of them: lift-off and
+    touch-down times, from and to; :class:`GaitPlan`'s tables) into ``pos``, ``vel`` (world, m
+    and m/s); True when it swings. Down, it stands on its last foothold (``feet0`` before its
+    first swing) at ``height``."""
+    j = np.searchsorted(lift_t[:count], t, side="right") - 1
+    if j >= 0 and t < land_t[j]:
+        d = land_t[j] - lift_t[j]
+        swing_curve(
+            (t - lift_t[j]) / d, d, start[j, 0], start[j, 1], end[j, 0], end[j, 1], height, lift, pos, vel
+        )
+        return True
+    k = np.searchsorted(land_t[:count], t, side="right") - 1
+    if k >= 0:
+        pos[0], pos[1] = end[k, 0], end[k, 1]
+    else:
+        pos[0], pos[1] = feet0[0], feet0[1]
+    pos[2] = height
+    vel[0], vel[1], vel[2] = 0.0, 0.0, 0.0
+    return False
 
 
 def nominal_feet(params: Params) -> FloatArray:
@@ -160,66 +273,54 @@ class GaitPlan:
                 start = (float(end[0]), float(end[1]))
                 c += 1
 
-        self._lift = [np.array([s.t_lift for s in sw]) for sw in self.swings]
-        self._land = [np.array([s.t_land for s in sw]) for sw in self.swings]
-        self._lift_list = [a.tolist() for a in self._lift]
-        self._land_list = [a.tolist() for a in self._land]
-        self._ends = [np.array([s.end for s in sw]).reshape(-1, 2) for sw in self.swings]
+        self._feet0 = np.ascontiguousarray(self.feet0, dtype=float)
+        #: the swings as tables (legs x swings, padded with +inf times): what the compiled tick reads
+        self.swing_count = np.array([len(sw) for sw in self.swings], dtype=np.int64)
+        width = max(1, int(self.swing_count.max(initial=0)))
+        self.lift_table = np.full((len(LEGS), width), np.inf)
+        self.land_table = np.full((len(LEGS), width), np.inf)
+        self.start_table = np.zeros((len(LEGS), width, 2))
+        self.end_table = np.zeros((len(LEGS), width, 2))
+        for i, sw in enumerate(self.swings):
+            for j, s in enumerate(sw):
+                self.lift_table[i, j], self.land_table[i, j] = s.t_lift, s.t_land
+                self.start_table[i, j], self.end_table[i, j] = s.start, s.end
 
     # ------------------------------------------------------------------------------------------
+    def state_at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, NDArray[np.bool_], FloatArray]:
+        """Each foot's weight in the Uzmp reference (n, 4), where it stands or last stood (n, 4,
+        2: world x, y, m), whether it swings (n, 4) and the Uzmp reference (n, 2: world x, y, m)
+        at the times ``t`` (s): :func:`gait_at`."""
+        tt = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=float)))
+        weights = np.empty((tt.size, len(LEGS)))
+        feet = np.empty((tt.size, len(LEGS), 2))
+        swinging = np.empty((tt.size, len(LEGS)), dtype=np.uint8)
+        reference = np.empty((tt.size, 2))
+        gait_at(
+            self.lift_table, self.land_table, self.end_table, self.swing_count, self._feet0,
+            float(self.transfer_s), tt, weights, feet, swinging, reference,
+        )  # fmt: skip
+        return weights, feet, swinging.astype(bool), reference
+
     def weights(self, t: ArrayLike) -> FloatArray:
         """Each foot's weight in the Uzmp reference at the times ``t``: shape (n, 4)."""
-        tt = np.atleast_1d(np.asarray(t, dtype=float))
-        w = np.ones((tt.size, len(LEGS)))
-        tr = self.transfer_s
-        for i in range(len(LEGS)):
-            lift, land = self._lift[i], self._land[i]
-            if lift.size == 0:
-                continue
-            # the one swing whose transfer window can hold t: the last to begin its ramp down by t
-            j = np.searchsorted(lift - tr, tt, side="right") - 1
-            on = j >= 0
-            jj = np.maximum(j, 0)
-            lo, la = lift[jj], land[jj]
-            if tr > 0.0:
-                ramp = np.where(tt < lo, (lo - tt) / tr, np.where(tt < la, 0.0, (tt - la) / tr))
-            else:
-                ramp = np.where((tt >= lo) & (tt < la), 0.0, 1.0)
-            w[:, i] = np.where(on, np.clip(ramp, 0.0, 1.0), 1.0)
-        return w
+        return self.state_at(t)[0]
 
     def footholds(self, t: ArrayLike) -> FloatArray:
         """Where each foot stands (or last stood, in swing) at the times ``t``: shape (n, 4, 2)."""
-        tt = np.atleast_1d(np.asarray(t, dtype=float))
-        out = np.empty((tt.size, len(LEGS), 2))
-        for i in range(len(LEGS)):
-            ends = self._ends[i]
-            if ends.size == 0:
-                out[:, i] = self.feet0[i]
-                continue
-            j = np.searchsorted(self._land[i], tt, side="right") - 1
-            out[:, i] = np.where((j >= 0)[:, None], ends[np.maximum(j, 0)], self.feet0[i])
-        return out
+        return self.state_at(t)[1]
 
     def swinging(self, t: ArrayLike) -> NDArray[np.bool_]:
         """Whether each foot is in swing (lifted) at the times ``t``: shape (n, 4)."""
-        tt = np.atleast_1d(np.asarray(t, dtype=float))
-        out = np.zeros((tt.size, len(LEGS)), dtype=bool)
-        for i in range(len(LEGS)):
-            lift, land = self._lift[i], self._land[i]
-            if lift.size == 0:
-                continue
-            j = np.searchsorted(lift, tt, side="right") - 1
-            out[:, i] = (j >= 0) & (tt < land[np.maximum(j, 0)])
-        return out
+        return self.state_at(t)[2]
 
     def support_box(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """The smallest axis-aligned box (world x, y, m) holding the planned footholds of the feet
         down at the times ``t``: ``(lower, upper)``, each of shape (n, 2). The box of a crawl's
         triangle or of a trot's diagonal pair is larger than its support; of four feet standing
         square to the axes, it is the support."""
-        p = self.footholds(t)
-        down = ~self.swinging(t)[:, :, None]
+        _, p, lifted, _ = self.state_at(t)
+        down = ~lifted[:, :, None]
         return (
             np.asarray(np.where(down, p, np.inf).min(axis=1)),
             np.asarray(np.where(down, p, -np.inf).max(axis=1)),
@@ -227,47 +328,31 @@ class GaitPlan:
 
     def uzmp_reference(self, t: ArrayLike) -> FloatArray:
         """The Uzmp reference (world x, y, m) at the times ``t``: shape (n, 2)."""
-        w = self.weights(t)
-        p = self.footholds(t)
-        return np.asarray(np.einsum("nk,nkc->nc", w, p) / w.sum(axis=1)[:, None])
+        return self.state_at(t)[3]
 
     def swing_at(self, t: float, leg: int) -> Swing | None:
-        """The leg's swing under way at ``t`` (None: the foot is down)."""
-        j = bisect.bisect_right(self._lift_list[leg], t) - 1
-        if j >= 0 and t < self._land[leg][j]:
-            return self.swings[leg][j]
-        return None
+        """The leg's swing under way at ``t`` (None: the foot is down; :func:`gait_at`)."""
+        if not self.swinging([t])[0, leg]:
+            return None
+        return self.swings[leg][int(np.searchsorted(self.lift_table[leg], t, side="right")) - 1]
 
     def foot_target(
         self, t: float, leg: int, height: float, lift: float
     ) -> tuple[FloatArray, FloatArray, bool]:
-        """The foot's planned position and velocity (world, m and m/s) at ``t`` and whether it swings.
-
-        A swing moves the foot along a minimum-jerk curve in x, y and lifts it by ``lift`` (m) at
-        mid-swing on ``64 s^3 (1 - s)^3`` (zero velocity and acceleration at both ends); ``height``
-        is the foot's centre above the floor when down.
-        """
-        s = self.swing_at(t, leg)
-        if s is not None:
-            d = s.t_land - s.t_lift
-            u = (t - s.t_lift) / d
-            blend = u**3 * (10.0 - 15.0 * u + 6.0 * u * u)
-            dblend = 30.0 * u * u * (1.0 - u) ** 2 / d
-            a, b = np.asarray(s.start), np.asarray(s.end)
-            bump = 64.0 * u**3 * (1.0 - u) ** 3
-            dbump = 192.0 * u * u * (1.0 - u) ** 2 * (1.0 - 2.0 * u) / d
-            pos = np.array([*(a + (b - a) * blend), height + lift * bump])
-            vel = np.array([*((b - a) * dblend), lift * dbump])
-            return pos, vel, True
-        x, y = self.foothold(t, leg)
-        return np.array([x, y, height]), np.zeros(3), False
+        """The foot's planned position and velocity (world, m and m/s) at ``t`` and whether it
+        swings (:func:`foot_target_at`, :func:`swing_curve`); ``height`` is the foot's centre above
+        the floor when down, ``lift`` the swing's rise at mid-swing (m)."""
+        pos, vel = np.empty(3), np.empty(3)
+        swinging = foot_target_at(
+            self.lift_table[leg], self.land_table[leg], self.start_table[leg], self.end_table[leg],
+            int(self.swing_count[leg]), self.feet0[leg], float(t), height, lift, pos, vel,
+        )  # fmt: skip
+        return pos, vel, bool(swinging)
 
     def foothold(self, t: float, leg: int) -> tuple[float, float]:
         """Where the leg's foot stands (or last stood, in swing) at ``t`` (world x, y, m)."""
-        j = bisect.bisect_right(self._land_list[leg], t) - 1
-        if j < 0:
-            return float(self.feet0[leg, 0]), float(self.feet0[leg, 1])
-        return self.swings[leg][j].end
+        x, y = self.footholds([t])[0, leg]
+        return float(x), float(y)
 
 
 def _rotation(yaw: float) -> FloatArray:

@@ -76,6 +76,24 @@ FLUID_SENSOR_STATE = record_type(
 
 
 @jitable
+def fluid_sensor_rest(c: NDArray[np.void], st: NDArray[np.void], w: FloatArray) -> None:
+    """The sensor (constants ``c[0]``, state ``st[0]``) at rest in the flow ``w`` (3,, m/s,
+    relative to its mount): the sphere deflected by its steady drag ``g |w| w`` against the
+    springs, the read-back and the observer at that flow (started)."""
+    k0, r = c[0], st[0]
+    gain = k0["drag_gain"] * math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    r["started"] = 1.0  # the observer starts from this steady state
+    for i in range(3):
+        force = gain * w[i]
+        r["wr"][i] = w[i]
+        r["s"][i] = force / k0["k"]
+        r["sf"][i] = r["s"][i]
+        r["ff"][i] = force
+        r["est"][i] = w[i]
+        r["sd"][i], r["rate"][i], r["acc"][i] = 0.0, 0.0, 0.0
+
+
+@jitable
 def fluid_sensor_advance(
     c: NDArray[np.void], st: NDArray[np.void], v_trunk: FloatArray, a_trunk: FloatArray,
     flow: FloatArray, deflection_noise: FloatArray, accel_noise: FloatArray, dt: float,
@@ -290,19 +308,12 @@ class FluidVelocitySensor:
         return self._field("est")
 
     def reset(self, relative_velocity: ArrayLike | None = None) -> None:
-        """Rest state; with ``relative_velocity`` (3,), the steady state in that flow."""
+        """Rest state; with ``relative_velocity`` (3,), the steady state in that flow
+        (:func:`fluid_sensor_rest`)."""
         self.state[:] = np.zeros(1, dtype=FLUID_SENSOR_STATE)
         if relative_velocity is None:
             return
-        st = self.state[0]
-        st["started"] = 1.0  # the observer starts from this steady state
-        w = np.asarray(relative_velocity, dtype=float).reshape(3)
-        force = self.drag_gain * float(np.linalg.norm(w)) * w
-        st["wr"] = w
-        st["s"] = force / float(self.constants[0]["k"])
-        st["sf"] = st["s"]
-        st["ff"] = force
-        st["est"] = w
+        fluid_sensor_rest(self.constants, self.state, np.asarray(relative_velocity, dtype=float).reshape(3))
 
     def step(
         self, v_trunk_x: float, v_trunk_z: float, a_trunk_x: float, a_trunk_z: float,

@@ -1,0 +1,160 @@
+"""The quadruped controller's compiled tick (aquawalk.quadruped.control; docs/quadruped.md, The
+controller): the machine code is its own Python source, the legs' closed-form path is the path a
+user's legs take through Python, and the small laws inside it against their references (DAQP for
+the contact QP, least squares for the joint rates, MuJoCo for the rotations, the module's law for
+the gait's weights)."""
+
+from __future__ import annotations
+
+import daqp
+import mujoco
+import numpy as np
+import pytest
+
+from aquawalk.numerics import rotation_exp, rotation_log
+from aquawalk.params import Params
+from aquawalk.quadruped.control import QuadrupedController, contact_forces, joint_rates
+from aquawalk.quadruped.gait import GaitPlan
+from aquawalk.quadruped.kinematics import LegKinematics
+from aquawalk.quadruped.model import standing_model
+
+QUAD = Params().with_overrides(robot={"model": "quadruped"})
+
+
+class _PythonLegs:
+    """The built-in legs' kinematics seen as a user's: no closed form, so the controller runs
+    their inverse kinematics from Python between its two compiled halves."""
+
+    def __init__(self, params: Params) -> None:
+        self._kin = LegKinematics(params)
+
+    def inverse(self, leg: int, foot: np.ndarray) -> np.ndarray:
+        return self._kin.inverse(leg, foot)
+
+    def jacobian(self, leg: int, angles: np.ndarray) -> np.ndarray:
+        return self._kin.jacobian(leg, angles)
+
+
+def _walk(params: Params, duration: float, legs: object | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """qpos and ctrl after every tick of a walk from the standing pose."""
+    model, data = standing_model(params)
+    plan = GaitPlan(params, duration + 4.0)
+    ctl = QuadrupedController(model, data, params, plan, kinematics=legs)  # type: ignore[arg-type]
+    qpos, ctrl = [], []
+    for _ in range(round(duration / model.opt.timestep)):
+        ctl.step(float(data.time))
+        mujoco.mj_step(model, data)
+        qpos.append(data.qpos.copy())
+        ctrl.append(data.ctrl.copy())
+    return np.array(qpos), np.array(ctrl)
+
+
+@pytest.mark.parametrize("gait", ["crawl", "trot"])
+def test_the_tick_compiled_is_its_python_source(gait: str) -> None:
+    """0.4 s into the walk (a swing under way, four MPC samples, the sensors' noise and filters)
+    compiled and as Python (``[control] compiled = false``): the same commands to rounding."""
+    p = QUAD.with_overrides(quadruped={"gait": {"gait": gait, "start_s": 0.1}})
+    fast = _walk(p, 0.4)
+    slow = _walk(p.with_overrides(control={"compiled": False}), 0.4)
+    np.testing.assert_allclose(fast[1], slow[1], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(fast[0], slow[0], rtol=1e-9, atol=1e-9)
+    assert np.ptp(fast[1], axis=0).max() > 0.05  # the commands move: a swing and the stance's load
+
+
+def test_a_users_legs_take_the_same_path_through_python() -> None:
+    """The built-in legs' kinematics given as a user's (inverse kinematics from Python, the
+    tick's two halves apart) walk as the closed form inside the tick does, to rounding."""
+    p = QUAD.with_overrides(quadruped={"gait": {"start_s": 0.1}})
+    inside = _walk(p, 0.4)
+    outside = _walk(p, 0.4, _PythonLegs(p))
+    np.testing.assert_allclose(outside[1], inside[1], rtol=1e-8, atol=1e-8)
+
+
+def test_the_contact_qp_solves_what_daqp_solves() -> None:
+    """Random feet, wrenches and friction: the forces are DAQP's optimum of the same QP."""
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        n = int(rng.integers(2, 5))
+        points = np.column_stack([rng.uniform(-0.3, 0.3, (n, 2)), np.zeros(n)])
+        com = np.array([*rng.uniform(-0.05, 0.05, 2), 0.35])
+        wrench = np.array([*rng.normal(0.0, 8.0, 2), rng.uniform(20.0, 60.0), *rng.normal(0.0, 2.0, 3)])
+        mu = float(rng.uniform(0.2, 0.8))
+        f = contact_forces(points, com, wrench, mu)
+        # the same QP by DAQP (the problem of contact_qp's docstring)
+        a = np.zeros((6, 3 * n))
+        for k, pt in enumerate(points):
+            r = pt - com
+            a[:3, 3 * k : 3 * k + 3] = np.eye(3)
+            a[3:, 3 * k : 3 * k + 3] = [[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]]
+        w = np.array([1.0, 1.0, 1.0, 100.0, 100.0, 100.0])
+        h = a.T @ (w[:, None] * a) + 1e-4 * np.eye(3 * n)
+        rows, upper, lower = np.zeros((5 * n, 3 * n)), np.zeros(5 * n), np.full(5 * n, -1e30)
+        for k in range(n):
+            for j, (ax, sgn) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
+                rows[5 * k + j, 3 * k + ax], rows[5 * k + j, 3 * k + 2] = sgn, -mu
+            rows[5 * k + 4, 3 * k + 2], lower[5 * k + 4], upper[5 * k + 4] = 1.0, 1.0, 1e30
+        x, _, flag, _ = daqp.solve(h, -a.T @ (w * wrench), rows, upper, lower)
+        assert flag == 1
+        np.testing.assert_allclose(f.ravel(), x, atol=1e-6)
+        assert np.all(f[:, 2] >= 1.0 - 1e-9)
+        assert np.all(np.abs(f[:, :2]) <= mu * f[:, 2:3] + 1e-9)
+
+
+def test_joint_rates_invert_the_jacobian_and_fall_back_to_least_squares() -> None:
+    rng = np.random.default_rng(3)
+    out = np.empty(3)
+    for _ in range(200):
+        jac = rng.normal(0.0, 0.2, (3, 3))
+        vel = rng.normal(0.0, 0.5, 3)
+        joint_rates(jac, vel, out)
+        np.testing.assert_allclose(
+            jac @ out, vel, atol=1e-9 * (1.0 + np.abs(np.linalg.solve(jac, vel)).max())
+        )
+    # a straight leg: the hip and knee columns parallel, the rates those of least squares
+    jac = np.array([[0.0, 0.4, 0.2], [0.1, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    vel = np.array([0.1, 0.05, 0.3])
+    joint_rates(jac, vel, out)
+    np.testing.assert_allclose(out, np.linalg.lstsq(jac, vel, rcond=None)[0], atol=1e-12)
+
+
+def test_the_rotations_are_mujocos() -> None:
+    """rotation_exp turns as mju_quatIntegrate does (in the body's frame), rotation_log is
+    mju_quat2Vel of the matrix's quaternion, for angles from 1e-9 rad to nearly pi."""
+    rng = np.random.default_rng(5)
+    for angle in (1e-9, 1e-5, 0.01, 0.5, 2.0, 3.1):
+        for _ in range(20):
+            axis = rng.normal(size=3)
+            v = angle * axis / np.linalg.norm(axis)
+            q0 = rng.normal(size=4)
+            q0 /= np.linalg.norm(q0)
+            quat = q0.copy()
+            mujoco.mju_quatIntegrate(quat, v, 1.0)
+            expected, r0 = np.zeros(9), np.zeros(9)
+            mujoco.mju_quat2Mat(expected, quat)
+            mujoco.mju_quat2Mat(r0, q0)
+            turn = np.empty((3, 3))
+            rotation_exp(v, turn)
+            np.testing.assert_allclose(r0.reshape(3, 3) @ turn, expected.reshape(3, 3), atol=1e-12)
+            q, want, got = np.zeros(4), np.zeros(3), np.empty(3)
+            mujoco.mju_mat2Quat(q, turn.ravel())
+            mujoco.mju_quat2Vel(want, q, 1.0)
+            rotation_log(turn, got)
+            np.testing.assert_allclose(got, want, atol=1e-9)
+            np.testing.assert_allclose(got, v, atol=1e-9)
+
+
+def test_the_gaits_weights_ramp_over_the_transfer_and_vanish_in_swing() -> None:
+    plan = GaitPlan(QUAD, 8.0)
+    tr = plan.transfer_s
+    assert tr > 0.0
+    sw = plan.swings[0][2]
+    times = np.array(
+        [sw.t_lift - 2.0 * tr, sw.t_lift - tr, sw.t_lift - 0.25 * tr, sw.t_lift + 1e-6,
+         0.5 * (sw.t_lift + sw.t_land), sw.t_land + 0.25 * tr, sw.t_land + tr + 1e-9]
+    )  # fmt: skip
+    w, feet, lifted, ref = plan.state_at(times)
+    np.testing.assert_allclose(w[:, 0], [1.0, 1.0, 0.25, 0.0, 0.0, 0.25, 1.0], atol=1e-6)
+    assert list(lifted[:, 0]) == [False, False, False, True, True, False, False]
+    np.testing.assert_allclose(feet[-1, 0], sw.end, atol=0.0)  # landed: on the new foothold
+    np.testing.assert_allclose(feet[3, 0], sw.start, atol=0.0)  # in swing: where it last stood
+    np.testing.assert_allclose(ref, np.einsum("nk,nkc->nc", w, feet) / w.sum(axis=1)[:, None], atol=1e-15)
