@@ -158,3 +158,27 @@ def test_the_gaits_weights_ramp_over_the_transfer_and_vanish_in_swing() -> None:
     np.testing.assert_allclose(feet[-1, 0], sw.end, atol=0.0)  # landed: on the new foothold
     np.testing.assert_allclose(feet[3, 0], sw.start, atol=0.0)  # in swing: where it last stood
     np.testing.assert_allclose(ref, np.einsum("nk,nkc->nc", w, feet) / w.sum(axis=1)[:, None], atol=1e-15)
+
+
+def test_replanning_from_the_estimate_starts_each_sample_where_the_com_is_sensed() -> None:
+    """``replan_from_estimate``: every MPC sample after the first starts from the sensed CoM and
+    velocity; by default from the plan's own state, which the sensed CoM leaves."""
+    for from_estimate in (True, False):
+        p = QUAD.with_overrides(quadruped={"gait": {"replan_from_estimate": from_estimate}})
+        model, data = standing_model(p)
+        ctl = QuadrupedController(model, data, p, GaitPlan(p, 6.0))
+        gaps = []
+        for _ in range(round(1.5 / model.opt.timestep)):
+            t = float(data.time)
+            sample = t >= ctl.next_sample - 1e-9
+            ctl.step(t)
+            if sample and t > 0.0:
+                st, r = ctl.state[0], ctl.sense.reading[0]
+                gaps.append(
+                    np.abs(st["sample_state"][:, :2] - np.column_stack([r["com"][:2], r["vel"][:2]])).max()
+                )
+            mujoco.mj_step(model, data)
+        if from_estimate:
+            assert max(gaps) == 0.0
+        else:
+            assert max(gaps) > 1e-4

@@ -213,6 +213,11 @@ class QuadrupedGaitParams(Section):
         doc="the feet's wrench meets the water's Morison force on the robot in an accelerating flow "
         "(the sensed flow's acceleration times every body's rho V + m')",
     )
+    replan_from_estimate: bool = spec(
+        False,
+        doc="each MPC sample starts from the sensed CoM and its velocity (the state estimate), not "
+        "from the plan's own state (open loop)",
+    )
     uzmp_margin: float = spec(
         0.02,
         unit="m",

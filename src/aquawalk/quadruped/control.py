@@ -813,6 +813,10 @@ class QuadrupedController:
                 for axis in range(2):
                     x, xd, xdd = st["sample_state"][axis]
                     self.com_state[axis] = jerk_step(x, xd, xdd, float(st["jerk"][axis]), self.dt)
+                if self.gait.replan_from_estimate:  # or from where the CoM is sensed to be
+                    r = self.sense.reading[0]
+                    self.com_state[:, 0] = r["com"][:2]
+                    self.com_state[:, 1] = r["vel"][:2]
             self._replan(t)  # from this tick's reading of the flow
         if self._closed:
             self._control(b, t)
