@@ -663,27 +663,9 @@ class QuadrupedController:
         check_actuators(model, self.act)
         self.base_dofs = np.array(lay.base_dofs)
         self.sites = np.array(lay.sites, dtype=np.int64)
-        # the trunk's servo in the contact wrench: per axis apparent mass x (2 pi f)^2, 2 zeta 2 pi f
-        mass = np.array([*uip.apparent_mass_xy, uip.mass + float(model.dof_armature[lay.base_dofs[2]])])
-        wn = 2.0 * math.pi * g.trunk_frequency
         closed = bool(getattr(self.kin, "closed_form", False))
         geometry = getattr(self.kin, "geometry", None) if closed else None
-        path = plan.path
-        self.consts = new_record(
-            CONTROL_CONSTANTS,
-            {
-                "height": float(data.xpos[trunk][2]), "foot_height": lay.foot_radius,
-                "swing_height": g.swing_height, "kp": g.kp, "kd": g.kd,
-                "mu": g.friction_margin * params.body.friction, "stance_kp": g.stance_kp,
-                "stance_kd": g.stance_kd, "stance_slack": g.stance_slack,
-                "attitude_kp": g.attitude_kp, "attitude_kd": g.attitude_kd, "mass": mass,
-                "kp_pos": mass * wn * wn, "kd_pos": 2.0 * g.trunk_damping_ratio * wn * mass,
-                "net_weight": self.robot.net_weight_n, "damping_lin": uip.linear_damping_xy,
-                "damping_quad": uip.quadratic_damping_xy, "morison": self.robot.morison_xy,
-                "flow_ff": float(g.flow_acceleration_feedforward), "closed_form": float(closed),
-                "path": path.constants,
-            },
-        )  # fmt: skip
+        self.consts = self._constants(closed)
         self.state = new_record(CONTROL_STATE, {"sample_state": self.com_state})
         n = len(LEGS)
         #: where each stance foot is held (world, m): where it stood at the start or last landed
@@ -711,7 +693,50 @@ class QuadrupedController:
             seed,
         )
         compiled = bool(params.control.compiled)
-        self.bundle = CONTROL_BUNDLE.make(
+        self.bundle = self._bundle(geometry, compiled)
+        self._closed = closed
+        b = self.bundle
+        self._sense = ready(quadruped_sense, b, 0, 0.0, compiled=compiled)
+        if closed:
+            self._control = ready(quadruped_control, b, 0.0, compiled=compiled)
+            self._tick = ready(quadruped_tick, b, 0, 0.0, compiled=compiled)
+        else:
+            self._plan = ready(quadruped_plan, b, 0.0, compiled=compiled)
+            self._torques = ready(quadruped_torques, b, compiled=compiled)
+        #: each foot's Jacobian buffers and site, for ``mj_jacSite``
+        self._jacobians = [(self._jacp[i], self._jacr[i], int(s)) for i, s in enumerate(self.sites)]
+        # what the log reads
+        self.robot_name = "quadruped"
+
+    def _constants(self, closed: bool) -> NDArray[np.void]:
+        """The :data:`CONTROL_CONSTANTS` record of this robot, gait and path (``closed``: the legs'
+        kinematics in closed form inside the tick)."""
+        g, params, lay, model, uip = self.gait, self.params, self.layout, self.model, self.robot.pendulum
+        # the trunk's servo in the contact wrench: per axis apparent mass x (2 pi f)^2, 2 zeta 2 pi f
+        mass = np.array([*uip.apparent_mass_xy, uip.mass + float(model.dof_armature[lay.base_dofs[2]])])
+        wn = 2.0 * math.pi * g.trunk_frequency
+        path = self.plan.path
+        return new_record(
+            CONTROL_CONSTANTS,
+            {
+                "height": float(self.data.xpos[lay.base][2]), "foot_height": lay.foot_radius,
+                "swing_height": g.swing_height, "kp": g.kp, "kd": g.kd,
+                "mu": g.friction_margin * params.body.friction, "stance_kp": g.stance_kp,
+                "stance_kd": g.stance_kd, "stance_slack": g.stance_slack,
+                "attitude_kp": g.attitude_kp, "attitude_kd": g.attitude_kd, "mass": mass,
+                "kp_pos": mass * wn * wn, "kd_pos": 2.0 * g.trunk_damping_ratio * wn * mass,
+                "net_weight": self.robot.net_weight_n, "damping_lin": uip.linear_damping_xy,
+                "damping_quad": uip.quadratic_damping_xy, "morison": self.robot.morison_xy,
+                "flow_ff": float(g.flow_acceleration_feedforward), "closed_form": float(closed),
+                "path": path.constants,
+            },
+        )  # fmt: skip
+
+    def _bundle(self, geometry: NDArray[np.void] | None, compiled: bool) -> Any:
+        """The tick's :data:`CONTROL_BUNDLE`: the records, the gait's tables, the sensors' fields
+        and MuJoCo's buffers (``geometry``: the legs' closed form, else a blank record)."""
+        plan, lay, data, model = self.plan, self.layout, self.data, self.model
+        return CONTROL_BUNDLE.make(
             {
                 **self.sense.fields,
                 "consts": self.consts, "state": self.state,
@@ -734,19 +759,6 @@ class QuadrupedController:
             },
             compiled=compiled,
         )  # fmt: skip
-        self._closed = closed
-        b = self.bundle
-        self._sense = ready(quadruped_sense, b, 0, 0.0, compiled=compiled)
-        if closed:
-            self._control = ready(quadruped_control, b, 0.0, compiled=compiled)
-            self._tick = ready(quadruped_tick, b, 0, 0.0, compiled=compiled)
-        else:
-            self._plan = ready(quadruped_plan, b, 0.0, compiled=compiled)
-            self._torques = ready(quadruped_torques, b, compiled=compiled)
-        #: each foot's Jacobian buffers and site, for ``mj_jacSite``
-        self._jacobians = [(self._jacp[i], self._jacr[i], int(s)) for i, s in enumerate(self.sites)]
-        # what the log reads
-        self.robot_name = "quadruped"
 
     @property
     def stance(self) -> NDArray[np.bool_]:
