@@ -182,3 +182,68 @@ def test_replanning_from_the_estimate_starts_each_sample_where_the_com_is_sensed
             assert max(gaps) == 0.0
         else:
             assert max(gaps) > 1e-4
+
+
+def _pushed_trot(gain: float, speed: float) -> dict[str, object]:
+    """The trot pushed from its right (toward +y, 90 deg) at 2 s, the paper's pulse shape."""
+    from aquawalk.quadruped.recover import pushes_toward
+    from aquawalk.quadruped.walk import run_quadruped_walk
+
+    p = QUAD.with_overrides(
+        quadruped={"gait": {"gait": "trot", "step_adjustment_gain": gain}},
+        current={
+            "pulse_start": [2.0], "pulse_rise": [0.3], "pulse_duration": [1.5], "pulse_peak_x": [speed],
+            "pulse_peak_y": [0.0], "pulse_peak_z": [0.0],
+        },
+    )  # fmt: skip
+    return run_quadruped_walk(pushes_toward(p, 90.0), 7.0).summary
+
+
+def test_steps_placed_by_the_capture_point_survive_a_push_the_gaits_footholds_do_not() -> None:
+    """0.4 m/s across the trot: with its footholds where the gait puts them it falls; with each
+    foothold moved at its lift-off by the capture point's error (the default) it walks on."""
+    assert _pushed_trot(0.0, 0.4)["fell"]
+    assert not _pushed_trot(1.0, 0.4)["fell"]
+
+
+def test_a_committed_foothold_never_moves() -> None:
+    """Each foothold moves once, at its swing's lift-off, by at most max_step_adjustment_m; the
+    leg's next swing starts from it; without the gain the gait's footholds stay as planned."""
+    p = QUAD.with_overrides(
+        quadruped={"gait": {"gait": "trot", "start_s": 0.2}}, current={"velocity": [0.0, 0.2, 0.0]}
+    )
+    model, data = standing_model(p)
+    plan = GaitPlan(p, 6.0)
+    planned = plan.end_table.copy()
+    ctl = QuadrupedController(model, data, p, plan)
+    committed: dict[tuple[int, int], np.ndarray] = {}
+    moved = 0
+    for _ in range(round(3.0 / model.opt.timestep)):
+        t = float(data.time)
+        ctl.step(t)
+        for i in range(4):
+            for j in range(int(plan.swing_count[i])):
+                if plan.lift_table[i, j] <= t:  # lifted: committed
+                    end = plan.end_table[i, j].copy()
+                    if (i, j) in committed:
+                        assert np.array_equal(end, committed[(i, j)])
+                    else:
+                        committed[(i, j)] = end
+                        step = float(np.hypot(*(end - planned[i, j])))
+                        assert step <= p.quadruped.gait.max_step_adjustment_m + 1e-12
+                        moved += step > 1e-4
+                        if j + 1 < plan.swing_count[i]:
+                            assert np.array_equal(plan.start_table[i, j + 1], end)
+                else:  # not yet lifted: as the gait planned it
+                    assert np.array_equal(plan.end_table[i, j], planned[i, j])
+        mujoco.mj_step(model, data)
+    assert len(committed) >= 8 and moved >= 4  # the side current moves them
+    fixed = QUAD.with_overrides(quadruped={"gait": {"gait": "trot", "step_adjustment_gain": 0.0}})
+    model, data = standing_model(fixed)
+    plan = GaitPlan(fixed, 4.0)
+    planned = plan.end_table.copy()
+    ctl = QuadrupedController(model, data, fixed, plan)
+    for _ in range(1500):
+        ctl.step(float(data.time))
+        mujoco.mj_step(model, data)
+    assert np.array_equal(plan.end_table, planned)

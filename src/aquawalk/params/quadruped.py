@@ -213,6 +213,17 @@ class QuadrupedGaitParams(Section):
         doc="the feet's wrench meets the water's Morison force on the robot in an accelerating flow "
         "(the sensed flow's acceleration times every body's rho V + m')",
     )
+    step_adjustment_gain: float = spec(
+        1.0,
+        doc="a foothold is moved at its lift-off by this times the error of the sensed DCM "
+        "(c + c'/omega of the in-water pendulum, per axis) from the plan's (1: the capture point's "
+        "step; 0: the gait's footholds)",
+        low=0.0,
+        high=5.0,
+    )
+    max_step_adjustment_m: float = spec(
+        0.08, unit="m", doc="the largest move of a foothold from the gait's", low=0.0, high=0.5
+    )
     replan_from_estimate: bool = spec(
         False,
         doc="each MPC sample starts from the sensed CoM and its velocity (the state estimate), not "

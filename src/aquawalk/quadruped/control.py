@@ -357,6 +357,9 @@ CONTROL_CONSTANTS = record_type(
         f8("flow_ff", doc="1: the Morison force of an accelerating flow fed forward"),
         f8("closed_form", doc="1: the legs' kinematics in closed form inside the tick"),
         f8("path", 6, "the nominal motion: speed, yaw rate, t0, x0, y0, yaw0"),
+        f8("rate", 2, "the in-water pendulum's rate omega along x, y, 1/s"),
+        f8("step_gain", doc="a foothold's move at lift-off per metre of DCM error"),
+        f8("step_max", doc="the largest move of a foothold, m"),
     )
 )
 
@@ -429,6 +432,12 @@ def plan_targets(b: Any, t: float) -> None:
         )  # fmt: skip
         if b.stance[i] != 0.0 and swinging:
             b.hold[i, 0] = math.nan  # lifted: its next hold is where it lands
+            if c["step_gain"] > 0.0:  # its foothold committed: moved by the DCM's error
+                commit_foothold(b, i, t)
+                foot_target_at(
+                    b.lift[i], b.land[i], b.start[i], b.end[i], b.count[i], b.feet0[i], t,
+                    c["foot_height"], c["swing_height"], pos, fvel,
+                )  # fmt: skip
         b.stance[i] = 0.0 if swinging else 1.0
         if not swinging:
             continue
@@ -448,6 +457,29 @@ def plan_targets(b: Any, t: float) -> None:
             k0 = b.leg_start[i]
             for k in range(3):
                 b.q_ref[k0 + k], b.qd_ref[k0 + k] = angles[k], rates[k]
+
+
+@jitable
+def commit_foothold(b: Any, leg: int, t: float) -> None:
+    """The foothold of the swing of ``leg`` lifting off at ``t`` (s), committed: the gait's moved
+    by ``step_gain`` times the sensed DCM's error from the plan's, ``xi = c + c' / omega`` per
+    axis (the in-water pendulum's capture point: a CoM running ahead of its plan is caught by a
+    step as far ahead), the move at most ``step_max`` long; the next swing of the leg starts from
+    it. Once committed a foothold never moves."""
+    c, s, r = b.consts[0], b.state[0], b.reading[0]
+    j = np.searchsorted(b.lift[leg, : b.count[leg]], t, side="right") - 1
+    if j < 0:
+        return
+    plan, rate = s["plan"], c["rate"]
+    dx = c["step_gain"] * ((r["com"][0] - plan[0, 0]) + (r["vel"][0] - plan[0, 1]) / rate[0])
+    dy = c["step_gain"] * ((r["com"][1] - plan[1, 0]) + (r["vel"][1] - plan[1, 1]) / rate[1])
+    size = math.hypot(dx, dy)
+    if size > c["step_max"]:
+        dx, dy = dx * c["step_max"] / size, dy * c["step_max"] / size
+    b.end[leg, j, 0] += dx
+    b.end[leg, j, 1] += dy
+    if j + 1 < b.count[leg]:
+        b.start[leg, j + 1, 0], b.start[leg, j + 1, 1] = b.end[leg, j, 0], b.end[leg, j, 1]
 
 
 @jitable
@@ -729,6 +761,8 @@ class QuadrupedController:
                 "damping_quad": uip.quadratic_damping_xy, "morison": self.robot.morison_xy,
                 "flow_ff": float(g.flow_acceleration_feedforward), "closed_form": float(closed),
                 "path": path.constants,
+                "rate": (uip.pendulum_rate_per_s, uip.along_y().pendulum_rate_per_s),
+                "step_gain": g.step_adjustment_gain, "step_max": g.max_step_adjustment_m,
             },
         )  # fmt: skip
 

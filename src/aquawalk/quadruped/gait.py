@@ -14,8 +14,10 @@ Gaits (the legs ``fl fr hl hr``):
   end of its half of ``trot_cycle_s``.
 
 A foot lands where its hip will be, on the nominal path, in the middle of its coming stance (the
-neutral foothold: the trunk then passes over it symmetrically); a foothold, once planned, never
-moves.
+neutral foothold: the trunk then passes over it symmetrically). The controller moves a foothold
+once, when its swing lifts off, by the error of the sensed capture point from the plan's
+(:func:`aquawalk.quadruped.control.commit_foothold`, ``[quadruped.gait] step_adjustment_gain``);
+once committed it never moves.
 
 The Uzmp reference (Eq 8's point, in x and y) is the weighted centroid of the feet down,
 ``r = sum_k w_k p_k / sum_k w_k``: a foot's weight is 1 in stance and 0 in swing, and it ramps
@@ -285,6 +287,15 @@ class GaitPlan:
             for j, s in enumerate(sw):
                 self.lift_table[i, j], self.land_table[i, j] = s.t_lift, s.t_land
                 self.start_table[i, j], self.end_table[i, j] = s.start, s.end
+
+    def sync_swings(self) -> None:
+        """:attr:`swings` made again from the tables, which the controller writes when it moves a
+        foothold at its lift-off (``[quadruped.gait] step_adjustment_gain``)."""
+        for i, sw in enumerate(self.swings):
+            for j, s in enumerate(sw):
+                start = (float(self.start_table[i, j, 0]), float(self.start_table[i, j, 1]))
+                end = (float(self.end_table[i, j, 0]), float(self.end_table[i, j, 1]))
+                sw[j] = Swing(s.leg, s.t_lift, s.t_land, start, end)
 
     # ------------------------------------------------------------------------------------------
     def state_at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, NDArray[np.bool_], FloatArray]:

@@ -174,6 +174,7 @@ def walk_model(
     except KeyboardInterrupt:  # Ctrl-C and the signals of aquawalk.cli.signals: keep what was run
         interrupted = True
     wall = time.perf_counter() - start
+    plan.sync_swings()  # the footholds as committed
     n = min(len(rows), len(poses))  # an interruption may fall between a row and its pose
     rows, poses = rows[:n], poses[:n]
     table = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
