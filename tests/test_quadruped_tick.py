@@ -247,3 +247,25 @@ def test_a_committed_foothold_never_moves() -> None:
         ctl.step(float(data.time))
         mujoco.mj_step(model, data)
     assert np.array_equal(plan.end_table, planned)
+
+
+def test_a_plan_walked_twice_starts_from_the_gaits_footholds_each_time() -> None:
+    """A controller commits footholds into its plan's tables; the next controller on the same
+    plan starts from the gait's footholds again, so the two runs are the same."""
+    p = QUAD.with_overrides(
+        quadruped={"gait": {"gait": "trot", "start_s": 0.2}}, current={"velocity": [0.0, 0.2, 0.0]}
+    )
+    plan = GaitPlan(p, 5.0)
+    planned = plan.end_table.copy()
+    runs = []
+    for _ in range(2):
+        model, data = standing_model(p)
+        ctl = QuadrupedController(model, data, p, plan)
+        ctrl = []
+        for _ in range(1500):
+            ctl.step(float(data.time))
+            mujoco.mj_step(model, data)
+            ctrl.append(data.ctrl.copy())
+        runs.append(np.array(ctrl))
+        assert not np.array_equal(plan.end_table, planned)  # this run moved some
+    np.testing.assert_array_equal(runs[0], runs[1])

@@ -27,6 +27,7 @@ from scipy.stats import t as student_t
 
 from ..errors import DataError, ParameterError
 from ..files import write_text_atomic
+from ..hydro.uip import horizontal_damping
 from .io import ForceVelocityRecord
 
 FloatArray = NDArray[np.float64]
@@ -48,10 +49,13 @@ class DampingFit:
     confidence: float
 
     def predict(self, v_mps: ArrayLike) -> FloatArray:
-        """force = X_u v + X_u|u| |v| v in N at flow speeds ``v_mps``."""
+        """force = X_u v + X_u|u| |v| v in N at flow speeds ``v_mps``: the damping law of Eq 4
+        (:func:`~aquawalk.hydro.uip.horizontal_damping`, the flow along x) with the fitted
+        coefficients."""
         v = np.asarray(v_mps, dtype=float)
-        out: FloatArray = self.linear_damping * v + self.quadratic_damping * np.abs(v) * v
-        return out
+        xu, xuu = self.linear_damping, self.quadratic_damping
+        force, _ = horizontal_damping(v, 0.0 * v, xu, xu, xuu, xuu)
+        return np.asarray(force, dtype=float)
 
     def to_json_dict(self) -> dict[str, Any]:
         return {

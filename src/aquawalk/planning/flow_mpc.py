@@ -31,6 +31,7 @@ import itertools
 import numpy as np
 
 from ..hydro import UnderwaterPendulum
+from ..hydro.uip import horizontal_damping
 from ..params import MpcParams
 from .mpc import CondensedQp, MpcPlanner
 from .planner import FloatArray, JerkModel
@@ -60,12 +61,11 @@ class FluidTerm:
         self._xuu = pendulum.quadratic_damping
 
     def into(self, flow_window: FloatArray, out: FloatArray) -> FloatArray:
-        """``out[i] = z (X_u + X_u|u| |v_i|) v_i / (m g lambda)`` for the flow window (m/s)."""
-        np.abs(flow_window, out=out)
-        out *= self._xuu
-        out += self._xu
-        out *= flow_window
-        out *= self._gain
+        """``out[i] = z (X_u + X_u|u| |v_i|) v_i / (m g lambda)`` for the flow window (m/s): the
+        damping of Eq 4 (:func:`~aquawalk.hydro.uip.horizontal_damping`, the flow along x) times
+        ``z / (m g lambda)``."""
+        drag, _ = horizontal_damping(flow_window, 0.0, self._xu, self._xu, self._xuu, self._xuu)
+        np.multiply(drag, self._gain, out=out)
         return out
 
 

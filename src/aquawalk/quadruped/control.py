@@ -670,6 +670,7 @@ class QuadrupedController:
         method = params.quadruped.gait.method
         self.method = method
         self.model, self.data, self.params, self.plan = model, data, params, plan
+        plan.restore_footholds()  # the gait's footholds, whatever an earlier run committed
         self.gait = g = params.quadruped.gait
         lay = layout if layout is not None else builtin_layout(model, params)
         self.layout = lay

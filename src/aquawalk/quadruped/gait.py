@@ -287,6 +287,15 @@ class GaitPlan:
             for j, s in enumerate(sw):
                 self.lift_table[i, j], self.land_table[i, j] = s.t_lift, s.t_land
                 self.start_table[i, j], self.end_table[i, j] = s.start, s.end
+        self._planned = (self.start_table.copy(), self.end_table.copy())
+
+    def restore_footholds(self) -> None:
+        """Every foothold back where the gait planned it (the tables in place: a controller
+        that moved some in an earlier run holds references to them), :attr:`swings` with them;
+        a controller calls it when it starts."""
+        self.start_table[:] = self._planned[0]
+        self.end_table[:] = self._planned[1]
+        self.sync_swings()
 
     def sync_swings(self) -> None:
         """:attr:`swings` made again from the tables, which the controller writes when it moves a

@@ -8,7 +8,7 @@ topic                    schema                    content (SI units, world fram
 =======================  ========================  ==================================================
 ``/tf``                  foxglove.FrameTransforms  pose of every body of the robot in ``world``
 ``/robot``               foxglove.SceneUpdate      once: the robot's shapes, locked to the body frames
-``/scene/static``        foxglove.SceneUpdate      once: the floor and the planned footholds
+``/scene/static``        foxglove.SceneUpdate      once: the floor and the footholds as committed
 ``/scene``               foxglove.SceneUpdate      each row: the current (an arrow above the trunk),
                                                    the support polygon of the feet in contact, the
                                                    CoM and its plan, the Uzmp of Eq 8 and its reference

@@ -18,9 +18,10 @@ LEG_COLOURS = {"fl": "tab:blue", "fr": "tab:orange", "hl": "tab:green", "hr": "t
 
 
 def top_view_figure(log: dict[str, FloatArray], plan: GaitPlan, *, polygons_every_s: float = 1.0) -> Any:
-    """Top view (world x, y, m): the footholds of the plan and where each foot touched down, the
-    support polygon of the feet in contact every ``polygons_every_s``, the CoM and its plan, the
-    Uzmp (Eq 8, true motion) and its reference; the current as arrows when there is one."""
+    """Top view (world x, y, m): the footholds as committed (the gait's, moved at lift-off by the
+    capture steps) and where each foot touched down, the support polygon of the feet in contact
+    every ``polygons_every_s``, the CoM and its plan, the Uzmp (Eq 8, true motion) and its
+    reference; the current as arrows when there is one."""
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(10, 5.5), layout="constrained")
@@ -49,7 +50,9 @@ def top_view_figure(log: dict[str, FloatArray], plan: GaitPlan, *, polygons_ever
         first = False
     for i, k in enumerate(LEGS):
         ends = np.array([s.end for s in plan.swings[i] if s.t_land <= end]).reshape(-1, 2)
-        ax.plot(ends[:, 0], ends[:, 1], "x", color=LEG_COLOURS[k], ms=6, label=f"{k} footholds (plan)")
+        ax.plot(
+            ends[:, 0], ends[:, 1], "x", color=LEG_COLOURS[k], ms=6, label=f"{k} footholds (as committed)"
+        )
     ax.plot(log["com_x_ref"], log["com_y_ref"], color="k", lw=1.0, ls="--", label="CoM plan")
     ax.plot(log["com_x"], log["com_y"], color="k", lw=1.6, label="CoM")
     ax.plot(log["uzmp_x_ref"], log["uzmp_y_ref"], color="tab:purple", lw=0.8, ls="--", label="Uzmp reference")
