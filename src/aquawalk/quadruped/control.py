@@ -871,7 +871,12 @@ class QuadrupedController:
         self._plan(b, t)
         for leg in (int(k) for k in np.flatnonzero(self._stance == 0.0)):
             angles = self.kin.inverse(leg, self._local[leg])
-            rates = np.linalg.lstsq(self.kin.jacobian(leg, angles), self._rel[leg], rcond=None)[0]
+            jac = self.kin.jacobian(leg, angles)
+            if jac.shape == (3, 3):  # the closed form's law (joint_rates), run from Python
+                rates = np.empty(3)
+                joint_rates(jac, self._rel[leg], rates)
+            else:  # a leg of more joints: the least-squares (minimum norm) rates
+                rates = np.linalg.lstsq(jac, self._rel[leg], rcond=None)[0]
             self._q_ref[self.leg_start[leg] : self.leg_start[leg + 1]] = angles
             self._qd_ref[self.leg_start[leg] : self.leg_start[leg + 1]] = rates
         self._torques(b)

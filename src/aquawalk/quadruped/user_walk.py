@@ -55,6 +55,9 @@ class ModelKinematics:
         adr = int(model.jnt_qposadr[free])
         self.data.qpos[adr : adr + 7] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
         self.jacp = np.zeros((3, model.nv))
+        self._damping = IK_DAMPING**2 * np.eye(3)
+        #: the leg and joint angles the scratch data's kinematics were last computed at
+        self._at: tuple[int, FloatArray] | None = None
         self.last = [qpos[a].copy() for a in layout.qadr]
         self.range = []
         for a in layout.qadr:
@@ -64,9 +67,13 @@ class ModelKinematics:
             self.range.append((lo, hi))
 
     def _set(self, leg: int, angles: FloatArray) -> None:
+        at = self._at
+        if at is not None and at[0] == leg and np.array_equal(at[1], angles):
+            return  # the scratch data is there already
         self.data.qpos[self.layout.qadr[leg]] = angles
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_comPos(self.model, self.data)
+        self._at = (leg, np.array(angles, dtype=float))
 
     def forward(self, leg: int, angles: FloatArray) -> FloatArray:
         """The foot site in the base's frame (m) for the leg's joint angles (rad)."""
@@ -91,7 +98,7 @@ class ModelKinematics:
                 break
             mujoco.mj_jacSite(self.model, self.data, self.jacp, None, self.layout.sites[leg])
             j = self.jacp[:, self.layout.dadr[leg]]
-            step = j.T @ np.linalg.solve(j @ j.T + IK_DAMPING**2 * np.eye(3), err)
+            step = j.T @ np.linalg.solve(j @ j.T + self._damping, err)
             q = np.clip(q + step, lo, hi)
         self.last[leg] = q
         return q
