@@ -9,6 +9,10 @@ from typing import Any
 
 from .errors import ParameterError
 
+#: the log formats of a four-legged robot's run (the command's ``--log-format``, the API's
+#: ``log_format``)
+LEG_LOG_FORMATS: tuple[str, ...] = ("csv", "mcap")
+
 
 def choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
     """``value`` must be one of ``choices``."""

@@ -11,6 +11,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
+from .api_checks import LEG_LOG_FORMATS
 from .errors import ParameterError
 from .params import Params
 
@@ -21,7 +22,6 @@ if TYPE_CHECKING:
     from .quadruped.walk import QuadrupedRun
 
 #: what a four-legged robot's log may be written as
-LEG_LOG_FORMATS: tuple[str, ...] = ("csv", "mcap")
 
 
 def robot_model(params: Params, robot: str | Path | None) -> tuple[Params, str | None]:

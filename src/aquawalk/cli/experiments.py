@@ -10,6 +10,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ..api_checks import LEG_LOG_FORMATS
 from ..errors import ParameterError
 from ..params import Params
 from . import signals
@@ -511,7 +512,11 @@ def quadruped_video(res: Any, path: Path, summary: dict[str, Any]) -> Path:
 
 def _common_quadruped_checks(args: argparse.Namespace) -> list[tuple[str, Any, str | None]]:
     return [
-        ("--log-format", None if args.log_format in ("csv", "mcap") else args.log_format, "csv or mcap"),
+        (
+            "--log-format",
+            None if args.log_format in LEG_LOG_FORMATS else args.log_format,
+            " or ".join(LEG_LOG_FORMATS),
+        ),
     ]
 
 
