@@ -67,7 +67,7 @@ from ..records import f8, new_record, record_type
 from ..water.callback import model_water
 from ..water.law import KIND_CYLINDER
 from .design import LEGS
-from .gait import GaitPlan, foot_target_at, unicycle_pose, unicycle_velocity
+from .gait import GaitPlan, box_of, foot_target_at, unicycle_pose, unicycle_velocity
 from .kinematics import LEG_GEOMETRY, LegKinematics, leg_inverse, leg_jacobian
 from .model import LEG_JOINTS
 from .sensing import SENSE_FIELDS, QuadrupedSensing, read_sensors
@@ -647,14 +647,15 @@ def quadruped_torques(b: Any) -> None:
 class QuadrupedController:
     """The walking controller of the built-in quadruped on its MuJoCo model (see the module).
 
-    Each tick (:meth:`step`): the sensors' reading (:class:`QuadrupedSensing`), the MPC's
-    solve when a sample is due (Python, every ``[mpc] dt``), then two compiled calls on one
-    bundle (:data:`CONTROL_BUNDLE`: the records :data:`CONTROL_CONSTANTS`, :data:`CONTROL_STATE`,
-    the gait's tables, MuJoCo's buffers): :func:`plan_targets` and :func:`leg_torques`, with
-    MuJoCo's own calls between them (the attitude error's rotation vector, the stance feet's
-    Jacobians) and, for a leg whose kinematics is not in closed form (a user's robot), its
-    inverse kinematics from Python. ``[control] compiled = false`` runs the same source as
-    Python.
+    Each tick (:meth:`step`), on one bundle (:data:`CONTROL_BUNDLE`: the records
+    :data:`CONTROL_CONSTANTS`, :data:`CONTROL_STATE`, the sensors' records, the gait's tables,
+    MuJoCo's buffers): MuJoCo's own calls first (every foot's Jacobian, ``mj_jacSite``; the flow
+    sensor's mount velocity, :meth:`QuadrupedSensing.prepare`), then the compiled law: one call,
+    :func:`quadruped_tick`, where no MPC sample falls; where one does, the reading
+    (:func:`quadruped_sense`), the MPC's solve from Python (every ``[mpc] dt``, from this tick's
+    flow) and :func:`quadruped_control`. A leg whose kinematics is not in closed form (a user's
+    robot) has its inverse kinematics run from Python between :func:`quadruped_plan` and
+    :func:`quadruped_torques`. ``[control] compiled = false`` runs the same source as Python.
     """
 
     def __init__(
@@ -778,7 +779,7 @@ class QuadrupedController:
                 "geometry": geometry if geometry is not None else new_record(LEG_GEOMETRY),
                 "lift": plan.lift_table, "land": plan.land_table, "start": plan.start_table,
                 "end": plan.end_table, "count": plan.swing_count,
-                "feet0": np.ascontiguousarray(plan.feet0, dtype=float), "stance": self._stance,
+                "feet0": plan.feet0, "stance": self._stance,
                 "hold": self.hold, "forces": self.forces, "local": self._local,
                 "rel": self._rel, "q_ref": self._q_ref, "qd_ref": self._qd_ref,
                 "att_err": self._att_err, "leg_start": self.leg_start,
@@ -813,22 +814,22 @@ class QuadrupedController:
     @property
     def flow(self) -> FloatArray:
         """The flow as the controller last read it (world, m/s; :mod:`aquawalk.quadruped.sensing`)."""
-        return self.sense.flow
+        return np.asarray(self.sense.flow)
 
     @property
     def flow_acc(self) -> FloatArray:
         """Its acceleration as read (world, m/s^2)."""
-        return self.sense.flow_acc
+        return np.asarray(self.sense.flow_acc)
 
     # ------------------------------------------------------------------------------------------
     def _replan(self, t: float) -> None:
         """The MPC's solve at the sample ``t`` (s) from the plan's state there (``com_state``)."""
         times = t + self.horizon
-        ref = self.plan.uzmp_reference(times)
+        _, feet, lifted, ref = self.plan.state_at(times)
         aux = self.robot.pendulum.uzmp_aux_xy(self.flow[:2])
         bounds: tuple[FloatArray, FloatArray] | None = None
         if self.method == "mpc-constrained":
-            lo, hi = self.plan.support_box(times)
+            lo, hi = box_of(feet, lifted)
             margin = self.gait.uzmp_margin
             bounds = (lo + margin - aux, hi - margin - aux)
         st = self.state[0]
@@ -850,11 +851,12 @@ class QuadrupedController:
         for jacp, jacr, site in self._jacobians:  # every foot's: which are down is the plan's
             mujoco.mj_jacSite(m, d, jacp, jacr, site)
         row = self.sense.prepare()
-        if t < self.next_sample - 1e-9 and self._closed:
+        sample = t >= self.next_sample - 1e-9
+        if not sample and self._closed:
             self._tick(b, row, t)
             return
         self._sense(b, row, t)
-        if t >= self.next_sample - 1e-9:
+        if sample:
             if t > 0.0:  # the plan's state at this sample: the last one's, the jerk held dt
                 st = self.state[0]
                 for axis in range(2):

@@ -118,9 +118,8 @@ def gait_at(
                     else:
                         ramp = 0.0 if lo <= t < la else 1.0
                     w = min(1.0, max(0.0, ramp))
-                k = np.searchsorted(lo_t, t, side="right") - 1
-                lifted = 1 if k >= 0 and t < la_t[k] else 0
-                m = np.searchsorted(la_t, t, side="right") - 1
+                under_way, m = swing_phase(lift[i], land[i], c, t)
+                lifted = 1 if under_way >= 0 else 0
                 if m >= 0:
                     feet[n, i, 0], feet[n, i, 1] = end[i, m, 0], end[i, m, 1]
             weights[n, i] = w
@@ -179,6 +178,16 @@ def swing_curve(
 
 
 @jitable
+def swing_phase(lift_t: FloatArray, land_t: FloatArray, count: int, t: float) -> tuple[int, int]:
+    """Where one leg is in its ``count`` swings (lift-off and touch-down times, s) at ``t`` (s):
+    the index of the swing under way (-1: the foot is down) and of the last swing landed by then
+    (-1: none yet, the foot on its start)."""
+    j = int(np.searchsorted(lift_t[:count], t, side="right")) - 1
+    under_way = j if j >= 0 and t < land_t[j] else -1
+    return under_way, int(np.searchsorted(land_t[:count], t, side="right")) - 1
+
+
+@jitable
 def foot_target_at(
     lift_t: FloatArray, land_t: FloatArray, start: FloatArray, end: FloatArray, count: int,
     feet0: FloatArray, t: float, height: float, lift: float, pos: FloatArray, vel: FloatArray,
@@ -187,14 +196,13 @@ def foot_target_at(
     touch-down times, from and to; :class:`GaitPlan`'s tables) into ``pos``, ``vel`` (world, m
     and m/s); True when it swings. Down, it stands on its last foothold (``feet0`` before its
     first swing) at ``height``."""
-    j = np.searchsorted(lift_t[:count], t, side="right") - 1
-    if j >= 0 and t < land_t[j]:
+    j, k = swing_phase(lift_t, land_t, count, t)
+    if j >= 0:
         d = land_t[j] - lift_t[j]
         swing_curve(
             (t - lift_t[j]) / d, d, start[j, 0], start[j, 1], end[j, 0], end[j, 1], height, lift, pos, vel
         )
         return True
-    k = np.searchsorted(land_t[:count], t, side="right") - 1
     if k >= 0:
         pos[0], pos[1] = end[k, 0], end[k, 1]
     else:
@@ -254,7 +262,9 @@ class GaitPlan:
         x0, y0, yaw0 = (float(a) for a in self.path.at(0.0))
         rot0 = _rotation(yaw0)
         self.feet0 = (
-            np.asarray(feet0, dtype=float) if feet0 is not None else (self.nominal @ rot0.T) + (x0, y0)
+            np.ascontiguousarray(feet0, dtype=float)
+            if feet0 is not None
+            else (self.nominal @ rot0.T) + (x0, y0)
         )
         self.until_s = until_s
         self.swings: list[list[Swing]] = [[] for _ in LEGS]
@@ -275,7 +285,6 @@ class GaitPlan:
                 start = (float(end[0]), float(end[1]))
                 c += 1
 
-        self._feet0 = np.ascontiguousarray(self.feet0, dtype=float)
         #: the swings as tables (legs x swings, padded with +inf times): what the compiled tick reads
         self.swing_count = np.array([len(sw) for sw in self.swings], dtype=np.int64)
         width = max(1, int(self.swing_count.max(initial=0)))
@@ -317,7 +326,7 @@ class GaitPlan:
         swinging = np.empty((tt.size, len(LEGS)), dtype=np.uint8)
         reference = np.empty((tt.size, 2))
         gait_at(
-            self.lift_table, self.land_table, self.end_table, self.swing_count, self._feet0,
+            self.lift_table, self.land_table, self.end_table, self.swing_count, self.feet0,
             float(self.transfer_s), tt, weights, feet, swinging, reference,
         )  # fmt: skip
         return weights, feet, swinging.astype(bool), reference
@@ -340,21 +349,16 @@ class GaitPlan:
         triangle or of a trot's diagonal pair is larger than its support; of four feet standing
         square to the axes, it is the support."""
         _, p, lifted, _ = self.state_at(t)
-        down = ~lifted[:, :, None]
-        return (
-            np.asarray(np.where(down, p, np.inf).min(axis=1)),
-            np.asarray(np.where(down, p, -np.inf).max(axis=1)),
-        )
+        return box_of(p, lifted)
 
     def uzmp_reference(self, t: ArrayLike) -> FloatArray:
         """The Uzmp reference (world x, y, m) at the times ``t``: shape (n, 2)."""
         return self.state_at(t)[3]
 
     def swing_at(self, t: float, leg: int) -> Swing | None:
-        """The leg's swing under way at ``t`` (None: the foot is down; :func:`gait_at`)."""
-        if not self.swinging([t])[0, leg]:
-            return None
-        return self.swings[leg][int(np.searchsorted(self.lift_table[leg], t, side="right")) - 1]
+        """The leg's swing under way at ``t`` (None: the foot is down; :func:`swing_phase`)."""
+        j, _ = swing_phase(self.lift_table[leg], self.land_table[leg], int(self.swing_count[leg]), float(t))
+        return None if j < 0 else self.swings[leg][j]
 
     def foot_target(
         self, t: float, leg: int, height: float, lift: float
@@ -371,8 +375,19 @@ class GaitPlan:
 
     def foothold(self, t: float, leg: int) -> tuple[float, float]:
         """Where the leg's foot stands (or last stood, in swing) at ``t`` (world x, y, m)."""
-        x, y = self.footholds([t])[0, leg]
+        _, k = swing_phase(self.lift_table[leg], self.land_table[leg], int(self.swing_count[leg]), float(t))
+        x, y = self.end_table[leg, k] if k >= 0 else self.feet0[leg]
         return float(x), float(y)
+
+
+def box_of(feet: FloatArray, lifted: NDArray[np.bool_]) -> tuple[FloatArray, FloatArray]:
+    """The smallest axis-aligned box (``(lower, upper)``, each (n, 2)) holding the ``feet`` (n,
+    legs, 2) not ``lifted`` (n, legs): :meth:`GaitPlan.support_box` from :meth:`GaitPlan.state_at`."""
+    down = ~lifted[:, :, None]
+    return (
+        np.asarray(np.where(down, feet, np.inf).min(axis=1)),
+        np.asarray(np.where(down, feet, -np.inf).max(axis=1)),
+    )
 
 
 def _rotation(yaw: float) -> FloatArray:

@@ -200,6 +200,16 @@ def trunk_filter(c: Any, r: Any, qacc: FloatArray, z: FloatArray) -> None:
     r["kf_started"] = 1.0
 
 
+def _reading(name: str, doc: str) -> Any:
+    """A property of :class:`QuadrupedSensing`: the field ``name`` of its :data:`READING` record
+    (a view)."""
+
+    def get(self: QuadrupedSensing) -> FloatArray:
+        return np.asarray(self.reading[0][name])
+
+    return property(get, doc=doc)
+
+
 class QuadrupedSensing:
     """The readings of one robot's sensors (see the module), refreshed by :meth:`read`."""
 
@@ -276,40 +286,13 @@ class QuadrupedSensing:
         self._bundle: Any = None
 
     # the readings (views of the record: they change with every reading)
-    @property
-    def rot(self) -> FloatArray:
-        """The trunk's orientation as read (world from trunk)."""
-        return np.asarray(self.reading[0]["rot"])
-
-    @property
-    def origin(self) -> FloatArray:
-        """The trunk's origin as read (world, m)."""
-        return np.asarray(self.reading[0]["origin"])
-
-    @property
-    def vel(self) -> FloatArray:
-        """The trunk's velocity as read (world, m/s)."""
-        return np.asarray(self.reading[0]["vel"])
-
-    @property
-    def omega(self) -> FloatArray:
-        """The trunk's angular rate as read (world, rad/s)."""
-        return np.asarray(self.reading[0]["omega"])
-
-    @property
-    def com(self) -> FloatArray:
-        """The CoM as read (world, m)."""
-        return np.asarray(self.reading[0]["com"])
-
-    @property
-    def flow(self) -> FloatArray:
-        """The flow as read (world, m/s)."""
-        return np.asarray(self.reading[0]["flow"])
-
-    @property
-    def flow_acc(self) -> FloatArray:
-        """The flow's acceleration as read (world, m/s^2)."""
-        return np.asarray(self.reading[0]["flow_acc"])
+    rot = _reading("rot", "The trunk's orientation as read (world from trunk).")
+    origin = _reading("origin", "The trunk's origin as read (world, m).")
+    vel = _reading("vel", "The trunk's velocity as read (world, m/s).")
+    omega = _reading("omega", "The trunk's angular rate as read (world, rad/s).")
+    com = _reading("com", "The CoM as read (world, m).")
+    flow = _reading("flow", "The flow as read (world, m/s).")
+    flow_acc = _reading("flow_acc", "The flow's acceleration as read (world, m/s^2).")
 
     def prepare(self) -> int:
         """What comes before :func:`read_sensors`: this reading's noise row (drawn
