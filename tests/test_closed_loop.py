@@ -232,7 +232,7 @@ def test_ablation_command_rows(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert json.loads((tmp_path / "summary.json").read_text())["rows"] == rows
 
 
-def test_ctrl_c_keeps_what_was_simulated(tmp_path: Path) -> None:
+def test_ctrl_c_keeps_what_was_simulated(tmp_path: Path, walk_startup_cpu_s: float) -> None:
     import signal
     import subprocess
     import sys
@@ -246,11 +246,12 @@ def test_ctrl_c_keeps_what_was_simulated(tmp_path: Path) -> None:
     )
     import psutil
 
-    # wait until the child has done its imports and set-up and simulated for a while (CPU time,
-    # not wall time: a loaded machine only makes this wait longer)
+    # wait until the child has done its imports and set-up (measured on this machine) and
+    # simulated for a second (CPU time, not wall time: a loaded machine only makes this wait longer)
     child = psutil.Process(proc.pid)
     deadline = time.monotonic() + 120
-    while child.cpu_times().user < 4.0 and time.monotonic() < deadline and proc.poll() is None:
+    wait_s = walk_startup_cpu_s + 1.0
+    while child.cpu_times().user < wait_s and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from aquawalk.cli import demo_quadruped as dq
-from aquawalk.cli.demo import run_demo
+from aquawalk.cli.demo_steps import run_demo
 from aquawalk.params import Params
 
 pytestmark = pytest.mark.slow

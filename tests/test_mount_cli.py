@@ -93,7 +93,7 @@ def test_model_and_sim_check_take_the_mount(capsys: pytest.CaptureFixture[str], 
 
 
 def test_demo_runs_its_steps_on_the_mount_asked(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
-    from aquawalk.cli import demo
+    from aquawalk.cli import demo_steps as demo
 
     seen: list[str] = []
     monkeypatch.setattr(demo, "DEMO_STEPS", [("mount", lambda ctx: seen.append(ctx.params.robot.mount))])
@@ -154,8 +154,8 @@ def test_video_replays_the_free_mounts_pitch(tmp_path: Path) -> None:
 def test_demo_mounts_section_reuses_the_demos_runs(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     """The "boom vs free" section on short runs: both mounts' rows, the figure, the demo's own walk reused."""
     from aquawalk.cli import demo_mounts
-    from aquawalk.cli.demo import run_demo
     from aquawalk.cli.demo_context import DemoContext
+    from aquawalk.cli.demo_steps import run_demo
     from aquawalk.experiments.walk import WalkResult, run_walk
 
     for name, value in (

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from aquawalk.cli.demo import run_demo
+from aquawalk.cli.demo_steps import run_demo
 from aquawalk.experiments.recover import run_recover, with_default_pushes
 from aquawalk.experiments.video import VideoError, render_video
 from aquawalk.params import Params

@@ -57,15 +57,18 @@ def _summary(out: Path) -> dict[str, Any]:
 
 
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
-def test_a_signal_during_the_walk_keeps_the_log_and_summary(tmp_path: Path, sig: int, code: int) -> None:
+def test_a_signal_during_the_walk_keeps_the_log_and_summary(
+    tmp_path: Path, walk_startup_cpu_s: float, sig: int, code: int
+) -> None:
     proc = subprocess.Popen(
         [*AQUAWALK, "walk", "--duration", "600", "--out", str(tmp_path)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
     )
-    # the imports, the set-up and a few seconds of the run (which lasts about 15 s of CPU)
-    _wait_cpu(proc, 4.5)
+    # past the imports, the set-up and the kernels' cache loads (measured on this machine, with
+    # the figures' drawing on top), then a second of simulating (about 25 s simulated)
+    _wait_cpu(proc, walk_startup_cpu_s + 1.0)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=180)
     assert proc.returncode == code, err

@@ -28,7 +28,8 @@ def check_params(params: Params) -> None:
     """Raise the :class:`~aquawalk.errors.ParameterError` that a command would raise for ``params``."""
     from .control.controller import WalkingController
     from .experiments.walk import walking_gait
-    from .planning.factory import METHODS, make_planner
+    from .planning.factory import make_planner
+    from .planning.methods import METHODS
     from .planning.planner import PLANNER_MODELS
     from .robot import check_robot, check_walking
     from .sim.model import compile_model

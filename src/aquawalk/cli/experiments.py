@@ -13,6 +13,7 @@ from typing import Any
 from ..api_checks import LEG_LOG_FORMATS
 from ..errors import ParameterError
 from ..params import Params
+from ..planning.methods import METHODS
 from . import signals
 from .common import (
     add_figure_format_argument,
@@ -30,7 +31,9 @@ from .common import (
 from .outputs import keep_summary, run_folder, write_summary
 from .progress import simulated_time_bar
 
-PLANNER_METHODS = ("mpc", "mpc-constrained", "preview")
+#: ``--method``: the pattern generators (:data:`aquawalk.planning.methods.METHODS`)
+PLANNER_METHODS = METHODS
+
 #: the balance strategies of ``recover --strategy`` (as :data:`aquawalk.control.strategies.STRATEGIES`)
 STRATEGIES = ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle", "capture")
 PLANNER_MODELS = ("full", "damping-only", "terrestrial", "whole")

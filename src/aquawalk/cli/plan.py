@@ -5,10 +5,6 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ..planning.factory import METHODS, method_dt
-from ..planning.pipeline import plan_reaction, plan_reference, plan_walk
-from ..planning.plot import plot_plan
-from ..planning.series import read_series
 from .common import (
     add_figure_format_argument,
     add_overwrite_argument,
@@ -17,12 +13,15 @@ from .common import (
     ensure_out_dir,
     params_from_args,
 )
+from .experiments import PLANNER_METHODS
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("plan", help="plan the CoM for the default gait, a Uzmp reference or a push of water")
     add_params_argument(p)
-    p.add_argument("--method", choices=METHODS, default="mpc", help="pattern generator (default: mpc)")
+    p.add_argument(
+        "--method", choices=PLANNER_METHODS, default="mpc", help="pattern generator (default: mpc)"
+    )
     p.add_argument("--zmp-ref", metavar="CSV", help="columns t,uzmp_ref (s, m) sampled at the method's dt")
     p.add_argument(
         "--fluid-velocity-csv",
@@ -37,6 +36,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # the planners' imports (SciPy, matplotlib) when the command runs, not when any command starts
+    from ..planning.factory import method_dt
+    from ..planning.pipeline import plan_reaction, plan_reference, plan_walk
+    from ..planning.plot import plot_plan
+    from ..planning.series import read_series
+
     params = params_from_args(args)
     dt = method_dt(params, args.method)
     ref = read_series(args.zmp_ref, ("t", "uzmp_ref"), dt=dt) if args.zmp_ref else None

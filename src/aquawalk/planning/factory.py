@@ -5,13 +5,11 @@ from __future__ import annotations
 from ..errors import ParameterError
 from ..hydro import UnderwaterPendulum
 from ..params import Params, changed_fields
+from .methods import METHODS
 from .mpc import MpcPlanner
 from .mpc_constrained import ConstrainedMpcPlanner
 from .planner import JerkModel, Planner, planner_pendulum
 from .preview import PreviewPlanner
-
-#: the methods of ``aquawalk plan --method``
-METHODS: tuple[str, ...] = ("mpc", "mpc-constrained", "preview")
 
 
 def method_dt(params: Params, method: str) -> float:
