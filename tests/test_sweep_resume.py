@@ -1,9 +1,9 @@
 """Kill a real sweep process with a real signal, resume it, and find every case exactly once.
 
-The cases run in chunks (30 here: 240 cases on two workers, about 1 s of work each) and each
-chunk's rows are one file: the signal comes once two batches are stored, while the workers are in
-the middle of others, with six chunks still to run (seconds of margin for a test process that a
-loaded machine lets look only late).
+The cases run in chunks (30 here: 240 cases on two workers, a fraction of a second of work each)
+and each chunk's rows are one file: the signal comes once two batches are stored, while the
+workers are in the middle of others, with six chunks still to run. A clean stop (SIGTERM) finishes
+the running chunks only: the pool is handed one chunk a worker at a time, none queued ahead.
 """
 
 from __future__ import annotations
@@ -90,9 +90,9 @@ def _state(pid: int) -> str:
         return "zombie"
 
 
-def _start_and_signal(config: Path, out: Path, sig: signal.Signals) -> tuple[int, int, str, list[int]]:
-    """Start the CLI, signal it once rows exist; return its exit code, the row count, its stderr and
-    the worker processes that outlived it."""
+def _start_and_signal(config: Path, out: Path, sig: signal.Signals) -> tuple[int, int, str, list[int], int]:
+    """Start the CLI, signal it once rows exist; return its exit code, the row count, its stderr,
+    the worker processes that outlived it and the chunks stored when it was signalled."""
     log = out.parent / f"stderr-{sig.name}.txt"
     with log.open("w") as err_file:
         proc = subprocess.Popen(_cli("--config", str(config), "--out", str(out), "--workers", "2"),
@@ -106,10 +106,11 @@ def _start_and_signal(config: Path, out: Path, sig: signal.Signals) -> tuple[int
     assert proc.poll() is None, "the sweep ended before it could be signalled"
     workers = _descendants(proc.pid)
     assert workers, "no worker process found"
+    stored = len(list(rows.glob("*.parquet")))
     proc.send_signal(sig)
     code = proc.wait(timeout=60)
     outlived = _wait_gone(workers)
-    return code, _n_rows(out), log.read_text(), outlived
+    return code, _n_rows(out), log.read_text(), outlived, stored
 
 
 def _assert_every_case_once(config: Path, out: Path) -> None:
@@ -130,7 +131,7 @@ def test_killed_sweep_resumes_with_every_case_once(tmp_path: Path, sig: signal.S
     out = tmp_path / "out"
     total = len(build_cases(load_sweep_config(config)))
 
-    code, n_rows, err, outlived = _start_and_signal(config, out, sig)
+    code, n_rows, err, outlived, stored = _start_and_signal(config, out, sig)
     assert 2 <= n_rows < total
     assert outlived == [], "worker processes outlived the sweep"
     if sig == signal.SIGKILL:
@@ -138,6 +139,9 @@ def test_killed_sweep_resumes_with_every_case_once(tmp_path: Path, sig: signal.S
     else:  # a clean stop: exit 128 + 15, the finished rows and a partial summary kept
         assert code == 128 + signal.SIGTERM, err
         assert "stopping after the running cases" in err
+        # only the chunks running then finish (one a worker; none queued ahead of the workers)
+        chunk = max(pq.read_metadata(f).num_rows for f in (out / "rows").glob("*.parquet"))
+        assert n_rows <= (stored + 2) * chunk
         partial = json.loads((out / "summary.json").read_text())
         assert partial["cases_done"] == n_rows and partial["cases_pending"] == total - n_rows
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import abc
 import concurrent.futures as cf
+import contextlib
 import multiprocessing
 import os
 import signal
@@ -90,12 +91,14 @@ def _alive(pid: int) -> bool:
         return True
 
 
-def _init_worker(main_pid: int) -> None:
-    """Worker start-up: ignore Ctrl-C (the main process decides) and die with the main process.
+def _init_worker(main_pid: int, pids: Any) -> None:
+    """Worker start-up: say its process id (``pids``, a queue: the pool stops its workers by
+    them), ignore Ctrl-C (the main process decides) and die with the main process.
 
     A worker whose main process was killed outright (``kill -9``) would otherwise wait for work
     forever (and keep the forkserver alive): a daemon thread exits the process when it is gone.
     """
+    pids.put(os.getpid())
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     def watch() -> None:
@@ -111,17 +114,27 @@ def _start_method() -> str:
 
 
 class LocalPoolEngine(Engine):
-    """A local pool of ``workers`` processes (default: all cores, at most :data:`MAX_WORKERS`)."""
+    """A local pool of ``workers`` processes (default: all cores, at most :data:`MAX_WORKERS`).
+
+    At most ``workers`` chunks are handed to the pool at a time, the next one when one ends: a
+    pool queues the work it is given ahead of its workers, and a queued chunk can no longer be
+    cancelled, so that a stop would otherwise run several chunks more than the running ones."""
 
     name = "local"
 
     def __init__(self, workers: int | None = None) -> None:
-        n = min(default_workers(), MAX_WORKERS) if workers is None else workers
+        n = default_workers() if workers is None else workers
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_WORKERS:
             raise ParameterError("--workers", workers, f"must be an integer in [1, {MAX_WORKERS}]")
         self._workers = n
         self._pool: cf.ProcessPoolExecutor | None = None
         self._futures: list[cf.Future[Rows]] = []
+        self._lock = threading.Lock()
+        self._waiting: list[Chunk] = []
+        self._stopping = False
+        self._pids: Any = None
+        self._fn: ChunkFn | None = None
+        self._on_done: DoneCallback | None = None
 
     @property
     def workers(self) -> int:
@@ -131,35 +144,69 @@ class LocalPoolEngine(Engine):
         if not chunks:
             return
         ctx = multiprocessing.get_context(_start_method())
+        self._pids = ctx.SimpleQueue()
+        n = min(self._workers, len(chunks))
         self._pool = cf.ProcessPoolExecutor(
-            max_workers=min(self._workers, len(chunks)),
-            mp_context=ctx,
-            initializer=_init_worker,
-            initargs=(os.getpid(),),
+            max_workers=n, mp_context=ctx, initializer=_init_worker, initargs=(os.getpid(), self._pids)
         )
-        for chunk in chunks:
-            fut = self._pool.submit(fn, chunk)
-            fut.add_done_callback(partial(_report_local, chunk, on_done))
-            self._futures.append(fut)
+        self._fn, self._on_done = fn, on_done
+        with self._lock:
+            self._waiting = list(reversed(chunks))  # the next chunk at the end
+            for _ in range(n):
+                self._submit_next()
+
+    def _submit_next(self) -> None:
+        """Hand the next waiting chunk to the pool (the lock held)."""
+        if not self._waiting or self._pool is None or self._fn is None:
+            return
+        chunk = self._waiting.pop()
+        fut = self._pool.submit(self._fn, chunk)
+        self._futures.append(fut)
+        fut.add_done_callback(partial(self._ended, chunk))
+
+    def _ended(self, chunk: Chunk, fut: cf.Future[Rows]) -> None:
+        with self._lock:
+            if not self._stopping:
+                self._submit_next()
+        assert self._on_done is not None
+        _report_local(chunk, self._on_done, fut)
 
     def cancel(self) -> None:
-        for fut in self._futures:
-            fut.cancel()
+        with self._lock:
+            self._stopping = True
+            never, self._waiting = self._waiting, []
+            for fut in self._futures:
+                fut.cancel()
+        for chunk in reversed(never):  # the chunks never handed to the pool: reported cancelled
+            assert self._on_done is not None
+            self._on_done(chunk, None, cf.CancelledError())
+
+    def _worker_pids(self) -> list[int]:
+        pids: list[int] = []
+        while self._pids is not None and not self._pids.empty():
+            pids.append(int(self._pids.get()))
+        return pids
 
     def abort(self) -> None:
         if self._pool is None:
             return
-        processes = dict(getattr(self._pool, "_processes", None) or {})
+        with self._lock:
+            self._stopping = True
+            self._waiting = []
         self._pool.shutdown(wait=False, cancel_futures=True)
-        for proc in processes.values():
-            if proc.is_alive():
-                proc.terminate()
-        for proc in processes.values():
-            proc.join(timeout=5)
+        pids = self._worker_pids()
+        for pid in pids:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGTERM)
+        deadline = time.monotonic() + 5.0
+        while any(_alive(pid) for pid in pids) and time.monotonic() < deadline:
+            time.sleep(0.02)
         self._pool = None
 
     def close(self) -> None:
         if self._pool is not None:
+            with self._lock:
+                self._stopping = True
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
