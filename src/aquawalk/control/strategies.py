@@ -133,7 +133,7 @@ class FlowMpcStrategy(Strategy):
     def __init__(self, ctrl: WalkingController) -> None:
         super().__init__(ctrl)
         model = _jerk_model(ctrl, ("mpc",))
-        self.planner = FlowMpcPlanner(model, ctrl.params.mpc)
+        self.planner = FlowMpcPlanner(model, ctrl.params.mpc, compiled=bool(ctrl.params.control.compiled))
         ctrl.planner = self.planner
         self.forecast = _forecast(ctrl, "held")
         self._flow = np.zeros(self.planner.window_length)

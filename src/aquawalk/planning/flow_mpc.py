@@ -27,9 +27,11 @@ moment balance) instead of moving with it.
 from __future__ import annotations
 
 import itertools
+from typing import Any
 
 import numpy as np
 
+from ..compiled import kernel, ready
 from ..hydro import UnderwaterPendulum
 from ..hydro.uip import horizontal_damping
 from ..params import MpcParams
@@ -51,21 +53,42 @@ def disturbance_gain(qp: CondensedQp, model: JerkModel, mpc: MpcParams) -> Float
     return np.asarray(2.0 * (mpc.q_uzmp * g.T @ e + mpc.terminal_weight * np.outer(g_t, e_t)))
 
 
-class FluidTerm:
-    """Eq 13-14 over a flow window: the Uzmp's share of the fluid, ``d_i = Uzmp_aux(v_i)`` (m)."""
+@kernel
+def fluid_window(flow: Any, gain: float, linear: float, quadratic: float, out: Any) -> float:
+    """Eq 13-14 over a flow window, in place: ``out[i] = gain D(v_i)`` with the damping of Eq 4
+    (:func:`~aquawalk.hydro.uip.horizontal_damping`, the flow along x) and ``gain = z / (m g
+    lambda)`` (m/N); returns the window's largest ``|v_i|`` (m/s), which picks the linearization."""
+    peak = 0.0
+    for i in range(flow.size):
+        v = flow[i]
+        drag, _ = horizontal_damping(v, 0.0, linear, linear, quadratic, quadratic)
+        out[i] = drag * gain
+        speed = abs(v)
+        if speed > peak:
+            peak = speed
+    return peak
 
-    def __init__(self, pendulum: UnderwaterPendulum) -> None:
+
+class FluidTerm:
+    """Eq 13-14 over a flow window: the Uzmp's share of the fluid, ``d_i = Uzmp_aux(v_i)`` (m).
+
+    ``compiled`` (``[control] compiled``): :func:`fluid_window`'s machine code, else its source as
+    plain Python (the oracle)."""
+
+    def __init__(self, pendulum: UnderwaterPendulum, *, compiled: bool = True) -> None:
         self.pendulum = pendulum
         self._gain = pendulum.com_height / pendulum.net_weight_n
         self._xu = pendulum.linear_damping
         self._xuu = pendulum.quadratic_damping
+        probe = np.zeros(1)
+        self._window = ready(fluid_window, probe, 1.0, 1.0, 1.0, probe, compiled=compiled)
+        #: the largest |v| (m/s) of the last window
+        self.peak_mps = 0.0
 
     def into(self, flow_window: FloatArray, out: FloatArray) -> FloatArray:
-        """``out[i] = z (X_u + X_u|u| |v_i|) v_i / (m g lambda)`` for the flow window (m/s): the
-        damping of Eq 4 (:func:`~aquawalk.hydro.uip.horizontal_damping`, the flow along x) times
-        ``z / (m g lambda)``."""
-        drag, _ = horizontal_damping(flow_window, 0.0, self._xu, self._xu, self._xuu, self._xuu)
-        np.multiply(drag, self._gain, out=out)
+        """``out[i] = z (X_u + X_u|u| |v_i|) v_i / (m g lambda)`` for the flow window (m/s, one
+        dimension, float64; ``out`` of its length); the window's largest |v| in :attr:`peak_mps`."""
+        self.peak_mps = float(self._window(flow_window, self._gain, self._xu, self._xuu, out))
         return out
 
 
@@ -100,14 +123,17 @@ class FlowMpcPlanner(MpcPlanner):
 
     ``update_flow(state, ref, flow)`` plans with the flow window ``flow`` (m/s, world x, samples
     0..Np like ``ref``); ``update`` without a flow is the plain MPC. The gains of every
-    linearization of :func:`scheduled_models` are computed once, here.
+    linearization of :func:`scheduled_models` are computed once, here; ``compiled`` as
+    :class:`FluidTerm`'s.
     """
 
     method = "flow-mpc"
 
-    def __init__(self, model: JerkModel, mpc: MpcParams, *, check_stability: bool = True) -> None:
+    def __init__(
+        self, model: JerkModel, mpc: MpcParams, *, check_stability: bool = True, compiled: bool = True
+    ) -> None:
         super().__init__(model, mpc, check_stability=check_stability)
-        self.fluid = FluidTerm(model.pendulum)
+        self.fluid = FluidTerm(model.pendulum, compiled=compiled)
         self.models = scheduled_models(model)
         self.thresholds = schedule_thresholds(mpc.linearization_speed)
         self._gains: list[tuple[FloatArray, FloatArray, FloatArray, float, FloatArray]] = []

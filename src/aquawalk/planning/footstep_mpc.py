@@ -349,6 +349,7 @@ class FootstepMpc:
         compiled: bool = True,
     ) -> None:
         self._init_models(model, mpc, footstep, foot_length_m, slip_mps)
+        self.fluid = FluidTerm(model.pendulum, compiled=compiled)
         self._init_prediction()
         self._init_constraint_rows()
         self._init_cost(footstep)
@@ -365,7 +366,7 @@ class FootstepMpc:
         foot_length_m: float,
         slip_mps: float,
     ) -> None:
-        """The horizons (samples), the scheduled linearizations with their QPs, the fluid term, and
+        """The horizons (samples), the scheduled linearizations with their QPs and
         the limits of the soles (half lengths, m), of a step (m) and of the CoM speed (m/s)."""
         self.model = model
         self.dt = model.dt
@@ -380,7 +381,6 @@ class FootstepMpc:
         self._thresholds = [float(x) for x in self.thresholds]
         self.bucket = 0
         self.qp = self.qps[0]
-        self.fluid = FluidTerm(model.pendulum)
         self.half_length = 0.5 * foot_length_m
         self.half_sole = self.half_length - footstep.support_margin_m
         self.step_len_max = min(
@@ -585,7 +585,7 @@ class FootstepMpc:
         """One solve from the planner state ``[x, xdot, xddot]`` with the flow window (m/s)."""
         s = schedule
         self.fluid.into(flow_window, self._d)
-        j = bisect.bisect_right(self._thresholds, max(float(flow_window.max()), -float(flow_window.min())))
+        j = bisect.bisect_right(self._thresholds, self.fluid.peak_mps)
         new_model = j != self.bucket
         if new_model:
             self._use_model(j)
