@@ -262,3 +262,19 @@ def test_footstep_vectors_compiled_are_their_python_source() -> None:
     half = len(results) // 2
     for fast, slow in zip(results[:half], results[half:], strict=True):
         np.testing.assert_allclose(fast, slow, rtol=1e-12, atol=1e-12)
+
+
+def test_the_fluid_window_is_eq_13_14_compiled_or_not() -> None:
+    """The compiled fluid term = its Python source = the pendulum's Uzmp_aux (Eq 13-14) at every
+    sample, and its peak is the window's largest |v| (which picks the linearization)."""
+    from aquawalk.planning.flow_mpc import FluidTerm
+
+    pend = UnderwaterPendulum.from_params(Params())
+    flow = np.random.default_rng(3).uniform(-0.4, 0.3, 91)
+    out_c, out_py = np.empty(91), np.empty(91)
+    fast, slow = FluidTerm(pend), FluidTerm(pend, compiled=False)
+    fast.into(flow, out_c)
+    slow.into(flow, out_py)
+    assert np.array_equal(out_c, out_py)
+    np.testing.assert_allclose(out_c, np.asarray(pend.uzmp_aux(flow)), rtol=1e-12, atol=1e-15)
+    assert fast.peak_mps == slow.peak_mps == float(np.max(np.abs(flow)))
