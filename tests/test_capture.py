@@ -79,3 +79,26 @@ def test_capture_walks_the_54_s_walk() -> None:
     s = res.to_json_dict()
     assert not res.run.fell and s["distance_m"] > 0.8 and s["steps_taken"] >= 14
     assert s["com_estimate_rms_error_m"] < 0.005
+
+
+def test_with_two_capture_steps_the_upstream_foot_follows_in_a_steady_current() -> None:
+    """A steady 0.1 m/s current from behind (arriving at 1 s): with ``capture_steps = 1`` only the
+    downstream foot steps, again and again, and the robot tips within 10 s; with 2 the upstream
+    foot steps past it (the walking step) and the robot stands split, balanced, at 20 s."""
+    case = types.SimpleNamespace(
+        duration_s=60.0, peak_velocity_mps=0.1, mount="free", thrust=False, push_start_s=1.0
+    )
+    one = run_recover(
+        sweep_case_params(case, FREE), duration_s=20.0, config=ControllerConfig(strategy="capture")
+    )
+    assert one.run.fell and one.run.fall_reason == "tipped" and one.run.duration_s < 10.0
+    two_params = FREE.with_overrides(footstep={"capture_steps": 2})
+    two = run_recover(
+        sweep_case_params(case, two_params), duration_s=20.0, config=ControllerConfig(strategy="capture")
+    )
+    assert not two.run.fell, two.run.fall_message
+    log = two.run.log
+    f1, f2 = float(log["foot_1_x"][-1]), float(log["foot_2_x"][-1])
+    assert abs(f1 - f2) > 0.15  # a split stance along the current
+    x = float(log["x"][-1])
+    assert min(f1, f2) < x < max(f1, f2)  # the CoM between the feet

@@ -169,10 +169,12 @@ class FootstepStrategy(Strategy):
     ``prep_s`` before its lift-off, or dropped), *step 2*; back to idle when the last foot lands.
     """
 
-    #: re-plan from the state estimate, footholds frozen once committed, one step at a time
+    #: re-plan from the state estimate, footholds frozen once committed, one step at a time, the
+    #: reaction's steps only outside the walking gait's own
     feedback = False
     frozen = False
     single_step = False
+    own_steps_between_gait_steps = False
 
     def __init__(self, ctrl: WalkingController, forecast: str) -> None:
         super().__init__(ctrl)
@@ -193,11 +195,12 @@ class FootstepStrategy(Strategy):
         return _jerk_model(ctrl, ("mpc", "mpc-constrained"))
 
     def _may_step(self, t: float) -> bool:
-        """Whether a step of its own may start at ``t`` (s): always, except (``single_step``, the
-        capture strategy) with the reaction off (``ControllerConfig.reaction``: the ankles alone)
-        and within the walking gait's own steps (from a second before a lift-off to half a second
-        after a landing), whose feet the gait places."""
-        if not self.single_step:
+        """Whether a step of its own may start at ``t`` (s): always, except
+        (``own_steps_between_gait_steps``, the capture strategy) with the reaction off
+        (``ControllerConfig.reaction``: the ankles alone) and within the walking gait's own steps
+        (from a second before a lift-off to half a second after a landing), whose feet the gait
+        places."""
+        if not self.own_steps_between_gait_steps:
             return True
         if not self.ctrl.config.reaction:  # the reaction off: the ankles alone
             return False
@@ -396,9 +399,11 @@ class CaptureStrategy(FootstepStrategy):
 
     feedback = True
     frozen = True
-    single_step = True
+    own_steps_between_gait_steps = True
 
     def __init__(self, ctrl: WalkingController) -> None:
+        #: ``[footstep] capture_steps``: the downstream foot's step only, or the upstream foot's after it
+        self.single_step = ctrl.params.footstep.capture_steps == 1
         super().__init__(ctrl, "held")
         self.name = "capture"
         p = ctrl.params

@@ -185,3 +185,10 @@ class FootstepParams(Section):
     commit_m: float = spec(
         0.02, unit="m", doc="a planned foothold this far from the foot is stepped to", low=0.001, high=0.2
     )
+    capture_steps: int = spec(
+        1,
+        doc="strategy capture: steps of a reaction, 1 (the downstream foot only) or 2 (the upstream "
+        "foot may follow, past it)",
+        low=1,
+        high=2,
+    )
