@@ -102,3 +102,18 @@ def test_with_two_capture_steps_the_upstream_foot_follows_in_a_steady_current() 
     assert abs(f1 - f2) > 0.15  # a split stance along the current
     x = float(log["x"][-1])
     assert min(f1, f2) < x < max(f1, f2)  # the CoM between the feet
+
+
+def test_capture_with_the_upstream_sensor_survives_a_push_it_does_not_survive_without() -> None:
+    """A forward push of 0.3 m/s for 1 s (from behind): capture on the on-board sensor's flow falls;
+    with ``capture_forecast = "upstream"`` (the upstream sensor's readings, 2 s ahead) it stands."""
+    held = run_recover(_push(1.0, 0.3), duration_s=10.0, config=ControllerConfig(strategy="capture"))
+    assert held.run.fell
+    up_params = FREE.with_overrides(footstep={"capture_forecast": "upstream"})
+    case = types.SimpleNamespace(
+        duration_s=1.0, peak_velocity_mps=0.3, mount="free", thrust=False, push_start_s=2.5
+    )
+    up = run_recover(
+        sweep_case_params(case, up_params), duration_s=10.0, config=ControllerConfig(strategy="capture")
+    )
+    assert not up.run.fell, up.run.fall_message

@@ -404,7 +404,8 @@ class CaptureStrategy(FootstepStrategy):
     def __init__(self, ctrl: WalkingController) -> None:
         #: ``[footstep] capture_steps``: the downstream foot's step only, or the upstream foot's after it
         self.single_step = ctrl.params.footstep.capture_steps == 1
-        super().__init__(ctrl, "held")
+        #: ``[footstep] capture_forecast``: the on-board sensor's flow held, or the upstream sensor's
+        super().__init__(ctrl, ctrl.params.footstep.capture_forecast)
         self.name = "capture"
         p = ctrl.params
         slip = UnderwaterPendulum.from_params(p).slip_velocity_limit()

@@ -185,6 +185,12 @@ class FootstepParams(Section):
     commit_m: float = spec(
         0.02, unit="m", doc="a planned foothold this far from the foot is stepped to", low=0.001, high=0.2
     )
+    capture_forecast: str = spec(
+        "held",
+        doc="strategy capture: the flow over its MPC's horizon, held (the on-board sensor's, now) or "
+        "upstream (the upstream sensor's readings advected to the robot, [sensor.upstream])",
+        choices=("held", "upstream"),
+    )
     capture_steps: int = spec(
         1,
         doc="strategy capture: steps of a reaction, 1 (the downstream foot only) or 2 (the upstream "
