@@ -88,3 +88,29 @@ def test_reaction_steps_of_a_standing_robot_equal_a_grid_of_the_new_plan() -> No
     for s in steps:
         grid.add_steps((s,))
     assert_same(grid, sampled(stand.with_steps(steps[:1]).with_steps(steps[1:]), DT, MARGIN))
+
+
+def test_a_swing_after_an_added_step_of_its_foot_starts_where_that_foot_landed() -> None:
+    """A reaction step of a foot before the walk's next swing of that foot: that swing starts at
+    the reaction's landing (the foot's reference continuous at its lift-off), lands on the walk's
+    own foothold; the other foot's swings are the walk's."""
+    base = _walk(8)
+    nxt = base.steps[2]  # a swing whose foot has swung before
+    before = base.steps[0] if base.steps[0].foot == nxt.foot else base.steps[1]
+    assert before.foot == nxt.foot and before.t_land_s < nxt.t_lift_s
+    back = before.to_x - 0.12
+    extra = Footstep(nxt.foot, before.to_x, back, before.t_land_s + 0.05, before.t_land_s + 0.3)
+    gait = base.with_steps((extra,))
+    moved = [s for s in gait.steps if s.foot == nxt.foot and s.t_lift_s == nxt.t_lift_s]
+    assert len(moved) == 1
+    assert moved[0].from_x == back and moved[0].to_x == nxt.to_x
+    others = [s for s in gait.steps if s.foot != nxt.foot]
+    assert others == [s for s in base.steps if s.foot != nxt.foot]
+    dt = 1e-3
+    t = np.arange(extra.t_land_s, nxt.t_lift_s + 0.2, dt)
+    s = gait.sample(t)
+    fx = s.foot_left_x if nxt.foot == LEFT else s.foot_right_x
+    # a minimum-jerk swing moves at most 1.875 l / T a second; a jump would be the whole step
+    peak = 1.875 * abs(nxt.to_x - back) / (nxt.t_land_s - nxt.t_lift_s)
+    assert np.max(np.abs(np.diff(fx))) < peak * dt * 1.01
+    assert fx[0] == back

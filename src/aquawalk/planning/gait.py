@@ -111,10 +111,22 @@ class Gait:
         return cls((), x, x, gait.foot_length, gait.swing_height, duration_s)
 
     def with_steps(self, extra: tuple[Footstep, ...]) -> Gait:
-        """The same plan with more swings (sorted by lift-off); the duration is kept or extended."""
-        steps = tuple(sorted(self.steps + extra, key=lambda s: s.t_lift_s))
+        """The same plan with more swings (sorted by lift-off); the duration is kept or extended.
+
+        A swing of the plan's that comes after an added one of the same foot starts where that
+        foot now is (the added swing's landing, or a later one's): its foothold stays the plan's,
+        its start follows the foot, so the foot's reference never jumps at a lift-off."""
+        steps = sorted(self.steps + extra, key=lambda s: s.t_lift_s)
+        at = {LEFT: self.start_left_x, RIGHT: self.start_right_x}
+        moved = {LEFT: False, RIGHT: False}
+        for i, st in enumerate(steps):
+            if st in extra:
+                moved[st.foot] = True
+            elif moved[st.foot] and st.from_x != at[st.foot]:
+                steps[i] = st = dataclasses.replace(st, from_x=at[st.foot])
+            at[st.foot] = st.to_x
         end = max([self.duration_s, *(s.t_land_s for s in extra)])
-        return dataclasses.replace(self, steps=steps, duration_s=end)
+        return dataclasses.replace(self, steps=tuple(steps), duration_s=end)
 
     def sample(self, t: ArrayLike) -> GaitSamples:
         """Evaluate the plan at the times ``t`` (s); vectorized, any sampling rate."""
