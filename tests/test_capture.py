@@ -81,21 +81,38 @@ def test_capture_walks_the_54_s_walk() -> None:
     assert s["com_estimate_rms_error_m"] < 0.005
 
 
+#: a steady 0.1 m/s current from behind, arriving at 1 s
+STEADY_BEHIND = types.SimpleNamespace(
+    duration_s=60.0, peak_velocity_mps=0.1, mount="free", thrust=False, push_start_s=1.0
+)
+
+
+def _steady(footstep: dict[str, Any], duration_s: float = 20.0) -> Any:
+    params = sweep_case_params(STEADY_BEHIND, FREE.with_overrides(footstep=footstep))
+    return run_recover(params, duration_s=duration_s, config=ControllerConfig(strategy="capture"))
+
+
+def test_capture_steps_only_where_the_ankles_cannot_hold_a_steady_current() -> None:
+    """The steady current from behind: stepping wherever the MPC proposes a step
+    (``capture_trigger = "proposed"``) the downstream foot steps again and again and the robot tips
+    within 10 s; stepping only where no plan without a step holds (``"needed"``) it takes at most
+    two steps, early in the current's onset, and stands at 20 s."""
+    proposed = _steady({"capture_trigger": "proposed"})
+    assert proposed.run.fell and proposed.run.fall_reason == "tipped" and proposed.run.duration_s < 10.0
+    assert len(proposed.run.controller.reaction_steps_taken) >= 3
+    needed = _steady({"capture_trigger": "needed"})
+    assert not needed.run.fell, needed.run.fall_message
+    steps = needed.run.controller.reaction_steps_taken
+    assert 1 <= len(steps) <= 2 and all(t_lift < 3.0 for t_lift, *_ in steps)
+
+
 def test_with_two_capture_steps_the_upstream_foot_follows_in_a_steady_current() -> None:
-    """A steady 0.1 m/s current from behind (arriving at 1 s): with ``capture_steps = 1`` only the
-    downstream foot steps, again and again, and the robot tips within 10 s; with 2 the upstream
-    foot steps past it (the walking step) and the robot stands split, balanced, at 20 s."""
-    case = types.SimpleNamespace(
-        duration_s=60.0, peak_velocity_mps=0.1, mount="free", thrust=False, push_start_s=1.0
-    )
-    one = run_recover(
-        sweep_case_params(case, FREE), duration_s=20.0, config=ControllerConfig(strategy="capture")
-    )
+    """The steady current from behind, stepping wherever the MPC proposes: with ``capture_steps =
+    1`` only the downstream foot steps, again and again, and the robot tips within 10 s; with 2 the
+    upstream foot steps past it (the walking step) and the robot stands split, balanced, at 20 s."""
+    one = _steady({"capture_trigger": "proposed"})
     assert one.run.fell and one.run.fall_reason == "tipped" and one.run.duration_s < 10.0
-    two_params = FREE.with_overrides(footstep={"capture_steps": 2})
-    two = run_recover(
-        sweep_case_params(case, two_params), duration_s=20.0, config=ControllerConfig(strategy="capture")
-    )
+    two = _steady({"capture_trigger": "proposed", "capture_steps": 2})
     assert not two.run.fell, two.run.fall_message
     log = two.run.log
     f1, f2 = float(log["foot_1_x"][-1]), float(log["foot_2_x"][-1])

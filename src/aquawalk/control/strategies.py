@@ -51,6 +51,9 @@ if TYPE_CHECKING:
 #: here, the controller imports this module)
 WalkingController = Any
 
+#: a plan's largest constraint violation (m or m/s) still counted as holding (solver round-off)
+HOLD_TOLERANCE_M = 1e-6
+
 #: the strategies, as ``--strategy`` and the sweep axis ``strategy`` name them
 STRATEGIES: tuple[str, ...] = ("paper", "flow-mpc", "footstep-mpc", "upstream", "oracle", "capture")
 
@@ -342,7 +345,12 @@ class FootstepStrategy(Strategy):
             sol = self.mpc.solve(c.state, flow, sched)
         if self.mode != "idle" or abs(sol.p1 - sched.foot_a_x) > fp.commit_m:
             self.solutions.append((t, sol.p1, sol.p2, sol.violation))
-        if self.mode == "idle" and abs(sol.p1 - sched.foot_a_x) > fp.commit_m and self._may_step(t):
+        if (
+            self.mode == "idle"
+            and abs(sol.p1 - sched.foot_a_x) > fp.commit_m
+            and self._may_step(t)
+            and self._step_needed(decision, flow, sched)
+        ):
             self.mode = "step1"
             self.t_lift1 = t + fp.prep_s
             self.t_land1 = self.t_lift1 + fp.swing_s
@@ -370,6 +378,10 @@ class FootstepStrategy(Strategy):
             self.p2 = sol.p2
             self._commit(1 - self.foot_a, self._from_b, sol.p2, self.t_lift2, self.t_land2, False)
         return sol
+
+    def _step_needed(self, state: FloatArray, flow: FloatArray, sched: StepSchedule) -> bool:
+        """Whether a step the MPC proposes is taken: always (a step is the MPC's decision)."""
+        return True
 
     _from_a = 0.0
     _from_b = 0.0
@@ -416,9 +428,17 @@ class CaptureStrategy(FootstepStrategy):
             self.mpc.model, p.mpc, p.footstep, p.gait.foot_length, slip, compiled=bool(p.control.compiled)
         )
         self._walking = (walk, p.footstep)
+        #: ``[footstep] capture_trigger = "needed"``: the MPC of a stance without a step, whose
+        #: feasibility vetoes the steps the ankles alone do not need
+        self._hold: FootstepMpc | None = None
+        if p.footstep.capture_trigger == "needed":
+            self._hold = FootstepMpc(
+                self.mpc.model, p.mpc, self.fp, p.gait.foot_length, slip, compiled=bool(p.control.compiled)
+            )
 
     _own: tuple[Any, Any] | None = None
     _walking: tuple[Any, Any] | None = None
+    _hold: FootstepMpc | None = None
 
     def reset(self) -> None:
         if self._own is not None:
@@ -426,6 +446,8 @@ class CaptureStrategy(FootstepStrategy):
         super().reset()  # resets self.mpc: its own steps' MPC
         if self._walking is not None:
             self._walking[0].reset()
+        if self._hold is not None:
+            self._hold.reset()
 
     def tick(self, t: float, v_world_x: float, r: Readings) -> float:
         own = self.mode != "idle" or self._may_step(t)
@@ -433,6 +455,23 @@ class CaptureStrategy(FootstepStrategy):
         assert pair is not None
         self.mpc, self.fp = pair
         return super().tick(t, v_world_x, r)
+
+    def _step_needed(self, state: FloatArray, flow: FloatArray, sched: StepSchedule) -> bool:
+        """``capture_trigger = "needed"``: a step is taken only where the plan without one (both
+        feet down over the whole horizon, from the same state and flow) breaks a constraint: the
+        Uzmp outside the support (Eq 8 with the fluid term), the CoM out of the legs' reach or
+        faster than the slip limit (Eq 24). Where that plan holds, the ankles alone can."""
+        if self._hold is None:
+            return True
+        never = 1e3  # s: past any horizon
+        hold = StepSchedule(
+            sched.direction, sched.foot_a_x, sched.foot_b_x, never, never, never, never, sched.foot_a_x
+        )
+        try:
+            sol = self._hold.solve(state, flow, hold)
+        except SolverError:
+            return True
+        return sol.violation > HOLD_TOLERANCE_M
 
     def _model(self, ctrl: WalkingController) -> JerkModel:
         _jerk_model(ctrl, ("mpc", "mpc-constrained"))

@@ -198,3 +198,10 @@ class FootstepParams(Section):
         low=1,
         high=2,
     )
+    capture_trigger: str = spec(
+        "proposed",
+        doc="strategy capture: a step starts where its MPC proposes one (proposed) or only where no "
+        "plan without a step keeps the Uzmp in the support, the CoM within reach and the slip limit "
+        "(needed: the ankles alone cannot hold it)",
+        choices=("proposed", "needed"),
+    )
