@@ -134,3 +134,26 @@ def test_capture_with_the_upstream_sensor_survives_a_push_it_does_not_survive_wi
         sweep_case_params(case, up_params), duration_s=10.0, config=ControllerConfig(strategy="capture")
     )
     assert not up.run.fell, up.run.fall_message
+
+
+def test_holding_untouched_soles_keeps_the_split_stance_of_a_steady_current() -> None:
+    """Stepping only where needed, a steady 0.13 m/s current from behind: with the stance ankles
+    bounded by their load alone the rear foot of the split stance, touching nothing, turns on its
+    ankle and the robot falls on it (a sole rolled) within 5 s; with ``[control]
+    hold_untouched_soles`` that ankle holds its reference and the robot stands at 20 s. The
+    paper's two pushes likewise: without it the upstream foot slides 2 cm in the second push, with
+    it the robot survives both."""
+    case = types.SimpleNamespace(
+        duration_s=60.0, peak_velocity_mps=0.13, mount="free", thrust=False, push_start_s=1.0
+    )
+    needed = FREE.with_overrides(footstep={"capture_trigger": "needed"})
+    hold = needed.with_overrides(control={"hold_untouched_soles": True})
+    cfg = ControllerConfig(strategy="capture")
+    limp = run_recover(sweep_case_params(case, needed), duration_s=20.0, config=cfg).run
+    assert limp.fell and limp.fall_reason == "foot_rolled" and limp.duration_s < 5.0
+    held = run_recover(sweep_case_params(case, hold), duration_s=20.0, config=cfg).run
+    assert not held.fell, held.fall_message
+    limp = run_recover(needed, config=cfg).run
+    assert limp.fell and limp.fall_reason == "slip"
+    held = run_recover(hold, config=cfg).run
+    assert not held.fell, held.fall_message

@@ -231,6 +231,8 @@ class WalkingController:
                 "grid_dt": self.ref_grid.dt, "replan_s": self._replan_s, "free": int(self.free),
                 "alpha_sensor": self.period / (p.robot.sensor.fluid_filter_time + self.period),
                 "pitch_servo": int(c.stance_hip_pitch_servo), "clip": int(self.config.clip_reference),
+                "hold_untouched": int(c.hold_untouched_soles),
+                "contact_threshold": p.robot.sensor.contact_threshold,
                 "n_act": n_act, "dof_x": jx["x"], "dof_z": jx["z"], "dof_pitch": jx.get("pitch", -1),
                 "dof_q": (jx["Q1"], jx["Q2"]), "dof_l": (jx["L1"], jx["L2"]),
                 "dof_ankle": (jx.get("ankle1", -1), jx.get("ankle2", -1)),

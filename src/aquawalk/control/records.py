@@ -53,6 +53,8 @@ TICK_CONSTANTS = record_type(
         ),
         i8("free", doc="1 on the free mount"),
         i8("pitch_servo", doc="1: a stance hip servos the trunk upright"),
+        i8("hold_untouched", doc="1: an untouched stance foot's ankle servos to its reference"),
+        f8("contact_threshold", doc="a contact switch closes above this force, N"),
         i8("clip", doc="1: the Uzmp reference is held inside the planned support"),
         i8("plan_in_tick", doc="1: the paper's MPC sample runs in the tick (the default strategy)"),
         i8("n_act", doc="actuators (4 or 6)"),

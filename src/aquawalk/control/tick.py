@@ -510,13 +510,19 @@ def pitch_loop(b: Any, u: FloatArray) -> None:
     """The free mount's pitch loop through the stance hips (a hip's torque on its leg reacts on
     the trunk: a positive Q torque pitches it forward), and each ankle's bound: its torque puts the
     sole's centre of pressure at ``-t_A / F`` (F: the load cells' normal force), kept inside the
-    sole less a margin, so that the ankle alone cannot roll the foot."""
+    sole less a margin, so that the ankle alone cannot roll the foot. With ``hold_untouched``
+    (``[control] hold_untouched_soles``) a stance foot whose heel and toe cells both read no
+    more than the contact switches' threshold is not bounded: nothing it could roll on touches,
+    and its ankle holds its reference as a swinging foot's does."""
     c, tl, r = b.consts[0], b.telemetry[0], b.readings[0]
     corr = -(c["kd_pitch"] * r["pitch_rate"] + c["kp_pitch"] * r["pitch"])
     for i in range(2):
         if (tl["foot_1_stance"] if i == 0 else tl["foot_2_stance"]) > 0.5:
             u[i] = smaller(larger(u[i] + corr, -1.0), 1.0)
             ff = r["foot_force"]
+            thr = c["contact_threshold"]
+            if c["hold_untouched"] != 0 and ff[i, 0] <= thr and ff[i, 1] <= thr:
+                continue  # its switches open: the ankle holds its reference, as a swinging foot's
             load = larger(ff[i, 0] + ff[i, 1], 0.0) * c["sole_margin"]
             lo = -c["toe"] * load / c["max_force"][4 + i]
             hi = c["heel"] * load / c["max_force"][4 + i]

@@ -65,6 +65,12 @@ class ControlParams(Section):
         doc="free mount: stance hips servo the trunk's pitch to 0 (their reference: the leg's measured "
         "angle in the world) instead of holding the leg's planned angle (docs/control.md)",
     )
+    hold_untouched_soles: bool = spec(
+        False,
+        doc="free mount: a stance foot whose contact switches are open (load under "
+        "[robot.sensor] contact_threshold) has its ankle servoed to its reference as a swinging "
+        "foot's, instead of bounded by its load (docs/control.md)",
+    )
     kp_pitch: float = spec(
         0.0,
         unit="1/rad",
