@@ -22,6 +22,7 @@ from aquawalk.sweep import (
     RowStore,
     build_cases,
     config_from_mapping,
+    engines,
     execute_case,
     load_sweep_config,
     run_pendulum_case,
@@ -163,6 +164,15 @@ def test_workers_and_scheduler_out_of_range_are_refused(
     res = _sweep("--config", str(config), "--out", str(tmp_path / "out"), *args)
     assert res.returncode == 2 and name in _one_line(res.stderr)
     assert not (tmp_path / "out").exists()
+
+
+def test_the_default_pool_on_a_machine_of_many_cores_is_the_largest_allowed(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Without --workers the pool takes every core, at most MAX_WORKERS: more cores than that are
+    no error of the user's."""
+    monkeypatch.setattr(engines, "default_workers", lambda: 4 * MAX_WORKERS)
+    assert LocalPoolEngine().workers == MAX_WORKERS
 
 
 def test_the_pool_never_starts_more_processes_than_chunks(tmp_path: Path) -> None:

@@ -123,7 +123,7 @@ class LocalPoolEngine(Engine):
     name = "local"
 
     def __init__(self, workers: int | None = None) -> None:
-        n = default_workers() if workers is None else workers
+        n = min(default_workers(), MAX_WORKERS) if workers is None else workers
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_WORKERS:
             raise ParameterError("--workers", workers, f"must be an integer in [1, {MAX_WORKERS}]")
         self._workers = n
