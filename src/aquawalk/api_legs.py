@@ -21,8 +21,6 @@ if TYPE_CHECKING:
 
     from .quadruped.walk import QuadrupedRun
 
-#: what a four-legged robot's log may be written as
-
 
 def robot_model(params: Params, robot: str | Path | None) -> tuple[Params, str | None]:
     """``params`` with ``[robot] model`` of ``robot`` (``"biped"``, ``"quadruped"``: the built-in

@@ -183,12 +183,8 @@ class FootstepStrategy(Strategy):
         super().__init__(ctrl)
         self.name = {"held": "footstep-mpc", "upstream": "upstream", "oracle": "oracle"}[forecast]
         model = self._model(ctrl)
-        p = ctrl.params
-        slip = UnderwaterPendulum.from_params(p).slip_velocity_limit()
-        self.fp = self._footstep(p)
-        self.mpc = FootstepMpc(
-            model, p.mpc, self.fp, p.gait.foot_length, slip, compiled=bool(p.control.compiled)
-        )
+        self.fp = self._footstep(ctrl.params)
+        self.mpc = self._footstep_mpc(model, self.fp)
         self.forecast = _forecast(ctrl, forecast)
         self._flow = np.zeros(self.mpc.window_length)
         self._est = np.zeros(3)
@@ -196,6 +192,15 @@ class FootstepStrategy(Strategy):
 
     def _model(self, ctrl: WalkingController) -> JerkModel:
         return _jerk_model(ctrl, ("mpc", "mpc-constrained"))
+
+    def _footstep_mpc(self, model: JerkModel, footstep: Any) -> FootstepMpc:
+        """A footstep MPC on ``model`` with the step limits ``footstep`` (``[footstep]``'s or the
+        capture strategy's), the robot's soles and slip limit (Eq 24)."""
+        p = self.ctrl.params
+        slip = UnderwaterPendulum.from_params(p).slip_velocity_limit()
+        return FootstepMpc(
+            model, p.mpc, footstep, p.gait.foot_length, slip, compiled=bool(p.control.compiled)
+        )
 
     def _may_step(self, t: float) -> bool:
         """Whether a step of its own may start at ``t`` (s): always, except
@@ -420,21 +425,15 @@ class CaptureStrategy(FootstepStrategy):
         super().__init__(ctrl, ctrl.params.footstep.capture_forecast)
         self.name = "capture"
         p = ctrl.params
-        slip = UnderwaterPendulum.from_params(p).slip_velocity_limit()
         #: the MPC of its own steps (the hardware's pace) and the one within the walking gait's
         #: steps (``[footstep]``'s: the gait's pace, which the faster limits would not follow)
         self._own = (self.mpc, self.fp)
-        walk = FootstepMpc(
-            self.mpc.model, p.mpc, p.footstep, p.gait.foot_length, slip, compiled=bool(p.control.compiled)
-        )
-        self._walking = (walk, p.footstep)
+        self._walking = (self._footstep_mpc(self.mpc.model, p.footstep), p.footstep)
         #: ``[footstep] capture_trigger = "needed"``: the MPC of a stance without a step, whose
         #: feasibility vetoes the steps the ankles alone do not need
         self._hold: FootstepMpc | None = None
         if p.footstep.capture_trigger == "needed":
-            self._hold = FootstepMpc(
-                self.mpc.model, p.mpc, self.fp, p.gait.foot_length, slip, compiled=bool(p.control.compiled)
-            )
+            self._hold = self._footstep_mpc(self.mpc.model, self.fp)
 
     _own: tuple[Any, Any] | None = None
     _walking: tuple[Any, Any] | None = None
