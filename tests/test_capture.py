@@ -5,6 +5,7 @@ from __future__ import annotations
 import types
 from typing import Any
 
+import numpy as np
 import pytest
 
 from aquawalk.control import strategies
@@ -157,3 +158,27 @@ def test_holding_untouched_soles_keeps_the_split_stance_of_a_steady_current() ->
     assert limp.fell and limp.fall_reason == "slip"
     held = run_recover(hold, config=cfg).run
     assert not held.fell, held.fall_message
+
+
+def test_no_slip_iterations_stop_the_soft_contacts_creep_in_a_steady_current() -> None:
+    """Standing split in a steady 0.13 m/s current from behind (stepping where needed, untouched
+    soles held), the drag about 14 % of the net weight, far inside the friction cone: with
+    MuJoCo's soft friction alone both feet creep, each about 0.3-0.5 mm/s between 5 and 10 s;
+    with ``[robot] contact_noslip_iterations = 5`` neither moves a tenth of that (0.07 mm
+    against 2.6 mm measured)."""
+    case = types.SimpleNamespace(
+        duration_s=60.0, peak_velocity_mps=0.13, mount="free", thrust=False, push_start_s=1.0
+    )
+    base = FREE.with_overrides(footstep={"capture_trigger": "needed"}, control={"hold_untouched_soles": True})
+    cfg = ControllerConfig(strategy="capture")
+    moved = []
+    for n in (0, 5):
+        params = base.with_overrides(robot={"contact_noslip_iterations": n})
+        run = run_recover(sweep_case_params(case, params), duration_s=10.0, config=cfg).run
+        assert not run.fell, run.fall_message
+        t = run.log["t"]
+        a, b = int(np.searchsorted(t, 5.0)), len(t) - 1
+        moved.append(max(abs(run.log[f"foot_{i}_x"][b] - run.log[f"foot_{i}_x"][a]) for i in (1, 2)))
+    soft, no_slip = moved
+    assert soft > 1e-3, soft  # m
+    assert no_slip < 0.1 * soft, (no_slip, soft)

@@ -271,6 +271,14 @@ class RobotParams(Section):
         doc="boom: the prototype's rig holds the pitch (no ankles); free: pitch free, actuated ankles",
         choices=("boom", "free"),
     )
+    contact_noslip_iterations: int = spec(
+        0,
+        doc="the twin's floor contacts: MuJoCo's no-slip iterations (option noslip_iterations), "
+        "which remove the creep of its soft friction under a steady sideways load (0: none, a loaded "
+        "foot creeps about 0.4 mm/s; docs/simulation.md, Contact)",
+        low=0,
+        high=100,
+    )
     trunk_pitch_added_inertia_ratio: float = spec(
         1.0,
         doc="free mount: the trunk's added pitch inertia over the strip estimate "

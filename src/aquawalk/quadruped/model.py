@@ -41,7 +41,7 @@ import mujoco
 
 from ..errors import ParameterError
 from ..params import Params
-from ..sim.model import scene_floor, scene_look
+from ..sim.model import noslip_attribute, scene_floor, scene_look
 from ..water.law import KIND_BOX, KIND_CYLINDER
 from ..water.mjcf import body_elements, current_elements
 from .design import LEGS, Body, leg_bodies, leg_side, link_added_mass, trunk_body
@@ -192,7 +192,7 @@ def _defaults(params: Params) -> list[str]:
     return [
         f'  <option timestep="{_f(TIMESTEP_S)}" integrator="{INTEGRATOR}" '
         f'gravity="0 0 {_f(-params.fluid.gravity)}" '
-        f'density="0" viscosity="0" cone="elliptic" impratio="{_f(IMPRATIO)}"/>',
+        f'density="0" viscosity="0" cone="elliptic" impratio="{_f(IMPRATIO)}"{noslip_attribute(params)}/>',
         "  <default>",
         '    <default class="quadruped">',
         '      <geom contype="0" conaffinity="0" group="2" density="0" rgba="0.85 0.85 0.9 1"/>',

@@ -205,6 +205,13 @@ def _water_comment() -> list[str]:
     ]
 
 
+def noslip_attribute(params: Params) -> str:
+    """The ``<option>`` attribute of ``[robot] contact_noslip_iterations`` (none when 0, MuJoCo's
+    default): the no-slip solver run after the main one removes the soft friction's creep."""
+    n = params.robot.contact_noslip_iterations
+    return f' noslip_iterations="{n}"' if n > 0 else ""
+
+
 def _visual_lines() -> list[str]:
     """``<visual>`` of the robot: the slider-crank rods hidden (:data:`SLIDERCRANK_RGBA`)."""
     return ["  <visual>", f'    <rgba slidercrank="{_v(*SLIDERCRANK_RGBA)}"/>', "  </visual>"]
@@ -219,7 +226,7 @@ def _defaults(params: Params) -> list[str]:
     add(
         f'  <option timestep="{_f(DEFAULT_TIMESTEP_S)}" integrator="{INTEGRATOR}" '
         f'gravity="0 0 {_f(-params.fluid.gravity)}" density="0" viscosity="0" '
-        f'cone="elliptic" impratio="{_f(IMPRATIO)}"/>'
+        f'cone="elliptic" impratio="{_f(IMPRATIO)}"{noslip_attribute(params)}/>'
     )
     add("  <default>")
     add('    <default class="biped">')
@@ -604,6 +611,7 @@ __all__ = [
     "joint_dof_index",
     "joint_names",
     "joint_qpos_index",
+    "noslip_attribute",
     "robot_xml",
     "scene_xml",
     "write_model",
