@@ -182,3 +182,24 @@ def test_no_slip_iterations_stop_the_soft_contacts_creep_in_a_steady_current() -
     soft, no_slip = moved
     assert soft > 1e-3, soft  # m
     assert no_slip < 0.1 * soft, (no_slip, soft)
+
+
+def test_remeasured_stance_feet_stop_the_split_stance_pressing_a_foot_away() -> None:
+    """On a twin without the contacts' creep, stepping where needed with untouched soles held, a
+    +0.10 m/s push of 1.5 s from behind: the robot steps and stands split; its two stance legs
+    then hold targets the floor does not agree with and press the feet apart until the front foot
+    slides the 2 cm counted as a slip. With ``[control] remeasure_stance_feet`` the lighter
+    foot's target follows where the encoders put it: no foot slides a tenth of the slip limit
+    (1.4 mm at most, measured) and the robot survives."""
+    base = _push(1.5, 0.10).with_overrides(
+        robot={"contact_noslip_iterations": 5},
+        footstep={"capture_trigger": "needed"},
+        control={"hold_untouched_soles": True},
+    )
+    cfg = ControllerConfig(strategy="capture")
+    pressed = run_recover(base, duration_s=10.0, config=cfg).run
+    assert pressed.fell and pressed.fall_reason == "slip", pressed.fall_message
+    params = base.with_overrides(control={"remeasure_stance_feet": True})
+    run = run_recover(params, duration_s=10.0, config=cfg).run
+    assert not run.fell, run.fall_message
+    assert run.max_foot_slip_m < 0.1 * params.outcome.slip_m, run.max_foot_slip_m

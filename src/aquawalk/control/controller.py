@@ -233,6 +233,9 @@ class WalkingController:
                 "pitch_servo": int(c.stance_hip_pitch_servo), "clip": int(self.config.clip_reference),
                 "hold_untouched": int(c.hold_untouched_soles),
                 "contact_threshold": p.robot.sensor.contact_threshold,
+                "remeasure_gain": (
+                    self.period / (K.REMEASURE_TIME_S + self.period) if c.remeasure_stance_feet else 0.0
+                ),
                 "n_act": n_act, "dof_x": jx["x"], "dof_z": jx["z"], "dof_pitch": jx.get("pitch", -1),
                 "dof_q": (jx["Q1"], jx["Q2"]), "dof_l": (jx["L1"], jx["L2"]),
                 "dof_ankle": (jx.get("ankle1", -1), jx.get("ankle2", -1)),

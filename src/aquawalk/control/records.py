@@ -55,6 +55,11 @@ TICK_CONSTANTS = record_type(
         i8("pitch_servo", doc="1: a stance hip servos the trunk upright"),
         i8("hold_untouched", doc="1: an untouched stance foot's ankle servos to its reference"),
         f8("contact_threshold", doc="a contact switch closes above this force, N"),
+        f8(
+            "remeasure_gain",
+            doc="0, or the filter gain a period with which the lighter of two stance feet's target "
+            "follows its measured place",
+        ),
         i8("clip", doc="1: the Uzmp reference is held inside the planned support"),
         i8("plan_in_tick", doc="1: the paper's MPC sample runs in the tick (the default strategy)"),
         i8("n_act", doc="actuators (4 or 6)"),

@@ -46,6 +46,9 @@ SOLE_MARGIN = 0.9
 LIGHT_FOOT_SHARE = 0.15
 #: leak rate (1/s) of the hip integrator of such a light stance foot
 LIGHT_FOOT_LEAK_PER_S = 5.0
+#: ``[control] remeasure_stance_feet``: the time constant with which the lighter of two stance
+#: feet's target follows its measured place, s
+REMEASURE_TIME_S = 0.1
 
 #: the stages' return codes
 OK, ERR_LEG_LENGTH, ERR_LEG_ANGLE, ERR_WRENCH = 0, 1, 2, 3
@@ -178,6 +181,28 @@ def correct_landing(b: Any, i: int, k: int) -> None:
 
 
 @jitable
+def lighter_stance_foot(b: Any, i: int) -> bool:
+    """Foot ``i`` bore less of the planned load than the other last period, both stance feet."""
+    st = b.state[0]
+    j = 1 - i
+    load = st["foot_load"]
+    lighter: bool = st["was_stance"][i] != 0.0 and st["was_stance"][j] != 0.0 and load[i] < load[j]
+    return lighter
+
+
+@jitable
+def remeasure_landing(b: Any, i: int, k: int, gain: float) -> None:
+    """``[control] remeasure_stance_feet``: stance foot ``i``'s landing correction moved by
+    ``gain`` of the way to :func:`correct_landing`'s measure now (a foot that slid, or whose legs
+    disagree with the floor, is targeted where it is: the two stance legs then hold consistent
+    targets and do not press the feet apart)."""
+    st = b.state[0]
+    old = st["landing"][i]
+    correct_landing(b, i, k)
+    st["landing"][i] = old + gain * (st["landing"][i] - old)
+
+
+@jitable
 def light_foot(b: Any, i: int) -> bool:
     """Foot ``i`` bore under the light share of the planned load last period while the other foot
     is a stance foot too."""
@@ -303,6 +328,8 @@ def tick_references(
         stance = foot_stance(b, i, k)
         if stance and st["was_stance"][i] == 0.0:
             correct_landing(b, i, k)
+        elif stance and c["remeasure_gain"] > 0.0 and lighter_stance_foot(b, i):
+            remeasure_landing(b, i, k, c["remeasure_gain"])
         # a stance foot that carries (almost) nothing lets its hip integrator leak: two
         # position-controlled legs closing a loop through the floor would otherwise fight
         st["leak"][i] = c["light_leak"] if (stance and light_foot(b, i)) else 0.0
@@ -537,6 +564,7 @@ __all__ = [
     "LIGHT_FOOT_LEAK_PER_S",
     "LIGHT_FOOT_SHARE",
     "OK",
+    "REMEASURE_TIME_S",
     "SOLE_MARGIN",
     "advance_plan",
     "advance_segment",

@@ -71,6 +71,12 @@ class ControlParams(Section):
         "[robot.sensor] contact_threshold) has its ankle servoed to its reference as a swinging "
         "foot's, instead of bounded by its load (docs/control.md)",
     )
+    remeasure_stance_feet: bool = spec(
+        False,
+        doc="in double support the lighter stance foot's target follows where the legs' encoders "
+        "put it relative to the other foot (a first-order filter of 0.1 s), not only at its "
+        "touch-down: the two legs stop pressing the feet apart (docs/control.md)",
+    )
     kp_pitch: float = spec(
         0.0,
         unit="1/rad",
