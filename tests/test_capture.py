@@ -203,3 +203,39 @@ def test_remeasured_stance_feet_stop_the_split_stance_pressing_a_foot_away() -> 
     run = run_recover(params, duration_s=10.0, config=cfg).run
     assert not run.fell, run.fall_message
     assert run.max_foot_slip_m < 0.1 * params.outcome.slip_m, run.max_foot_slip_m
+
+
+def test_a_foothold_re_optimized_until_lift_off_moves_only_before(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``[footstep] capture_freeze = "lift-off"`` on the no-slip twin, stepping where needed with
+    the stance feet remeasured, a -0.20 m/s push of 1 s (seed 1): frozen at its commit the first
+    step is the 2 cm the MPC proposed while the push was still rising, a second step of 27 cm
+    follows it late and the robot falls (a foot slides 2 cm: ``slip``); re-optimized until its
+    foot lifts, the first step lands 15 cm back and the robot survives. Every move of a committed foothold
+    comes before its lift-off."""
+    base = _push(1.0, -0.20).with_overrides(
+        robot={"contact_noslip_iterations": 5},
+        footstep={"capture_trigger": "needed"},
+        control={"hold_untouched_soles": True, "remeasure_stance_feet": True},
+    )
+    cfg = ControllerConfig(strategy="capture")
+    frozen = run_recover(base, duration_s=10.0, config=cfg, seed=1).run
+    assert frozen.fell and frozen.fall_reason == "slip", frozen.fall_message
+    now: list[float] = []
+    moves: list[tuple[float, float]] = []
+    decide, commit = strategies.FootstepStrategy._decide, strategies.FootstepStrategy._commit
+
+    def decided(self: Any, t: float, flow: Any, sched: Any) -> Any:
+        now.append(t)
+        return decide(self, t, flow, sched)
+
+    def committed(self: Any, foot: int, a: float, b: float, t1: float, t2: float, new: bool) -> None:
+        if not new:
+            moves.append((now[-1], t1))
+        commit(self, foot, a, b, t1, t2, new)
+
+    monkeypatch.setattr(strategies.FootstepStrategy, "_decide", decided)
+    monkeypatch.setattr(strategies.FootstepStrategy, "_commit", committed)
+    params = base.with_overrides(footstep={"capture_freeze": "lift-off"})
+    run = run_recover(params, duration_s=10.0, config=cfg, seed=1).run
+    assert not run.fell, run.fall_message
+    assert moves and all(t < t_lift for t, t_lift in moves), moves

@@ -17,8 +17,9 @@ whose :meth:`Strategy.tick` the controller calls every period:
   The footstep MPC re-planned every sample from the state estimate
   (:mod:`aquawalk.balance.estimator`), on the whole robot's water (the ``whole`` planner model:
   every body's drag and added mass), its centre of pressure asked of the ankles; one step at a
-  time, its foothold frozen once committed (never moved in flight, the upstream foot never
-  brought back), the step's swing and reach those the hip cylinders allow
+  time, its foothold frozen once committed (``[footstep] capture_freeze = "lift-off"``: once its
+  foot lifts; never moved in flight, the upstream foot never brought back), the step's swing and
+  reach those the hip cylinders allow
   (:func:`capture_footstep`).
 
 Every strategy runs the reaction detector on the sensed flow, so that the runs report the same
@@ -425,6 +426,8 @@ class CaptureStrategy(FootstepStrategy):
         super().__init__(ctrl, ctrl.params.footstep.capture_forecast)
         self.name = "capture"
         p = ctrl.params
+        #: ``[footstep] capture_freeze``: the foothold fixed at commit, or re-optimized until lift-off
+        self.frozen = p.footstep.capture_freeze == "commit"
         #: the MPC of its own steps (the hardware's pace) and the one within the walking gait's
         #: steps (``[footstep]``'s: the gait's pace, which the faster limits would not follow)
         self._own = (self.mpc, self.fp)
@@ -471,6 +474,10 @@ class CaptureStrategy(FootstepStrategy):
         except SolverError:
             return True
         return sol.violation > HOLD_TOLERANCE_M
+
+    def _retarget(self, t: float, t_lift: float) -> bool:
+        """``capture_freeze = "lift-off"``: a committed foothold is re-optimized until its foot lifts."""
+        return not self.frozen and t < t_lift
 
     def _model(self, ctrl: WalkingController) -> JerkModel:
         _jerk_model(ctrl, ("mpc", "mpc-constrained"))

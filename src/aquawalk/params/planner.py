@@ -205,3 +205,10 @@ class FootstepParams(Section):
         "(needed: the ankles alone cannot hold it)",
         choices=("proposed", "needed"),
     )
+    capture_freeze: str = spec(
+        "commit",
+        doc="strategy capture: a step's foothold is frozen when the step is committed, prep_s before "
+        "its lift-off (commit), or re-optimized every period until the foot lifts (lift-off); "
+        "never moved in flight either way",
+        choices=("commit", "lift-off"),
+    )
