@@ -239,3 +239,27 @@ def test_a_foothold_re_optimized_until_lift_off_moves_only_before(monkeypatch: p
     run = run_recover(params, duration_s=10.0, config=cfg, seed=1).run
     assert not run.fell, run.fall_message
     assert moves and all(t < t_lift for t, t_lift in moves), moves
+
+
+def test_a_stance_foot_lifted_off_the_floor_is_not_loaded() -> None:
+    """The no-slip twin stepping where needed, untouched soles held, stance feet remeasured,
+    footholds re-optimized until lift-off; a -0.10 m/s push of 2 s (seed 0): the rear foot steps
+    twice, and after its second landing the robot rocks back onto it, the front foot's switches
+    opening. Loaded by the force QP at heel and toe (as a stance foot that shows no switch yet),
+    that foot's hip is driven to push on a floor it does not touch and the foot moves the 2 cm
+    counted as a slip (at 4.06 s). With ``[control] unload_lifted_feet`` it is loaded with
+    nothing: it moves less than half of that and the robot survives."""
+    base = _push(2.0, -0.10).with_overrides(
+        robot={"contact_noslip_iterations": 5},
+        footstep={"capture_trigger": "needed", "capture_freeze": "lift-off"},
+        control={"hold_untouched_soles": True, "remeasure_stance_feet": True},
+    )
+    cfg = ControllerConfig(strategy="capture")
+    loaded = run_recover(base, duration_s=10.5, config=cfg).run
+    assert loaded.fell and loaded.fall_reason == "slip", loaded.fall_message
+    params = base.with_overrides(control={"unload_lifted_feet": True})
+    res = run_recover(params, duration_s=10.5, config=cfg)
+    run = res.run
+    assert len(run.controller.reaction_steps_taken) >= 2
+    assert not run.fell, run.fall_message
+    assert run.max_foot_slip_m < 0.5 * params.outcome.slip_m, run.max_foot_slip_m

@@ -232,6 +232,7 @@ class WalkingController:
                 "alpha_sensor": self.period / (p.robot.sensor.fluid_filter_time + self.period),
                 "pitch_servo": int(c.stance_hip_pitch_servo), "clip": int(self.config.clip_reference),
                 "hold_untouched": int(c.hold_untouched_soles),
+                "unload_lifted": int(c.unload_lifted_feet),
                 "contact_threshold": p.robot.sensor.contact_threshold,
                 "remeasure_gain": (
                     self.period / (K.REMEASURE_TIME_S + self.period) if c.remeasure_stance_feet else 0.0

@@ -60,6 +60,7 @@ TICK_CONSTANTS = record_type(
             doc="0, or the filter gain a period with which the lighter of two stance feet's target "
             "follows its measured place",
         ),
+        i8("unload_lifted", doc="1: a stance foot lifted off while the other touches is not loaded"),
         i8("clip", doc="1: the Uzmp reference is held inside the planned support"),
         i8("plan_in_tick", doc="1: the paper's MPC sample runs in the tick (the default strategy)"),
         i8("n_act", doc="actuators (4 or 6)"),

@@ -338,12 +338,22 @@ def tick_references(
         if code != OK:
             return code
         # the QP loads the heel and toe whose switches are closed (the foot rolls on its toe or
-        # heel as the leg tilts); both when a stance foot shows no switch yet
+        # heel as the leg tilts); both when a stance foot shows no switch yet (and see below)
         heel_on, toe_on = r["contacts"][i, 0] != 0, r["contacts"][i, 1] != 0
         if not (heel_on or toe_on):
             heel_on = toe_on = True
         st["active"][2 * i] = 1.0 if (stance and heel_on) else 0.0
         st["active"][2 * i + 1] = 1.0 if (stance and toe_on) else 0.0
+    # ``[control] unload_lifted_feet``: a stance foot without a closed switch while the other
+    # stance foot shows one has lifted (the robot rocks onto the other foot): the QP loads it with
+    # nothing, so that its leg is not driven to push on a floor it does not touch
+    for i in range(2):
+        j = 1 - i
+        on_i = r["contacts"][i, 0] != 0 or r["contacts"][i, 1] != 0
+        on_j = r["contacts"][j, 0] != 0 or r["contacts"][j, 1] != 0
+        lifted = st["was_stance"][i] != 0.0 and st["was_stance"][j] != 0.0 and on_j and not on_i
+        if c["unload_lifted"] != 0 and lifted:
+            st["active"][2 * i] = st["active"][2 * i + 1] = 0.0
     q = st["q_ref"]
     tl["Q1_ref"], tl["Q2_ref"], tl["L1_ref"], tl["L2_ref"] = q[0], q[1], q[2], q[3]
     tl["ankle1_ref"], tl["ankle2_ref"] = (q[4], q[5]) if c["free"] != 0 else (0.0, 0.0)

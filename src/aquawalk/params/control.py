@@ -77,6 +77,12 @@ class ControlParams(Section):
         "put it relative to the other foot (a first-order filter of 0.1 s), not only at its "
         "touch-down: the two legs stop pressing the feet apart (docs/control.md)",
     )
+    unload_lifted_feet: bool = spec(
+        False,
+        doc="a stance foot whose contact switches are all open while the other stance foot shows "
+        "one (the robot rocks onto the other foot) is loaded with nothing by the force QP, instead "
+        "of at heel and toe as a stance foot that shows no switch yet (docs/control.md)",
+    )
     kp_pitch: float = spec(
         0.0,
         unit="1/rad",
