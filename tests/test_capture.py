@@ -248,7 +248,7 @@ def test_a_stance_foot_lifted_off_the_floor_is_not_loaded() -> None:
     opening. Loaded by the force QP at heel and toe (as a stance foot that shows no switch yet),
     that foot's hip is driven to push on a floor it does not touch and the foot moves the 2 cm
     counted as a slip (at 4.06 s). With ``[control] unload_lifted_feet`` it is loaded with
-    nothing: it moves less than half of that and the robot survives."""
+    nothing and not remeasured: it moves less than half of that and the robot survives."""
     base = _push(2.0, -0.10).with_overrides(
         robot={"contact_noslip_iterations": 5},
         footstep={"capture_trigger": "needed", "capture_freeze": "lift-off"},

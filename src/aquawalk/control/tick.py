@@ -191,6 +191,26 @@ def lighter_stance_foot(b: Any, i: int) -> bool:
 
 
 @jitable
+def lifted_foot(b: Any, i: int) -> bool:
+    """``[control] unload_lifted_feet``: foot ``i``, a stance foot last period as the other one
+    was, shows no closed switch while the other does: it has lifted off the floor (the robot rocks
+    onto the other foot), and it is neither loaded by the force QP nor remeasured (where it is
+    measured is no foothold) until a switch closes again."""
+    st, con = b.state[0], b.readings[0]["contacts"]
+    j = 1 - i
+    on_i = con[i, 0] != 0 or con[i, 1] != 0
+    on_j = con[j, 0] != 0 or con[j, 1] != 0
+    lifted: bool = (
+        b.consts[0]["unload_lifted"] != 0
+        and st["was_stance"][i] != 0.0
+        and st["was_stance"][j] != 0.0
+        and on_j
+        and not on_i
+    )
+    return lifted
+
+
+@jitable
 def remeasure_landing(b: Any, i: int, k: int, gain: float) -> None:
     """``[control] remeasure_stance_feet``: stance foot ``i``'s landing correction moved by
     ``gain`` of the way to :func:`correct_landing`'s measure now (a foot that slid, or whose legs
@@ -328,7 +348,7 @@ def tick_references(
         stance = foot_stance(b, i, k)
         if stance and st["was_stance"][i] == 0.0:
             correct_landing(b, i, k)
-        elif stance and c["remeasure_gain"] > 0.0 and lighter_stance_foot(b, i):
+        elif stance and c["remeasure_gain"] > 0.0 and lighter_stance_foot(b, i) and not lifted_foot(b, i):
             remeasure_landing(b, i, k, c["remeasure_gain"])
         # a stance foot that carries (almost) nothing lets its hip integrator leak: two
         # position-controlled legs closing a loop through the floor would otherwise fight
@@ -344,15 +364,10 @@ def tick_references(
             heel_on = toe_on = True
         st["active"][2 * i] = 1.0 if (stance and heel_on) else 0.0
         st["active"][2 * i + 1] = 1.0 if (stance and toe_on) else 0.0
-    # ``[control] unload_lifted_feet``: a stance foot without a closed switch while the other
-    # stance foot shows one has lifted (the robot rocks onto the other foot): the QP loads it with
-    # nothing, so that its leg is not driven to push on a floor it does not touch
+    # ``[control] unload_lifted_feet``: a lifted stance foot is loaded with nothing, so that its
+    # leg is not driven to push on a floor it does not touch
     for i in range(2):
-        j = 1 - i
-        on_i = r["contacts"][i, 0] != 0 or r["contacts"][i, 1] != 0
-        on_j = r["contacts"][j, 0] != 0 or r["contacts"][j, 1] != 0
-        lifted = st["was_stance"][i] != 0.0 and st["was_stance"][j] != 0.0 and on_j and not on_i
-        if c["unload_lifted"] != 0 and lifted:
+        if lifted_foot(b, i):
             st["active"][2 * i] = st["active"][2 * i + 1] = 0.0
     q = st["q_ref"]
     tl["Q1_ref"], tl["Q2_ref"], tl["L1_ref"], tl["L2_ref"] = q[0], q[1], q[2], q[3]

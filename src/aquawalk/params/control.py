@@ -81,7 +81,8 @@ class ControlParams(Section):
         False,
         doc="a stance foot whose contact switches are all open while the other stance foot shows "
         "one (the robot rocks onto the other foot) is loaded with nothing by the force QP, instead "
-        "of at heel and toe as a stance foot that shows no switch yet (docs/control.md)",
+        "of at heel and toe as a stance foot that shows no switch yet, and not remeasured "
+        "(remeasure_stance_feet) until a switch closes again (docs/control.md)",
     )
     kp_pitch: float = spec(
         0.0,
