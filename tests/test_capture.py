@@ -263,3 +263,25 @@ def test_a_stance_foot_lifted_off_the_floor_is_not_loaded() -> None:
     assert len(run.controller.reaction_steps_taken) >= 2
     assert not run.fell, run.fall_message
     assert run.max_foot_slip_m < 0.5 * params.outcome.slip_m, run.max_foot_slip_m
+
+
+def test_the_plan_pulled_toward_the_estimate_keeps_the_rear_sole_down() -> None:
+    """The no-slip twin with examples/capture_lift_off_unload_remeasured_noslip.toml's variants, a
+    +0.20 m/s push of 1 s from behind (seed 1): on its own state the plan lets the real CoM run
+    4-5 cm ahead of it, the trunk pitches with the legs over the front foot, the rear foot lifts
+    and its sole rolls (``foot_rolled``). With ``[control] plan_pull_time_s = 1`` the plan
+    follows the estimate over a second: the robot survives with its CoM within 4 cm of the plan
+    (3.0 cm measured; 4.7 cm on its own state before the fall)."""
+    base = _push(1.0, 0.20).with_overrides(
+        robot={"contact_noslip_iterations": 5},
+        footstep={"capture_trigger": "needed", "capture_freeze": "lift-off"},
+        control={"hold_untouched_soles": True, "remeasure_stance_feet": True, "unload_lifted_feet": True},
+    )
+    cfg = ControllerConfig(strategy="capture")
+    alone = run_recover(base, duration_s=9.5, config=cfg, seed=1).run
+    assert alone.fell and alone.fall_reason == "foot_rolled", alone.fall_message
+    params = base.with_overrides(control={"plan_pull_time_s": 1.0})
+    run = run_recover(params, duration_s=9.5, config=cfg, seed=1).run
+    assert not run.fell, run.fall_message
+    lead = np.abs(run.log["x"] - run.log["com_ref_x"])
+    assert float(lead.max()) < 0.04, float(lead.max())

@@ -139,9 +139,11 @@ def test_killed_sweep_resumes_with_every_case_once(tmp_path: Path, sig: signal.S
     else:  # a clean stop: exit 128 + 15, the finished rows and a partial summary kept
         assert code == 128 + signal.SIGTERM, err
         assert "stopping after the running cases" in err
-        # only the chunks running then finish (one a worker; none queued ahead of the workers)
+        # only the chunks running then finish (one a worker; none queued ahead of the workers):
+        # the two running, and one that may have finished as the row files were counted, its
+        # rows not yet written (it then freed its worker for one of the two)
         chunk = max(pq.read_metadata(f).num_rows for f in (out / "rows").glob("*.parquet"))
-        assert n_rows <= (stored + 2) * chunk
+        assert n_rows <= (stored + 3) * chunk
         partial = json.loads((out / "summary.json").read_text())
         assert partial["cases_done"] == n_rows and partial["cases_pending"] == total - n_rows
 

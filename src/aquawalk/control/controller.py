@@ -304,6 +304,11 @@ class WalkingController:
         return out
 
     @property
+    def replan_s(self) -> float:
+        """The time between two of the planner's solves, s."""
+        return float(self._replan_s)
+
+    @property
     def _next_plan_t(self) -> float:
         return float(self._st["next_plan_t"])
 

@@ -329,6 +329,7 @@ class FootstepStrategy(Strategy):
             # motion through them, even where no step can be taken.
             if (self.mode, self.p1, self.p2) != before:
                 sched = self._schedule(t, flow)
+            self._pull_plan(c)
             sol = self.mpc.solve(c.state, flow, sched)
         # the planned Uzmp's share of the fluid and of the scheduled linearization (for the CoP)
         m, base = self.mpc.model, c.planner.model
@@ -336,6 +337,21 @@ class FootstepStrategy(Strategy):
         self.fluid_share_m = lin + float(self.mpc.fluid_window[0])  # this period's solve's, at now
         c._advance(t, sol.jerk)
         return 0.0
+
+    def _pull_plan(self, c: WalkingController) -> None:
+        """``[control] plan_pull_time_s`` T > 0: the plan's CoM position and velocity move
+        ``dt / (T + dt)`` of the way to the estimate's (dt: the time between two solves), so that
+        the plan follows the robot that is there over T while the leg servos' pull toward the plan
+        stays the restoring action within it."""
+        tau = float(c.params.control.plan_pull_time_s)
+        e = c.estimator[0]
+        if tau <= 0.0 or e["started"] == 0.0:
+            return
+        dt = c.replan_s
+        g = dt / (tau + dt)
+        s = c.state
+        s[0] += g * (float(e["com_x"]) - s[0])
+        s[1] += g * (float(e["xd"]) - s[1])
 
     def _decide(self, t: float, flow: FloatArray, sched: StepSchedule) -> Any:
         """The solve from the decision state and the steps it starts, moves or ends; its solution."""

@@ -99,6 +99,15 @@ class ControlParams(Section):
         low=0.0,
         high=10.0,
     )
+    plan_pull_time_s: float = spec(
+        0.0,
+        unit="s",
+        doc="strategy capture: the time constant with which the motion plan's CoM position and "
+        "velocity are pulled toward the state estimate at every planner sample (0: the plan runs "
+        "on its own state; docs/control.md)",
+        low=0.0,
+        high=100.0,
+    )
     encoder_filter_s: float = spec(
         0.01,
         unit="s",
