@@ -153,10 +153,13 @@ def test_recover_case_meets_the_sweep_contract() -> None:
         "step_back_m",
         "max_uzmp_error_m",
         "max_slip_m",
+        "max_com_plan_error_m",
         "wall_time_s",
     }
     assert row["fell"] is False
     assert row["recovered_at_s"] is not None and 0.0 < row["recovered_at_s"] < 5.0
+    # the boom mount's CoM follows its plan within a few centimetres, never exactly
+    assert 0.0 < row["max_com_plan_error_m"] < 0.05
 
 
 WALK_KEYS = {

@@ -14,7 +14,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from aquawalk.errors import ParameterError
+from aquawalk.errors import DataError, ParameterError
 from aquawalk.quadruped.ceiling import current_ceilings
 from aquawalk.quadruped.current_case import case_params, max_contact_slip
 from aquawalk.sweep import (
@@ -30,7 +30,14 @@ from aquawalk.sweep import (
     summarize,
 )
 from aquawalk.sweep.case import Case
-from aquawalk.sweep.rowfile import COLUMNS, DIGEST_COLUMN, LEGACY_FILE_SCHEMA, read_row_file
+from aquawalk.sweep.rowfile import (
+    COLUMNS,
+    DIGEST_COLUMN,
+    FILE_SCHEMAS,
+    LATER_COLUMNS,
+    LEGACY_FILE_SCHEMA,
+    read_row_file,
+)
 from aquawalk.sweep.scenarios import scenario_info
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,8 +105,9 @@ def test_a_row_file_written_before_the_heading_column_resumes(tmp_path: Path) ->
     )
     cases = build_cases(cfg)
     rows = [execute_case(run_pendulum_case, cfg.params, c) for c in cases]
-    # a file as it was written before the column: its columns, its digests over them
-    old_columns = [c for c in COLUMNS if c != "current_heading_deg"]
+    # a file as it was written before the column (and the ones added after it): its columns,
+    # its digests over them
+    old_columns = [c for c in COLUMNS if c not in LATER_COLUMNS]
     old_rows = [{c: r[c] for c in old_columns} for r in rows]
     for k, r in enumerate(old_rows):
         text = json.dumps([k, len(old_rows), *(r[c] for c in old_columns)], separators=(",", ":"))
@@ -111,10 +119,43 @@ def test_a_row_file_written_before_the_heading_column_resumes(tmp_path: Path) ->
     table = read_row_file(path)
     assert table.schema.names == list(COLUMNS)
     assert table.column("current_heading_deg").to_pylist() == [0.0, 0.0]
+    assert table.column("max_com_plan_error_m").to_pylist() == [None, None]
     assert table.column("case_id").to_pylist() == [c.case_id for c in cases]
     run = run_sweep(cfg, tmp_path / "out", LocalPoolEngine(1), resume=True)
     assert (run.cases_total, run.cases_skipped, run.cases_run, run.moved_aside) == (2, 2, 0, ())
     assert run.summary["cases_done"] == 2 and run.summary["row_files_unreadable"] == 0
+
+
+def test_a_row_file_written_before_the_com_plan_column_resumes(tmp_path: Path) -> None:
+    """A file of the generation with the heading but before ``max_com_plan_error_m``: checked
+    over its own columns, read with that column null, its cases not run again."""
+    cfg = config_from_mapping(
+        {"sweep": {"scenario": "pendulum", "peak_velocity_mps": [-0.1, -0.2], "duration_s": [0.5]}}
+    )
+    cases = build_cases(cfg)
+    rows = [execute_case(run_pendulum_case, cfg.params, c) for c in cases]
+    old_columns = [c for c in COLUMNS if c != "max_com_plan_error_m"]
+    schema = next(s for s in FILE_SCHEMAS if s.names == [*old_columns, DIGEST_COLUMN])
+    old_rows = [{c: r[c] for c in old_columns} for r in rows]
+    for k, r in enumerate(old_rows):
+        text = json.dumps([k, len(old_rows), *(r[c] for c in old_columns)], separators=(",", ":"))
+        r[DIGEST_COLUMN] = hashlib.sha256(text.encode()).hexdigest()[:32]
+    store = RowStore(tmp_path / "out")
+    store.prepare(cfg.to_dict(), resume=False)
+    path = store.rows_dir / f"{cases[0].case_id}-2.parquet"
+    pq.write_table(pa.Table.from_pylist(old_rows, schema=schema), path, write_page_checksum=True)
+    table = read_row_file(path)
+    assert table.schema.names == list(COLUMNS)
+    assert table.column("max_com_plan_error_m").to_pylist() == [None, None]
+    assert table.column("current_heading_deg").to_pylist() == [0.0, 0.0]
+    run = run_sweep(cfg, tmp_path / "out", LocalPoolEngine(1), resume=True)
+    assert (run.cases_total, run.cases_skipped, run.cases_run, run.moved_aside) == (2, 2, 0, ())
+    # a changed value in the old file is still caught by its digests
+    bad = [dict(r) for r in old_rows]
+    bad[1]["max_slip_m"] = 1.0
+    pq.write_table(pa.Table.from_pylist(bad, schema=schema), path, write_page_checksum=True)
+    with pytest.raises(DataError):
+        read_row_file(path)
 
 
 def test_the_biped_scenarios_refuse_a_heading() -> None:

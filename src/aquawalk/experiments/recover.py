@@ -309,6 +309,13 @@ def case_controller_config(case: Any) -> ControllerConfig:
     )
 
 
+def max_com_plan_error(log: Any) -> float | None:
+    """The largest distance of the trunk's real CoM (log column ``x``) from the plan's CoM
+    reference (``com_ref_x``) over a run, m; None for a run without a logged period."""
+    x = log["x"]
+    return float(np.max(np.abs(x - log["com_ref_x"]))) if x.size else None
+
+
 def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
     """Sweep scenario ``recover``: one push of ``case`` on the closed loop (see :mod:`aquawalk.sweep`).
 
@@ -343,5 +350,6 @@ def run_recover_case(case: Any, params: Params) -> dict[str, Any]:
         "step_back_m": float(sum(d.step_back_m for d in res.disturbances)),
         "max_uzmp_error_m": max_uzmp_error(log),
         "max_slip_m": res.run.max_foot_slip_m,
+        "max_com_plan_error_m": max_com_plan_error(log),
         "wall_time_s": time.perf_counter() - start,
     }

@@ -15,9 +15,10 @@ A row file is Parquet with two guards against a file that changed on disk after 
 check, or is not a row file at all (truncated, empty, another table); the store then moves it
 aside and its cases run again.
 
-A file written before a column was added (:data:`LATER_COLUMNS`: the columns of
-:data:`LEGACY_ROW_SCHEMA`, its digests over them) is checked as it was written and read with the
-column at its default, so that a sweep stored then resumes without running its cases again.
+A file written before a column was added (:data:`LATER_COLUMNS`, in the order they were added:
+the columns of one of :data:`FILE_SCHEMAS`, its digests over them) is checked as it was written
+and read with the columns it lacks at their defaults, so that a sweep stored then resumes without
+running its cases again.
 """
 
 from __future__ import annotations
@@ -62,21 +63,28 @@ ROW_SCHEMA = pa.schema(
         ("max_slip_m", pa.float64()),
         ("wall_time_s", pa.float64()),
         ("trunk_speed_mps", pa.float64()),
+        ("max_com_plan_error_m", pa.float64()),
         ("error", pa.string()),
     ]
 )
 COLUMNS: tuple[str, ...] = tuple(ROW_SCHEMA.names)
 assert COLUMNS[1 : 1 + len(INPUT_COLUMNS)] == INPUT_COLUMNS
 
-#: Columns added after row files were stored, with the value an older file's rows read as.
-LATER_COLUMNS: dict[str, Any] = {"current_heading_deg": 0.0}
-#: The row of files written before :data:`LATER_COLUMNS` were added.
+#: Columns added after row files were stored, in the order they were added, with the value an
+#: older file's rows read as.
+LATER_COLUMNS: dict[str, Any] = {"current_heading_deg": 0.0, "max_com_plan_error_m": None}
+#: The row of files written before :data:`LATER_COLUMNS` were added (the oldest).
 LEGACY_ROW_SCHEMA = pa.schema([f for f in ROW_SCHEMA if f.name not in LATER_COLUMNS])
 
 DIGEST_COLUMN = "row_digest"
 #: the columns of a row file: a row's, then its digest
 FILE_SCHEMA = ROW_SCHEMA.append(pa.field(DIGEST_COLUMN, pa.string()))
 LEGACY_FILE_SCHEMA = LEGACY_ROW_SCHEMA.append(pa.field(DIGEST_COLUMN, pa.string()))
+#: the file schemas of every generation, newest first: each lacks the later columns added after it
+_LATER = tuple(LATER_COLUMNS)
+FILE_SCHEMAS: tuple[pa.Schema, ...] = tuple(
+    pa.schema([f for f in FILE_SCHEMA if f.name not in _LATER[k:]]) for k in range(len(_LATER), -1, -1)
+)
 
 
 def row_digest(row: Mapping[str, Any], index: int, count: int, columns: Sequence[str] = COLUMNS) -> str:
@@ -124,7 +132,7 @@ class _Unfit(Exception):
 
 def _checked_rows(path: Path) -> pa.Table:
     table = pq.read_table(path, page_checksum_verification=True)
-    for schema in (FILE_SCHEMA, LEGACY_FILE_SCHEMA):
+    for schema in FILE_SCHEMAS:
         if table.schema.names == schema.names:
             break
     else:
@@ -149,6 +157,7 @@ __all__ = [
     "COLUMNS",
     "DIGEST_COLUMN",
     "FILE_SCHEMA",
+    "FILE_SCHEMAS",
     "LATER_COLUMNS",
     "LEGACY_FILE_SCHEMA",
     "LEGACY_ROW_SCHEMA",

@@ -60,8 +60,10 @@ OUTCOME_COLUMNS: tuple[str, ...] = (
     "wall_time_s",
 )
 #: Outcome columns a scenario may return (null in the rows of those that do not):
-#: ``trunk_speed_mps``, the trunk's mean speed over a walk's full steps (m/s; the ``walk`` scenario)
-OPTIONAL_OUTCOME_COLUMNS: tuple[str, ...] = ("trunk_speed_mps",)
+#: ``trunk_speed_mps``, the trunk's mean speed over a walk's full steps (m/s; the ``walk``
+#: scenario); ``max_com_plan_error_m``, the largest distance of the trunk's real CoM from the
+#: plan's CoM reference over the run (m; the ``recover`` scenario)
+OPTIONAL_OUTCOME_COLUMNS: tuple[str, ...] = ("trunk_speed_mps", "max_com_plan_error_m")
 
 
 def check_planar(config: Any, scenario: str) -> None:
