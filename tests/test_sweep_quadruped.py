@@ -99,15 +99,20 @@ def test_the_case_ids_at_heading_0_are_those_of_before_the_axis() -> None:
     assert config_from_mapping(_quadruped()).to_dict()["current_heading_deg"] == [0.0, 90.0]
 
 
-def test_a_row_file_written_before_the_heading_column_resumes(tmp_path: Path) -> None:
+OldRowFile = tuple[Any, list[Any], Path, list[dict[str, Any]], Any]
+
+
+def _old_row_file(tmp_path: Path, missing: set[str]) -> OldRowFile:
+    """A stored pendulum sweep of two cases whose one row file is as it was written before the
+    columns ``missing`` were added, its columns, its digests over them, its generation's schema:
+    (the sweep, its cases, the file, its rows, the schema)."""
     cfg = config_from_mapping(
         {"sweep": {"scenario": "pendulum", "peak_velocity_mps": [-0.1, -0.2], "duration_s": [0.5]}}
     )
     cases = build_cases(cfg)
     rows = [execute_case(run_pendulum_case, cfg.params, c) for c in cases]
-    # a file as it was written before the column (and the ones added after it): its columns,
-    # its digests over them
-    old_columns = [c for c in COLUMNS if c not in LATER_COLUMNS]
+    old_columns = [c for c in COLUMNS if c not in missing]
+    schema = next(s for s in FILE_SCHEMAS if s.names == [*old_columns, DIGEST_COLUMN])
     old_rows = [{c: r[c] for c in old_columns} for r in rows]
     for k, r in enumerate(old_rows):
         text = json.dumps([k, len(old_rows), *(r[c] for c in old_columns)], separators=(",", ":"))
@@ -115,7 +120,14 @@ def test_a_row_file_written_before_the_heading_column_resumes(tmp_path: Path) ->
     store = RowStore(tmp_path / "out")
     store.prepare(cfg.to_dict(), resume=False)
     path = store.rows_dir / f"{cases[0].case_id}-2.parquet"
-    pq.write_table(pa.Table.from_pylist(old_rows, schema=LEGACY_FILE_SCHEMA), path, write_page_checksum=True)
+    pq.write_table(pa.Table.from_pylist(old_rows, schema=schema), path, write_page_checksum=True)
+    return cfg, cases, path, old_rows, schema
+
+
+def test_a_row_file_written_before_the_heading_column_resumes(tmp_path: Path) -> None:
+    # the oldest generation: before the heading column and the ones added after it
+    cfg, cases, path, _, schema = _old_row_file(tmp_path, set(LATER_COLUMNS))
+    assert schema == LEGACY_FILE_SCHEMA
     table = read_row_file(path)
     assert table.schema.names == list(COLUMNS)
     assert table.column("current_heading_deg").to_pylist() == [0.0, 0.0]
@@ -129,21 +141,7 @@ def test_a_row_file_written_before_the_heading_column_resumes(tmp_path: Path) ->
 def test_a_row_file_written_before_the_com_plan_column_resumes(tmp_path: Path) -> None:
     """A file of the generation with the heading but before ``max_com_plan_error_m``: checked
     over its own columns, read with that column null, its cases not run again."""
-    cfg = config_from_mapping(
-        {"sweep": {"scenario": "pendulum", "peak_velocity_mps": [-0.1, -0.2], "duration_s": [0.5]}}
-    )
-    cases = build_cases(cfg)
-    rows = [execute_case(run_pendulum_case, cfg.params, c) for c in cases]
-    old_columns = [c for c in COLUMNS if c != "max_com_plan_error_m"]
-    schema = next(s for s in FILE_SCHEMAS if s.names == [*old_columns, DIGEST_COLUMN])
-    old_rows = [{c: r[c] for c in old_columns} for r in rows]
-    for k, r in enumerate(old_rows):
-        text = json.dumps([k, len(old_rows), *(r[c] for c in old_columns)], separators=(",", ":"))
-        r[DIGEST_COLUMN] = hashlib.sha256(text.encode()).hexdigest()[:32]
-    store = RowStore(tmp_path / "out")
-    store.prepare(cfg.to_dict(), resume=False)
-    path = store.rows_dir / f"{cases[0].case_id}-2.parquet"
-    pq.write_table(pa.Table.from_pylist(old_rows, schema=schema), path, write_page_checksum=True)
+    cfg, _, path, old_rows, schema = _old_row_file(tmp_path, {"max_com_plan_error_m"})
     table = read_row_file(path)
     assert table.schema.names == list(COLUMNS)
     assert table.column("max_com_plan_error_m").to_pylist() == [None, None]
