@@ -10,7 +10,7 @@ import pytest
 
 from aquawalk.control import strategies
 from aquawalk.control.controller import ControllerConfig
-from aquawalk.experiments.recover import run_recover, sweep_case_params
+from aquawalk.experiments.recover import max_com_plan_error, run_recover, sweep_case_params
 from aquawalk.experiments.walk import run_walk
 from aquawalk.params import Params
 
@@ -283,5 +283,5 @@ def test_the_plan_pulled_toward_the_estimate_keeps_the_rear_sole_down() -> None:
     params = base.with_overrides(control={"plan_pull_time_s": 1.0})
     run = run_recover(params, duration_s=9.5, config=cfg, seed=1).run
     assert not run.fell, run.fall_message
-    lead = np.abs(run.log["x"] - run.log["com_ref_x"])
-    assert float(lead.max()) < 0.04, float(lead.max())
+    lead = max_com_plan_error(run.log)
+    assert lead is not None and lead < 0.04, lead

@@ -189,6 +189,10 @@ class FootstepStrategy(Strategy):
         self.forecast = _forecast(ctrl, forecast)
         self._flow = np.zeros(self.mpc.window_length)
         self._est = np.zeros(3)
+        #: ``[control] plan_pull_time_s`` T: the share ``dt / (T + dt)`` of the way to the estimate
+        #: the plan moves at each solve (dt between two solves; 0: never)
+        tau = float(ctrl.params.control.plan_pull_time_s)
+        self._pull = ctrl.replan_s / (tau + ctrl.replan_s) if tau > 0.0 else 0.0
         self.reset()
 
     def _model(self, ctrl: WalkingController) -> JerkModel:
@@ -340,18 +344,17 @@ class FootstepStrategy(Strategy):
 
     def _pull_plan(self, c: WalkingController) -> None:
         """``[control] plan_pull_time_s`` T > 0: the plan's CoM position and velocity move
-        ``dt / (T + dt)`` of the way to the estimate's (dt: the time between two solves), so that
-        the plan follows the robot that is there over T while the leg servos' pull toward the plan
-        stays the restoring action within it."""
-        tau = float(c.params.control.plan_pull_time_s)
-        e = c.estimator[0]
-        if tau <= 0.0 or e["started"] == 0.0:
+        ``dt / (T + dt)`` of the way to the estimate's (:meth:`_decision_state`; dt: the time
+        between two solves), so that the plan follows the robot that is there over T while the leg
+        servos' pull toward the plan stays the restoring action within it."""
+        if self._pull == 0.0:
             return
-        dt = c.replan_s
-        g = dt / (tau + dt)
+        est = self._decision_state(c)
+        if est is not self._est:  # no estimate yet (the plan's own state)
+            return
         s = c.state
-        s[0] += g * (float(e["com_x"]) - s[0])
-        s[1] += g * (float(e["xd"]) - s[1])
+        s[0] += self._pull * (est[0] - s[0])
+        s[1] += self._pull * (est[1] - s[1])
 
     def _decide(self, t: float, flow: FloatArray, sched: StepSchedule) -> Any:
         """The solve from the decision state and the steps it starts, moves or ends; its solution."""

@@ -79,12 +79,13 @@ LEGACY_ROW_SCHEMA = pa.schema([f for f in ROW_SCHEMA if f.name not in LATER_COLU
 DIGEST_COLUMN = "row_digest"
 #: the columns of a row file: a row's, then its digest
 FILE_SCHEMA = ROW_SCHEMA.append(pa.field(DIGEST_COLUMN, pa.string()))
-LEGACY_FILE_SCHEMA = LEGACY_ROW_SCHEMA.append(pa.field(DIGEST_COLUMN, pa.string()))
 #: the file schemas of every generation, newest first: each lacks the later columns added after it
 _LATER = tuple(LATER_COLUMNS)
 FILE_SCHEMAS: tuple[pa.Schema, ...] = tuple(
     pa.schema([f for f in FILE_SCHEMA if f.name not in _LATER[k:]]) for k in range(len(_LATER), -1, -1)
 )
+#: the oldest generation's
+LEGACY_FILE_SCHEMA = FILE_SCHEMAS[-1]
 
 
 def row_digest(row: Mapping[str, Any], index: int, count: int, columns: Sequence[str] = COLUMNS) -> str:
